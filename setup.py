@@ -1,0 +1,31 @@
+"""ament_python build: ``colcon build`` installs the executables where ``ros2 run`` looks."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "whole_body_control"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+    ],
+    install_requires=["setuptools", "numpy>=1.26", "pyyaml"],
+    zip_safe=True,
+    maintainer="whole_body_control maintainers",
+    maintainer_email="maintainers@whole-body-control.invalid",
+    description="Whole-body control of a nonholonomic mobile manipulator with dual quaternions",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "simulate = whole_body_control.tools.simulate:main",
+        ],
+    },
+)

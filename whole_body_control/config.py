@@ -1,0 +1,342 @@
+"""Configuration: frozen dataclasses, validation and YAML loading, without ROS.
+
+``config/robot.yaml`` describes the robot (:class:`RobotConfig`), ``config/controller.yaml`` the
+control law (:class:`ControllerConfig`).  Both files use the same dotted names as the controller
+node's ROS parameters (``robot.arm.dh_a``, ``controller.kv``): a ROS params file is these YAML
+documents under ``<node>: ros__parameters:``, and :func:`flatten` / :func:`robot_config_from_flat`
+/ :func:`controller_config_from_flat` convert between the two forms.  Every value goes through the
+same validation whether it comes from YAML or from a runtime parameter change, and a bad value
+raises :class:`ConfigError` naming the field and the value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+__all__ = [
+    "ArmConfig",
+    "BaseConfig",
+    "ConfigError",
+    "ControllerConfig",
+    "RobotConfig",
+    "CLAMPING_MODES",
+    "LAWS",
+    "TWIST_SOURCES",
+    "ERROR_LOGS",
+    "BASE_MAPPINGS",
+    "controller_config_from_flat",
+    "default_config_dir",
+    "flatten",
+    "load_controller_config",
+    "load_robot_config",
+    "load_yaml",
+    "robot_config_from_flat",
+]
+
+LAWS = ("nonlinear", "linear")
+CLAMPING_MODES = ("modified", "original", "none")
+#: How the nonholonomic base is handled (docs/nonholonomic_mapping.md).
+BASE_MAPPINGS = ("nonholonomic_jacobian", "thesis_remap")
+#: Where q_dot_wb of (4.17) comes from in the thesis's literal remapping.
+TWIST_SOURCES = ("executed", "commanded")
+#: The translation of log x~: body frame (3.8, default) or the thesis's spatial form (3.13).
+ERROR_LOGS = ("body", "spatial")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong shape or out of range."""
+
+
+def default_config_dir() -> Path:
+    """The package's ``config/`` folder: next to the sources, or under ``share/`` once installed."""
+    here = Path(__file__).resolve().parent
+    share = Path("share") / "whole_body_control" / "config"
+    # Source tree or editable install; then colcon's install/<pkg>/share, or pip's <prefix>/share.
+    candidates = [here.parent / "config", *(p / share for p in here.parents), Path(sys.prefix) / share]
+    for candidate in candidates:
+        if (candidate / "robot.yaml").is_file():
+            return candidate
+    raise ConfigError(f"cannot find the package's config/ folder near {here}")
+
+
+# ----------------------------------------------------------------------------------- primitives
+def _float(name: str, value: Any, *, low: float | None = None, high: float | None = None,
+           low_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"{name} must be finite, got {v}")
+    if low is not None and (v <= low if low_open else v < low):
+        raise ConfigError(f"{name} must be {'>' if low_open else '>='} {low}, got {v}")
+    if high is not None and v > high:
+        raise ConfigError(f"{name} must be <= {high}, got {v}")
+    return v
+
+
+def _vector(name: str, value: Any, n: int | None = None) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise ConfigError(f"{name} must be a list of numbers, got {value!r}")
+    out = tuple(_float(f"{name}[{i}]", v) for i, v in enumerate(value))
+    if n is not None and len(out) != n:
+        raise ConfigError(f"{name} must have {n} entries, got {len(out)}")
+    return out
+
+
+def _names(name: str, value: Any, n: int) -> tuple[str, ...]:
+    if isinstance(value, str) or not hasattr(value, "__iter__"):
+        raise ConfigError(f"{name} must be a list of strings, got {value!r}")
+    out = tuple(value)
+    if len(out) != n or not all(isinstance(s, str) and s for s in out):
+        raise ConfigError(f"{name} must be {n} non-empty strings, got {value!r}")
+    if len(set(out)) != n:
+        raise ConfigError(f"{name} has duplicate names: {value!r}")
+    return out
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ConfigError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
+    return str(value)
+
+
+# ----------------------------------------------------------------------------------- robot
+@dataclass(frozen=True)
+class ArmConfig:
+    """A serial arm by standard DH (all revolute), lengths in metres, angles in radians."""
+
+    joint_names: tuple[str, ...]
+    dh_theta: tuple[float, ...]
+    dh_d: tuple[float, ...]
+    dh_a: tuple[float, ...]
+    dh_alpha: tuple[float, ...]
+    joint_position_min: tuple[float, ...]
+    joint_position_max: tuple[float, ...]
+    joint_velocity_max: tuple[float, ...]
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        if n < 1:
+            raise ConfigError("robot.arm must have at least one joint")
+        for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha", "joint_position_min",
+                  "joint_position_max", "joint_velocity_max"):
+            if len(getattr(self, f)) != n:
+                raise ConfigError(f"robot.arm.{f} must have {n} entries (one per joint), "
+                                  f"got {len(getattr(self, f))}")
+        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
+            if not lo < hi:
+                raise ConfigError(f"robot.arm joint {self.joint_names[i]}: position min {lo} "
+                                  f"must be below max {hi}")
+        for i, v in enumerate(self.joint_velocity_max):
+            if not v > 0:
+                raise ConfigError(f"robot.arm.joint_velocity_max[{i}] must be > 0, got {v}")
+
+
+@dataclass(frozen=True)
+class BaseConfig:
+    """Differential-drive base (4.21-4.26)."""
+
+    wheel_radius: float
+    half_wheel_separation: float
+    wheel_speed_max: float
+    lookahead_distance: float
+    wheel_joint_names: tuple[str, str]
+    mount_translation: tuple[float, float, float]
+    mount_rotation: tuple[float, float, float, float]
+    fixed: bool = False
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The whole robot: base, arm, and an optional tool offset after the last DH frame."""
+
+    arm: ArmConfig
+    base: BaseConfig
+    effector_translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    effector_rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+
+def _unit_quat(name: str, value: Any) -> tuple[float, float, float, float]:
+    q = _vector(name, value, 4)
+    n = math.sqrt(sum(c * c for c in q))
+    if abs(n - 1.0) > 1e-6:
+        raise ConfigError(f"{name} must be a unit quaternion [w, x, y, z], norm is {n:.6g}")
+    return tuple(c / n for c in q)  # type: ignore[return-value]
+
+
+def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
+    """Build a :class:`RobotConfig` from dotted keys (``robot.arm.dh_a`` ...), validating all."""
+
+    def get(key: str) -> Any:
+        if key not in flat:
+            raise ConfigError(f"missing robot parameter {key}")
+        return flat[key]
+
+    names = get("robot.arm.joint_names")
+    if isinstance(names, str) or not hasattr(names, "__len__"):
+        raise ConfigError(f"robot.arm.joint_names must be a list of strings, got {names!r}")
+    n = len(names)
+    arm = ArmConfig(
+        joint_names=_names("robot.arm.joint_names", names, n),
+        **{
+            f: _vector(f"robot.arm.{f}", get(f"robot.arm.{f}"), n)
+            for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha", "joint_position_min",
+                      "joint_position_max", "joint_velocity_max")
+        },
+    )
+    fixed = flat.get("robot.base.fixed", False)
+    if not isinstance(fixed, bool):
+        raise ConfigError(f"robot.base.fixed must be true or false, got {fixed!r}")
+    base = BaseConfig(
+        wheel_radius=_float("robot.base.wheel_radius", get("robot.base.wheel_radius"),
+                            low=0.0, low_open=True),
+        half_wheel_separation=_float("robot.base.half_wheel_separation",
+                                     get("robot.base.half_wheel_separation"), low=0.0,
+                                     low_open=True),
+        wheel_speed_max=_float("robot.base.wheel_speed_max", get("robot.base.wheel_speed_max"),
+                               low=0.0, low_open=True),
+        lookahead_distance=_float("robot.base.lookahead_distance",
+                                  get("robot.base.lookahead_distance"), low=0.0, low_open=True),
+        wheel_joint_names=_names("robot.base.wheel_joint_names",  # type: ignore[arg-type]
+                                 get("robot.base.wheel_joint_names"), 2),
+        mount_translation=_vector("robot.base.mount_translation",  # type: ignore[arg-type]
+                                  get("robot.base.mount_translation"), 3),
+        mount_rotation=_unit_quat("robot.base.mount_rotation", get("robot.base.mount_rotation")),
+        fixed=fixed,
+    )
+    return RobotConfig(
+        arm=arm,
+        base=base,
+        effector_translation=_vector(  # type: ignore[arg-type]
+            "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3),
+        effector_rotation=_unit_quat(
+            "robot.effector.rotation", flat.get("robot.effector.rotation", (1.0, 0.0, 0.0, 0.0))),
+    )
+
+
+# ----------------------------------------------------------------------------------- controller
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Control-law settings; see ``config/controller.yaml`` for the meaning of each field."""
+
+    law: str = "nonlinear"
+    period: float = 0.01
+    kv: float = 0.5
+    kp_bar: float = 0.6
+    kp_adaptive: bool = True
+    kp_min_ratio: float = 0.05
+    kp_max_ratio: float = 5.0
+    linear_gain: float = 0.5
+    damping: float = 0.02
+    singular_region: float = 0.02
+    clamping: str = "modified"
+    limit_tolerance: float = 1e-6
+    base_mapping: str = "nonholonomic_jacobian"
+    twist_source: str = "executed"
+    base_weight: float = 1.0
+    joint_centering_gain: float = 0.0
+    lookahead_weighting: bool = False
+    error_log: str = "body"
+    tracking_feedforward: bool = True
+
+    def __post_init__(self) -> None:
+        _choice("controller.law", self.law, LAWS)
+        _choice("controller.clamping", self.clamping, CLAMPING_MODES)
+        _choice("controller.base_mapping", self.base_mapping, BASE_MAPPINGS)
+        _choice("controller.twist_source", self.twist_source, TWIST_SOURCES)
+        _choice("controller.error_log", self.error_log, ERROR_LOGS)
+        _float("controller.period", self.period, low=0.0, low_open=True, high=1.0)
+        _float("controller.kv", self.kv, low=0.0, low_open=True)
+        _float("controller.kp_bar", self.kp_bar, low=0.0, low_open=True)
+        _float("controller.kp_min_ratio", self.kp_min_ratio, low=0.0, low_open=True)
+        _float("controller.kp_max_ratio", self.kp_max_ratio, low=self.kp_min_ratio)
+        _float("controller.linear_gain", self.linear_gain, low=0.0, low_open=True)
+        _float("controller.damping", self.damping, low=0.0)
+        _float("controller.singular_region", self.singular_region, low=0.0)
+        _float("controller.limit_tolerance", self.limit_tolerance, low=0.0)
+        _float("controller.base_weight", self.base_weight, low=0.0, low_open=True)
+        _float("controller.joint_centering_gain", self.joint_centering_gain, low=0.0)
+        for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting"):
+            if not isinstance(getattr(self, f), bool):
+                raise ConfigError(f"controller.{f} must be true or false, "
+                                  f"got {getattr(self, f)!r}")
+
+    def replace(self, **changes: Any) -> ControllerConfig:
+        """A copy with ``changes`` applied and validated (raises :class:`ConfigError`)."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ConfigError(f"unknown controller parameters: {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+
+def controller_config_from_flat(flat: Mapping[str, Any],
+                                base: ControllerConfig | None = None) -> ControllerConfig:
+    """Apply ``controller.*`` keys of ``flat`` on top of ``base`` (defaults when None)."""
+    base = base or ControllerConfig()
+    changes = {k.split(".", 1)[1]: v for k, v in flat.items() if k.startswith("controller.")}
+    for k, v in list(changes.items()):
+        # YAML and ROS parameters may give integers where floats are meant (kv: 2).
+        current = getattr(base, k, None)
+        if isinstance(current, float) and isinstance(v, int) and not isinstance(v, bool):
+            changes[k] = float(v)
+    return base.replace(**changes)
+
+
+# ----------------------------------------------------------------------------------- YAML
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{'robot': {'arm': {'dh_a': [...]}}}`` -> ``{'robot.arm.dh_a': [...]}``."""
+    out: dict[str, Any] = {}
+    for k, v in tree.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping, unwrapping a ROS params file (``node: ros__parameters: ...``)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path}: {exc.strerror}") from exc
+    try:
+        tree = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
+    if not isinstance(tree, dict):
+        raise ConfigError(f"{path} must hold a mapping at the top level")
+    if len(tree) == 1:
+        (only,) = tree.values()
+        if isinstance(only, dict) and "ros__parameters" in only:
+            tree = only["ros__parameters"]
+    elif "/**" in tree and isinstance(tree["/**"], dict):
+        tree = tree["/**"].get("ros__parameters", {})
+    return flatten(tree)
+
+
+def load_robot_config(path: str | Path | None = None) -> RobotConfig:
+    """Load ``config/robot.yaml`` (the default robot when ``path`` is None)."""
+    return robot_config_from_flat(load_yaml(path or default_config_dir() / "robot.yaml"))
+
+
+def load_controller_config(path: str | Path | None = None) -> ControllerConfig:
+    """Load ``config/controller.yaml`` (the defaults when ``path`` is None)."""
+    return controller_config_from_flat(
+        load_yaml(path or default_config_dir() / "controller.yaml"))
+

@@ -1,0 +1,43 @@
+"""The classic linear whole-body law the thesis compares against (4.46).
+
+``u_f = F N^dagger K vec8(1 - x~')`` with the left-invariant error ``x~' = x_wb* x_d`` and the
+constrained Jacobian ``N = H-(x_d) C8 J_wb`` (Figueredo et al., 2013): ``d vec8(x~')/dt = N q_dot``,
+so ``N q_dot = K vec8(1 - x~')`` makes every coefficient of ``1 - x~'`` decay at rate ``K``.  The
+effort is proportional to the error, hence the large initial command the thesis criticises.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.kinematics.whole_body import WholeBody
+
+__all__ = ["LinearController"]
+
+
+class LinearController:
+    """Classic kinematic controller (4.46) with scalar gain ``K = linear_gain * I``."""
+
+    def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
+        self.model = model
+        self.config = config
+        self.solver = WholeBodySolver(model, config)
+
+    def reset(self) -> None:
+        """Stateless law: nothing to forget."""
+
+    def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
+        """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
+        state = self.model.state(q)
+        x_d = reference.x_ref
+        err = dq.mult(dq.conj(state.x), x_d)
+        if err[0] < 0.0:
+            # Take the short way: use the representative -x_d, which is the same pose.
+            x_d, err = -x_d, -err
+        N = dq.hamiminus8(x_d) @ dq.C8 @ state.J
+        b = self.config.linear_gain * (dq.IDENTITY - err)
+        u_f, q_dot, clamped, scale, sigma = self.solver.solve(N, b, state)
+        return self.solver.result(u_f, q_dot, state, reference.x_ref, clamped, scale, sigma, t)

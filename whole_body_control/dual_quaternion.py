@@ -1,0 +1,371 @@
+"""Dual-quaternion algebra on plain numpy arrays (thesis eqs. 3.1-3.16).
+
+A dual quaternion ``x = P(x) + eps D(x)`` is stored as its ``vec8`` (3.14): an array of shape (8,)
+``[p1, pi, pj, pk, d1, di, dj, dk]``, quaternions scalar-first.  A quaternion is an array of shape
+(4,).  A unit dual quaternion ``x = r + eps 1/2 p r`` (3.7) is a pose: ``r`` the rotation, ``p`` the
+translation in the frame ``x`` is expressed in (metres).
+
+Unit dual quaternions double-cover the poses: ``x`` and ``-x`` are the same pose.  Every function
+that compares poses (:func:`pose_error`, :func:`error_norm`) takes the short way by choosing the sign
+whose real part is non-negative, so a tracker that sends either sign changes nothing.
+
+The functions never import rclpy and trust the shapes of their arguments: validate at the boundary
+with :func:`check_dual_quaternion` / :func:`check_unit_dual_quaternion`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "C8",
+    "DualQuaternionError",
+    "IDENTITY",
+    "ad",
+    "check_dual_quaternion",
+    "check_unit_dual_quaternion",
+    "conj",
+    "cross",
+    "dot",
+    "dq_exp",
+    "dq_log",
+    "dq_log_body",
+    "dq_exp_body",
+    "dual_quaternion_from_pose",
+    "dual_quaternion_from_translation_rotation",
+    "error_norm",
+    "hamiminus4",
+    "hamiminus8",
+    "hamiplus4",
+    "hamiplus8",
+    "inverse_vec8",
+    "is_unit",
+    "mult",
+    "norm",
+    "normalize",
+    "pose_error",
+    "pose_from_dual_quaternion",
+    "qconj",
+    "qmult",
+    "rotation",
+    "rotation_quaternion",
+    "shortest",
+    "translation",
+    "vec8",
+]
+
+#: ``C8 = diag(1, -1, -1, -1, 1, -1, -1, -1)``: ``vec8(x*) = C8 vec8(x)`` (used in 4.46).
+C8 = np.diag([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
+C8.setflags(write=False)
+
+#: The identity pose ``1``.
+IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+IDENTITY.setflags(write=False)
+
+# Below this rotation angle (rad) the exp/log series replace sin(a)/a, which loses precision.
+_SMALL_ANGLE = 1e-6
+
+
+class DualQuaternionError(ValueError):
+    """An array is not a (unit) dual quaternion."""
+
+
+# --------------------------------------------------------------------------- quaternions (3.1-3.3)
+def qmult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of two quaternions, shapes (4,) -> (4,)."""
+    a1, a2, a3, a4 = a
+    b1, b2, b3, b4 = b
+    return np.array(
+        [
+            a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
+            a1 * b2 + a2 * b1 + a3 * b4 - a4 * b3,
+            a1 * b3 - a2 * b4 + a3 * b1 + a4 * b2,
+            a1 * b4 + a2 * b3 - a3 * b2 + a4 * b1,
+        ]
+    )
+
+
+def qconj(q: np.ndarray) -> np.ndarray:
+    """Quaternion conjugate, shape (4,)."""
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
+    """``cos(angle/2) + n sin(angle/2)`` (3.3) for a rotation of ``angle`` rad about ``axis``.
+
+    ``axis`` (3,) is normalised here; a zero axis raises :class:`DualQuaternionError`.
+    """
+    axis = np.asarray(axis, dtype=float)
+    n = float(np.linalg.norm(axis))
+    if not n > 0.0:
+        raise DualQuaternionError("rotation axis must be non-zero")
+    s = math.sin(0.5 * angle) / n
+    return np.array([math.cos(0.5 * angle), axis[0] * s, axis[1] * s, axis[2] * s])
+
+
+# ----------------------------------------------------------------------- dual quaternions (3.4-3.8)
+def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
+    a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return np.array(
+        [
+            a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
+            a1 * b2 + a2 * b1 + a3 * b4 - a4 * b3,
+            a1 * b3 - a2 * b4 + a3 * b1 + a4 * b2,
+            a1 * b4 + a2 * b3 - a3 * b2 + a4 * b1,
+            a1 * b5 - a2 * b6 - a3 * b7 - a4 * b8 + a5 * b1 - a6 * b2 - a7 * b3 - a8 * b4,
+            a1 * b6 + a2 * b5 + a3 * b8 - a4 * b7 + a5 * b2 + a6 * b1 + a7 * b4 - a8 * b3,
+            a1 * b7 - a2 * b8 + a3 * b5 + a4 * b6 + a5 * b3 - a6 * b4 + a7 * b1 + a8 * b2,
+            a1 * b8 + a2 * b7 - a3 * b6 + a4 * b5 + a5 * b4 + a6 * b3 - a7 * b2 + a8 * b1,
+        ]
+    )
+
+
+def conj(x: np.ndarray) -> np.ndarray:
+    """Conjugate ``x* = P(x)* + eps D(x)*`` (3.6), shape (8,)."""
+    return np.array([x[0], -x[1], -x[2], -x[3], x[4], -x[5], -x[6], -x[7]])
+
+
+def norm(x: np.ndarray) -> np.ndarray:
+    """Dual-number norm ``sqrt(x x*)`` (3.6), returned as a dual quaternion ``[n, 0, 0, 0, m, 0, 0, 0]``.
+
+    For a unit dual quaternion this is :data:`IDENTITY`.  Zero primary part raises.
+    """
+    p2 = float(x[0] ** 2 + x[1] ** 2 + x[2] ** 2 + x[3] ** 2)
+    if not p2 > 0.0:
+        raise DualQuaternionError("the norm of a dual quaternion with zero primary part is undefined")
+    n = math.sqrt(p2)
+    pd = float(x[0] * x[4] + x[1] * x[5] + x[2] * x[6] + x[3] * x[7])
+    return np.array([n, 0.0, 0.0, 0.0, pd / n, 0.0, 0.0, 0.0])
+
+
+def normalize(x: np.ndarray) -> np.ndarray:
+    """``x / ||x||``: the nearest unit dual quaternion in the algebra's sense, shape (8,).
+
+    The primary part is scaled to unit length and the dual part made orthogonal to it, so the
+    result satisfies ``x x* = 1`` exactly up to rounding.
+    """
+    p = x[:4]
+    p2 = float(p @ p)
+    if not p2 > 0.0:
+        raise DualQuaternionError("cannot normalise a dual quaternion with zero primary part")
+    inv_n = 1.0 / math.sqrt(p2)
+    pd = float(p @ x[4:])
+    out = np.empty(8)
+    out[:4] = p * inv_n
+    out[4:] = x[4:] * inv_n - p * (pd * inv_n**3)
+    return out
+
+
+def is_unit(x: np.ndarray, tol: float = 1e-9) -> bool:
+    """True when ``x x* = 1`` to within ``tol``."""
+    p = x[:4]
+    return abs(float(p @ p) - 1.0) <= tol and abs(float(p @ x[4:])) <= tol
+
+
+def shortest(x: np.ndarray) -> np.ndarray:
+    """The representative of the pose ``x`` whose real part is non-negative (double cover)."""
+    return -x if x[0] < 0.0 else x
+
+
+def translation(x: np.ndarray) -> np.ndarray:
+    """Translation ``p = 2 D(x) P(x)*`` of a unit dual quaternion, as a 3-vector (metres)."""
+    t = qmult(x[4:], qconj(x[:4]))
+    return 2.0 * t[1:]
+
+
+def rotation(x: np.ndarray) -> np.ndarray:
+    """Rotation ``P(x)`` of a unit dual quaternion, shape (4,)."""
+    return np.array(x[:4])
+
+
+def dual_quaternion_from_translation_rotation(p: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``x = r + eps 1/2 p r`` (3.7) from translation ``p`` (3,) and unit quaternion ``r`` (4,)."""
+    out = np.empty(8)
+    out[:4] = r
+    out[4:] = 0.5 * qmult(np.array([0.0, p[0], p[1], p[2]]), r)
+    return out
+
+
+def dual_quaternion_from_pose(
+    position: np.ndarray, orientation: np.ndarray, *, tol: float = 1e-6
+) -> np.ndarray:
+    """Unit dual quaternion of a pose given as ``position`` (3,) and ``orientation`` (4, w x y z).
+
+    The orientation is normalised when its norm is within ``tol`` of one, otherwise
+    :class:`DualQuaternionError` is raised (a zero or garbage quaternion is a bad message, not a
+    rotation).  Non-finite input raises as well.
+    """
+    position = np.asarray(position, dtype=float)
+    orientation = np.asarray(orientation, dtype=float)
+    if position.shape != (3,) or orientation.shape != (4,):
+        raise DualQuaternionError(
+            f"expected position (3,) and orientation (4,), got {position.shape} and "
+            f"{orientation.shape}"
+        )
+    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(orientation))):
+        raise DualQuaternionError("pose has non-finite values")
+    n = float(np.linalg.norm(orientation))
+    if abs(n - 1.0) > tol:
+        raise DualQuaternionError(f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
+    return dual_quaternion_from_translation_rotation(position, orientation / n)
+
+
+def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(position (3,), orientation (4, w x y z))`` of a unit dual quaternion, shortest sign."""
+    x = shortest(x)
+    return translation(x), rotation(x)
+
+
+# ----------------------------------------------------------------------------- operators (3.9-3.16)
+def vec8(x: np.ndarray) -> np.ndarray:
+    """``vec8 x`` (3.14).  Dual quaternions are stored as their vec8, so this is a copy."""
+    return np.array(x, dtype=float)
+
+
+def inverse_vec8(v: np.ndarray) -> np.ndarray:
+    """The inverse mapping of :func:`vec8` (3.15), checking the shape."""
+    return check_dual_quaternion(v, "vec8")
+
+
+def hamiplus4(h: np.ndarray) -> np.ndarray:
+    """``H+_4(h)`` (3.16): ``vec4(h q) = H+_4(h) vec4(q)``, shape (4, 4)."""
+    h1, h2, h3, h4 = h
+    return np.array([[h1, -h2, -h3, -h4], [h2, h1, -h4, h3], [h3, h4, h1, -h2], [h4, -h3, h2, h1]])
+
+
+def hamiminus4(h: np.ndarray) -> np.ndarray:
+    """``H-_4(h)`` (3.16): ``vec4(q h) = H-_4(h) vec4(q)``, shape (4, 4)."""
+    h1, h2, h3, h4 = h
+    return np.array([[h1, -h2, -h3, -h4], [h2, h1, h4, -h3], [h3, -h4, h1, h2], [h4, h3, -h2, h1]])
+
+
+def hamiplus8(x: np.ndarray) -> np.ndarray:
+    """``H+(x)`` (3.16): ``vec8(x y) = H+(x) vec8(y)``, shape (8, 8)."""
+    out = np.zeros((8, 8))
+    p = hamiplus4(x[:4])
+    out[:4, :4] = p
+    out[4:, 4:] = p
+    out[4:, :4] = hamiplus4(x[4:])
+    return out
+
+
+def hamiminus8(x: np.ndarray) -> np.ndarray:
+    """``H-(x)`` (3.16): ``vec8(y x) = H-(x) vec8(y)``, shape (8, 8)."""
+    out = np.zeros((8, 8))
+    p = hamiminus4(x[:4])
+    out[:4, :4] = p
+    out[4:, 4:] = p
+    out[4:, :4] = hamiminus4(x[4:])
+    return out
+
+
+def ad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Adjoint ``Ad(x) y = x y x*``: ``y`` (a twist or a pose) expressed through ``x``."""
+    return mult(mult(x, y), conj(x))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of pure (dual) quaternions ``(a b - b a) / 2`` (3.10, 4.12)."""
+    return 0.5 * (mult(a, b) - mult(b, a))
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product of pure (dual) quaternions ``-(a b + b a) / 2`` (3.11).
+
+    For pure quaternions the result is real: ``[a.b, 0, 0, 0, ...]``.  For pure dual quaternions
+    it is a dual number ``<P a, P b> + eps (<P a, D b> + <D a, P b>)``.
+    """
+    return -0.5 * (mult(a, b) + mult(b, a))
+
+
+# ------------------------------------------------------------------------------ log / exp (3.13)
+def dq_log(x: np.ndarray) -> np.ndarray:
+    """``log x = theta n / 2 + eps p / 2`` (3.13) of a unit dual quaternion, a pure dual quaternion.
+
+    The rotation angle ``theta`` is taken in ``[0, pi]``: ``x`` is first replaced by its shortest
+    representative, so ``log(-x) = log(x)`` and a 350 degree rotation gives 10 degrees.  Finite
+    and exact at the identity (no 0/0).
+    """
+    x = shortest(x)
+    s = math.sqrt(float(x[1] ** 2 + x[2] ** 2 + x[3] ** 2))
+    half_angle = math.atan2(s, float(x[0]))  # in [0, pi/2] since x[0] >= 0
+    # theta/2 * n = half_angle * v / s, with v/s -> v/|v| and half_angle/s -> 1 near identity.
+    k = half_angle / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    p = translation(x)
+    return np.array([0.0, k * x[1], k * x[2], k * x[3], 0.0, 0.5 * p[0], 0.5 * p[1], 0.5 * p[2]])
+
+
+def dq_exp(y: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`dq_log`: ``exp(theta n / 2 + eps p / 2) = r + eps 1/2 p r``.
+
+    ``y`` must be a pure dual quaternion (real parts are ignored).  Finite at ``y = 0``.
+    """
+    phi = math.sqrt(float(y[1] ** 2 + y[2] ** 2 + y[3] ** 2))
+    sinc = math.sin(phi) / phi if phi > _SMALL_ANGLE else 1.0 - phi * phi / 6.0
+    r = np.array([math.cos(phi), sinc * y[1], sinc * y[2], sinc * y[3]])
+    out = np.empty(8)
+    out[:4] = r
+    out[4:] = qmult(np.array([0.0, y[5], y[6], y[7]]), r)
+    return out
+
+
+def dq_log_body(x: np.ndarray) -> np.ndarray:
+    """Body-frame logarithm ``theta n / 2 + eps p^b / 2`` of ``x = r + eps 1/2 r p^b`` (3.8).
+
+    The same rotation part as :func:`dq_log`; the translation is the one of (3.8), expressed in
+    the frame of ``x`` itself: ``p^b = 2 P(x)* D(x)``.  For the error ``x~`` of (4.8), whose body
+    twist drives the closed loop (4.11), this is the log whose gradient points at the goal.
+    """
+    x = shortest(x)
+    s = math.sqrt(float(x[1] ** 2 + x[2] ** 2 + x[3] ** 2))
+    half_angle = math.atan2(s, float(x[0]))
+    k = half_angle / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    t = qmult(qconj(x[:4]), x[4:])
+    return np.array([0.0, k * x[1], k * x[2], k * x[3], 0.0, t[1], t[2], t[3]])
+
+
+def dq_exp_body(y: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`dq_log_body`: ``r + eps r (p^b / 2)``."""
+    r = dq_exp(np.array([0.0, y[1], y[2], y[3], 0.0, 0.0, 0.0, 0.0]))[:4]
+    out = np.empty(8)
+    out[:4] = r
+    out[4:] = qmult(r, np.array([0.0, y[5], y[6], y[7]]))
+    return out
+
+
+# -------------------------------------------------------------------------------- pose errors (4.8)
+def pose_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+    """Right error ``x~ = x_ref* x`` (4.8), shortest representative (``x~ -> 1`` as ``x -> x_ref``)."""
+    return shortest(mult(conj(x_ref), x))
+
+
+def error_norm(x_err: np.ndarray) -> float:
+    """``||vec8(1 - x~)||`` for an error already on the short side (:func:`pose_error`)."""
+    e = shortest(x_err)
+    return math.sqrt(float((1.0 - e[0]) ** 2 + e[1:] @ e[1:]))
+
+
+# ------------------------------------------------------------------------------------ validation
+def check_dual_quaternion(x: object, name: str = "x") -> np.ndarray:
+    """Return ``x`` as a float array of shape (8,), or raise :class:`DualQuaternionError`."""
+    arr = np.asarray(x, dtype=float)
+    if arr.shape != (8,):
+        raise DualQuaternionError(f"{name} must have shape (8,), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DualQuaternionError(f"{name} has non-finite values: {arr}")
+    return arr
+
+
+def check_unit_dual_quaternion(x: object, name: str = "x", tol: float = 1e-6) -> np.ndarray:
+    """Like :func:`check_dual_quaternion`, and also require ``x x* = 1`` within ``tol``.
+
+    A value within ``tol`` is returned normalised, so rounding in a message does not accumulate.
+    """
+    arr = check_dual_quaternion(x, name)
+    if not is_unit(arr, tol):
+        raise DualQuaternionError(f"{name} is not a unit dual quaternion (tolerance {tol:g})")
+    return normalize(arr)

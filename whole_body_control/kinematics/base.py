@@ -1,0 +1,69 @@
+"""Differential-drive base: holonomic model (4.4, 4.5) and the nonholonomic mappings (4.21-4.26)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["DifferentialDriveBase"]
+
+
+class DifferentialDriveBase:
+    """A planar base with pose ``q_h = [x, y, phi]`` (m, m, rad) driven by two wheels.
+
+    ``r`` is the wheel radius and ``b`` half the wheel separation (m); ``d`` is the look-ahead
+    distance of the displaced point of (4.22) used by the thesis's remapping.
+    """
+
+    def __init__(self, wheel_radius: float, half_wheel_separation: float,
+                 lookahead_distance: float) -> None:
+        self.r = float(wheel_radius)
+        self.b = float(half_wheel_separation)
+        self.d = float(lookahead_distance)
+        #: (4.25) [w_r, w_l] = D [v, w]
+        self.D = np.array([[1.0, self.b], [1.0, -self.b]]) / self.r
+        self.D_inv = np.linalg.inv(self.D)
+        self.D.setflags(write=False)
+        self.D_inv.setflags(write=False)
+
+    @staticmethod
+    def fkm(q_h: np.ndarray) -> np.ndarray:
+        """``x_h = r_h + eps 1/2 p_h r_h`` (4.4), shape (8,)."""
+        c, s = math.cos(0.5 * q_h[2]), math.sin(0.5 * q_h[2])
+        x, y = q_h[0], q_h[1]
+        # 1/2 (i x + j y)(c + k s)
+        return np.array([c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0])
+
+    @staticmethod
+    def pose_jacobian(q_h: np.ndarray) -> np.ndarray:
+        """Holonomic Jacobian ``J_h`` (4.5), shape (8, 3), columns d/dx, d/dy, d/dphi."""
+        c, s = math.cos(0.5 * q_h[2]), math.sin(0.5 * q_h[2])
+        x, y = q_h[0], q_h[1]
+        J = np.zeros((8, 3))
+        J[5, 0], J[6, 0] = 0.5 * c, -0.5 * s
+        J[5, 1], J[6, 1] = 0.5 * s, 0.5 * c
+        J[0, 2], J[3, 2] = -0.5 * s, 0.5 * c
+        J[5, 2] = 0.25 * (-x * s + y * c)
+        J[6, 2] = 0.25 * (-y * s - x * c)
+        return J
+
+    @staticmethod
+    def gamma(phi: float) -> np.ndarray:
+        """``[x_dot, y_dot, phi_dot] = Gamma(phi) [v, w]`` (4.21), shape (3, 2)."""
+        return np.array([[math.cos(phi), 0.0], [math.sin(phi), 0.0], [0.0, 1.0]])
+
+    def remap(self, phi: float) -> np.ndarray:
+        """``D C^-1 B`` of (4.26): holonomic rates (3,) -> feasible wheel speeds (2,), shape (2, 3)."""
+        c, s, d = math.cos(phi), math.sin(phi), self.d
+        B = np.array([[1.0, 0.0, -d * s], [0.0, 1.0, d * c]])
+        C_inv = np.array([[c, s], [-s / d, c / d]])  # inverse of [[c, -d s], [s, d c]], det = d
+        return self.D @ C_inv @ B
+
+    def wheel_speeds(self, v: float, w: float) -> np.ndarray:
+        """``[w_r, w_l]`` (rad/s) for body speeds ``v`` (m/s) and ``w`` (rad/s), (4.25)."""
+        return self.D @ np.array([v, w])
+
+    def body_speeds(self, wheel_speeds: np.ndarray) -> np.ndarray:
+        """``[v, w]`` from ``[w_r, w_l]``: the inverse of :meth:`wheel_speeds`."""
+        return self.D_inv @ wheel_speeds

@@ -1,0 +1,264 @@
+"""Experiment scenarios (``config/scenarios/*.yaml``) and their pure-simulation runner.
+
+A scenario names a robot (with optional overrides), a start configuration, a list of goal phases
+(each with its stop criterion and time limit) and a list of runs, each a set of controller
+parameters on top of ``config/controller.yaml``.  The pure runner here and the multi-process
+``experiment`` command run the same scenario files; the thesis's figures, where a scenario has
+them, are printed beside the measured ones.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import (
+    ConfigError,
+    ControllerConfig,
+    RobotConfig,
+    controller_config_from_flat,
+    default_config_dir,
+    flatten,
+    load_controller_config,
+    load_yaml,
+    robot_config_from_flat,
+)
+from whole_body_control.control import make_controller
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.simulation import (
+    KinematicPlant,
+    Phase,
+    StopCriterion,
+    Trajectory,
+    metrics,
+    run_closed_loop,
+)
+
+__all__ = [
+    "RunResult",
+    "RunSpec",
+    "Scenario",
+    "format_table",
+    "load_scenario",
+    "run_scenario",
+    "sample_reachable_goals",
+]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a scenario: a name and the controller it uses."""
+
+    name: str
+    controller: ControllerConfig
+
+
+@dataclass(frozen=True)
+class PhaseSpec:
+    """A goal phase as written in the scenario: the goal pose and when the phase ends."""
+
+    goal: np.ndarray
+    stop: StopCriterion | None
+    max_time: float
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A loaded scenario; see ``config/scenarios/README.md`` for the file format."""
+
+    name: str
+    description: str
+    robot: RobotConfig
+    start: np.ndarray
+    phases: tuple[PhaseSpec, ...]
+    runs: tuple[RunSpec, ...]
+    thesis: Mapping[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    def model(self) -> WholeBody:
+        return WholeBody(self.robot)
+
+
+@dataclass
+class RunResult:
+    """What one run of a scenario produced."""
+
+    name: str
+    controller: ControllerConfig
+    trajectory: Trajectory
+    metrics: dict[str, float]
+
+
+def _goal(spec: Any, model: WholeBody, where: str) -> np.ndarray:
+    if not isinstance(spec, Mapping):
+        raise ConfigError(f"{where} must be a mapping with configuration, or position and "
+                          f"orientation; got {spec!r}")
+    if "configuration" in spec:
+        return model.fkm(model.check_q(spec["configuration"]))
+    if "position" in spec and "orientation" in spec:
+        try:
+            return dq.dual_quaternion_from_pose(np.asarray(spec["position"], dtype=float),
+                                                np.asarray(spec["orientation"], dtype=float),
+                                                tol=1e-3)
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"{where}: {exc}") from exc
+    if "translation" in spec and "rotation_axis" in spec:
+        # The thesis prints poses as r = cos(a) + n sin(a), x = r + eps 1/2 p r (5.2.3.1).
+        r = dq.rotation_quaternion(2.0 * float(spec["rotation_half_angle"]),
+                                   np.asarray(spec["rotation_axis"], dtype=float))
+        return dq.dual_quaternion_from_translation_rotation(
+            np.asarray(spec["translation"], dtype=float), r)
+    raise ConfigError(f"{where}: give configuration, or position and orientation")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file; relative robot paths are taken from ``config/``."""
+    path = Path(path)
+    if not path.is_file() and not path.is_absolute():
+        candidate = default_config_dir() / "scenarios" / path
+        if candidate.is_file():
+            path = candidate
+    raw = load_yaml(path)
+    name = str(raw.get("name", path.stem))
+    robot_file = raw.get("robot", "robot.yaml")
+    robot_path = Path(robot_file)
+    if not robot_path.is_absolute():
+        robot_path = default_config_dir() / robot_path
+    robot_flat = load_yaml(robot_path)
+    robot_flat.update({k: v for k, v in raw.items() if k.startswith("robot.")})
+    robot = robot_config_from_flat(robot_flat)
+    model = WholeBody(robot)
+    start = model.check_q(raw.get("start", [0.0] * model.dof))
+    base_ctrl = load_controller_config()
+    period = raw.get("controller.period")
+    if period is not None:
+        base_ctrl = base_ctrl.replace(period=float(period))
+    phases_raw = _load_list(path, "phases")
+    phases = []
+    for i, ph in enumerate(phases_raw):
+        stop = ph.get("stop", {"threshold": 1e-4, "hold_ticks": 50})
+        phases.append(PhaseSpec(
+            goal=_goal(ph.get("goal"), model, f"{path.name}: phases[{i}].goal"),
+            stop=None if stop is None else StopCriterion(float(stop["threshold"]),
+                                                          int(stop["hold_ticks"]),
+                                                          str(stop.get("on", "error"))),
+            max_time=float(ph.get("max_time", 60.0)),
+            label=str(ph.get("label", f"phase {i}")),
+        ))
+    runs = []
+    for i, run in enumerate(_load_list(path, "runs")):
+        overrides = flatten({"controller": run.get("controller", {})})
+        try:
+            ctrl = controller_config_from_flat(overrides, base_ctrl)
+        except ConfigError as exc:
+            raise ConfigError(f"{path.name}: runs[{i}]: {exc}") from exc
+        runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl))
+    if not phases or not runs:
+        raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
+    thesis = _load_mapping(path, "thesis")
+    return Scenario(name, str(raw.get("description", "")), robot, start, tuple(phases),
+                    tuple(runs), thesis, path)
+
+
+def _load_list(path: Path, key: str) -> list[dict[str, Any]]:
+    import yaml  # the flat loader cannot keep lists of mappings
+
+    tree = yaml.safe_load(path.read_text()) or {}
+    value = tree.get(key, [])
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        raise ConfigError(f"{path}: {key} must be a list of mappings")
+    return value
+
+
+def _load_mapping(path: Path, key: str) -> dict[str, Any]:
+    import yaml
+
+    tree = yaml.safe_load(path.read_text()) or {}
+    value = tree.get(key, {})
+    return value if isinstance(value, dict) else {}
+
+
+def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> list[RunResult]:
+    """Run every run (or those named in ``runs``) of ``scenario`` in pure simulation."""
+    model = scenario.model()
+    out = []
+    for spec in scenario.runs:
+        if runs is not None and spec.name not in runs:
+            continue
+        controller = make_controller(model, spec.controller)
+        plant = KinematicPlant(model, scenario.start)
+        phases = [Phase(p.goal, p.stop, p.max_time) for p in scenario.phases]
+        traj = run_closed_loop(controller, plant, phases)
+        m = metrics(traj, scenario.phases[-1].stop)
+        for i, tick in enumerate(traj.phase_converged):
+            m[f"phase{i}_converged_tick"] = float("nan") if tick is None else float(tick)
+        out.append(RunResult(spec.name, spec.controller, traj, m))
+    return out
+
+
+def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]]) -> str:
+    """A Markdown table of the runs' metrics, with the thesis's figures where it has them.
+
+    ``results`` are mappings with ``name`` and ``metrics``.
+    """
+    thesis = scenario.thesis or {}
+    cols = [("ticks", "ticks", "{:.0f}"), ("time", "time [s]", "{:.2f}"),
+            ("effort", "effort √∫‖u_f‖²dt", "{:.4f}"),
+            ("peak_wheel_speed", "peak wheel [rad/s]", "{:.3f}"),
+            ("peak_command_first_second", "peak ‖u_f‖ 1st s", "{:.3f}"),
+            ("limit_excess", "limit excess [rad]", "{:.1e}"),
+            ("final_error", "final ‖1−x̃‖", "{:.2e}")]
+    head = "| run | " + " | ".join(c[1] for c in cols) + " | thesis effort | thesis ticks |"
+    lines = [f"### {scenario.name}", "", head, "|" + "---|" * (len(cols) + 3)]
+    for r in results:
+        m = r["metrics"]
+        th = thesis.get(r["name"], {}) if isinstance(thesis.get(r["name"], {}), Mapping) else {}
+        cells = [f.format(m.get(k, math.nan)) for k, _, f in cols]
+        te = th.get("effort", "")
+        tt = th.get("ticks", "")
+        lines.append(f"| {r['name']} | " + " | ".join(cells) + f" | {te} | {tt} |")
+    if "nonlinear" in {r["name"] for r in results} and "linear" in {r["name"] for r in results}:
+        by = {r["name"]: r["metrics"] for r in results}
+        ratio = by["nonlinear"]["effort"] / by["linear"]["effort"]
+        lines += ["", f"effort ratio nonlinear / linear: {ratio:.3f}"
+                  + (f" (thesis Table 5.1: {thesis['effort_ratio']:.3f})"
+                     if "effort_ratio" in thesis else "")]
+    return "\n".join(lines)
+
+
+def sample_reachable_goals(model: WholeBody, q_start: np.ndarray, count: int, *, seed: int,
+                           distance: tuple[float, float] = (0.3, 2.5),
+                           heading_spread: float = math.pi / 6,
+                           arm_spread: float = 0.4) -> list[np.ndarray]:
+    """``count`` goal configurations (3 + n,) whose end effector is ``distance`` m from the start's.
+
+    The goal's base stands in any direction (bearing uniform in [-pi, pi)) at 0.3-2.5 m, heading
+    along its bearing within ``heading_spread`` rad (where a forward drive takes it), and its arm
+    within ``arm_spread`` rad of the start's posture and inside the limits (the same inverse
+    kinematics branch: a Jacobian controller cannot switch branches without crossing a
+    singularity).  docs/nonholonomic_mapping.md measures what happens outside these spreads.
+    """
+    rng = np.random.default_rng(seed)
+    x0 = dq.translation(model.fkm(q_start))
+    out: list[np.ndarray] = []
+    margin = 0.05 * (model.q_max - model.q_min)
+    while len(out) < count:
+        r = rng.uniform(*distance)
+        bearing = rng.uniform(-math.pi, math.pi)
+        heading = bearing + rng.uniform(-heading_spread, heading_spread)
+        arm = np.clip(q_start[3:] + rng.uniform(-arm_spread, arm_spread, model.n_arm),
+                      model.q_min + margin, model.q_max - margin)
+        q = np.concatenate(([q_start[0] + r * math.cos(bearing), q_start[1] + r * math.sin(bearing),
+                             heading], arm))
+        d = float(np.linalg.norm(dq.translation(model.fkm(q)) - x0))
+        if distance[0] <= d <= distance[1]:
+            out.append(q)
+    return out
+

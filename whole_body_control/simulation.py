@@ -1,0 +1,221 @@
+"""Kinematic plant and pure closed-loop runs, without ROS.
+
+:class:`KinematicPlant` integrates wheel speeds and arm joint rates with hard limits (a joint stops
+at its limit, a wheel turns no faster than its limit).  :func:`run_closed_loop` closes the loop
+with a controller tick by tick and records a :class:`Trajectory`; :func:`metrics` summarises it
+(effort of Table 5.1 and the rest).  The ROS kinematic robot node wraps the same plant, so the
+multi-process experiments and these runs share the same math tick for tick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.control import Controller, Reference, StepResult
+from whole_body_control.kinematics.whole_body import WholeBody
+
+__all__ = [
+    "KinematicPlant",
+    "Phase",
+    "StopCriterion",
+    "Trajectory",
+    "metrics",
+    "run_closed_loop",
+]
+
+
+class KinematicPlant:
+    """Unicycle base plus single-integrator arm joints, with hard speed and position limits.
+
+    ``q = [x, y, phi, theta...]``.  The base moves on the exact arc of constant ``v, w`` over a
+    step, so the plant is not the controller's first-order model.
+    """
+
+    def __init__(self, model: WholeBody, q0: Sequence[float]) -> None:
+        self.model = model
+        self.q = model.check_q(q0).copy()
+        self.wheel_positions = np.zeros(2)
+        cfg = model.config
+        self._wheel_max = cfg.base.wheel_speed_max
+        self._fixed = cfg.base.fixed
+
+    def step(self, u_f: np.ndarray, dt: float) -> None:
+        """Apply ``u_f = [w_right, w_left, theta_dot...]`` (rad/s) for ``dt`` seconds."""
+        m = self.model
+        wheels = np.clip(u_f[:2], -self._wheel_max, self._wheel_max)
+        if self._fixed:
+            wheels = np.zeros(2)
+        rates = np.clip(u_f[2:], -m.joint_velocity_max, m.joint_velocity_max)
+        v, w = m.base.body_speeds(wheels)
+        x, y, phi = self.q[:3]
+        if abs(w) > 1e-9:
+            # Exact integration on the arc of radius v / w.
+            x += v / w * (math.sin(phi + w * dt) - math.sin(phi))
+            y -= v / w * (math.cos(phi + w * dt) - math.cos(phi))
+        else:
+            x += v * dt * math.cos(phi + 0.5 * w * dt)
+            y += v * dt * math.sin(phi + 0.5 * w * dt)
+        self.q[0], self.q[1], self.q[2] = x, y, phi + w * dt
+        self.q[3:] = np.clip(self.q[3:] + rates * dt, m.q_min, m.q_max)
+        self.wheel_positions += wheels * dt
+
+
+@dataclass(frozen=True)
+class StopCriterion:
+    """Converged when ``||vec8(1 - x~)|| < threshold`` for ``hold_ticks`` consecutive ticks.
+
+    ``on="command"`` tests ``||u_f||`` (rad/s) instead: the robot has settled, which is how a
+    phase with an unreachable goal ends (thesis 5.2.3.1: "as soon as it converged").
+    """
+
+    threshold: float = 1e-4
+    hold_ticks: int = 50
+    on: str = "error"
+
+    def value(self, res: StepResult) -> float:
+        return res.error_norm if self.on == "error" else float(np.linalg.norm(res.u_f))
+
+
+@dataclass
+class Trajectory:
+    """Recorded closed-loop run, one row per tick (arrays stacked by :meth:`finish`)."""
+
+    period: float
+    t: list[float] = field(default_factory=list)
+    q: list[np.ndarray] = field(default_factory=list)
+    u_f: list[np.ndarray] = field(default_factory=list)
+    x: list[np.ndarray] = field(default_factory=list)
+    x_ref: list[np.ndarray] = field(default_factory=list)
+    x_err: list[np.ndarray] = field(default_factory=list)
+    error_norm: list[float] = field(default_factory=list)
+    kp: list[float] = field(default_factory=list)
+    V: list[float] = field(default_factory=list)
+    scale: list[float] = field(default_factory=list)
+    clamped: list[np.ndarray] = field(default_factory=list)
+    sigma: list[float] = field(default_factory=list)
+    phase: list[int] = field(default_factory=list)
+    phase_converged: list[int | None] = field(default_factory=list)
+    converged_tick: int | None = None
+    q_min: np.ndarray | None = None
+    q_max: np.ndarray | None = None
+
+    def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
+        self.t.append(res.t)
+        self.q.append(q.copy())
+        self.u_f.append(res.u_f.copy())
+        self.x.append(res.x)
+        self.x_ref.append(x_ref)
+        self.x_err.append(res.x_err)
+        self.error_norm.append(res.error_norm)
+        self.kp.append(res.kp)
+        self.V.append(res.V)
+        self.scale.append(res.saturation_scale)
+        self.clamped.append(res.clamped.copy())
+        self.sigma.append(res.sigma)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded columns as numpy arrays (ticks along axis 0)."""
+        return {k: np.asarray(getattr(self, k)) for k in (
+            "t", "q", "u_f", "x", "x_ref", "x_err", "error_norm", "kp", "V", "scale", "clamped", "sigma", "phase")}
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One goal of a run: a fixed pose (8,) or a moving one ``t -> Reference`` (t in s, from the
+    start of the run), held until ``stop`` holds (None: for the whole ``max_time``) or
+    ``max_time`` seconds have passed in this phase."""
+
+    goal: np.ndarray | Callable[[float], Reference]
+    stop: StopCriterion | None = StopCriterion()
+    max_time: float = 60.0
+
+    def reference(self, t: float) -> Reference:
+        if callable(self.goal):
+            return self.goal(t)
+        return Reference(self.goal)
+
+
+def run_closed_loop(controller: Controller, plant: KinematicPlant,
+                    goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
+                    stop: StopCriterion | None = StopCriterion()) -> Trajectory:
+    """Run ``controller`` on ``plant`` through the phases of ``goal``; record every tick.
+
+    ``goal`` is a fixed pose (8,) -- one phase with ``stop`` and ``max_time`` -- or a sequence
+    of :class:`Phase`.  A phase ends when its stop criterion holds (its converged tick is recorded
+    in ``Trajectory.phase_converged``) or when its time is up; the run ends after the last phase.
+    """
+    if isinstance(goal, np.ndarray) or (len(goal) == 8 and not isinstance(goal[0], Phase)):
+        phases: Sequence[Phase] = [Phase(dq.check_unit_dual_quaternion(goal, "goal"), stop,
+                                         max_time)]
+    else:
+        phases = goal
+    T = controller.config.period
+    traj = Trajectory(period=T, q_min=plant.model.q_min, q_max=plant.model.q_max)
+    k = 0
+    for index, phase in enumerate(phases):
+        below = 0
+        converged = None
+        for _ in range(int(round(phase.max_time / T))):
+            t = k * T
+            ref = phase.reference(t)
+            q = plant.q.copy()
+            res = controller.step(q, ref, t)
+            traj.append(q, ref.x_ref, res)
+            traj.phase.append(index)
+            plant.step(res.u_f, T)
+            k += 1
+            if phase.stop is not None:
+                below = below + 1 if phase.stop.value(res) < phase.stop.threshold else 0
+                if below >= phase.stop.hold_ticks:
+                    converged = k
+                    break
+        traj.phase_converged.append(converged)
+    traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None
+    return traj
+
+
+def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, float]:
+    """Summary figures of a run; effort and smoothness as in Table 5.1, SI units.
+
+    * ``ticks``: ticks run; ``time``: simulated seconds;
+    * ``effort``: ``sqrt(sum ||u_f||^2 T)`` (the thesis's sqrt(int ||u_f||^2 dt));
+    * ``smoothness``: ``sqrt(sum ||du_f/dt||^2 T)``, finite differences;
+    * ``peak_wheel_speed``, ``peak_joint_speed``: max abs (rad/s);
+    * ``peak_command_first_second``: max ``||u_f||`` in the first second (the initial jump);
+    * ``limit_excess``: worst joint excursion beyond its limits (rad, 0 if none);
+    * ``final_error``: ``||vec8(1 - x~)||`` at the last tick;
+    * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``.
+    """
+    a = traj.arrays()
+    T = traj.period
+    u = a["u_f"]
+    du = np.diff(u, axis=0) / T if len(u) > 1 else np.zeros((0, u.shape[1] if u.ndim == 2 else 0))
+    q = a["q"]
+    excess = 0.0
+    if traj.q_min is not None and len(q):
+        arm = q[:, 3:]
+        excess = float(max(0.0, (arm - traj.q_max).max(), (traj.q_min - arm).max()))
+    first = max(1, int(round(1.0 / T)))
+    out = {
+        "ticks": float(len(u)),
+        "time": float(len(u) * T),
+        "effort": float(math.sqrt(float((u * u).sum()) * T)),
+        "smoothness": float(math.sqrt(float((du * du).sum()) * T)),
+        "peak_wheel_speed": float(np.abs(u[:, :2]).max()) if len(u) else 0.0,
+        "peak_joint_speed": float(np.abs(u[:, 2:]).max()) if len(u) else 0.0,
+        "peak_command_first_second": float(np.linalg.norm(u[:first], axis=1).max())
+        if len(u) else 0.0,
+        "limit_excess": excess,
+        "final_error": float(a["error_norm"][-1]) if len(u) else float("nan"),
+        "converged": float(traj.converged_tick is not None),
+    }
+    if stop is not None:
+        e = a["error_norm"]
+        above = np.nonzero(e >= stop.threshold)[0]
+        out["ticks_to_threshold"] = float(above[-1] + 1 if len(above) else 0)
+    return out

@@ -1,0 +1,45 @@
+"""``simulate``: run scenarios in pure simulation (no ROS) and print their tables.
+
+    simulate [SCENARIO.yaml ...] [--json FILE]
+
+With no scenario it runs ``thesis_comparison.yaml``.  Scenario names are looked up in the
+package's ``config/scenarios/`` when they are not paths.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from whole_body_control.config import ConfigError
+from whole_body_control.scenarios import format_table, load_scenario, run_scenario
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="simulate", description=__doc__.split("\n\n")[0])
+    parser.add_argument("scenarios", nargs="*", default=["thesis_comparison.yaml"],
+                        help="scenario files or names in config/scenarios/")
+    parser.add_argument("--json", help="also write the metrics to this JSON file")
+    args = parser.parse_args(argv)
+    report = {}
+    for name in args.scenarios:
+        try:
+            scenario = load_scenario(name)
+        except ConfigError as exc:
+            print(f"simulate: {exc}", file=sys.stderr)
+            return 2
+        results = run_scenario(scenario)
+        rows = [{"name": r.name, "metrics": r.metrics} for r in results]
+        print(format_table(scenario, rows))
+        print()
+        report[scenario.name] = {r["name"]: r["metrics"] for r in rows}
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2, sort_keys=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
