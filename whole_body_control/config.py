@@ -57,11 +57,13 @@ class ConfigError(ValueError):
 
 
 def default_config_dir() -> Path:
-    """The package's ``config/`` folder: next to the sources, or under ``share/`` once installed."""
+    """The package's ``config/`` folder: next to the sources, or under ``share/`` once
+    installed."""
     here = Path(__file__).resolve().parent
     share = Path("share") / "whole_body_control" / "config"
     # Source tree or editable install; then colcon's install/<pkg>/share, or pip's <prefix>/share.
-    candidates = [here.parent / "config", *(p / share for p in here.parents), Path(sys.prefix) / share]
+    candidates = [here.parent / "config", *(p / share for p in here.parents),
+                  Path(sys.prefix) / share]
     for candidate in candidates:
         if (candidate / "robot.yaml").is_file():
             return candidate
@@ -136,7 +138,8 @@ class ArmConfig:
             if len(getattr(self, f)) != n:
                 raise ConfigError(f"robot.arm.{f} must have {n} entries (one per joint), "
                                   f"got {len(getattr(self, f))}")
-        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
+        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max,
+                                               strict=True)):
             if not lo < hi:
                 raise ConfigError(f"robot.arm joint {self.joint_names[i]}: position min {lo} "
                                   f"must be below max {hi}")
@@ -234,8 +237,8 @@ class ControllerConfig:
 
     law: str = "nonlinear"
     period: float = 0.01
-    kv: float = 0.5
-    kp_bar: float = 0.6
+    kv: float = 1.0
+    kp_bar: float = 1.0
     kp_adaptive: bool = True
     kp_min_ratio: float = 0.05
     kp_max_ratio: float = 5.0
@@ -244,8 +247,8 @@ class ControllerConfig:
     singular_region: float = 0.02
     clamping: str = "modified"
     limit_tolerance: float = 1e-6
-    base_mapping: str = "nonholonomic_jacobian"
-    twist_source: str = "executed"
+    base_mapping: str = "thesis_remap"
+    twist_source: str = "commanded"
     base_weight: float = 1.0
     joint_centering_gain: float = 0.0
     lookahead_weighting: bool = False

@@ -2,11 +2,13 @@
 
 A dual quaternion ``x = P(x) + eps D(x)`` is stored as its ``vec8`` (3.14): an array of shape (8,)
 ``[p1, pi, pj, pk, d1, di, dj, dk]``, quaternions scalar-first.  A quaternion is an array of shape
-(4,).  A unit dual quaternion ``x = r + eps 1/2 p r`` (3.7) is a pose: ``r`` the rotation, ``p`` the
+(4,).  A unit dual quaternion ``x = r + eps 1/2 p r`` (3.7) is a pose: ``r`` the rotation, ``p``
+the
 translation in the frame ``x`` is expressed in (metres).
 
 Unit dual quaternions double-cover the poses: ``x`` and ``-x`` are the same pose.  Every function
-that compares poses (:func:`pose_error`, :func:`error_norm`) takes the short way by choosing the sign
+that compares poses (:func:`pose_error`, :func:`error_norm`) takes the short way by choosing the
+sign
 whose real part is non-negative, so a tracker that sends either sign changes nothing.
 
 The functions never import rclpy and trust the shapes of their arguments: validate at the boundary
@@ -105,7 +107,8 @@ def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
     return np.array([math.cos(0.5 * angle), axis[0] * s, axis[1] * s, axis[2] * s])
 
 
-# ----------------------------------------------------------------------- dual quaternions (3.4-3.8)
+# ----------------------------------------------------------------------- dual quaternions
+# (3.4-3.8)
 def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
     a1, a2, a3, a4, a5, a6, a7, a8 = a
@@ -130,13 +133,15 @@ def conj(x: np.ndarray) -> np.ndarray:
 
 
 def norm(x: np.ndarray) -> np.ndarray:
-    """Dual-number norm ``sqrt(x x*)`` (3.6), returned as a dual quaternion ``[n, 0, 0, 0, m, 0, 0, 0]``.
+    """Dual-number norm ``sqrt(x x*)`` (3.6), returned as a dual quaternion ``[n, 0, 0, 0, m, 0,
+    0, 0]``.
 
     For a unit dual quaternion this is :data:`IDENTITY`.  Zero primary part raises.
     """
     p2 = float(x[0] ** 2 + x[1] ** 2 + x[2] ** 2 + x[3] ** 2)
     if not p2 > 0.0:
-        raise DualQuaternionError("the norm of a dual quaternion with zero primary part is undefined")
+        raise DualQuaternionError(
+            "the norm of a dual quaternion with zero primary part is undefined")
     n = math.sqrt(p2)
     pd = float(x[0] * x[4] + x[1] * x[5] + x[2] * x[6] + x[3] * x[7])
     return np.array([n, 0.0, 0.0, 0.0, pd / n, 0.0, 0.0, 0.0])
@@ -210,7 +215,8 @@ def dual_quaternion_from_pose(
         raise DualQuaternionError("pose has non-finite values")
     n = float(np.linalg.norm(orientation))
     if abs(n - 1.0) > tol:
-        raise DualQuaternionError(f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
+        raise DualQuaternionError(
+            f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
     return dual_quaternion_from_translation_rotation(position, orientation / n)
 
 
@@ -220,7 +226,8 @@ def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return translation(x), rotation(x)
 
 
-# ----------------------------------------------------------------------------- operators (3.9-3.16)
+# ----------------------------------------------------------------------------- operators
+# (3.9-3.16)
 def vec8(x: np.ndarray) -> np.ndarray:
     """``vec8 x`` (3.14).  Dual quaternions are stored as their vec8, so this is a copy."""
     return np.array(x, dtype=float)
@@ -284,7 +291,8 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ log / exp (3.13)
 def dq_log(x: np.ndarray) -> np.ndarray:
-    """``log x = theta n / 2 + eps p / 2`` (3.13) of a unit dual quaternion, a pure dual quaternion.
+    """``log x = theta n / 2 + eps p / 2`` (3.13) of a unit dual quaternion, a pure dual
+    quaternion.
 
     The rotation angle ``theta`` is taken in ``[0, pi]``: ``x`` is first replaced by its shortest
     representative, so ``log(-x) = log(x)`` and a 350 degree rotation gives 10 degrees.  Finite
@@ -337,9 +345,11 @@ def dq_exp_body(y: np.ndarray) -> np.ndarray:
     return out
 
 
-# -------------------------------------------------------------------------------- pose errors (4.8)
+# -------------------------------------------------------------------------------- pose errors
+# (4.8)
 def pose_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-    """Right error ``x~ = x_ref* x`` (4.8), shortest representative (``x~ -> 1`` as ``x -> x_ref``)."""
+    """Right error ``x~ = x_ref* x`` (4.8), shortest representative (``x~ -> 1`` as ``x ->
+    x_ref``)."""
     return shortest(mult(conj(x_ref), x))
 
 

@@ -237,7 +237,8 @@ def sample_reachable_goals(model: WholeBody, q_start: np.ndarray, count: int, *,
                            distance: tuple[float, float] = (0.3, 2.5),
                            heading_spread: float = math.pi / 6,
                            arm_spread: float = 0.4) -> list[np.ndarray]:
-    """``count`` goal configurations (3 + n,) whose end effector is ``distance`` m from the start's.
+    """``count`` goal configurations (3 + n,) whose end effector is ``distance`` m from the
+    start's.
 
     The goal's base stands in any direction (bearing uniform in [-pi, pi)) at 0.3-2.5 m, heading
     along its bearing within ``heading_spread`` rad (where a forward drive takes it), and its arm
@@ -255,8 +256,8 @@ def sample_reachable_goals(model: WholeBody, q_start: np.ndarray, count: int, *,
         heading = bearing + rng.uniform(-heading_spread, heading_spread)
         arm = np.clip(q_start[3:] + rng.uniform(-arm_spread, arm_spread, model.n_arm),
                       model.q_min + margin, model.q_max - margin)
-        q = np.concatenate(([q_start[0] + r * math.cos(bearing), q_start[1] + r * math.sin(bearing),
-                             heading], arm))
+        base = [q_start[0] + r * math.cos(bearing), q_start[1] + r * math.sin(bearing), heading]
+        q = np.concatenate((base, arm))
         d = float(np.linalg.norm(dq.translation(model.fkm(q)) - x0))
         if distance[0] <= d <= distance[1]:
             out.append(q)

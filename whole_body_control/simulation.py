@@ -25,8 +25,13 @@ __all__ = [
     "StopCriterion",
     "Trajectory",
     "metrics",
+    "overshoot",
     "run_closed_loop",
 ]
+
+
+#: The thesis's stop criterion on the real robot: ||vec8(1 - x~)|| < 0.04 (section 5.1).
+REAL_ROBOT_CRITERION = 0.04
 
 
 class KinematicPlant:
@@ -121,7 +126,8 @@ class Trajectory:
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded columns as numpy arrays (ticks along axis 0)."""
         return {k: np.asarray(getattr(self, k)) for k in (
-            "t", "q", "u_f", "x", "x_ref", "x_err", "error_norm", "kp", "V", "scale", "clamped", "sigma", "phase")}
+            "t", "q", "u_f", "x", "x_ref", "x_err", "error_norm", "kp", "V", "scale", "clamped",
+            "sigma", "phase")}
 
 
 @dataclass(frozen=True)
@@ -179,6 +185,24 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     return traj
 
 
+def overshoot(x_err: np.ndarray, *, significant: float = 0.05) -> float:
+    """Largest overshoot of the error's coefficients (Figs. 5.2, 5.3, 5.5), as a fraction.
+
+    For each coefficient of ``x~`` (rows of ``x_err``, shape (ticks, 8)) that starts at least
+    ``significant`` away from its final value, the furthest it swings past that final value,
+    relative to where it started.  0 for a monotone approach.
+    """
+    if len(x_err) < 2:
+        return 0.0
+    final = x_err[-1]
+    start = x_err[0] - final
+    worst = 0.0
+    for i in np.nonzero(np.abs(start) >= significant)[0]:
+        past = -(x_err[:, i] - final[i]) * math.copysign(1.0, start[i])
+        worst = max(worst, float(past.max()) / abs(float(start[i])))
+    return worst
+
+
 def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, float]:
     """Summary figures of a run; effort and smoothness as in Table 5.1, SI units.
 
@@ -189,7 +213,9 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     * ``peak_command_first_second``: max ``||u_f||`` in the first second (the initial jump);
     * ``limit_excess``: worst joint excursion beyond its limits (rad, 0 if none);
     * ``final_error``: ``||vec8(1 - x~)||`` at the last tick;
-    * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``.
+    * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``;
+    * ``overshoot``: see :func:`overshoot`;
+    * ``ticks_to_real_criterion``: the same for the thesis's real-robot criterion, 0.04 (ch. 5).
     """
     a = traj.arrays()
     T = traj.period
@@ -214,8 +240,11 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
         "final_error": float(a["error_norm"][-1]) if len(u) else float("nan"),
         "converged": float(traj.converged_tick is not None),
     }
-    if stop is not None:
-        e = a["error_norm"]
-        above = np.nonzero(e >= stop.threshold)[0]
-        out["ticks_to_threshold"] = float(above[-1] + 1 if len(above) else 0)
+    out["overshoot"] = overshoot(a["x_err"])
+    e = a["error_norm"]
+    for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),
+                           ("ticks_to_real_criterion", REAL_ROBOT_CRITERION)):
+        if threshold is not None and len(e):
+            above = np.nonzero(e >= threshold)[0]
+            out[key] = float(above[-1] + 1 if len(above) else 0)
     return out

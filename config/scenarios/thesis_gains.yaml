@@ -8,7 +8,7 @@ phases:
   - label: goal
     goal: {configuration: [0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]}
     stop: {threshold: 1.0e-4, hold_ticks: 50}
-    max_time: 60.0
+    max_time: 120.0
 runs:
   - {name: kv1_kp0.6, controller: {law: nonlinear, kv: 1.0, kp_bar: 0.6}}
   - {name: kv2_kp0.6, controller: {law: nonlinear, kv: 2.0, kp_bar: 0.6}}

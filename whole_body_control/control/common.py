@@ -38,7 +38,8 @@ ZERO_TWIST.setflags(write=False)
 class Reference:
     """Desired end-effector pose ``x_ref`` (8,) and, for tracking, its body twist and its rate.
 
-    ``twist`` is ``xi_d^b`` with ``dx_ref/dt = 1/2 x_ref xi_d^b`` (3.12) and ``twist_rate`` its time
+    ``twist`` is ``xi_d^b`` with ``dx_ref/dt = 1/2 x_ref xi_d^b`` (3.12) and ``twist_rate`` its
+    time
     derivative, both pure dual quaternions (8,); zero for regulation.
     """
 
@@ -84,7 +85,8 @@ class WholeBodySolver:
             (np.full(2, model.config.base.wheel_speed_max), model.joint_velocity_max))
         self._n = n
         self._base_fixed = model.config.base.fixed
-        self._w_rot = 1.0 / model.config.base.lookahead_distance if config.lookahead_weighting else 1.0
+        self._w_rot = (1.0 / model.config.base.lookahead_distance
+                       if config.lookahead_weighting else 1.0)
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
 

@@ -36,7 +36,7 @@ def damped_pinv_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_reg
     lam2 = 0.0
     if sigma < singular_region:
         lam2 = damping * damping * (1.0 - (sigma / singular_region) ** 2)
-    inv = np.where(s > _NULL, s / (s * s + lam2), 0.0)
+    inv = np.divide(s, s * s + lam2, out=np.zeros_like(s), where=s > _NULL)
     u = Vt.T @ (inv * (U.T @ b))
     if secondary is not None:
         # (I - A^dagger A) z with A^dagger A = V diag(s inv) V^T.

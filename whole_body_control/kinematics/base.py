@@ -1,4 +1,5 @@
-"""Differential-drive base: holonomic model (4.4, 4.5) and the nonholonomic mappings (4.21-4.26)."""
+"""Differential-drive base: holonomic model (4.4, 4.5) and the nonholonomic mappings
+(4.21-4.26)."""
 
 from __future__ import annotations
 
@@ -54,7 +55,8 @@ class DifferentialDriveBase:
         return np.array([[math.cos(phi), 0.0], [math.sin(phi), 0.0], [0.0, 1.0]])
 
     def remap(self, phi: float) -> np.ndarray:
-        """``D C^-1 B`` of (4.26): holonomic rates (3,) -> feasible wheel speeds (2,), shape (2, 3)."""
+        """``D C^-1 B`` of (4.26): holonomic rates (3,) -> feasible wheel speeds (2,), shape (2,
+        3)."""
         c, s, d = math.cos(phi), math.sin(phi), self.d
         B = np.array([[1.0, 0.0, -d * s], [0.0, 1.0, d * c]])
         C_inv = np.array([[c, s], [-s / d, c / d]])  # inverse of [[c, -d s], [s, d c]], det = d

@@ -60,7 +60,8 @@ class SerialArm:
     def pose_jacobian(self, q: np.ndarray, frames: list[np.ndarray] | None = None) -> np.ndarray:
         """``J`` with ``vec8(dx/dt) = J q_dot`` (4.3), shape (8, n).
 
-        Joint i turns about the z axis of frame i-1, so ``dx/dtheta_i = 1/2 (x_{0,i-1} k x_{0,i-1}*)
+        Joint i turns about the z axis of frame i-1, so ``dx/dtheta_i = 1/2 (x_{0,i-1} k
+        x_{0,i-1}*)
         x_{0,n}``.
         """
         frames = frames if frames is not None else self.frames(q)

@@ -1,0 +1,35 @@
+"""Shared fixtures: the default robot and seeded random samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.kinematics import WholeBody
+
+#: The default start configuration of the shipped scenarios.
+Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
+
+
+@pytest.fixture(scope="session")
+def model() -> WholeBody:
+    return WholeBody.from_yaml()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)
+
+
+def random_pose(rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
+    """A random unit dual quaternion, translation within ``scale`` m."""
+    r = rng.normal(size=4)
+    r /= np.linalg.norm(r)
+    return dq.dual_quaternion_from_translation_rotation(rng.uniform(-scale, scale, 3), r)
+
+
+def random_pure(rng: np.random.Generator) -> np.ndarray:
+    v = rng.normal(size=8)
+    v[0] = v[4] = 0.0
+    return v

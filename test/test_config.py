@@ -1,0 +1,91 @@
+"""Configuration loading and validation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from whole_body_control.config import (
+    ConfigError,
+    ControllerConfig,
+    controller_config_from_flat,
+    default_config_dir,
+    load_controller_config,
+    load_robot_config,
+    load_yaml,
+    robot_config_from_flat,
+)
+
+
+def test_shipped_controller_yaml_is_the_dataclass_default():
+    """config/controller.yaml documents the defaults: the two must not drift apart."""
+    assert load_controller_config() == ControllerConfig()
+
+
+def test_shipped_robot_files_load():
+    for path in default_config_dir().glob("robot*.yaml"):
+        cfg = load_robot_config(path)
+        assert cfg.arm.dof == 5
+        assert cfg.base.wheel_joint_names == ("right_wheel_joint", "left_wheel_joint")
+
+
+def test_ros_params_file_form_is_accepted(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("controller:\n  ros__parameters:\n    controller:\n      kv: 2\n")
+    cfg = controller_config_from_flat(load_yaml(path))
+    assert cfg.kv == 2.0 and isinstance(cfg.kv, float)
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("kv", -1.0, "controller.kv must be > 0"),
+    ("kv", float("nan"), "must be finite"),
+    ("law", "pid", "controller.law must be one of nonlinear, linear"),
+    ("clamping", "soft", "controller.clamping must be one of"),
+    ("kp_adaptive", "yes", "true or false"),
+    ("period", 0.0, "controller.period must be > 0"),
+    ("damping", -0.1, "controller.damping must be >= 0"),
+])
+def test_bad_controller_values_are_refused_with_the_field_name(key, value, message):
+    with pytest.raises(ConfigError, match=message):
+        ControllerConfig().replace(**{key: value})
+
+
+def test_unknown_controller_parameter_is_refused():
+    with pytest.raises(ConfigError, match="unknown controller parameters: kd"):
+        ControllerConfig().replace(kd=1.0)
+
+
+def test_bad_robot_values_are_refused_with_the_field_name():
+    import yaml
+
+    from whole_body_control.config import flatten
+
+    flat = flatten(yaml.safe_load((default_config_dir() / "robot.yaml").read_text()))
+    bad = dict(flat, **{"robot.arm.dh_a": [0.0, 0.1]})
+    with pytest.raises(ConfigError, match=r"robot.arm.dh_a must have 5 entries"):
+        robot_config_from_flat(bad)
+    bad = dict(flat, **{"robot.base.wheel_radius": 0.0})
+    with pytest.raises(ConfigError, match="robot.base.wheel_radius must be > 0"):
+        robot_config_from_flat(bad)
+    bad = dict(flat, **{"robot.arm.joint_position_min": [3.0] * 5})
+    with pytest.raises(ConfigError, match="position min 3.0 must be below max"):
+        robot_config_from_flat(bad)
+    bad = dict(flat)
+    del bad["robot.base.mount_translation"]
+    with pytest.raises(ConfigError, match="missing robot parameter robot.base.mount_translation"):
+        robot_config_from_flat(bad)
+
+
+def test_missing_or_broken_files_give_clear_errors(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_yaml(tmp_path / "nope.yaml")
+    (tmp_path / "bad.yaml").write_text("a: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_yaml(tmp_path / "bad.yaml")
+
+
+def test_configs_are_frozen():
+    cfg = ControllerConfig()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.kv = 3.0  # type: ignore[misc]

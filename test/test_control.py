@@ -1,0 +1,138 @@
+"""Properties of the control laws, the solver, clamping and saturation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import Q_START, random_pose, random_pure
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import ControllerConfig, load_controller_config
+from whole_body_control.control import LinearController, NonlinearController, Reference
+from whole_body_control.control.limits import blocked_joints, saturation_scale
+from whole_body_control.control.nonlinear import adaptive_kp_terms
+from whole_body_control.control.solver import damped_pinv_solve
+
+
+def flow_rate_of_log(log, x_err, twist, h=1e-6):
+    """d/dt log(x~) along dx~/dt = 1/2 x~ xi~, by central differences on the exact flow."""
+    step = dq.dq_exp_body(0.5 * h * twist)  # exp of a body twist for a short time
+    back = dq.dq_exp_body(-0.5 * h * twist)
+    return (log(dq.mult(x_err, step)) - log(dq.mult(x_err, back))) / (2 * h)
+
+
+@pytest.mark.parametrize("error_log, log", [("spatial", dq.dq_log), ("body", dq.dq_log_body)])
+def test_adaptive_gain_terms_match_finite_differences(rng, error_log, log):
+    for _ in range(100):
+        x_err = dq.shortest(random_pose(rng, 0.5))
+        twist = random_pure(rng)
+        L = log(x_err)
+        rate = flow_rate_of_log(log, x_err, twist)
+        A1_fd = L[1:4] @ rate[1:4] + L[5:8] @ rate[5:8]
+        A1, A2 = adaptive_kp_terms(L, twist, x_err, error_log)
+        assert A1 == pytest.approx(A1_fd, rel=1e-5, abs=1e-8)
+        assert A2 == pytest.approx(L[1:4] @ twist[1:4] + L[5:8] @ twist[5:8], rel=1e-12)
+
+
+def test_body_log_makes_the_adaptive_gain_half_kp_bar(model, rng):
+    cfg = load_controller_config().replace(error_log="body")
+    law = NonlinearController(model, cfg)
+    for _ in range(20):
+        x_err = dq.shortest(random_pose(rng, 0.5))
+        kp = law.gain(dq.dq_log_body(x_err), random_pure(rng), x_err)
+        assert kp == pytest.approx(0.5 * cfg.kp_bar)
+
+
+def test_adaptive_gain_is_bounded_and_kp_bar_where_a2_vanishes(model, rng):
+    cfg = load_controller_config().replace(error_log="spatial", kp_min_ratio=0.1, kp_max_ratio=3)
+    law = NonlinearController(model, cfg)
+    for _ in range(200):
+        x_err = dq.shortest(random_pose(rng, 1.0))
+        kp = law.gain(dq.dq_log(x_err), random_pure(rng), x_err)
+        assert 0.1 * cfg.kp_bar <= kp <= 3 * cfg.kp_bar
+    assert law.gain(dq.dq_log(x_err), np.zeros(8), x_err) == cfg.kp_bar  # (4.44)
+
+
+def test_damped_solve_is_exact_away_from_singularities_and_bounded_at_them(rng):
+    A = rng.normal(size=(8, 7))
+    b = A @ rng.normal(size=7)
+    u, sigma = damped_pinv_solve(A, b, 0.02, 0.02)
+    assert sigma > 0.02
+    np.testing.assert_allclose(A @ u, b, atol=1e-10)
+    # A rank-deficient task: the damped solution stays bounded (1 / (2 lambda) at worst).
+    S = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 1e-9, 0, 0])[:, :7]
+    u, sigma = damped_pinv_solve(S, np.ones(8), 0.02, 0.02)
+    assert sigma < 1e-8 and np.abs(u).max() <= 1.0 / (2 * 0.02) + 1e-9
+
+
+def test_null_space_motion_does_not_disturb_the_task(rng):
+    A = rng.normal(size=(8, 7))
+    A[6:] = 0.0  # rank 6, like J_wb
+    b = A @ rng.normal(size=7)
+    u0, _ = damped_pinv_solve(A, b, 0.02, 0.02)
+    u1, _ = damped_pinv_solve(A, b, 0.02, 0.02, secondary=rng.normal(size=7))
+    np.testing.assert_allclose(A @ u1, A @ u0, atol=1e-10)
+    assert np.abs(u1 - u0).max() > 1e-3
+
+
+def test_modified_clamping_unblocks_a_joint_pulled_back():
+    q_min, q_max = -np.ones(3), np.ones(3)
+    q = np.array([1.0, -1.0, 0.0])
+    pushing_out = np.array([0.5, -0.5, 0.5])
+    pulling_in = -pushing_out
+    np.testing.assert_array_equal(blocked_joints(q, pushing_out, q_min, q_max, "modified", 1e-9),
+                                  [True, True, False])
+    np.testing.assert_array_equal(blocked_joints(q, pulling_in, q_min, q_max, "modified", 1e-9),
+                                  [False, False, False])
+    # (2.3): blocked whatever the command.
+    np.testing.assert_array_equal(blocked_joints(q, pulling_in, q_min, q_max, "original", 1e-9),
+                                  [True, True, False])
+    assert not blocked_joints(q, pushing_out, q_min, q_max, "none", 1e-9).any()
+
+
+def test_saturation_scale_keeps_the_direction():
+    u = np.array([20.0, 10.0, 1.0, -4.0])
+    u_max = np.array([13.9, 13.9, 3.0, 3.0])
+    s = saturation_scale(u, u_max)
+    assert np.all(np.abs(s * u) <= u_max + 1e-12)
+    assert np.isclose(np.max(np.abs(s * u) / u_max), 1.0)
+    assert saturation_scale(0.5 * u_max, u_max) == 1.0
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_at_the_goal_at_rest_the_command_is_zero(model, law):
+    cfg = load_controller_config().replace(law=law)
+    ctrl = NonlinearController(model, cfg) if law == "nonlinear" else LinearController(model, cfg)
+    res = ctrl.step(Q_START, Reference(model.fkm(Q_START)))
+    assert res.error_norm < 1e-12
+    np.testing.assert_allclose(res.u_f, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+@pytest.mark.parametrize("mapping", ["thesis_remap", "nonholonomic_jacobian"])
+def test_commands_respect_the_speed_limits_and_goal_sign_does_not_matter(model, rng, law,
+                                                                          mapping):
+    cfg = load_controller_config().replace(law=law, base_mapping=mapping)
+    make = NonlinearController if law == "nonlinear" else LinearController
+    limits = np.concatenate((np.full(2, model.config.base.wheel_speed_max),
+                             model.joint_velocity_max))
+    for _ in range(20):
+        goal = random_pose(rng, 2.0)
+        a, b = make(model, cfg), make(model, cfg)
+        for _ in range(5):
+            ra = a.step(Q_START, Reference(goal))
+            rb = b.step(Q_START, Reference(-goal))
+            assert np.all(np.isfinite(ra.u_f))
+            assert np.all(np.abs(ra.u_f) <= limits * (1 + 1e-12))
+            np.testing.assert_allclose(ra.u_f, rb.u_f, atol=1e-12)
+
+
+def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng):
+    """With the nonholonomic Jacobian the predicted twist is the one the wheels produce."""
+    cfg = ControllerConfig(base_mapping="nonholonomic_jacobian")
+    law = NonlinearController(model, cfg)
+    goal = random_pose(rng, 1.0)
+    for _ in range(3):
+        res = law.step(Q_START, Reference(goal))
+    v, w = model.base.body_speeds(res.wheel_speeds)
+    np.testing.assert_allclose(res.q_dot[:3], model.base.gamma(Q_START[2]) @ [v, w], atol=1e-12)
