@@ -25,6 +25,11 @@ setup(
     python_requires=">=3.10",
     entry_points={
         "console_scripts": [
+            "controller = whole_body_control.nodes.controller:main",
+            "kinematic_robot = whole_body_control.nodes.kinematic_robot:main",
+            "goal_publisher = whole_body_control.nodes.goal_publisher:main",
+            "recorder = whole_body_control.nodes.recorder:main",
+            "experiment = whole_body_control.nodes.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",
         ],
     },

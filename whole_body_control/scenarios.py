@@ -148,7 +148,7 @@ def load_scenario(path: str | Path) -> Scenario:
             goal=_goal(ph.get("goal"), model, f"{path.name}: phases[{i}].goal"),
             stop=None if stop is None else StopCriterion(float(stop["threshold"]),
                                                           int(stop["hold_ticks"]),
-                                                          str(stop.get("on", "error"))),
+                                                          str(stop.get("measure", "error"))),
             max_time=float(ph.get("max_time", 60.0)),
             label=str(ph.get("label", f"phase {i}")),
         ))

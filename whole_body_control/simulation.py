@@ -74,16 +74,16 @@ class KinematicPlant:
 class StopCriterion:
     """Converged when ``||vec8(1 - x~)|| < threshold`` for ``hold_ticks`` consecutive ticks.
 
-    ``on="command"`` tests ``||u_f||`` (rad/s) instead: the robot has settled, which is how a
+    ``measure="command"`` tests ``||u_f||`` (rad/s) instead: the robot has settled, which is how a
     phase with an unreachable goal ends (thesis 5.2.3.1: "as soon as it converged").
     """
 
     threshold: float = 1e-4
     hold_ticks: int = 50
-    on: str = "error"
+    measure: str = "error"
 
     def value(self, res: StepResult) -> float:
-        return res.error_norm if self.on == "error" else float(np.linalg.norm(res.u_f))
+        return res.error_norm if self.measure == "error" else float(np.linalg.norm(res.u_f))
 
 
 @dataclass

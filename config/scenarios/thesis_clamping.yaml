@@ -19,7 +19,7 @@ phases:
   - label: infeasible goal
     goal: {translation: [0.18, 0.07, 0.41], rotation_axis: [0.61, -0.11, -0.78],
            rotation_half_angle: -4.39822971502571}
-    stop: {threshold: 1.0e-3, hold_ticks: 200, on: command}
+    stop: {threshold: 1.0e-3, hold_ticks: 200, measure: command}
     max_time: 30.0
   - label: back to start
     goal: {configuration: [0.0, 0.0, 0.0, 0.27, -0.87, -0.22, 0.9, 0.53]}

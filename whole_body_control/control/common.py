@@ -85,8 +85,6 @@ class WholeBodySolver:
             (np.full(2, model.config.base.wheel_speed_max), model.joint_velocity_max))
         self._n = n
         self._base_fixed = model.config.base.fixed
-        self._w_rot = (1.0 / model.config.base.lookahead_distance
-                       if config.lookahead_weighting else 1.0)
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
 
@@ -111,11 +109,12 @@ class WholeBodySolver:
         q = state.q
         phi = float(q[2])
         nonholonomic = cfg.base_mapping == "nonholonomic_jacobian"
+        w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
         if nonholonomic:
             # (A G) with G = blkdiag(Gamma(phi), I): columns for v, w, theta_dot.
             Am = np.empty((8, 2 + n))
             Am[:, 0] = (A[:, 0] * math.cos(phi) + A[:, 1] * math.sin(phi)) * cfg.base_weight
-            Am[:, 1] = A[:, 2] * cfg.base_weight * self._w_rot
+            Am[:, 1] = A[:, 2] * cfg.base_weight * w_rot
             Am[:, 2:] = A[:, 3:]
             nb = 2
         else:
@@ -150,7 +149,7 @@ class WholeBodySolver:
         u_f = np.empty(2 + n)
         if nonholonomic:
             vw = u[:2] * cfg.base_weight
-            vw[1] *= self._w_rot
+            vw[1] *= w_rot
             u_f[:2] = model.base.wheel_speeds(vw[0], vw[1])
             q_dot_cmd = None
         else:

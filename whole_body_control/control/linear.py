@@ -27,6 +27,11 @@ class LinearController:
         self.config = config
         self.solver = WholeBodySolver(model, config)
 
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """Use new gains from the next tick on, keeping the law's state (no jump)."""
+        self.config = config
+        self.solver.config = config
+
     def reset(self) -> None:
         """Stateless law: nothing to forget."""
 

@@ -75,6 +75,11 @@ class NonlinearController:
         self.solver = WholeBodySolver(model, config)
         self._q_dot_prev = np.zeros(model.dof)
 
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """Use new gains from the next tick on, keeping the law's state (no jump)."""
+        self.config = config
+        self.solver.config = config
+
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
         self._q_dot_prev[:] = 0.0

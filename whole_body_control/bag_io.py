@@ -1,0 +1,188 @@
+"""rosbag2 (MCAP storage) writing and reading with rosbags; no rclpy.
+
+:class:`BagWriter` takes serialized CDR messages as they come off the wire (the recorder's raw
+subscriptions) and writes them untouched, with the topics' QoS profiles (bags without them replay
+badly, ros2/rosbag2#1237) and ``custom_data`` describing the run.  :func:`read_messages`
+deserializes a bag; :func:`trajectory_from_bag` rebuilds the controller's per-tick record so
+:func:`whole_body_control.simulation.metrics` applies to recorded runs exactly as to pure ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from whole_body_control.simulation import Trajectory
+from whole_body_control.state_layout import STATE_FIELDS
+
+__all__ = ["BagError", "BagWriter", "read_messages", "read_metadata", "trajectory_from_bag"]
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+#: The QoS every node of this package offers on the topics it publishes.
+RELIABLE_QOS = Qos(
+    history=QosHistory.KEEP_LAST, depth=100, reliability=QosReliability.RELIABLE,
+    durability=QosDurability.VOLATILE, deadline=QosTime(sec=0, nsec=0),
+    lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
+    liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
+
+
+class BagError(RuntimeError):
+    """A bag cannot be read or written; the text says why."""
+
+
+class BagWriter:
+    """Context manager writing a rosbag2 v9 bag with MCAP storage.
+
+    ``custom_data`` (string to string) lands in ``metadata.yaml``.  Topics are added on first use.
+    """
+
+    def __init__(self, path: str | Path, *, custom_data: Mapping[str, str] | None = None) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise BagError(f"{self.path} exists already; refusing to overwrite a bag")
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._custom = dict(custom_data or {})
+        self._connections: dict[str, Any] = {}
+        self.count = 0
+
+    def __enter__(self) -> BagWriter:
+        self._writer.open()
+        for k, v in self._custom.items():
+            self._writer.set_custom_data(k, str(v))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Register ``topic`` of ROS type ``msgtype`` (``pkg/msg/Type``)."""
+        if topic not in self._connections:
+            self._connections[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[RELIABLE_QOS])
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
+        """Write one serialized (CDR) message received at ``timestamp_ns``."""
+        self._writer.write(self._connections[topic], int(timestamp_ns), data)
+        self.count += 1
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None  # type: ignore[assignment]
+
+
+def _open(path: str | Path) -> Reader:
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f"{path}: no such bag")
+    if path.is_dir() and not (path / "metadata.yaml").exists() and not list(path.glob("*.mcap")):
+        raise BagError(f"{path}: not a rosbag2 bag (no metadata.yaml, no .mcap file)")
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for broken files
+        raise BagError(f"{path}: cannot be read as a rosbag2 bag ({exc})") from exc
+    return reader
+
+
+def read_messages(path: str | Path, topics: Iterable[str] | None = None
+                  ) -> Iterator[tuple[str, int, Any]]:
+    """``(topic, timestamp_ns, message)`` in recorded order, deserialized."""
+    reader = _open(path)
+    try:
+        # "status" matches "/status" and "/ns/status": relative names, as the nodes use them.
+        wanted = set(topics) if topics is not None else None
+
+        def name(topic: str) -> str | None:
+            if wanted is None:
+                return topic
+            for w in wanted:
+                if topic == w or topic.endswith("/" + w.lstrip("/")):
+                    return w
+            return None
+
+        conns = [c for c in reader.connections if name(c.topic) is not None]
+        try:
+            for conn, t, raw in reader.messages(connections=conns):
+                yield name(conn.topic), t, TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+        except Exception as exc:
+            raise BagError(f"{path}: broken message data ({exc})") from exc
+    finally:
+        reader.close()
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    """Topics with types and counts, duration, and ``custom_data`` of a bag."""
+    reader = _open(path)
+    try:
+        custom: dict[str, str] = {}
+        meta_file = Path(path) / "metadata.yaml"
+        if meta_file.is_file():
+            import yaml
+
+            info = (yaml.safe_load(meta_file.read_text()) or {}).get(
+                "rosbag2_bagfile_information", {})
+            custom = {str(k): str(v) for k, v in (info.get("custom_data") or {}).items()}
+        return {
+            "topics": {c.topic: {"type": c.msgtype, "count": c.msgcount}
+                       for c in reader.connections},
+            "duration_ns": reader.duration,
+            "message_count": reader.message_count,
+            "custom_data": custom,
+        }
+    finally:
+        reader.close()
+
+
+def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
+                        q_max: np.ndarray) -> Trajectory:
+    """The controller's per-tick record from a bag with ``controller_state`` and the commands.
+
+    ``controller_state`` carries t, the error, the Lyapunov terms, kp, the saturation scale,
+    sigma, the converged flag, x~ and the clamped joints; the commands come from
+    ``wheel_velocities`` and ``arm_joint_velocities`` (one message each per tick in lockstep).
+    """
+    states, wheels, arm = [], [], []
+    for topic, _t, msg in read_messages(path, ["controller_state", "wheel_velocities",
+                                               "arm_joint_velocities"]):
+        data = np.asarray(msg.data, dtype=float)
+        {"controller_state": states, "wheel_velocities": wheels,
+         "arm_joint_velocities": arm}[topic].append(data)
+    if not states:
+        raise BagError(f"{path}: no controller_state messages (not a controller run?)")
+    if not (len(states) == len(wheels) == len(arm)):
+        raise BagError(f"{path}: {len(states)} controller states but {len(wheels)} wheel and "
+                       f"{len(arm)} arm commands")
+    traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
+    nf = len(STATE_FIELDS)
+    n = len(arm[0])
+    for s, w, a in zip(states, wheels, arm, strict=True):
+        f = dict(zip(STATE_FIELDS, s[:nf], strict=True))
+        traj.t.append(f["t"])
+        traj.error_norm.append(f["error_norm"])
+        traj.kp.append(f["kp"])
+        traj.V.append(f["V"])
+        traj.scale.append(f["saturation_scale"])
+        traj.sigma.append(f["sigma"])
+        traj.x_err.append(s[nf:nf + 8])
+        traj.clamped.append(s[nf + 8:nf + 8 + n] > 0.5)
+        traj.q.append(s[nf + 8 + n:nf + 8 + n + 3 + n])
+        traj.u_f.append(np.concatenate((w, a)))
+        traj.phase.append(0)
+        if f["converged"] > 0.5 and traj.converged_tick is None:
+            traj.converged_tick = len(traj.t)
+    return traj

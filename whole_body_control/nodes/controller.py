@@ -1,0 +1,339 @@
+"""``controller``: the whole-body controller node (a thin adapter around the pure control laws).
+
+Subscribes ``base_pose`` (PoseStamped), ``goal_pose`` (PoseStamped), ``joint_states``
+(JointState); publishes ``wheel_velocities`` and ``arm_joint_velocities`` (Float64MultiArray,
+rad/s; wheels [right, left]), ``end_effector_pose`` (PoseStamped), ``status``
+(diagnostic_msgs/DiagnosticArray: mode and reason, error, Lyapunov terms, kp, clamped joints,
+saturation), ``controller_state`` (Float64MultiArray with labelled entries, for plots and
+analysis) and, when ``publish_cmd_vel`` is set, ``cmd_vel`` (TwistStamped) for robots driven by
+diff_drive_controller.
+
+Modes: ``waiting`` (no goal or no inputs yet), ``moving``, ``converged`` (the stop criterion
+holds), ``halted`` (stale or invalid input, or an error in the law; zero velocities are sent).
+In ``lockstep`` mode (experiments on sim time) a tick is computed when base pose and joint states
+with a new, common stamp have arrived, so the loop runs as fast as the processes allow and two
+runs are identical; otherwise a timer ticks at ``1 / controller.period`` on the node's clock.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter
+
+import numpy as np
+import rclpy
+import rclpy.duration
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control import Reference, StepResult, make_controller
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.nodes.conversions import (
+    InputError,
+    array_msg,
+    base_pose_from_msg,
+    joint_positions_from_msg,
+    pose_from_msg,
+    pose_msg,
+    seconds_to_stamp,
+    stamp_to_seconds,
+)
+from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.state_layout import state_labels, state_vector
+from whole_body_control.nodes.params import (
+    declare_controller_parameters,
+    declare_robot_parameters,
+    validate_controller_change,
+)
+
+__all__ = ["ControllerNode", "main"]
+
+COMMAND_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class ControllerNode(Node):
+    """Whole-body controller; all math in :mod:`whole_body_control.control`."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("controller", **kwargs)
+        self.model = WholeBody(declare_robot_parameters(self))
+        self.config: ControllerConfig = declare_controller_parameters(self)
+        p = self._declare_node_parameters()
+        self.frame_id: str = p["frame_id"]
+        self.lockstep: bool = p["lockstep"]
+        self.hold_when_converged: bool = p["hold_when_converged"]
+        self.timeouts = {"base_pose": p["timeouts.base_pose"],
+                         "joint_states": p["timeouts.joint_states"]}
+        self.stop_threshold = [float(v) for v in p["stop.threshold"]]
+        self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
+        self.stop_measure = [str(v) for v in p["stop.measure"]]
+        self.max_goal_distance: float = p["max_goal_distance"]
+        self.law = make_controller(self.model, self.config)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._q_base: np.ndarray | None = None
+        self._q_arm: np.ndarray | None = None
+        self._base_stamp: float | None = None
+        self._joints_stamp: float | None = None
+        self._base_received: Time | None = None
+        self._joints_received: Time | None = None
+        self._goal: np.ndarray | None = None
+        self._goal_count = 0
+        self._last_tick_stamp: float | None = None
+        self._below = 0
+        self._converged_goal = -1
+        self.rejected: Counter[str] = Counter()
+        self._last_rejection = ""
+        self.mode, self.reason = "waiting", "no goal yet"
+        self.ticks = 0
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
+        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, qos)
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
+        self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", COMMAND_QOS)
+        self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", COMMAND_QOS)
+        self.pub_ee = self.create_publisher(PoseStamped, "end_effector_pose", COMMAND_QOS)
+        self.pub_status = self.create_publisher(DiagnosticArray, "status", COMMAND_QOS)
+        self.pub_state = self.create_publisher(Float64MultiArray, "controller_state", COMMAND_QOS)
+        self.pub_cmd_vel = (self.create_publisher(TwistStamped, "cmd_vel", COMMAND_QOS)
+                            if p["publish_cmd_vel"] else None)
+        self._state_labels = state_labels(self.model.config.arm.joint_names)
+        self.timer = None if self.lockstep else self.create_timer(self.config.period,
+                                                                 self._on_timer)
+
+    # ----------------------------------------------------------------------------- parameters
+    def _declare_node_parameters(self) -> dict:
+        specs = {
+            "frame_id": ("world", "frame of base_pose, goal_pose and end_effector_pose"),
+            "lockstep": (False, "tick on each new (base_pose, joint_states) stamp, for sim time"),
+            "hold_when_converged": (False, "stop publishing commands once converged (lockstep "
+                                           "experiments: the robot's clock then stops)"),
+            "timeouts.base_pose": (0.5, "s without base_pose before halting (0: never)"),
+            "timeouts.joint_states": (0.5, "s without joint_states before halting (0: never)"),
+            "stop.threshold": ([1e-4], "converged when ||vec8(1 - x~)|| (or ||u_f||) is below; "
+                                       "one entry per goal of a sequence, the last repeats"),
+            "stop.hold_ticks": ([50], "... for this many consecutive ticks (per goal)"),
+            "stop.measure": (["error"], "error | command (per goal)"),
+            "max_goal_distance": (20.0, "m: goals farther from the base are rejected"),
+            "publish_cmd_vel": (False, "also publish the base command as TwistStamped cmd_vel"),
+        }
+        out = {}
+        for name, (default, text) in specs.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+            out[name] = self.get_parameter(name).value
+        return out
+
+    def _on_set_parameters(self, params):
+        new, result = validate_controller_change(self.config, params)
+        if new is not None and new != self.config:
+            if new.law != self.config.law or new.period != self.config.period:
+                self.law = make_controller(self.model, new)
+            else:
+                self.law.reconfigure(new)
+            self.config = new
+        return result
+
+    # ----------------------------------------------------------------------------- inputs
+    def _reject(self, topic: str, reason: str) -> None:
+        self.rejected[topic] += 1
+        self._last_rejection = f"{topic}: {reason}"
+        self.get_logger().warn(f"rejected {topic}: {reason}", throttle_duration_sec=1.0)
+
+    def _on_base_pose(self, msg: PoseStamped) -> None:
+        stamp = stamp_to_seconds(msg.header.stamp)
+        try:
+            if self._base_stamp is not None and stamp < self._base_stamp:
+                raise InputError(f"stamp {stamp:.6f} is older than the last ({self._base_stamp:.6f})")
+            q_base = base_pose_from_msg(msg)
+        except InputError as exc:
+            self._reject("base_pose", str(exc))
+            return
+        self._q_base, self._base_stamp = q_base, stamp
+        self._base_received = self.get_clock().now()
+        self._maybe_lockstep_tick()
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        stamp = stamp_to_seconds(msg.header.stamp)
+        try:
+            if self._joints_stamp is not None and stamp < self._joints_stamp:
+                raise InputError(f"stamp {stamp:.6f} is older than the last "
+                                 f"({self._joints_stamp:.6f})")
+            q_arm = joint_positions_from_msg(msg, self.model.config.arm.joint_names)
+        except InputError as exc:
+            self._reject("joint_states", str(exc))
+            return
+        self._q_arm, self._joints_stamp = q_arm, stamp
+        self._joints_received = self.get_clock().now()
+        self._maybe_lockstep_tick()
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        try:
+            goal = pose_from_msg(msg)
+            if self._q_base is not None:
+                d = float(np.linalg.norm(dq.translation(goal)[:2] - self._q_base[:2]))
+                if d > self.max_goal_distance:
+                    raise InputError(f"goal is {d:.1f} m from the base (max_goal_distance "
+                                     f"{self.max_goal_distance} m)")
+        except InputError as exc:
+            self._reject("goal_pose", str(exc))
+            return
+        if self._goal is None or dq.error_norm(dq.pose_error(goal, self._goal)) > 1e-12:
+            self._goal_count += 1
+            self._below = 0
+        self._goal = goal
+
+    # ----------------------------------------------------------------------------- ticking
+    def _maybe_lockstep_tick(self) -> None:
+        if not self.lockstep or self._base_stamp is None or self._base_stamp != self._joints_stamp:
+            return
+        if self._base_stamp == self._last_tick_stamp:
+            return
+        if self._goal is None:
+            self._set_mode("waiting", "no goal yet")
+            self._publish_status(self._base_stamp, None)
+            return
+        if self.hold_when_converged and self._converged_goal == self._goal_count:
+            self._publish_status(self._base_stamp, None)
+            return
+        self._last_tick_stamp = self._base_stamp
+        self.tick(self._base_stamp)
+
+    def _on_timer(self) -> None:
+        now = self.get_clock().now()
+        stale = self._stale_input(now)
+        if stale:
+            self._halt(f"stale {stale}")
+            return
+        if self._goal is None:
+            self._set_mode("waiting", "no goal yet")
+            self._publish_zero(now.nanoseconds * 1e-9)
+            return
+        if self.hold_when_converged and self._converged_goal == self._goal_count:
+            self._publish_zero(now.nanoseconds * 1e-9)
+            return
+        self.tick(now.nanoseconds * 1e-9)
+
+    def _stale_input(self, now: Time) -> str | None:
+        for topic, received in (("base_pose", self._base_received),
+                                ("joint_states", self._joints_received)):
+            if received is None:
+                return topic
+            timeout = self.timeouts[topic]
+            if timeout > 0 and (now - received).nanoseconds * 1e-9 > timeout:
+                return topic
+        return None
+
+    def tick(self, t: float) -> StepResult | None:
+        """One control step at time ``t`` (s) with the latest inputs; publishes the command."""
+        assert self._q_base is not None and self._q_arm is not None and self._goal is not None
+        q = np.concatenate((self._q_base, self._q_arm))
+        try:
+            res = self.law.step(q, Reference(self._goal), t)
+            if not np.all(np.isfinite(res.u_f)):
+                raise FloatingPointError(f"non-finite command {res.u_f}")
+        except (FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
+            self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
+            self.law.reset()
+            self._halt(f"control step failed: {exc}", t)
+            return None
+        i = max(0, self._goal_count - 1)
+        pick = lambda values: values[min(i, len(values) - 1)]  # noqa: E731
+        value = (res.error_norm if pick(self.stop_measure) == "error"
+                 else float(np.linalg.norm(res.u_f)))
+        self._below = self._below + 1 if value < pick(self.stop_threshold) else 0
+        converged = self._below >= pick(self.stop_hold)
+        if converged:
+            self._converged_goal = self._goal_count
+        self._set_mode("converged" if converged else "moving", "")
+        self.ticks += 1
+        stamp = _stamp(t)
+        self.pub_wheels.publish(array_msg(res.wheel_speeds))
+        self.pub_arm.publish(array_msg(res.arm_rates))
+        if self.pub_cmd_vel is not None:
+            self._publish_cmd_vel(res.base_twist, stamp)
+        self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
+        self.pub_state.publish(array_msg(state_vector(t, res, converged, q), self._state_labels))
+        self._publish_status(t, res)
+        return res
+
+    # ----------------------------------------------------------------------------- outputs
+    def _set_mode(self, mode: str, reason: str) -> None:
+        if (mode, reason) != (self.mode, self.reason):
+            if mode == "halted":
+                self.get_logger().warn(f"halted: {reason}")
+            self.mode, self.reason = mode, reason
+
+    def _halt(self, reason: str, t: float | None = None) -> None:
+        if self.mode != "halted":
+            self.law.reset()  # the robot stops: the generator starts again from rest
+        self._set_mode("halted", reason)
+        self._publish_zero(self.get_clock().now().nanoseconds * 1e-9 if t is None else t)
+
+    def publish_zero(self) -> None:
+        """Publish zero wheel and joint velocities (on shutdown and when halted)."""
+        self.pub_wheels.publish(array_msg(np.zeros(2)))
+        self.pub_arm.publish(array_msg(np.zeros(self.model.n_arm)))
+        if self.pub_cmd_vel is not None:
+            self._publish_cmd_vel(np.zeros(2), self.get_clock().now().to_msg())
+
+    def stop_robot(self) -> None:
+        """Shutdown: zero velocities, waiting (briefly) until subscribers have them."""
+        if not rclpy.ok():
+            return
+        self.publish_zero()
+        for pub in (self.pub_wheels, self.pub_arm):
+            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=0.5))
+
+    def _publish_zero(self, t: float) -> None:
+        self.publish_zero()
+        self._publish_status(t, None)
+
+    def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
+        msg = TwistStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = "base_link"
+        msg.twist.linear.x, msg.twist.angular.z = float(vw[0]), float(vw[1])
+        self.pub_cmd_vel.publish(msg)
+
+    def _publish_status(self, t: float, res: StepResult | None) -> None:
+        level = {"moving": DiagnosticStatus.OK, "converged": DiagnosticStatus.OK,
+                 "waiting": DiagnosticStatus.WARN, "halted": DiagnosticStatus.ERROR}[self.mode]
+        status = DiagnosticStatus(level=level, name="whole_body_controller",
+                                  hardware_id=self.get_fully_qualified_name(),
+                                  message=self.mode + (f": {self.reason}" if self.reason else ""))
+        values = {"mode": self.mode, "reason": self.reason, "law": self.config.law,
+                  "ticks": str(self.ticks),
+                  "rejected": ", ".join(f"{k}={v}" for k, v in sorted(self.rejected.items())),
+                  "last_rejection": self._last_rejection}
+        if res is not None:
+            clamped = [n for n, c in zip(self.model.config.arm.joint_names, res.clamped,
+                                         strict=True) if c]
+            values.update({"error_norm": f"{res.error_norm:.9g}", "V": f"{res.V:.9g}",
+                           "V_xi": f"{res.V_xi:.9g}", "V_log": f"{res.V_log:.9g}",
+                           "kp": f"{res.kp:.9g}", "saturation_scale": f"{res.saturation_scale:.9g}",
+                           "sigma_min": f"{res.sigma:.9g}", "clamped": ",".join(clamped)})
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = _stamp(t)
+        self.pub_status.publish(msg)
+
+
+_stamp = seconds_to_stamp
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script; ``controller --ros-args --params-file FILE`` and remapping work."""
+    return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

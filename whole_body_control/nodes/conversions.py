@@ -1,0 +1,125 @@
+"""Message <-> numpy conversions, with validation: a bad message raises :class:`InputError`
+with the reason, which the nodes count and report instead of acting on it."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from whole_body_control import dual_quaternion as dq
+
+__all__ = [
+    "InputError",
+    "array_msg",
+    "base_pose_from_msg",
+    "base_pose_msg",
+    "joint_positions_from_msg",
+    "joint_state_msg",
+    "pose_from_msg",
+    "pose_msg",
+    "stamp_to_seconds",
+    "seconds_to_stamp",
+]
+
+#: A quaternion whose norm is within this of 1 is normalised; beyond it the message is rejected.
+QUATERNION_TOLERANCE = 1e-3
+
+
+class InputError(ValueError):
+    """An input message cannot be used; the text says why."""
+
+
+def stamp_to_seconds(stamp: Time) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def seconds_to_stamp(t: float) -> Time:
+    sec = math.floor(t)
+    nanosec = int(round((t - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nanosec)
+
+
+def pose_from_msg(msg: PoseStamped) -> np.ndarray:
+    """Unit dual quaternion (8,) of a PoseStamped; NaN, zero or far-from-unit quaternions raise."""
+    p, o = msg.pose.position, msg.pose.orientation
+    position = np.array([p.x, p.y, p.z])
+    orientation = np.array([o.w, o.x, o.y, o.z])
+    try:
+        return dq.dual_quaternion_from_pose(position, orientation, tol=QUATERNION_TOLERANCE)
+    except dq.DualQuaternionError as exc:
+        raise InputError(str(exc)) from exc
+
+
+def base_pose_from_msg(msg: PoseStamped) -> np.ndarray:
+    """``[x, y, phi]`` of a planar base pose; the heading is the rotation about z (REP 103)."""
+    x = pose_from_msg(msg)
+    r = x[:4]
+    # Planar base: the rotation must be (nearly) about z.  A tilted tracker pose is rejected.
+    if abs(r[1]) > 0.05 or abs(r[2]) > 0.05:
+        raise InputError(f"base pose is not planar (rotation quaternion {np.round(r, 3)})")
+    p = dq.translation(x)
+    return np.array([p[0], p[1], 2.0 * math.atan2(r[3], r[0])])
+
+
+def pose_msg(x: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
+    position, r = dq.pose_from_dual_quaternion(x)
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    o = msg.pose.orientation
+    o.w, o.x, o.y, o.z = (float(v) for v in r)
+    return msg
+
+
+def base_pose_msg(q_base: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y = float(q_base[0]), float(q_base[1])
+    msg.pose.orientation.w = math.cos(0.5 * q_base[2])
+    msg.pose.orientation.z = math.sin(0.5 * q_base[2])
+    return msg
+
+
+def joint_positions_from_msg(msg: JointState, names: Sequence[str]) -> np.ndarray:
+    """Positions of ``names`` (in that order) from a JointState in any order; others ignored."""
+    if len(msg.position) != len(msg.name):
+        raise InputError(f"joint_states has {len(msg.name)} names but {len(msg.position)} "
+                         f"positions")
+    index = {n: i for i, n in enumerate(msg.name)}
+    missing = [n for n in names if n not in index]
+    if missing:
+        raise InputError(f"joint_states is missing {', '.join(missing)}")
+    q = np.array([msg.position[index[n]] for n in names], dtype=float)
+    if not np.all(np.isfinite(q)):
+        raise InputError(f"joint_states has non-finite positions: {q}")
+    return q
+
+
+def joint_state_msg(names: Sequence[str], positions: np.ndarray, velocities: np.ndarray,
+                    stamp: Time) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = [float(v) for v in positions]
+    msg.velocity = [float(v) for v in velocities]
+    return msg
+
+
+def array_msg(values: np.ndarray, labels: Sequence[str] | None = None) -> Float64MultiArray:
+    """Float64MultiArray of ``values``; ``labels`` name the entries in the layout (for plots)."""
+    msg = Float64MultiArray()
+    msg.data = [float(v) for v in values]
+    if labels is not None:
+        msg.layout.dim = [MultiArrayDimension(label=",".join(labels), size=len(values),
+                                              stride=len(values))]
+    return msg

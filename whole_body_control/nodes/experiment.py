@@ -1,0 +1,253 @@
+"""``experiment``: run a scenario's runs as separate ROS processes and record each one.
+
+    experiment SCENARIO.yaml [--output DIR] [--runs NAME ...] [--clock lockstep|realtime]
+
+For each run it starts ``recorder``, ``controller``, ``goal_publisher`` and ``kinematic_robot``
+as their own processes (no ``launch``), waits for the run to end (the last goal's stop criterion,
+or the scenario's time), stops every process (SIGINT, then SIGKILL after a grace period; also on
+Ctrl-C), and writes ``DIR/<scenario>/<run>/`` (the bag) and ``DIR/metrics.json``; then prints a
+table per scenario beside the thesis's figures.
+
+``lockstep`` (default): the kinematic robot owns ``/clock`` and advances one tick per command,
+so a run goes as fast as the machine allows and two runs publish identical commands.
+``realtime``: everything ticks on the wall clock at the controller's rate, as on the robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from whole_body_control import __version__
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.bag_io import BagError, trajectory_from_bag
+from whole_body_control.config import ConfigError, flatten
+from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
+from whole_body_control.simulation import metrics
+
+__all__ = ["main", "node_params", "run_experiment"]
+
+GRACE = 5.0  # s between SIGINT and SIGKILL
+DRAIN = 1.0  # s after the end of a run before the nodes are stopped
+
+
+def _flat_lists(flat: dict[str, Any]) -> dict[str, Any]:
+    """Dotted keys as they are (``lockstep`` and ``lockstep.subscribers`` cannot nest in
+    YAML); tuples as lists."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in flat.items()}
+
+
+def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
+                goals_file: Path) -> dict[str, dict[str, Any]]:
+    """ROS parameters of each node for one run (the params files the experiment writes)."""
+    import dataclasses
+
+    robot = flatten({"robot": {
+        "arm": {f.name: getattr(scenario.robot.arm, f.name)
+                for f in dataclasses.fields(scenario.robot.arm)},
+        "base": {f.name: getattr(scenario.robot.base, f.name)
+                 for f in dataclasses.fields(scenario.robot.base)},
+        "effector": {"translation": scenario.robot.effector_translation,
+                     "rotation": scenario.robot.effector_rotation}}})
+    controller = flatten({"controller": dataclasses.asdict(run.controller)})
+    phases = scenario.phases
+    total_ticks = int(sum(round(p.max_time / run.controller.period) for p in phases))
+    stops = [p.stop for p in phases]
+    return {
+        "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
+                       "hold_when_converged": True,
+                       "stop.threshold": [s.threshold if s else 0.0 for s in stops],
+                       "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
+                       "stop.measure": [s.measure if s else "error" for s in stops]},
+        "kinematic_robot": {**robot, "initial_configuration": [float(v) for v in scenario.start],
+                            "period": run.controller.period, "lockstep": lockstep,
+                            "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks},
+        "goal_publisher": {**robot, "goals_file": str(goals_file)},
+        "recorder": {"output": str(bag), "use_sim_time": lockstep, "custom_data": [
+            f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
+            f"gains={json.dumps(dataclasses.asdict(run.controller), sort_keys=True)}",
+            f"clock={'lockstep' if lockstep else 'realtime'}",
+            f"package_version={__version__}"]},
+    }
+
+
+def _goals_yaml(scenario: Scenario) -> str:
+    goals = []
+    for phase in scenario.phases:
+        p, r = dq.pose_from_dual_quaternion(phase.goal)
+        goals.append({"position": [float(v) for v in p], "orientation": [float(v) for v in r]})
+    return yaml.safe_dump({"goals": goals})
+
+
+class _Watcher(Node):
+    """Follows ``status`` to know when a run is over."""
+
+    def __init__(self, phases: int) -> None:
+        super().__init__("experiment_watcher")
+        self.phases = phases
+        self.converged = 0
+        self.ticks = 0
+        self._was_converged = False
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(DiagnosticArray, "status", self._on_status, qos)
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        if not msg.status:
+            return
+        values = {kv.key: kv.value for kv in msg.status[0].values}
+        self.ticks = max(self.ticks, int(values.get("ticks", "0")))
+        converged = msg.status[0].message.startswith("converged")
+        if converged and not self._was_converged:
+            self.converged += 1
+        self._was_converged = converged
+
+    @property
+    def done(self) -> bool:
+        return self.converged >= self.phases
+
+
+def _start(module: str, params_file: Path, log: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", f"whole_body_control.nodes.{module}", "--ros-args",
+         "--params-file", str(params_file)],
+        stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def _stop(procs: Sequence[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + GRACE
+    for p in procs:
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
+             wall_timeout: float | None = None) -> dict[str, float]:
+    """One run as four processes; returns its metrics (from the bag it recorded)."""
+    run_dir = out_dir / scenario.name / run.name
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    bag = run_dir
+    if bag.exists():
+        raise ConfigError(f"{bag} exists already; choose another --output")
+    work = Path(tempfile.mkdtemp(prefix=f"wbc_{run.name}_"))
+    goals_file = work / "goals.yaml"
+    goals_file.write_text(_goals_yaml(scenario))
+    files = {}
+    for name, params in node_params(scenario, run, lockstep=lockstep, bag=bag,
+                                    goals_file=goals_file).items():
+        files[name] = work / f"{name}.yaml"
+        files[name].write_text(yaml.safe_dump({name: {"ros__parameters": _flat_lists(params)}}))
+    sim_time = sum(p.max_time for p in scenario.phases)
+    timeout = wall_timeout if wall_timeout is not None else (
+        60.0 + (10.0 * sim_time if lockstep else 2.0 * sim_time))
+    watcher = _Watcher(len(scenario.phases))
+    procs: list[subprocess.Popen] = []
+    try:
+        for module in ("recorder", "controller", "goal_publisher", "kinematic_robot"):
+            procs.append(_start(module, files[module], work / f"{module}.log"))
+        max_ticks = int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not watcher.done and watcher.ticks < max_ticks:
+            rclpy.spin_once(watcher, timeout_sec=0.05)
+            dead = [p for p in procs if p.poll() is not None]
+            if dead:
+                raise RuntimeError(f"a node exited early (code {dead[0].returncode}); see "
+                                   f"{work}")
+        if not (watcher.done or watcher.ticks >= max_ticks):
+            raise RuntimeError(f"run {run.name} did not finish within {timeout:.0f} s (wall); "
+                               f"logs in {work}")
+        # The run is over (the controller holds, the clock stands still); let the recorder
+        # take the last tick's messages off the wire before it is stopped.
+        drain = time.monotonic() + DRAIN
+        while time.monotonic() < drain:
+            rclpy.spin_once(watcher, timeout_sec=0.05)
+    finally:
+        _stop(procs)
+        watcher.destroy_node()
+    model = scenario.model()
+    traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
+                               q_max=model.q_max)
+    m = metrics(traj, scenario.phases[-1].stop)
+    m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
+    return m
+
+
+def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
+                   runs: Sequence[str] | None = None) -> list[dict[str, Any]]:
+    results = []
+    for run in scenario.runs:
+        if runs and run.name not in runs:
+            continue
+        print(f"[{scenario.name}] {run.name} ...", file=sys.stderr, flush=True)
+        t0 = time.monotonic()
+        m = run_once(scenario, run, out_dir, lockstep=lockstep)
+        wall = time.monotonic() - t0
+        m["wall_time"] = wall
+        print(f"[{scenario.name}] {run.name}: {int(m['ticks'])} ticks in {wall:.1f} s",
+              file=sys.stderr, flush=True)
+        results.append({"name": run.name, "metrics": m})
+    return results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], argv[i:]
+    parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n\n")[1])
+    parser.add_argument("scenarios", nargs="*", default=["thesis_comparison.yaml"])
+    parser.add_argument("--output", default="out/experiments", help="folder for bags and "
+                        "metrics.json (default: out/experiments)")
+    parser.add_argument("--runs", nargs="*", help="only these runs")
+    parser.add_argument("--clock", choices=("lockstep", "realtime"), default="lockstep")
+    args = parser.parse_args(argv)
+    out = Path(args.output)
+    rclpy.init(args=["experiment", *ros_args])
+    report: dict[str, Any] = {}
+    try:
+        for name in args.scenarios:
+            scenario = load_scenario(name)
+            results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
+                                     runs=args.runs)
+            print(format_table(scenario, results))
+            print()
+            report[scenario.name] = {r["name"]: r["metrics"] for r in results}
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "metrics.json").write_text(json.dumps(report, indent=2, sort_keys=True,
+                                                         default=float))
+    except (ConfigError, BagError, RuntimeError) as exc:
+        print(f"experiment: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("experiment: interrupted; every node was stopped", file=sys.stderr)
+        return 130
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+

@@ -1,0 +1,195 @@
+"""``kinematic_robot``: closes the loop in place of the real robot.
+
+Subscribes ``wheel_velocities`` ([right, left], rad/s) and ``arm_joint_velocities`` (rad/s, in
+the configured joint order), integrates them with :class:`whole_body_control.simulation.
+KinematicPlant` (hard joint and speed limits) and publishes ``base_pose`` (PoseStamped, world
+frame, as the ceiling tracker would) and ``joint_states`` (arm and wheel joints).
+
+* Real time (default): a timer at ``1 / period`` on the wall clock; commands older than
+  ``command_timeout`` count as zero (the robot stops); optional measurement noise, delay and
+  dropouts on ``base_pose`` stand in for the tracker.
+* ``lockstep``: this node owns ``/clock``.  It publishes the state of tick k at t = k T and
+  waits for the controller's commands for that tick before integrating and advancing, so the loop
+  runs as fast as the processes allow and is repeatable.  It starts once ``base_pose`` and
+  ``joint_states`` have ``lockstep.subscribers`` subscribers each, and republishes the current
+  tick if nothing answers within ``lockstep.resend`` s (a late joiner).
+"""
+
+from __future__ import annotations
+
+import collections
+import sys
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, seconds_to_stamp
+from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.params import declare_robot_parameters
+from whole_body_control.simulation import KinematicPlant
+
+__all__ = ["KinematicRobotNode", "main"]
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class KinematicRobotNode(Node):
+    """A kinematic mobile manipulator that executes velocity commands."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("kinematic_robot", **kwargs)
+        self.model = WholeBody(declare_robot_parameters(self))
+        n = self.model.n_arm
+        default_q = [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3] if n == 5 else [0.0] * (3 + n)
+        p = {}
+        for name, default, text in (
+            ("initial_configuration", default_q, "[x, y, phi, theta_1..n] at start (m, rad)"),
+            ("period", 0.01, "s, integration step (and tick of lockstep time)"),
+            ("frame_id", "world", "frame of base_pose"),
+            ("command_timeout", 0.5, "s: older commands count as zero (real time)"),
+            ("lockstep", False, "own /clock and advance only when commands arrive"),
+            ("lockstep.subscribers", 1, "start once base_pose and joint_states have this many"),
+            ("lockstep.max_ticks", 0, "stop advancing after this many ticks (0: never)"),
+            ("lockstep.resend", 0.2, "s (wall): republish the tick if no command came"),
+            ("noise.position_std", 0.0, "m, Gaussian noise on base_pose position (real time)"),
+            ("noise.heading_std", 0.0, "rad, Gaussian noise on base_pose heading (real time)"),
+            ("delay", 0.0, "s, base_pose measurement delay (real time)"),
+            ("dropout", 0.0, "probability that a base_pose message is not sent (real time)"),
+            ("seed", 0, "seed of the noise and dropouts"),
+        ):
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+            p[name] = self.get_parameter(name).value
+        self.p = p
+        self.period = float(p["period"])
+        self.plant = KinematicPlant(self.model, p["initial_configuration"])
+        self.lockstep = bool(p["lockstep"])
+        self.rng = np.random.default_rng(int(p["seed"]))
+        self._delayed: collections.deque = collections.deque()
+        self.tick = 0
+        self.t = 0.0
+        self.malformed = 0
+        self._wheels = np.zeros(2)
+        self._arm = np.zeros(n)
+        self._wheels_seen = 0
+        self._arm_seen = 0
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_command = self._wall.now()
+        self._last_publish = self._wall.now()
+        self._started = False
+
+        self.pub_pose = self.create_publisher(PoseStamped, "base_pose", QOS)
+        self.pub_joints = self.create_publisher(JointState, "joint_states", QOS)
+        self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.lockstep else None
+        self.create_subscription(Float64MultiArray, "wheel_velocities", self._on_wheels, QOS)
+        self.create_subscription(Float64MultiArray, "arm_joint_velocities", self._on_arm, QOS)
+        self._names = list(self.model.config.arm.joint_names) + list(
+            self.model.config.base.wheel_joint_names)
+        if self.lockstep:
+            self.create_timer(0.02, self._lockstep_watchdog, clock=self._wall)
+        else:
+            self.create_timer(self.period, self._realtime_step, clock=self._wall)
+
+    # ----------------------------------------------------------------------------- commands
+    def _valid(self, msg: Float64MultiArray, size: int, topic: str) -> np.ndarray | None:
+        data = np.asarray(msg.data, dtype=float)
+        if data.shape != (size,) or not np.all(np.isfinite(data)):
+            self.malformed += 1
+            self.get_logger().warn(f"ignoring malformed {topic}: {list(msg.data)[:8]}",
+                                   throttle_duration_sec=1.0)
+            return None
+        return data
+
+    def _on_wheels(self, msg: Float64MultiArray) -> None:
+        data = self._valid(msg, 2, "wheel_velocities")
+        if data is not None:
+            self._wheels, self._wheels_seen = data, self._wheels_seen + 1
+            self._last_command = self._wall.now()
+            self._maybe_advance()
+
+    def _on_arm(self, msg: Float64MultiArray) -> None:
+        data = self._valid(msg, self.model.n_arm, "arm_joint_velocities")
+        if data is not None:
+            self._arm, self._arm_seen = data, self._arm_seen + 1
+            self._last_command = self._wall.now()
+            self._maybe_advance()
+
+    # ----------------------------------------------------------------------------- lockstep
+    def _lockstep_watchdog(self) -> None:
+        if not self._started:
+            need = int(self.p["lockstep.subscribers"])
+            if (self.pub_pose.get_subscription_count() >= need
+                    and self.pub_joints.get_subscription_count() >= need):
+                self._started = True
+                self._publish_state()
+            return
+        max_ticks = int(self.p["lockstep.max_ticks"])
+        if max_ticks and self.tick >= max_ticks:
+            return
+        waited = (self._wall.now() - self._last_publish).nanoseconds * 1e-9
+        if waited > float(self.p["lockstep.resend"]):
+            self._publish_state()
+
+    def _maybe_advance(self) -> None:
+        if not self.lockstep or not self._started:
+            return
+        if self._wheels_seen > self.tick and self._arm_seen > self.tick:
+            max_ticks = int(self.p["lockstep.max_ticks"])
+            if max_ticks and self.tick >= max_ticks:
+                return
+            self.plant.step(np.concatenate((self._wheels, self._arm)), self.period)
+            self.tick += 1
+            self.t = self.tick * self.period
+            self._publish_state()
+
+    # ----------------------------------------------------------------------------- real time
+    def _realtime_step(self) -> None:
+        age = (self._wall.now() - self._last_command).nanoseconds * 1e-9
+        u = np.concatenate((self._wheels, self._arm))
+        if age > float(self.p["command_timeout"]):
+            u = np.zeros_like(u)  # stale commands: stop
+        self.plant.step(u, self.period)
+        self.tick += 1
+        self._publish_state()
+
+    # ----------------------------------------------------------------------------- state
+    def _publish_state(self) -> None:
+        self._last_publish = self._wall.now()
+        if self.lockstep:
+            stamp = seconds_to_stamp(self.t)
+            self.pub_clock.publish(ClockMsg(clock=stamp))
+        else:
+            stamp = self.get_clock().now().to_msg()
+        q = self.plant.q
+        joints = joint_state_msg(self._names, np.concatenate((q[3:], self.plant.wheel_positions)),
+                                 np.concatenate((self._arm, self._wheels)), stamp)
+        pose = q[:3].copy()
+        if not self.lockstep:
+            pose[:2] += self.rng.normal(0.0, float(self.p["noise.position_std"]), 2)
+            pose[2] += self.rng.normal(0.0, float(self.p["noise.heading_std"]))
+        pose_msg = base_pose_msg(pose, stamp, self.p["frame_id"])
+        self.pub_joints.publish(joints)
+        if self.lockstep:
+            self.pub_pose.publish(pose_msg)
+            return
+        if self.rng.random() < float(self.p["dropout"]):
+            return
+        delay = float(self.p["delay"])
+        self._delayed.append((self._wall.now().nanoseconds + int(delay * 1e9), pose_msg))
+        while self._delayed and self._delayed[0][0] <= self._wall.now().nanoseconds:
+            self.pub_pose.publish(self._delayed.popleft()[1])
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(KinematicRobotNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
