@@ -34,7 +34,7 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 #: The QoS every node of this package offers on the topics it publishes.
 RELIABLE_QOS = Qos(
-    history=QosHistory.KEEP_LAST, depth=100, reliability=QosReliability.RELIABLE,
+    history=QosHistory.KEEP_LAST, depth=1000, reliability=QosReliability.RELIABLE,
     durability=QosDurability.VOLATILE, deadline=QosTime(sec=0, nsec=0),
     lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
     liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
@@ -150,27 +150,19 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
 
 def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
                         q_max: np.ndarray) -> Trajectory:
-    """The controller's per-tick record from a bag with ``controller_state`` and the commands.
+    """The controller's per-tick record from a bag with ``controller_state``.
 
-    ``controller_state`` carries t, the error, the Lyapunov terms, kp, the saturation scale,
-    sigma, the converged flag, x~ and the clamped joints; the commands come from
-    ``wheel_velocities`` and ``arm_joint_velocities`` (one message each per tick in lockstep).
+    One ``controller_state`` message per tick carries everything (layout in
+    :mod:`whole_body_control.state_layout`).
     """
-    states, wheels, arm = [], [], []
-    for topic, _t, msg in read_messages(path, ["controller_state", "wheel_velocities",
-                                               "arm_joint_velocities"]):
-        data = np.asarray(msg.data, dtype=float)
-        {"controller_state": states, "wheel_velocities": wheels,
-         "arm_joint_velocities": arm}[topic].append(data)
+    states = [np.asarray(m.data, dtype=float)
+              for _topic, _t, m in read_messages(path, ["controller_state"])]
     if not states:
         raise BagError(f"{path}: no controller_state messages (not a controller run?)")
-    if not (len(states) == len(wheels) == len(arm)):
-        raise BagError(f"{path}: {len(states)} controller states but {len(wheels)} wheel and "
-                       f"{len(arm)} arm commands")
     traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
     nf = len(STATE_FIELDS)
-    n = len(arm[0])
-    for s, w, a in zip(states, wheels, arm, strict=True):
+    n = (len(states[0]) - nf - 8 - 5) // 3  # 8 + n + (3 + n) + (2 + n) after the fields
+    for s in states:
         f = dict(zip(STATE_FIELDS, s[:nf], strict=True))
         traj.t.append(f["t"])
         traj.error_norm.append(f["error_norm"])
@@ -181,7 +173,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         traj.x_err.append(s[nf:nf + 8])
         traj.clamped.append(s[nf + 8:nf + 8 + n] > 0.5)
         traj.q.append(s[nf + 8 + n:nf + 8 + n + 3 + n])
-        traj.u_f.append(np.concatenate((w, a)))
+        traj.u_f.append(s[nf + 8 + n + 3 + n:])
         traj.phase.append(0)
         if f["converged"] > 0.5 and traj.converged_tick is None:
             traj.converged_tick = len(traj.t)

@@ -56,7 +56,7 @@ from whole_body_control.nodes.params import (
 
 __all__ = ["ControllerNode", "main"]
 
-COMMAND_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ControllerNode(Node):
@@ -76,6 +76,12 @@ class ControllerNode(Node):
         self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
         self.stop_measure = [str(v) for v in p["stop.measure"]]
         self.max_goal_distance: float = p["max_goal_distance"]
+        self._wait_subscribers = {}
+        for entry in p["lockstep.wait_subscribers"]:
+            if entry:
+                topic, _, count = entry.partition("=")
+                self._wait_subscribers[topic.strip()] = int(count)
+        self._subscribers_ready = not self._wait_subscribers
         self.law = make_controller(self.model, self.config)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -123,6 +129,9 @@ class ControllerNode(Node):
                                        "one entry per goal of a sequence, the last repeats"),
             "stop.hold_ticks": ([50], "... for this many consecutive ticks (per goal)"),
             "stop.measure": (["error"], "error | command (per goal)"),
+            "lockstep.wait_subscribers": ([""], "topic=count entries: in lockstep, compute no "
+                                                "tick before these publishers have that many "
+                                                "matched subscribers (a recorder that joined)"),
             "max_goal_distance": (20.0, "m: goals farther from the base are rejected"),
             "publish_cmd_vel": (False, "also publish the base command as TwistStamped cmd_vel"),
         }
@@ -197,6 +206,14 @@ class ControllerNode(Node):
             return
         if self._base_stamp == self._last_tick_stamp:
             return
+        if not self._subscribers_ready:
+            pubs = {"wheel_velocities": self.pub_wheels, "arm_joint_velocities": self.pub_arm,
+                    "end_effector_pose": self.pub_ee, "status": self.pub_status,
+                    "controller_state": self.pub_state}
+            if any(pubs[t].get_subscription_count() < n
+                   for t, n in self._wait_subscribers.items()):
+                return  # the robot repeats this tick; nothing is lost
+            self._subscribers_ready = True
         if self._goal is None:
             self._set_mode("waiting", "no goal yet")
             self._publish_status(self._base_stamp, None)

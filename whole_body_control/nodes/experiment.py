@@ -43,7 +43,7 @@ from whole_body_control.simulation import metrics
 __all__ = ["main", "node_params", "run_experiment"]
 
 GRACE = 5.0  # s between SIGINT and SIGKILL
-DRAIN = 1.0  # s after the end of a run before the nodes are stopped
+DRAIN = 0.5  # s after the end of a run before the nodes are stopped
 
 
 def _flat_lists(flat: dict[str, Any]) -> dict[str, Any]:
@@ -71,6 +71,12 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
     return {
         "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
                        "hold_when_converged": True,
+                       # recorder + robot on the commands, recorder on the state, recorder +
+                       # goal publisher + the experiment's watcher on the status
+                       "lockstep.wait_subscribers": [
+                           "wheel_velocities=2", "arm_joint_velocities=2",
+                           "controller_state=1", "end_effector_pose=1", "status=3"]
+                       if lockstep else [""],
                        "stop.threshold": [s.threshold if s else 0.0 for s in stops],
                        "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
                        "stop.measure": [s.measure if s else "error" for s in stops]},
@@ -122,10 +128,12 @@ class _Watcher(Node):
 
 
 def _start(module: str, params_file: Path, log: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", f"whole_body_control.nodes.{module}", "--ros-args",
-         "--params-file", str(params_file)],
-        stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
+    with log.open("w") as out:
+        return subprocess.Popen(
+            [sys.executable, "-m", f"whole_body_control.nodes.{module}", "--ros-args",
+             "--params-file", str(params_file)],
+            stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True)
 
 
 def _stop(procs: Sequence[subprocess.Popen]) -> None:

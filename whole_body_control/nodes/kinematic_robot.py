@@ -38,7 +38,7 @@ from whole_body_control.simulation import KinematicPlant
 
 __all__ = ["KinematicRobotNode", "main"]
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class KinematicRobotNode(Node):

@@ -93,6 +93,15 @@ class RecorderNode(Node):
                 del self._pending[topic]
 
     def close(self) -> None:
+        """Take what is still queued off the wire, then close the bag with its metadata."""
+        import rclpy
+
+        if rclpy.ok():
+            while True:
+                before = self.bag.count
+                rclpy.spin_once(self, timeout_sec=0.3)
+                if self.bag.count == before:
+                    break
         self.bag.close()
         self.get_logger().info(f"wrote {self.bag.count} messages to {self.output}")
 

@@ -1,0 +1,122 @@
+"""Launch-free harness for tests that start ROS nodes as processes.
+
+Fixtures (import them in a test module or conftest):
+
+* ``ros_domain`` -- a fresh ``ROS_DOMAIN_ID`` for the test, with
+  ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, set in ``os.environ`` (children inherit it) and
+  restored afterwards;
+* ``processes`` -- a :class:`Processes` that starts ``python -m whole_body_control.nodes.X`` (or
+  any command) with logs in ``tmp_path``, and at teardown stops every child (SIGINT, then SIGKILL
+  after a grace period) and fails the test on a traceback in any child's output or a bad exit
+  code;
+* ``wait_for(predicate, timeout)`` -- poll until true or fail, no fixed sleeps.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import pytest
+
+_DOMAINS = itertools.count((os.getpid() % 40) + 20)
+
+
+def next_domain() -> int:
+    """A domain id not used by another test of this session (20..99)."""
+    return 20 + (next(_DOMAINS) - 20) % 80
+
+
+@pytest.fixture
+def ros_domain(monkeypatch) -> int:
+    domain = next_domain()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    return domain
+
+
+def wait_for(predicate: Callable[[], bool], timeout: float, what: str,
+             poll: Callable[[], None] | None = None) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if poll is not None:
+            poll()
+        if predicate():
+            return
+        time.sleep(0.01)
+    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+
+
+class Processes:
+    """Children of one test; see the module docs."""
+
+    def __init__(self, log_dir: Path, grace: float = 5.0) -> None:
+        self.log_dir = log_dir
+        self.grace = grace
+        self.children: list[tuple[str, subprocess.Popen, Path, Sequence[int]]] = []
+
+    def start(self, name: str, command: Sequence[str], *, ok_codes: Sequence[int] = (0,),
+              cwd: Path | None = None) -> subprocess.Popen:
+        log = self.log_dir / f"{name}.log"
+        with log.open("w") as out:  # the child keeps its own copy of the descriptor
+            proc = subprocess.Popen(list(command), stdout=out, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, start_new_session=True, cwd=cwd)
+        self.children.append((name, proc, log, ok_codes))
+        return proc
+
+    def node(self, module: str, *ros_args: str, name: str | None = None) -> subprocess.Popen:
+        cmd = [sys.executable, "-m", f"whole_body_control.nodes.{module}"]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
+        return self.start(name or module, cmd)
+
+    def log(self, name: str) -> str:
+        for n, _p, log, _c in self.children:
+            if n == name:
+                return log.read_text()
+        raise KeyError(name)
+
+    def stop(self, proc: subprocess.Popen, sig: int = signal.SIGINT) -> int:
+        if proc.poll() is None:
+            proc.send_signal(sig)
+        try:
+            return proc.wait(timeout=self.grace)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            pytest.fail(f"process {proc.args} ignored signal {sig}; killed")
+
+    def stop_all(self) -> list[str]:
+        problems = []
+        for name, proc, log, ok_codes in self.children:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for name, proc, log, ok_codes in self.children:
+            try:
+                code = proc.wait(timeout=self.grace)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                problems.append(f"{name} did not stop on SIGINT within {self.grace} s")
+                continue
+            text = log.read_text()
+            if "Traceback" in text:
+                problems.append(f"{name} printed a traceback:\n{text[-3000:]}")
+            if code not in ok_codes:
+                problems.append(f"{name} exited with {code}:\n{text[-2000:]}")
+        return problems
+
+
+@pytest.fixture
+def processes(tmp_path, ros_domain):
+    procs = Processes(tmp_path)
+    yield procs
+    problems = procs.stop_all()
+    if problems:
+        pytest.fail("\n".join(problems))

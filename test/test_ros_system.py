@@ -1,0 +1,79 @@
+"""System tests: the experiment across separate processes, lockstep determinism, bag readers."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+
+from whole_body_control.bag_io import read_messages, read_metadata
+from whole_body_control.scenarios import load_scenario, run_scenario
+
+pytestmark = pytest.mark.ros
+
+
+def run_experiment_cli(processes, out, *args, timeout=300):  # noqa: F811
+    proc = processes.start("experiment", [sys.executable, "-m",
+                                          "whole_body_control.nodes.experiment", *args,
+                                          "--output", str(out)])
+    wait_for(lambda: proc.poll() is not None, timeout, "the experiment to finish")
+    assert proc.returncode == 0, processes.log("experiment")
+    return json.loads((out / "metrics.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def pure_comparison():
+    return {r.name: r.metrics for r in run_scenario(load_scenario("thesis_comparison.yaml"))}
+
+
+def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_path,  # noqa: F811
+                                                                 pure_comparison):
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "thesis_comparison.yaml")["thesis_comparison"]
+    for name in ("nonlinear", "linear"):
+        got, want = report[name], pure_comparison[name]
+        for key, value in want.items():
+            if key.startswith("phase"):
+                continue  # per-phase ticks are the pure runner's extra
+            assert got[key] == pytest.approx(value, abs=1e-9, rel=0), (name, key)
+        assert got["final_error"] < 1e-3
+    assert report["nonlinear"]["effort"] < 0.8 * report["linear"]["effort"]
+    # Both bags read back with rosbags and with the independent mcap + mcap_ros2 reader.
+    for name in ("nonlinear", "linear"):
+        bag = out / "thesis_comparison" / name
+        meta = read_metadata(bag)
+        assert meta["custom_data"]["controller"] == name
+        assert meta["custom_data"]["scenario"] == "thesis_comparison"
+        ours = [np.asarray(m.data) for _t, _s, m in
+                ((t, s, m) for s, t, m in read_messages(bag, ["wheel_velocities"]))]
+        (mcap_file,) = bag.glob("*.mcap")
+        theirs = []
+        with mcap_file.open("rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            for _schema, channel, _message, decoded in reader.iter_decoded_messages():
+                if channel.topic.endswith("wheel_velocities"):
+                    theirs.append(np.asarray(decoded.data))
+        # One command per tick, then the zero command the controller sends as it shuts down.
+        assert len(ours) == len(theirs) == int(report[name]["ticks"]) + 1
+        np.testing.assert_array_equal(np.array(ours), np.array(theirs))
+        np.testing.assert_array_equal(ours[-1], [0.0, 0.0])
+
+
+def test_two_lockstep_runs_publish_identical_commands(processes, tmp_path):  # noqa: F811
+    streams = []
+    for i in range(2):
+        out = tmp_path / f"run{i}"
+        run_experiment_cli(processes, out, "thesis_comparison.yaml", "--runs", "linear")
+        bag = out / "thesis_comparison" / "linear"
+        per_topic: dict[str, list[tuple[float, ...]]] = {}
+        for topic, _t, m in read_messages(bag, ["wheel_velocities", "arm_joint_velocities"]):
+            per_topic.setdefault(topic, []).append(tuple(m.data))
+        streams.append(per_topic)
+    assert len(streams[0]["wheel_velocities"]) > 1000
+    # Bit for bit, on each topic (the interleaving of two topics in a bag is not defined).
+    assert streams[0] == streams[1]
