@@ -21,7 +21,7 @@ $(STAMP): requirements.txt requirements-dev.txt setup.py
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/simulate thesis_comparison.yaml thesis_gains.yaml thesis_clamping.yaml
+	$(BIN)/experiment thesis_comparison.yaml --output out/demo_$$(date +%Y%m%dT%H%M%S)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -94,7 +94,7 @@ class Processes:
 
     def stop_all(self) -> list[str]:
         problems = []
-        for name, proc, log, ok_codes in self.children:
+        for _name, proc, _log, _ok in self.children:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
         for name, proc, log, ok_codes in self.children:

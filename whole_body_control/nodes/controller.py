@@ -47,12 +47,12 @@ from whole_body_control.nodes.conversions import (
     stamp_to_seconds,
 )
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.nodes.params import (
     declare_controller_parameters,
     declare_robot_parameters,
     validate_controller_change,
 )
+from whole_body_control.state_layout import state_labels, state_vector
 
 __all__ = ["ControllerNode", "main"]
 
@@ -106,7 +106,8 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, qos)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", COMMAND_QOS)
-        self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", COMMAND_QOS)
+        self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities",
+                                             COMMAND_QOS)
         self.pub_ee = self.create_publisher(PoseStamped, "end_effector_pose", COMMAND_QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, "status", COMMAND_QOS)
         self.pub_state = self.create_publisher(Float64MultiArray, "controller_state", COMMAND_QOS)
@@ -161,7 +162,8 @@ class ControllerNode(Node):
         stamp = stamp_to_seconds(msg.header.stamp)
         try:
             if self._base_stamp is not None and stamp < self._base_stamp:
-                raise InputError(f"stamp {stamp:.6f} is older than the last ({self._base_stamp:.6f})")
+                raise InputError(f"stamp {stamp:.6f} is older than the last "
+                                 f"({self._base_stamp:.6f})")
             q_base = base_pose_from_msg(msg)
         except InputError as exc:
             self._reject("base_pose", str(exc))
@@ -336,7 +338,8 @@ class ControllerNode(Node):
                                          strict=True) if c]
             values.update({"error_norm": f"{res.error_norm:.9g}", "V": f"{res.V:.9g}",
                            "V_xi": f"{res.V_xi:.9g}", "V_log": f"{res.V_log:.9g}",
-                           "kp": f"{res.kp:.9g}", "saturation_scale": f"{res.saturation_scale:.9g}",
+                           "kp": f"{res.kp:.9g}",
+                           "saturation_scale": f"{res.saturation_scale:.9g}",
                            "sigma_min": f"{res.sigma:.9g}", "clamped": ",".join(clamped)})
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

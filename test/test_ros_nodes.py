@@ -1,0 +1,213 @@
+"""Node tests: in-process with a private context, and the installed executables."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.kinematics import WholeBody
+from whole_body_control.nodes.controller import ControllerNode
+
+pytestmark = pytest.mark.ros
+REPO = Path(__file__).resolve().parents[1]
+JOINTS = [f"arm_joint_{i}" for i in range(1, 6)]
+Q0 = [0.0, 0.1, -1.5, -1.3, 1.3]
+
+
+@pytest.fixture
+def graph(ros_domain):  # noqa: F811
+    """A private context with the controller and a helper node to talk to it."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    controller = ControllerNode(context=context)
+    helper = rclpy.create_node("helper", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(controller)
+    executor.add_node(helper)
+    received: dict[str, list] = {"wheel_velocities": [], "status": []}
+    helper.create_subscription(Float64MultiArray, "wheel_velocities",
+                               lambda m: received["wheel_velocities"].append(list(m.data)), 10)
+    helper.create_subscription(DiagnosticArray, "status",
+                               lambda m: received["status"].append(m.status[0]), 10)
+    pubs = {"base_pose": helper.create_publisher(PoseStamped, "base_pose", 10),
+            "joint_states": helper.create_publisher(JointState, "joint_states", 10),
+            "goal_pose": helper.create_publisher(PoseStamped, "goal_pose", 10)}
+    yield controller, helper, executor, pubs, received
+    executor.shutdown()
+    controller.destroy_node()
+    helper.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def pose(x=0.0, y=0.0, z=0.0, w=1.0, qx=0.0, qy=0.0, qz=0.0, stamp=None):
+    msg = PoseStamped()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    o = msg.pose.orientation
+    o.w, o.x, o.y, o.z = w, qx, qy, qz
+    return msg
+
+
+def joints(names=JOINTS, positions=Q0, stamp=None):
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.name, msg.position = list(names), list(positions)
+    return msg
+
+
+def spin_until(executor, predicate, timeout, what):
+    wait_for(predicate, timeout, what, poll=lambda: executor.spin_once(timeout_sec=0.01))
+
+
+def last_values(received):
+    return {kv.key: kv.value for kv in received["status"][-1].values}
+
+
+def test_invalid_inputs_are_rejected_with_a_reason(graph):
+    controller, helper, executor, pubs, received = graph
+    wait_for(lambda: pubs["base_pose"].get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    pubs["base_pose"].publish(pose(x=math.nan))
+    pubs["base_pose"].publish(pose(w=0.0))
+    pubs["joint_states"].publish(joints(names=JOINTS[:4], positions=Q0[:4]))
+    pubs["joint_states"].publish(joints(positions=Q0[:3]))
+    pubs["goal_pose"].publish(pose(x=1.0, w=0.0))
+    spin_until(executor, lambda: sum(controller.rejected.values()) >= 5, 10, "rejections")
+    assert controller.rejected["base_pose"] == 2
+    assert controller.rejected["joint_states"] == 2
+    spin_until(executor, lambda: received["status"] and "base_pose=2, goal_pose=1, "
+               "joint_states=2" in last_values(received)["rejected"], 10, "counts in status")
+    assert "joint_states" in last_values(received)["last_rejection"] or \
+        "goal_pose" in last_values(received)["last_rejection"]
+    # Nothing usable arrived: the controller halts with zero velocities, never NaN.
+    spin_until(executor, lambda: any(s.message.startswith("halted: stale")
+                                     for s in received["status"]), 10, "halted: stale")
+    assert received["wheel_velocities"] and all(v == [0.0, 0.0]
+                                                for v in received["wheel_velocities"])
+
+
+def test_moves_towards_the_goal_then_halts_when_input_goes_stale(graph):
+    controller, helper, executor, pubs, received = graph
+    wait_for(lambda: pubs["goal_pose"].get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    model = WholeBody.from_yaml()
+    goal = dq.pose_from_dual_quaternion(model.fkm(np.array([0.8, 0.3, 0.2, *Q0])))
+    p, r = goal
+
+    def feed():
+        executor.spin_once(timeout_sec=0.01)
+        now = helper.get_clock().now().to_msg()
+        pubs["base_pose"].publish(pose(stamp=now))
+        pubs["joint_states"].publish(joints(stamp=now))
+        pubs["goal_pose"].publish(pose(*p, *r, stamp=now))
+
+    wait_for(lambda: controller.mode == "moving", 10, "moving", poll=feed)
+    wait_for(lambda: any(abs(v[0]) > 1e-3 for v in received["wheel_velocities"]), 10,
+             "a non-zero command", poll=feed)
+    assert all(np.all(np.isfinite(v)) for v in received["wheel_velocities"])
+    # Inputs stop: within the 0.5 s timeout (plus margin) the controller halts and sends zeros.
+    received["wheel_velocities"].clear()
+    spin_until(executor, lambda: controller.mode == "halted", 5, "halted")
+    assert controller.reason == "stale base_pose"
+    spin_until(executor, lambda: len(received["wheel_velocities"]) > 3, 5, "commands")
+    received["wheel_velocities"].clear()  # drop what was still queued before the halt
+    spin_until(executor, lambda: len(received["wheel_velocities"]) > 3, 5, "commands")
+    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"])
+    # Fresh input: it resumes by itself.
+    wait_for(lambda: controller.mode == "moving", 10, "moving again", poll=feed)
+
+
+def test_runtime_gain_changes_are_validated(graph):
+    controller = graph[0]
+    result = controller.set_parameters([Parameter("controller.kv", value=-1.0)])[0]
+    assert not result.successful
+    assert "controller.kv" in result.reason
+    assert controller.config.kv == 1.0
+    result = controller.set_parameters([Parameter("controller.law", value="pid")])[0]
+    assert not result.successful and "nonlinear, linear" in result.reason
+    result = controller.set_parameters([Parameter("controller.kv", value=2.5)])[0]
+    assert result.successful and controller.config.kv == 2.5 and controller.law.config.kv == 2.5
+    result = controller.set_parameters([Parameter("robot.base.wheel_radius", value=1.0)])[0]
+    assert not result.successful  # geometry is read-only
+
+
+def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):  # noqa: F811
+    goals = tmp_path / "goals.yaml"
+    goals.write_text("goals:\n  - {configuration: [1.0, 0.4, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3]}\n")
+    processes.node("kinematic_robot")
+    processes.node("goal_publisher", "-p", f"goals_file:={goals}")
+    controller = processes.node("controller")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("listener", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        wheels: list[list[float]] = []
+        node.create_subscription(Float64MultiArray, "wheel_velocities",
+                                 lambda m: wheels.append(list(m.data)), 100)
+        spin_until(executor, lambda: any(abs(w[0]) > 1e-3 for w in wheels), 30, "motion")
+        count = len(wheels)
+        controller.send_signal(signal.SIGTERM)
+        assert controller.wait(timeout=10) == 0
+        spin_until(executor, lambda: len(wheels) > count and wheels[-1] == [0.0, 0.0], 5,
+                   "the zero command sent on shutdown")
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "experiment",
+               "simulate"]
+
+
+def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # noqa: F811
+                                                      monkeypatch):
+    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent))
+    assert colcon, "colcon-common-extensions is a dev requirement"
+    build = subprocess.run([colcon, "build", "--base-paths", str(REPO), "--build-base",
+                            str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, build.stdout + build.stderr
+    lib = tmp_path / "install" / "whole_body_control" / "lib" / "whole_body_control"
+    for exe in EXECUTABLES:
+        assert (lib / exe).is_file() and os.access(lib / exe, os.X_OK), exe
+    site = next((tmp_path / "install" / "whole_body_control" / "lib").glob(
+        "python3*/site-packages"))
+    monkeypatch.setenv("PYTHONPATH", f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    for exe in ("experiment", "simulate"):
+        out = subprocess.run([str(lib / exe), "--help"], capture_output=True, text=True,
+                             timeout=60)
+        assert out.returncode == 0 and "usage" in out.stdout, out.stderr
+    started = {exe: processes.start(exe, [str(lib / exe), "--ros-args", "-p",
+                                          f"output:={tmp_path / 'bag'}"] if exe == "recorder"
+                                    else [str(lib / exe)])
+               for exe in ("controller", "kinematic_robot", "goal_publisher", "recorder")}
+    wait_for(lambda: "recording" in processes.log("recorder"), 30, "the recorder to start")
+    for exe, proc in started.items():
+        assert proc.poll() is None, f"{exe} exited: {processes.log(exe)}"
+    # Installed copies are the ones running (not the source tree).
+    out = subprocess.run([sys.executable, "-c", "import whole_body_control, sys; "
+                          "print(whole_body_control.__file__)"], capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert str(site) in out.stdout
