@@ -136,3 +136,32 @@ def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng):
         res = law.step(Q_START, Reference(goal))
     v, w = model.base.body_speeds(res.wheel_speeds)
     np.testing.assert_allclose(res.q_dot[:3], model.base.gamma(Q_START[2]) @ [v, w], atol=1e-12)
+
+
+def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
+    """A goal gliding at 3 cm/s: with xi_d and its rate (4.14) the lag is far smaller."""
+    from whole_body_control.simulation import KinematicPlant, Phase, run_closed_loop
+
+    x0 = model.fkm(Q_START)
+    v = np.array([0.03, 0.01, 0.0])
+    # Body twist of a goal translating at v in the world: xi^b = Ad(x*) (eps v) for pure motion.
+    world_twist = np.array([0, 0, 0, 0, 0, *v])
+
+    def goal(t):
+        x = dq.dual_quaternion_from_translation_rotation(dq.translation(x0) + v * t, x0[:4])
+        return Reference(x, twist=dq.ad(dq.conj(x), world_twist))
+
+    lags = {}
+    for mapping in ("nonholonomic_jacobian", "thesis_remap"):
+        for feedforward in (True, False):
+            cfg = load_controller_config().replace(tracking_feedforward=feedforward,
+                                                   base_mapping=mapping)
+            traj = run_closed_loop(NonlinearController(model, cfg),
+                                   KinematicPlant(model, Q_START),
+                                   [Phase(goal, stop=None, max_time=20.0)])
+            lags[mapping, feedforward] = float(np.mean(traj.error_norm[-200:]))
+    # Measured: 2e-4 vs 7e-2 with the exact nonholonomic Jacobian; the look-ahead remap only
+    # approximates the twist it is given, so it lags more (1.6e-2 vs 6.9e-2).
+    assert lags["nonholonomic_jacobian", True] < 1e-3
+    assert lags["nonholonomic_jacobian", True] < 0.1 * lags["nonholonomic_jacobian", False]
+    assert lags["thesis_remap", True] < 0.5 * lags["thesis_remap", False]

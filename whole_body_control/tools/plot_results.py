@@ -1,0 +1,44 @@
+"""``python -m whole_body_control.tools.plot_results [DIR]``: the PNGs of docs/results.md.
+
+Runs the thesis scenarios in pure simulation and writes the figures into DIR (default docs/).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from whole_body_control.analysis import (
+    plot_error_and_commands,
+    plot_error_coefficients,
+    plot_joints,
+)
+from whole_body_control.scenarios import load_scenario, run_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    out = Path(argv[0] if argv else "docs")
+    out.mkdir(parents=True, exist_ok=True)
+    comparison = {r.name: r.trajectory for r in run_scenario(load_scenario(
+        "thesis_comparison.yaml"))}
+    plot_error_coefficients(comparison, out / "comparison_error.png",
+                            "thesis_comparison: coefficients of x̃ (cf. Fig. 5.5)")
+    plot_error_and_commands(comparison, out / "comparison_commands.png",
+                            "thesis_comparison: error norm and commands (cf. Figs. 5.6, 5.7)")
+    gains = {r.name: r.trajectory for r in run_scenario(load_scenario("thesis_gains.yaml"))}
+    plot_error_and_commands(gains, out / "gains.png",
+                            "thesis_gains: kv and k̄p sweeps (cf. Figs. 5.2, 5.3)")
+    clamping = {r.name: r.trajectory for r in run_scenario(load_scenario(
+        "thesis_clamping.yaml"))}
+    plot_joints(clamping, out / "clamping_joints.png",
+                "thesis_clamping: joint angles and ±π/2 limits (cf. Fig. 5.10)")
+    plot_error_and_commands(clamping, out / "clamping_error.png",
+                            "thesis_clamping: infeasible goal, then back to the start")
+    for p in sorted(out.glob("*.png")):
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
