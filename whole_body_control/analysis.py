@@ -16,6 +16,14 @@ from whole_body_control.simulation import Trajectory  # noqa: E402
 __all__ = ["plot_error_coefficients", "plot_error_and_commands", "plot_joints"]
 
 
+def _save(fig, path: Path, title: str) -> Path:
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def _ticks(traj: Trajectory) -> np.ndarray:
     return np.arange(len(traj.t))
 
@@ -33,11 +41,7 @@ def plot_error_coefficients(runs: Mapping[str, Trajectory], path: Path, title: s
     for ax in axes[1]:
         ax.set_xlabel("tick")
     axes[0, 0].legend()
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
@@ -58,11 +62,7 @@ def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: s
         ax.set_xlabel("tick")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
@@ -81,8 +81,4 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
         ax.set_xlabel("tick")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)

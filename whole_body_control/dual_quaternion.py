@@ -250,24 +250,23 @@ def hamiminus4(h: np.ndarray) -> np.ndarray:
     return np.array([[h1, -h2, -h3, -h4], [h2, h1, h4, -h3], [h3, -h4, h1, h2], [h4, h3, -h2, h1]])
 
 
-def hamiplus8(x: np.ndarray) -> np.ndarray:
-    """``H+(x)`` (3.16): ``vec8(x y) = H+(x) vec8(y)``, shape (8, 8)."""
+def _hamilton8(x: np.ndarray, h4) -> np.ndarray:
     out = np.zeros((8, 8))
-    p = hamiplus4(x[:4])
+    p = h4(x[:4])
     out[:4, :4] = p
     out[4:, 4:] = p
-    out[4:, :4] = hamiplus4(x[4:])
+    out[4:, :4] = h4(x[4:])
     return out
+
+
+def hamiplus8(x: np.ndarray) -> np.ndarray:
+    """``H+(x)`` (3.16): ``vec8(x y) = H+(x) vec8(y)``, shape (8, 8)."""
+    return _hamilton8(x, hamiplus4)
 
 
 def hamiminus8(x: np.ndarray) -> np.ndarray:
     """``H-(x)`` (3.16): ``vec8(y x) = H-(x) vec8(y)``, shape (8, 8)."""
-    out = np.zeros((8, 8))
-    p = hamiminus4(x[:4])
-    out[:4, :4] = p
-    out[4:, 4:] = p
-    out[4:, :4] = hamiminus4(x[4:])
-    return out
+    return _hamilton8(x, hamiminus4)
 
 
 def ad(x: np.ndarray, y: np.ndarray) -> np.ndarray:

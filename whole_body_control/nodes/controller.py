@@ -158,33 +158,31 @@ class ControllerNode(Node):
         self._last_rejection = f"{topic}: {reason}"
         self.get_logger().warn(f"rejected {topic}: {reason}", throttle_duration_sec=1.0)
 
-    def _on_base_pose(self, msg: PoseStamped) -> None:
+    def _parse(self, topic: str, msg, last_stamp: float | None, parse):
+        """``(value, stamp)`` of a stamped input, or None after counting the rejection."""
         stamp = stamp_to_seconds(msg.header.stamp)
         try:
-            if self._base_stamp is not None and stamp < self._base_stamp:
-                raise InputError(f"stamp {stamp:.6f} is older than the last "
-                                 f"({self._base_stamp:.6f})")
-            q_base = base_pose_from_msg(msg)
+            if last_stamp is not None and stamp < last_stamp:
+                raise InputError(f"stamp {stamp:.6f} is older than the last ({last_stamp:.6f})")
+            return parse(msg), stamp
         except InputError as exc:
-            self._reject("base_pose", str(exc))
-            return
-        self._q_base, self._base_stamp = q_base, stamp
-        self._base_received = self.get_clock().now()
-        self._maybe_lockstep_tick()
+            self._reject(topic, str(exc))
+            return None
+
+    def _on_base_pose(self, msg: PoseStamped) -> None:
+        parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_msg)
+        if parsed is not None:
+            (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
+            self._maybe_lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
-        stamp = stamp_to_seconds(msg.header.stamp)
-        try:
-            if self._joints_stamp is not None and stamp < self._joints_stamp:
-                raise InputError(f"stamp {stamp:.6f} is older than the last "
-                                 f"({self._joints_stamp:.6f})")
-            q_arm = joint_positions_from_msg(msg, self.model.config.arm.joint_names)
-        except InputError as exc:
-            self._reject("joint_states", str(exc))
-            return
-        self._q_arm, self._joints_stamp = q_arm, stamp
-        self._joints_received = self.get_clock().now()
-        self._maybe_lockstep_tick()
+        names = self.model.config.arm.joint_names
+        parsed = self._parse("joint_states", msg, self._joints_stamp,
+                             lambda m: joint_positions_from_msg(m, names))
+        if parsed is not None:
+            (self._q_arm, self._joints_stamp), self._joints_received = (
+                parsed, self.get_clock().now())
+            self._maybe_lockstep_tick()
 
     def _on_goal(self, msg: PoseStamped) -> None:
         try:

@@ -20,17 +20,17 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     out = Path(argv[0] if argv else "docs")
     out.mkdir(parents=True, exist_ok=True)
-    comparison = {r.name: r.trajectory for r in run_scenario(load_scenario(
-        "thesis_comparison.yaml"))}
+    def runs(name: str):
+        return {r.name: r.trajectory for r in run_scenario(load_scenario(name))}
+
+    comparison, gains, clamping = (runs(f"thesis_{n}.yaml")
+                                   for n in ("comparison", "gains", "clamping"))
     plot_error_coefficients(comparison, out / "comparison_error.png",
                             "thesis_comparison: coefficients of x̃ (cf. Fig. 5.5)")
     plot_error_and_commands(comparison, out / "comparison_commands.png",
                             "thesis_comparison: error norm and commands (cf. Figs. 5.6, 5.7)")
-    gains = {r.name: r.trajectory for r in run_scenario(load_scenario("thesis_gains.yaml"))}
     plot_error_and_commands(gains, out / "gains.png",
                             "thesis_gains: kv and k̄p sweeps (cf. Figs. 5.2, 5.3)")
-    clamping = {r.name: r.trajectory for r in run_scenario(load_scenario(
-        "thesis_clamping.yaml"))}
     plot_joints(clamping, out / "clamping_joints.png",
                 "thesis_clamping: joint angles and ±π/2 limits (cf. Fig. 5.10)")
     plot_error_and_commands(clamping, out / "clamping_error.png",

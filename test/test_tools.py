@@ -1,0 +1,43 @@
+"""The command-line tools and plots work as documented."""
+
+from __future__ import annotations
+
+import json
+
+from conftest import Q_START
+
+from whole_body_control.analysis import (
+    plot_error_and_commands,
+    plot_error_coefficients,
+    plot_joints,
+)
+from whole_body_control.config import load_controller_config
+from whole_body_control.control import make_controller
+from whole_body_control.simulation import KinematicPlant, run_closed_loop
+from whole_body_control.tools import simulate
+
+
+def test_simulate_prints_the_table_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "m.json"
+    assert simulate.main(["pick_and_place.yaml", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "### pick_and_place" in text and "effort ratio nonlinear / linear" in text
+    report = json.loads(out.read_text())
+    assert set(report["pick_and_place"]) == {"nonlinear", "linear"}
+
+
+def test_simulate_reports_a_bad_scenario(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("phases: []\nruns: []\n")
+    assert simulate.main([str(bad)]) == 2
+    assert "at least one phase" in capsys.readouterr().err
+
+
+def test_plots_are_written(model, tmp_path):
+    cfg = load_controller_config()
+    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
+                           model.fkm(Q_START + 0.05), max_time=2.0)
+    runs = {"a": traj}
+    for f in (plot_error_coefficients, plot_error_and_commands, plot_joints):
+        path = f(runs, tmp_path / f"{f.__name__}.png", "t")
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
