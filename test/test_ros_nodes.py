@@ -177,8 +177,8 @@ def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):  # n
         rclpy.try_shutdown(context=context)
 
 
-EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "experiment",
-               "simulate"]
+EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
+               "experiment", "simulate"]
 
 
 def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # noqa: F811
@@ -195,7 +195,7 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # no
     site = next((tmp_path / "install" / "whole_body_control" / "lib").glob(
         "python3*/site-packages"))
     monkeypatch.setenv("PYTHONPATH", f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-    for exe in ("experiment", "simulate"):
+    for exe in ("experiment", "simulate", "replay"):
         out = subprocess.run([str(lib / exe), "--help"], capture_output=True, text=True,
                              timeout=60)
         assert out.returncode == 0 and "usage" in out.stdout, out.stderr

@@ -1,0 +1,84 @@
+"""replay: a bag written by a third party (rosbags by hand) is published with its timing."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
+
+pytestmark = pytest.mark.ros
+TS = get_typestore(Stores.ROS2_JAZZY)
+
+
+def third_party_bag(path, n=50):
+    """Written with rosbags directly (not this package's recorder), no QoS, no custom data."""
+    F64 = TS.types["std_msgs/msg/Float64MultiArray"]
+    Layout = TS.types["std_msgs/msg/MultiArrayLayout"]
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/wheel_velocities", F64.__msgtype__, typestore=TS)
+        for i in range(n):
+            msg = F64(layout=Layout(dim=[], data_offset=0), data=np.array([i, -i], float))
+            writer.write(conn, 1_000_000_000 + i * 10_000_000,
+                         TS.serialize_cdr(msg, F64.__msgtype__))
+
+
+def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):  # noqa: F811
+    bag = tmp_path / "bag"
+    third_party_bag(bag)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("listener", context=context)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        data, clock = [], []
+        node.create_subscription(Float64MultiArray, "/replayed",
+                                 lambda m: data.append(list(m.data)), qos)
+        node.create_subscription(Clock, "/clock",
+                                 lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                                 qos)
+        proc = processes.start("replay", [sys.executable, "-m", "whole_body_control.nodes.replay",
+                                          str(bag), "--rate", "5", "--clock", "--remap",
+                                          "/wheel_velocities:=/replayed",
+                                          "--wait-for-subscribers", "1"])
+        wait_for(lambda: len(data) >= 50 and len(clock) >= 50, 30, "all messages",
+                 poll=lambda: ex.spin_once(timeout_sec=0.01))
+        assert data == [[float(i), float(-i)] for i in range(50)]
+        assert clock == [1_000_000_000 + i * 10_000_000 for i in range(50)]
+        wait_for(lambda: proc.poll() is not None, 30, "replay to end")
+        assert proc.returncode == 0
+        ex.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("case", ["missing", "not_a_bag", "truncated", "no_topics"])
+def test_broken_input_gives_a_clear_error(processes, tmp_path, case):  # noqa: F811
+    bag = tmp_path / "bag"
+    if case == "not_a_bag":
+        bag.mkdir()
+        (bag / "notes.txt").write_text("hello")
+    elif case in ("truncated", "no_topics"):
+        third_party_bag(bag)
+        if case == "truncated":
+            (mcap,) = bag.glob("*.mcap")
+            mcap.write_bytes(mcap.read_bytes()[:200])
+            (bag / "metadata.yaml").unlink()
+    args = [sys.executable, "-m", "whole_body_control.nodes.replay", str(bag)]
+    if case == "no_topics":
+        args += ["--topics", "base_pose"]
+    proc = processes.start("replay", args, ok_codes=(2,))
+    wait_for(lambda: proc.poll() is not None, 30, "replay to fail")
+    out = processes.log("replay")
+    assert proc.returncode == 2 and out.startswith("replay: ") and "Traceback" not in out

@@ -1,0 +1,135 @@
+"""``replay``: publish a rosbag2 (MCAP) bag's topics with their recorded timing, like
+``ros2 bag play``.
+
+    replay BAG [--rate R] [--loop] [--clock] [--topics T ...] [--remap FROM:=TO ...]
+               [--start-offset S] [--wait-for-subscribers N] [--ros-args ...]
+
+Messages go out as the serialized bytes recorded, on publishers with the recorded types.
+``--clock`` also publishes ``/clock`` from the bag's timestamps, so nodes under ``use_sim_time``
+follow the bag.  Works on bags the recorder wrote and on any rosbag2 MCAP bag whose message types
+are installed.  A missing, truncated or non-bag path gives a one-line error and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import rclpy
+import rclpy.duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import Reader
+from rosgraph_msgs.msg import Clock
+
+from whole_body_control.bag_io import BagError, read_metadata
+from whole_body_control.nodes.conversions import seconds_to_stamp
+
+__all__ = ["main"]
+
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _message_class(msgtype: str) -> type:
+    package, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
+    argv = list(argv)
+    ros_args: list[str] = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], argv[i:]
+    parser = argparse.ArgumentParser(prog="replay", description=__doc__.split("\n\n")[0])
+    parser.add_argument("bag", help="bag directory (or .mcap file)")
+    parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
+    parser.add_argument("--loop", action="store_true", help="start again at the end")
+    parser.add_argument("--clock", action="store_true", help="publish /clock from the bag")
+    parser.add_argument("--topics", nargs="*", help="only these topics (default: all)")
+    parser.add_argument("--remap", nargs="*", default=[], metavar="FROM:=TO",
+                        help="publish topic FROM as TO")
+    parser.add_argument("--start-offset", type=float, default=0.0,
+                        help="skip the first S seconds of the bag")
+    parser.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                        help="start once every topic has N matched subscribers (max 30 s)")
+    args = parser.parse_args(argv)
+    if not args.rate > 0:
+        parser.error("--rate must be > 0")
+    return args, ros_args
+
+
+def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
+    """Publish the bag once; returns the number of messages sent."""
+    remap = dict(r.split(":=", 1) for r in args.remap)
+    wanted = set(args.topics) if args.topics else None
+    clock_pub = node.create_publisher(Clock, "/clock", QOS) if args.clock else None
+    sent = 0
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections
+                 if wanted is None or c.topic in wanted or c.topic.lstrip("/") in wanted]
+        if not conns:
+            raise BagError(f"{bag}: none of the topics {sorted(wanted or [])} is in the bag")
+        pubs = {}
+        for c in conns:
+            try:
+                cls = _message_class(c.msgtype)
+            except (ImportError, AttributeError) as exc:
+                raise BagError(f"{bag}: message type {c.msgtype} of {c.topic} is not "
+                               f"installed") from exc
+            pubs[c.id] = node.create_publisher(cls, remap.get(c.topic, c.topic), QOS)
+        everyone = [*pubs.values(), *([clock_pub] if clock_pub is not None else [])]
+        deadline = time.monotonic() + 30.0
+        while args.wait_for_subscribers and time.monotonic() < deadline and any(
+                p.get_subscription_count() < args.wait_for_subscribers for p in everyone):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        start_ns = reader.start_time + int(args.start_offset * 1e9)
+        wall0 = time.monotonic()
+        for conn, t_ns, raw in reader.messages(connections=conns, start=start_ns):
+            due = wall0 + (t_ns - start_ns) * 1e-9 / args.rate
+            while (delay := due - time.monotonic()) > 0:
+                rclpy.spin_once(node, timeout_sec=min(delay, 0.05))
+            if clock_pub is not None:
+                clock_pub.publish(Clock(clock=seconds_to_stamp(t_ns * 1e-9)))
+            pubs[conn.id].publish(bytes(raw))
+            sent += 1
+    return sent
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args, ros_args = _parse(sys.argv[1:] if argv is None else argv)
+    bag = Path(args.bag)
+    try:
+        read_metadata(bag)  # a clear error for a missing, truncated or foreign path
+    except BagError as exc:
+        print(f"replay: {exc}", file=sys.stderr)
+        return 2
+    rclpy.init(args=["replay", *ros_args])
+    node = rclpy.create_node("replay")
+    try:
+        while True:
+            sent = play(node, bag, args)
+            node.get_logger().info(f"replayed {sent} messages from {bag}")
+            if not args.loop:
+                break
+        # Let late subscribers take the last messages before the publishers go away.
+        for pub in node.publishers:
+            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
+    except BagError as exc:
+        print(f"replay: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
