@@ -77,8 +77,9 @@ class DualQuaternionError(ValueError):
 # --------------------------------------------------------------------------- quaternions (3.1-3.3)
 def qmult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of two quaternions, shapes (4,) -> (4,)."""
-    a1, a2, a3, a4 = a
-    b1, b2, b3, b4 = b
+    # Python floats: arithmetic on numpy scalars costs ten times as much.
+    a1, a2, a3, a4 = a.tolist()
+    b1, b2, b3, b4 = b.tolist()
     return np.array(
         [
             a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
@@ -111,8 +112,8 @@ def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
 # (3.4-3.8)
 def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
-    a1, a2, a3, a4, a5, a6, a7, a8 = a
-    b1, b2, b3, b4, b5, b6, b7, b8 = b
+    a1, a2, a3, a4, a5, a6, a7, a8 = a.tolist()
+    b1, b2, b3, b4, b5, b6, b7, b8 = b.tolist()
     return np.array(
         [
             a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
@@ -240,13 +241,13 @@ def inverse_vec8(v: np.ndarray) -> np.ndarray:
 
 def hamiplus4(h: np.ndarray) -> np.ndarray:
     """``H+_4(h)`` (3.16): ``vec4(h q) = H+_4(h) vec4(q)``, shape (4, 4)."""
-    h1, h2, h3, h4 = h
+    h1, h2, h3, h4 = h.tolist()
     return np.array([[h1, -h2, -h3, -h4], [h2, h1, -h4, h3], [h3, h4, h1, -h2], [h4, -h3, h2, h1]])
 
 
 def hamiminus4(h: np.ndarray) -> np.ndarray:
     """``H-_4(h)`` (3.16): ``vec4(q h) = H-_4(h) vec4(q)``, shape (4, 4)."""
-    h1, h2, h3, h4 = h
+    h1, h2, h3, h4 = h.tolist()
     return np.array([[h1, -h2, -h3, -h4], [h2, h1, h4, -h3], [h3, -h4, h1, h2], [h4, h3, -h2, h1]])
 
 

@@ -31,16 +31,16 @@ class DifferentialDriveBase:
     @staticmethod
     def fkm(q_h: np.ndarray) -> np.ndarray:
         """``x_h = r_h + eps 1/2 p_h r_h`` (4.4), shape (8,)."""
-        c, s = math.cos(0.5 * q_h[2]), math.sin(0.5 * q_h[2])
-        x, y = q_h[0], q_h[1]
+        x, y, phi = (float(v) for v in q_h[:3])
+        c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
         # 1/2 (i x + j y)(c + k s)
         return np.array([c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0])
 
     @staticmethod
     def pose_jacobian(q_h: np.ndarray) -> np.ndarray:
         """Holonomic Jacobian ``J_h`` (4.5), shape (8, 3), columns d/dx, d/dy, d/dphi."""
-        c, s = math.cos(0.5 * q_h[2]), math.sin(0.5 * q_h[2])
-        x, y = q_h[0], q_h[1]
+        x, y, phi = (float(v) for v in q_h[:3])
+        c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
         J = np.zeros((8, 3))
         J[5, 0], J[6, 0] = 0.5 * c, -0.5 * s
         J[5, 1], J[6, 1] = 0.5 * s, 0.5 * c

@@ -31,18 +31,25 @@ class SerialArm:
         for arr in (self.theta, self.d, self.a, self.alpha):
             arr.setflags(write=False)
         self.dof = int(n[0])
+        # Python floats for the per-step scalar math (numpy scalars are far slower).
+        self._rows = [tuple(float(v) for v in row)
+                      for row in zip(self.theta, self.d, self.a, self.alpha, strict=True)]
 
     def link(self, i: int, angle: float) -> np.ndarray:
         """Pose of frame i+1 in frame i (0-based link i) at joint angle ``angle``, shape (8,)."""
-        th = 0.5 * (angle + self.theta[i])
-        al = 0.5 * self.alpha[i]
+        theta, d, a, alpha = self._rows[i]
+        th = 0.5 * (float(angle) + theta)
+        al = 0.5 * alpha
         ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
-        # Rz(theta) Rx(alpha) and half the translation d k + a i rotated by Rz: closed form of
-        # r = (ct + k st)(ca + i sa), D = 1/2 (Rz t Rz*) r with t = a i + d k.
-        r = np.array([ct * ca, ct * sa, st * sa, st * ca])
-        c2, s2 = math.cos(2 * th), math.sin(2 * th)
-        p = (0.0, self.a[i] * c2, self.a[i] * s2, self.d[i])
-        return np.concatenate((r, 0.5 * dq.qmult(np.array(p), r)))
+        # r = (ct + k st)(ca + i sa); D = 1/2 t r with t = a (cos theta i + sin theta j) + d k,
+        # the translation Rz(theta) Tz(d) Tx(a) puts between the frames.
+        r0, r1, r2, r3 = ct * ca, ct * sa, st * sa, st * ca
+        t1, t2, t3 = a * math.cos(2 * th), a * math.sin(2 * th), d
+        return np.array([r0, r1, r2, r3,
+                         0.5 * (-t1 * r1 - t2 * r2 - t3 * r3),
+                         0.5 * (t1 * r0 + t2 * r3 - t3 * r2),
+                         0.5 * (-t1 * r3 + t2 * r0 + t3 * r1),
+                         0.5 * (t1 * r2 - t2 * r1 + t3 * r0)])
 
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """Poses of frames 0..n in frame 0 (n + 1 entries, the first the identity)."""
