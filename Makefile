@@ -31,3 +31,9 @@ lint: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build install log
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench.py
+	$(BIN)/python bench/realtime_jitter.py --rate 50
+	$(BIN)/python bench/realtime_jitter.py --rate 100
+	$(BIN)/python bench/realtime_jitter.py --rate 500

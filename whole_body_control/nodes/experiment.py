@@ -109,6 +109,9 @@ class _Watcher(Node):
         self.converged = 0
         self.ticks = 0
         self._was_converged = False
+        self.first_tick_wall: float | None = None
+        self.first_tick = 0
+        self.last_tick_wall = 0.0
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(DiagnosticArray, "status", self._on_status, qos)
 
@@ -116,7 +119,13 @@ class _Watcher(Node):
         if not msg.status:
             return
         values = {kv.key: kv.value for kv in msg.status[0].values}
-        self.ticks = max(self.ticks, int(values.get("ticks", "0")))
+        ticks = int(values.get("ticks", "0"))
+        if ticks > self.ticks:
+            now = time.monotonic()
+            if self.first_tick_wall is None:
+                self.first_tick_wall, self.first_tick = now, ticks
+            self.last_tick_wall = now
+        self.ticks = max(self.ticks, ticks)
         converged = msg.status[0].message.startswith("converged")
         if converged and not self._was_converged:
             self.converged += 1
@@ -189,6 +198,8 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         drain = time.monotonic() + DRAIN
         while time.monotonic() < drain:
             rclpy.spin_once(watcher, timeout_sec=0.05)
+        span = watcher.last_tick_wall - (watcher.first_tick_wall or watcher.last_tick_wall)
+        rate = (watcher.ticks - watcher.first_tick) / span if span > 0 else float("nan")
     finally:
         _stop(procs)
         watcher.destroy_node()
@@ -197,6 +208,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
                                q_max=model.q_max)
     m = metrics(traj, scenario.phases[-1].stop)
     m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
+    m["ticks_per_wall_second"] = rate
     return m
 
 

@@ -1,0 +1,130 @@
+"""``make bench``: timing figures, one line each (medians over repeated runs in one process).
+
+    control_step_us nonlinear=<median> linear=<median>     this package, default robot
+    dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
+    step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.5)
+    lockstep_ticks_per_s=<median>                          experiment across processes
+    realtime ...                                           see bench/realtime_jitter.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from dqrobotics import DQ, haminus8, hamiplus8, log
+from dqrobotics.robot_modeling import DQ_HolonomicBase
+from dqrobotics.robots import Ax18ManipulatorRobot
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import load_controller_config
+from whole_body_control.control import Reference, make_controller
+from whole_body_control.kinematics import WholeBody
+
+Q = np.array([0.1, 0.2, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3])
+
+
+def median_us(fn, n=3000) -> float:
+    for _ in range(200):
+        fn()
+    ts = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts[i] = time.perf_counter() - t0
+    return float(np.median(ts) * 1e6)
+
+
+class DqrStep:
+    """The same control step (FK, Jacobian, error, law, damped pseudoinverse, remap, clamping,
+    saturation) on DQ Robotics objects: the baseline of the performance target."""
+
+    def __init__(self, model: WholeBody, law: str) -> None:
+        self.base = DQ_HolonomicBase()
+        self.arm = Ax18ManipulatorRobot.kinematics()
+        self.mount = DQ(model.x_b_m)
+        self.model, self.law = model, law
+        self.cfg = load_controller_config()
+        self.q_dot = np.zeros(8)
+        self.u_max = np.concatenate((np.full(2, model.config.base.wheel_speed_max),
+                                     model.joint_velocity_max))
+
+    def step(self, q: np.ndarray, x_d: DQ) -> np.ndarray:
+        x_h = self.base.fkm(q[:3])
+        x_m = self.mount * self.arm.fkm(q[3:])
+        x = x_h * x_m
+        J = np.hstack((haminus8(x_m) @ self.base.pose_jacobian(q[:3]),
+                       hamiplus8(x_h * self.mount) @ self.arm.pose_jacobian(q[3:])))
+        if self.law == "nonlinear":
+            err = x_d.conj() * x
+            if err.q[0] < 0:
+                err = -1.0 * err
+            xi = 2.0 * (x.conj() * DQ(J @ self.q_dot))
+            L = log(err)
+            Lv, xv = L.vec8(), xi.vec8()
+            A2 = Lv @ xv
+            kp = self.cfg.kp_bar * 0.5 if abs(A2) > 1e-12 else self.cfg.kp_bar
+            U = -kp * L - self.cfg.kv * xi
+            b = (0.5 * (x * (self.cfg.period * U + xi))).vec8()
+            A = J
+        else:
+            err = x.conj() * x_d
+            if err.q[0] < 0:
+                x_d, err = -1.0 * x_d, -1.0 * err
+            A = haminus8(x_d) @ np.diag([1, -1, -1, -1, 1, -1, -1, -1.0]) @ J
+            b = self.cfg.linear_gain * (DQ([1.0]) - err).vec8()
+        U_, s, Vt = np.linalg.svd(A, full_matrices=False)
+        inv = np.divide(s, s * s, out=np.zeros_like(s), where=s > 1e-10)
+        u = Vt.T @ (inv * (U_.T @ b))
+        blocked = ((q[3:] >= self.model.q_max) & (u[3:] > 0)) | ((q[3:] <= self.model.q_min)
+                                                                & (u[3:] < 0))
+        if blocked.any():
+            u[3:][blocked] = 0.0
+        u_f = np.concatenate((self.model.base.remap(float(q[2])) @ u[:3], u[3:]))
+        scale = min(1.0, 1.0 / max(1e-300, float(np.max(np.abs(u_f) / self.u_max))))
+        self.q_dot = u * scale
+        return u_f * scale
+
+
+def lockstep_rate(repeats: int = 3) -> float:
+    rates = []
+    for i in range(repeats):
+        out = Path(tempfile.mkdtemp(prefix="wbc_bench_")) / f"r{i}"
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+                        "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
+                       check=True, env=env, capture_output=True, timeout=600)
+        report = json.loads((out / "metrics.json").read_text())
+        rates.append(report["thesis_comparison"]["linear"]["ticks_per_wall_second"])
+    return float(np.median(rates))
+
+
+def main() -> int:
+    model = WholeBody.from_yaml()
+    goal = model.fkm(Q + 0.2)
+    ours, theirs = {}, {}
+    for law in ("nonlinear", "linear"):
+        ctrl = make_controller(model, load_controller_config().replace(law=law))
+        ref = Reference(goal)
+        ours[law] = median_us(lambda c=ctrl: c.step(Q, ref))
+        base = DqrStep(model, law)
+        x_d = DQ(dq.vec8(goal))
+        theirs[law] = median_us(lambda b=base: b.step(Q, x_d))
+    print(f"control_step_us nonlinear={ours['nonlinear']:.1f} linear={ours['linear']:.1f}")
+    print(f"dqrobotics_step_us nonlinear={theirs['nonlinear']:.1f} "
+          f"linear={theirs['linear']:.1f}")
+    print(f"step_ratio_vs_dqrobotics nonlinear={ours['nonlinear'] / theirs['nonlinear']:.2f} "
+          f"linear={ours['linear'] / theirs['linear']:.2f}")
+    print(f"lockstep_ticks_per_s={lockstep_rate():.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
