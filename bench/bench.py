@@ -113,10 +113,10 @@ def main() -> int:
     for law in ("nonlinear", "linear"):
         ctrl = make_controller(model, load_controller_config().replace(law=law))
         ref = Reference(goal)
-        ours[law] = median_us(lambda c=ctrl: c.step(Q, ref))
+        ours[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
         base = DqrStep(model, law)
         x_d = DQ(dq.vec8(goal))
-        theirs[law] = median_us(lambda b=base: b.step(Q, x_d))
+        theirs[law] = median_us(lambda b=base, g=x_d: b.step(Q, g))
     print(f"control_step_us nonlinear={ours['nonlinear']:.1f} linear={ours['linear']:.1f}")
     print(f"dqrobotics_step_us nonlinear={theirs['nonlinear']:.1f} "
           f"linear={theirs['linear']:.1f}")
