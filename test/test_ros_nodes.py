@@ -211,3 +211,37 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # no
                           "print(whole_body_control.__file__)"], capture_output=True, text=True,
                          cwd=tmp_path)
     assert str(site) in out.stdout
+
+
+def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale(ros_domain):  # noqa: F811,E501
+    from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        robot = KinematicRobotNode(context=context)
+        helper = rclpy.create_node("helper", context=context)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(robot)
+        ex.add_node(helper)
+        wheels = helper.create_publisher(Float64MultiArray, "wheel_velocities", 10)
+        spin_until(ex, lambda: wheels.get_subscription_count() > 0, 10, "discovery")
+        wheels.publish(Float64MultiArray(data=[math.nan, 1.0]))
+        wheels.publish(Float64MultiArray(data=[1.0, 1.0, 1.0]))
+        spin_until(ex, lambda: robot.malformed == 2, 10, "two malformed commands")
+        assert np.all(robot.plant.q[:2] == 0.0)
+        x_before = float(robot.plant.q[0])
+        wheels.publish(Float64MultiArray(data=[5.0, 5.0]))  # straight ahead
+        spin_until(ex, lambda: robot.plant.q[0] > x_before + 0.01, 10, "motion")
+        # No more commands: after command_timeout (0.5 s) the robot stands still.
+        t0 = robot._wall.now()
+        spin_until(ex, lambda: (robot._wall.now() - t0).nanoseconds > 0.8e9, 5, "timeout")
+        x_stale = float(robot.plant.q[0])
+        t1 = robot._wall.now()
+        spin_until(ex, lambda: (robot._wall.now() - t1).nanoseconds > 0.3e9, 5, "a while")
+        assert float(robot.plant.q[0]) == x_stale
+        ex.shutdown()
+        robot.destroy_node()
+        helper.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
