@@ -165,3 +165,17 @@ def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
     assert lags["nonholonomic_jacobian", True] < 1e-3
     assert lags["nonholonomic_jacobian", True] < 0.1 * lags["nonholonomic_jacobian", False]
     assert lags["thesis_remap", True] < 0.5 * lags["thesis_remap", False]
+
+
+@pytest.mark.parametrize("option", [{"base_weight": 3.0}, {"lookahead_weighting": True},
+                                    {"joint_centering_gain": 1.0}])
+def test_redundancy_options_change_the_split_but_not_the_task(model, rng, option):
+    """Weights and the null-space pull choose among solutions with the same end-effector twist."""
+    base = ControllerConfig(law="linear", base_mapping="nonholonomic_jacobian", damping=0.0)
+    q = Q_START + np.array([0, 0, 0, 0.3, 0.2, 0.1, -0.2, 0.1])
+    goal = Reference(random_pose(rng, 0.3))
+    a = LinearController(model, base).step(q, goal)
+    b = LinearController(model, base.replace(**option)).step(q, goal)
+    J = model.pose_jacobian(q)
+    np.testing.assert_allclose(J @ a.q_dot, J @ b.q_dot, atol=1e-9)
+    assert np.abs(a.u_f - b.u_f).max() > 1e-4
