@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import numpy as np
@@ -14,6 +15,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
+
+from whole_body_control.bag_io import read_metadata
 
 pytestmark = pytest.mark.ros
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -82,3 +85,59 @@ def test_broken_input_gives_a_clear_error(processes, tmp_path, case):  # noqa: F
     wait_for(lambda: proc.poll() is not None, 30, "replay to fail")
     out = processes.log("replay")
     assert proc.returncode == 2 and out.startswith("replay: ") and "Traceback" not in out
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory):
+    """One lockstep run of thesis_comparison's linear law, recorded by the experiment."""
+    import os
+    import subprocess
+
+    from ros_harness import next_domain
+
+    out = tmp_path_factory.mktemp("verify") / "exp"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+                    "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
+                   check=True, env=env, capture_output=True, timeout=300)
+    return out / "thesis_comparison" / "linear"
+
+
+def altered_copy(src, dst, topic="/wheel_velocities", index=100, delta=1e-6):
+    """The same bag with one command changed by ``delta`` (rewritten with rosbags)."""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(src) as reader, Writer(dst, version=9,
+                                       storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TS)
+                 for c in reader.connections}
+        seen = 0
+        for conn, t, raw in reader.messages():
+            if conn.topic == topic:
+                if seen == index:
+                    msg = TS.deserialize_cdr(raw, conn.msgtype)
+                    data = msg.data.copy()
+                    data[0] += delta
+                    raw = TS.serialize_cdr(dataclasses.replace(msg, data=data), conn.msgtype)
+                seen += 1
+            writer.write(conns[conn.id], t, raw)
+        for key, value in read_metadata(src)["custom_data"].items():
+            writer.set_custom_data(key, value)
+    return dst
+
+
+def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_run, tmp_path):
+    from whole_body_control.nodes import replay
+
+    assert replay.main([str(recorded_run), "--verify"]) == 0
+    bad = altered_copy(recorded_run, tmp_path / "altered")
+    from whole_body_control.verify import verify_bag
+
+    result = verify_bag(bad)
+    assert result.max_difference["wheel_velocities"] == pytest.approx(1e-6, rel=1e-3)
+    assert result.worst_tick["wheel_velocities"] == 100
+    assert not result.ok(1e-9)
+    assert "wheel_velocities: largest difference 1e-06 at tick 100: FAILED" in \
+        result.report(1e-9)
+    assert replay.main([str(bad), "--verify"]) == 1

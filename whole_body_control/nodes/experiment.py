@@ -87,6 +87,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
         "recorder": {"output": str(bag), "use_sim_time": lockstep, "custom_data": [
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             f"gains={json.dumps(dataclasses.asdict(run.controller), sort_keys=True)}",
+            f"robot={json.dumps(robot, sort_keys=True)}",
             f"clock={'lockstep' if lockstep else 'realtime'}",
             f"package_version={__version__}"]},
     }

@@ -3,6 +3,7 @@
 
     replay BAG [--rate R] [--loop] [--clock] [--topics T ...] [--remap FROM:=TO ...]
                [--start-offset S] [--wait-for-subscribers N] [--ros-args ...]
+    replay BAG --verify [--tolerance TOL]
 
 Messages go out as the serialized bytes recorded, on publishers with the recorded types.
 ``--clock`` also publishes ``/clock`` from the bag's timestamps, so nodes under ``use_sim_time``
@@ -29,6 +30,7 @@ from rosgraph_msgs.msg import Clock
 
 from whole_body_control.bag_io import BagError, read_metadata
 from whole_body_control.nodes.conversions import seconds_to_stamp
+from whole_body_control.verify import verify_bag
 
 __all__ = ["main"]
 
@@ -56,6 +58,11 @@ def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
                         help="publish topic FROM as TO")
     parser.add_argument("--start-offset", type=float, default=0.0,
                         help="skip the first S seconds of the bag")
+    parser.add_argument("--verify", action="store_true",
+                        help="recompute the recorded run with the controller library and "
+                             "compare the commands (no ROS graph; exit 1 if they differ)")
+    parser.add_argument("--tolerance", type=float, default=1e-9,
+                        help="largest allowed command difference for --verify (rad/s)")
     parser.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                         help="start once every topic has N matched subscribers (max 30 s)")
     args = parser.parse_args(argv)
@@ -106,6 +113,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     bag = Path(args.bag)
     try:
         read_metadata(bag)  # a clear error for a missing, truncated or foreign path
+        if args.verify:
+            result = verify_bag(bag)
+            print(result.report(args.tolerance))
+            return 0 if result.ok(args.tolerance) else 1
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,122 @@
+"""Check a recorded run against the controller library: ``replay BAG --verify``.
+
+The recorded inputs (``base_pose``, ``joint_states``, ``goal_pose``, in recorded order) are fed
+to the control law tick by tick with the parameters stored in the bag's ``custom_data`` (gains
+and robot; the package defaults where a bag has none), and the commands it computes are compared
+with the recorded ``wheel_velocities`` and ``arm_joint_velocities``.  A tick is where the
+controller published a ``controller_state``: it used the base pose and joint states with that
+tick's stamp and the latest goal recorded before it.  No rclpy.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.bag_io import BagError, read_messages, read_metadata
+from whole_body_control.config import (
+    ControllerConfig,
+    load_robot_config,
+    robot_config_from_flat,
+)
+from whole_body_control.control import Reference, make_controller
+from whole_body_control.kinematics.whole_body import WholeBody
+
+__all__ = ["VerifyResult", "verify_bag"]
+
+TOPICS = ["base_pose", "joint_states", "goal_pose", "controller_state", "wheel_velocities",
+          "arm_joint_velocities"]
+
+
+@dataclass
+class VerifyResult:
+    ticks: int
+    max_difference: dict[str, float]
+    worst_tick: dict[str, int]
+    problems: list[str]
+
+    def ok(self, tolerance: float) -> bool:
+        return not self.problems and all(v <= tolerance for v in self.max_difference.values())
+
+    def report(self, tolerance: float) -> str:
+        lines = [f"{self.ticks} ticks verified"]
+        for topic, diff in self.max_difference.items():
+            verdict = "ok" if diff <= tolerance else f"FAILED (tolerance {tolerance:g})"
+            lines.append(f"{topic}: largest difference {diff:.3g} at tick "
+                         f"{self.worst_tick[topic]}: {verdict}")
+        lines += [f"FAILED: {p}" for p in self.problems]
+        return "\n".join(lines)
+
+
+def _stamp(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def verify_bag(path: str | Path) -> VerifyResult:
+    """Recompute every tick of a recorded controller run; see the module docs."""
+    meta = read_metadata(path)
+    custom = meta["custom_data"]
+    robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
+             else load_robot_config())
+    config = ControllerConfig(**json.loads(custom["gains"])) if "gains" in custom \
+        else ControllerConfig()
+    model = WholeBody(robot)
+    law = make_controller(model, config)
+    names = list(robot.arm.joint_names)
+    bases: dict[int, np.ndarray] = {}
+    arms: dict[int, np.ndarray] = {}
+    goals: list[tuple[int, np.ndarray]] = []
+    states: list[tuple[int, float]] = []
+    recorded: dict[str, list[np.ndarray]] = {"wheel_velocities": [], "arm_joint_velocities": []}
+    # Topics are matched by stamps, not by their order in the bag: under sim time a tick's
+    # state and its commands are recorded with the same timestamp, in no defined order.
+    for topic, t_rec, msg in read_messages(path, TOPICS):
+        if topic == "base_pose":
+            o, p = msg.pose.orientation, msg.pose.position
+            bases[_stamp(msg)] = np.array([p.x, p.y, 2.0 * math.atan2(o.z, o.w)])
+        elif topic == "joint_states":
+            index = {n: i for i, n in enumerate(msg.name)}
+            if all(n in index for n in names):
+                arms[_stamp(msg)] = np.array([msg.position[index[n]] for n in names])
+        elif topic == "goal_pose":
+            p, o = msg.pose.position, msg.pose.orientation
+            goals.append((t_rec, dq.dual_quaternion_from_pose(
+                np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z]), tol=1e-3)))
+        elif topic == "controller_state":
+            states.append((t_rec, float(msg.data[0])))
+        else:
+            recorded[topic].append(np.asarray(msg.data, dtype=float))
+    computed: list[np.ndarray] = []
+    problems: list[str] = []
+    for t_rec, t in states:
+        stamp = round(t * 1e9)
+        usable = [g for r, g in goals if r <= t_rec]
+        if stamp not in bases or stamp not in arms or not usable:
+            problems.append(f"tick at t = {t:.3f} s has no recorded base pose, joint states or "
+                            f"goal")
+            break
+        q = np.concatenate((bases[stamp], arms[stamp]))
+        computed.append(law.step(q, Reference(usable[-1]), t).u_f)
+    if not computed and not problems:
+        raise BagError(f"{path}: no controller ticks (controller_state) to verify")
+    n = len(computed)
+    diff: dict[str, float] = {}
+    worst: dict[str, int] = {}
+    for topic, part in (("wheel_velocities", slice(0, 2)), ("arm_joint_velocities",
+                                                            slice(2, None))):
+        rec = recorded[topic]
+        # Each tick sends one command; a controller that shuts down adds one zero command.
+        if len(rec) < n:
+            problems.append(f"{topic}: {len(rec)} recorded commands for {n} ticks")
+            continue
+        d = [float(np.abs(c[part] - r).max()) if r.shape == c[part].shape else math.inf
+             for c, r in zip(computed, rec[:n], strict=True)]
+        if d:
+            worst[topic] = int(np.argmax(d))
+            diff[topic] = max(d)
+    return VerifyResult(n, diff, worst, problems)
