@@ -95,11 +95,16 @@ def verify_bag(path: str | Path) -> VerifyResult:
     problems: list[str] = []
     for t_rec, t in states:
         stamp = round(t * 1e9)
-        usable = [g for r, g in goals if r <= t_rec]
-        if stamp not in bases or stamp not in arms or not usable:
-            problems.append(f"tick at t = {t:.3f} s has no recorded base pose, joint states or "
-                            f"goal")
+        missing = [name for name, ok in (("base_pose", stamp in bases),
+                                         ("joint_states", stamp in arms),
+                                         ("goal_pose", bool(goals))) if not ok]
+        if missing:
+            problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
+        # The latest goal recorded by then.  The controller ticks only once it has a goal, so a
+        # goal recorded a little later than the first tick (clocks of different nodes) is the
+        # one that tick used.
+        usable = [g for r, g in goals if r <= t_rec] or [goals[0][1]]
         q = np.concatenate((bases[stamp], arms[stamp]))
         computed.append(law.step(q, Reference(usable[-1]), t).u_f)
     if not computed and not problems:
