@@ -70,11 +70,12 @@ class Processes:
         self.children.append((name, proc, log, ok_codes))
         return proc
 
-    def node(self, module: str, *ros_args: str, name: str | None = None) -> subprocess.Popen:
+    def node(self, module: str, *ros_args: str, name: str | None = None,
+             ok_codes: Sequence[int] = (0,)) -> subprocess.Popen:
         cmd = [sys.executable, "-m", f"whole_body_control.nodes.{module}"]
         if ros_args:
             cmd += ["--ros-args", *ros_args]
-        return self.start(name or module, cmd)
+        return self.start(name or module, cmd, ok_codes=ok_codes)
 
     def log(self, name: str) -> str:
         for n, _p, log, _c in self.children:

@@ -1,0 +1,98 @@
+"""Fault injection through the harness: a killed controller, a lossy and late tracker."""
+
+from __future__ import annotations
+
+import math
+import signal
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from std_msgs.msg import Float64MultiArray
+
+pytestmark = pytest.mark.ros
+GOAL = "goals:\n  - {configuration: [0.4, 0.1, 0.2, 0.0, 0.1, -1.5, -1.3, 1.3]}\n"
+
+
+class Listener:
+    """Base poses (with wall receive times) and wheel commands, in the test process."""
+
+    def __init__(self) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("fault_listener", context=self.context)
+        self.ex = SingleThreadedExecutor(context=self.context)
+        self.ex.add_node(self.node)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.poses: list[tuple[float, float, float]] = []
+        self.wheels: list[list[float]] = []
+        self.node.create_subscription(PoseStamped, "base_pose", self._pose, qos)
+        self.node.create_subscription(Float64MultiArray, "wheel_velocities",
+                                      lambda m: self.wheels.append(list(m.data)), qos)
+
+    def _pose(self, m: PoseStamped) -> None:
+        # The robot's own stamp (system time in real-time mode), not when we got round to it.
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        self.poses.append((t, m.pose.position.x, m.pose.position.y))
+
+    def spin(self) -> None:
+        for _ in range(200):
+            self.ex.spin_once(timeout_sec=0.0 if _ else 0.01)
+
+    def close(self) -> None:
+        self.ex.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def moved_since(self, t: float) -> float:
+        pts = [(x, y) for s, x, y in self.poses if s >= t]
+        return 0.0 if len(pts) < 2 else math.dist(pts[0], pts[-1])
+
+
+@pytest.fixture
+def listener(ros_domain):  # noqa: F811
+    lis = Listener()
+    yield lis
+    lis.close()
+
+
+def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, listener,  # noqa: F811
+                                                                  tmp_path):
+    import time
+
+    goals = tmp_path / "goals.yaml"
+    goals.write_text(GOAL)
+    processes.node("kinematic_robot")
+    processes.node("goal_publisher", "-p", f"goals_file:={goals}")
+    controller = processes.node("controller", name="controller1", ok_codes=(-9,))
+    wait_for(lambda: listener.moved_since(0) > 0.02, 30, "motion", poll=listener.spin)
+    killed = time.time()
+    controller.send_signal(signal.SIGKILL)  # no chance to send a zero command
+    controller.wait(timeout=10)
+    # The robot's command timeout is 0.5 s: from 1 s after the kill it stands still.
+    wait_for(lambda: listener.poses and listener.poses[-1][0] > killed + 2.0, 10, "2 s",
+             poll=listener.spin)
+    assert listener.moved_since(killed + 1.0) < 1e-9
+    processes.node("controller", name="controller2")
+    restarted = time.time()
+    wait_for(lambda: listener.moved_since(restarted) > 0.02, 30, "motion again",
+             poll=listener.spin)
+    assert all(np.all(np.isfinite(w)) for w in listener.wheels)
+
+
+def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_path):  # noqa: F811
+    """30 % of base poses dropped, 50 ms late, 5 mm / 0.01 rad noise: the loop still closes."""
+    goals = tmp_path / "goals.yaml"
+    goals.write_text(GOAL)
+    processes.node("kinematic_robot", "-p", "dropout:=0.3", "-p", "delay:=0.05",
+                   "-p", "noise.position_std:=0.005", "-p", "noise.heading_std:=0.01")
+    processes.node("goal_publisher", "-p", f"goals_file:={goals}")
+    processes.node("controller", "-p", "stop.threshold:=[0.04]")
+    wait_for(lambda: listener.moved_since(0) > 0.2, 60, "most of the way", poll=listener.spin)
+    assert len(listener.wheels) > 100
+    assert all(np.all(np.isfinite(w)) and max(abs(v) for v in w) <= 13.9 + 1e-9
+               for w in listener.wheels)
