@@ -108,7 +108,8 @@ class Processes:
                 continue
             text = log.read_text()
             if "Traceback" in text:
-                problems.append(f"{name} printed a traceback:\n{text[-3000:]}")
+                start = text.index("Traceback")
+                problems.append(f"{name} printed a traceback:\n{text[start:start + 4000]}")
             if code not in ok_codes:
                 problems.append(f"{name} exited with {code}:\n{text[-2000:]}")
         return problems
