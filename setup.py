@@ -32,6 +32,7 @@ setup(
             "replay = whole_body_control.nodes.replay:main",
             "experiment = whole_body_control.nodes.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",
+            "repair_bag = whole_body_control.tools.repair_bag:main",
         ],
     },
 )

@@ -8,6 +8,7 @@ import signal
 import numpy as np
 import pytest
 import rclpy
+import rclpy.duration
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -96,3 +97,44 @@ def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_p
     assert len(listener.wheels) > 100
     assert all(np.all(np.isfinite(w)) and max(abs(v) for v in w) <= 13.9 + 1e-9
                for w in listener.wheels)
+
+
+def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp_path):  # noqa: F811
+    import time
+
+    from whole_body_control.bag_io import BagError, read_messages, read_metadata
+    from whole_body_control.tools import repair_bag
+
+    bag = tmp_path / "bag"
+    recorder = processes.node("recorder", "-p", f"output:={bag}", "-p",
+                              "topics:=[wheel_velocities]", ok_codes=(-9,))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("talker", context=context)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        pub = node.create_publisher(Float64MultiArray, "wheel_velocities", qos)
+        wait_for(lambda: pub.get_subscription_count() > 0, 30, "the recorder")
+        payload = [0.0] * 2000  # 16 kB a message: a 1 MiB chunk every ~65 messages
+        for i in range(400):
+            payload[0] = float(i)
+            pub.publish(Float64MultiArray(data=payload))
+            time.sleep(0.002)
+        pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
+        time.sleep(0.5)
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert not (bag / "metadata.yaml").exists()
+    with pytest.raises(BagError):
+        list(read_messages(bag))
+    assert repair_bag.main([str(bag), "--output", str(tmp_path / "fixed")]) == 0
+    fixed = tmp_path / "fixed"
+    meta = read_metadata(fixed)
+    n = meta["topics"]["/wheel_velocities"]["count"]
+    # Every complete chunk survives: at most the last, unflushed MiB (about 65 messages) is lost.
+    assert 400 - 70 <= n <= 400
+    values = [m.data[0] for _t, _s, m in ((t, s, m) for s, t, m in read_messages(fixed))]
+    assert values == [float(i) for i in range(n)]

@@ -23,12 +23,14 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 
 from whole_body_control.simulation import Trajectory
 from whole_body_control.state_layout import STATE_FIELDS
 
-__all__ = ["BagError", "BagWriter", "read_messages", "read_metadata", "trajectory_from_bag"]
+__all__ = ["BagError", "BagWriter", "read_messages", "read_metadata", "repair_bag",
+           "trajectory_from_bag"]
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -50,11 +52,15 @@ class BagWriter:
     ``custom_data`` (string to string) lands in ``metadata.yaml``.  Topics are added on first use.
     """
 
-    def __init__(self, path: str | Path, *, custom_data: Mapping[str, str] | None = None) -> None:
+    def __init__(self, path: str | Path, *, custom_data: Mapping[str, str] | None = None,
+                 compress: bool = True) -> None:
         self.path = Path(path)
         if self.path.exists():
             raise BagError(f"{self.path} exists already; refusing to overwrite a bag")
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compress:
+            # zstd inside the MCAP chunks: Foxglove, mcap and rosbag2 read it as it is.
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._custom = dict(custom_data or {})
         self._connections: dict[str, Any] = {}
         self.count = 0
@@ -178,3 +184,40 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         if f["converged"] > 0.5 and traj.converged_tick is None:
             traj.converged_tick = len(traj.t)
     return traj
+
+
+def repair_bag(src: str | Path, dst: str | Path) -> dict[str, int]:
+    """Recover a bag whose recorder was killed (no metadata.yaml, no MCAP summary).
+
+    Every chunk that reached the disk whole is read back record by record (mcap's streaming
+    reader needs no footer) and written to a new bag ``dst`` with its metadata; the unflushed
+    tail is lost.  Returns the number of messages recovered per topic.
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    src = Path(src)
+    files = [src] if src.is_file() else sorted(src.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{src}: no .mcap file to repair")
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    counts: dict[str, int] = {}
+    with BagWriter(dst) as out:
+        for f in files:
+            with f.open("rb") as stream:
+                try:
+                    for record in StreamReader(stream).records:
+                        if isinstance(record, Schema):
+                            schemas[record.id] = record.name
+                        elif isinstance(record, Channel):
+                            channels[record.id] = (record.topic, schemas.get(record.schema_id, ""))
+                        elif isinstance(record, Message) and record.channel_id in channels:
+                            topic, msgtype = channels[record.channel_id]
+                            out.add_topic(topic, msgtype)
+                            out.write(topic, record.log_time, record.data)
+                            counts[topic] = counts.get(topic, 0) + 1
+                except (McapError, EOFError, ValueError, OSError):
+                    pass  # the truncated tail: everything before it is kept
+    return counts
