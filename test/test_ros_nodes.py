@@ -146,6 +146,8 @@ def test_runtime_gain_changes_are_validated(graph):
     assert not result.successful and "nonlinear, linear" in result.reason
     result = controller.set_parameters([Parameter("controller.kv", value=2.5)])[0]
     assert result.successful and controller.config.kv == 2.5 and controller.law.config.kv == 2.5
+    result = controller.set_parameters([Parameter("controller.period", value=0.02)])[0]
+    assert result.successful and controller.timer.timer_period_ns == 20_000_000
     result = controller.set_parameters([Parameter("robot.base.wheel_radius", value=1.0)])[0]
     assert not result.successful  # geometry is read-only
 

@@ -147,6 +147,8 @@ class ControllerNode(Node):
         if new is not None and new != self.config:
             if new.law != self.config.law or new.period != self.config.period:
                 self.law = make_controller(self.model, new)
+                if self.timer is not None and new.period != self.config.period:
+                    self.timer.timer_period_ns = int(round(new.period * 1e9))
             else:
                 self.law.reconfigure(new)
             self.config = new
