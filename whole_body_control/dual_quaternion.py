@@ -3,13 +3,11 @@
 A dual quaternion ``x = P(x) + eps D(x)`` is stored as its ``vec8`` (3.14): an array of shape (8,)
 ``[p1, pi, pj, pk, d1, di, dj, dk]``, quaternions scalar-first.  A quaternion is an array of shape
 (4,).  A unit dual quaternion ``x = r + eps 1/2 p r`` (3.7) is a pose: ``r`` the rotation, ``p``
-the
-translation in the frame ``x`` is expressed in (metres).
+the translation in the frame ``x`` is expressed in (metres).
 
 Unit dual quaternions double-cover the poses: ``x`` and ``-x`` are the same pose.  Every function
 that compares poses (:func:`pose_error`, :func:`error_norm`) takes the short way by choosing the
-sign
-whose real part is non-negative, so a tracker that sends either sign changes nothing.
+sign whose real part is non-negative, so a tracker that sends either sign changes nothing.
 
 The functions never import rclpy and trust the shapes of their arguments: validate at the boundary
 with :func:`check_dual_quaternion` / :func:`check_unit_dual_quaternion`.
@@ -291,8 +289,7 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ log / exp (3.13)
 def dq_log(x: np.ndarray) -> np.ndarray:
-    """``log x = theta n / 2 + eps p / 2`` (3.13) of a unit dual quaternion, a pure dual
-    quaternion.
+    """``log x = theta n / 2 + eps p / 2`` (3.13) of a unit dual quaternion (a pure one).
 
     The rotation angle ``theta`` is taken in ``[0, pi]``: ``x`` is first replaced by its shortest
     representative, so ``log(-x) = log(x)`` and a 350 degree rotation gives 10 degrees.  Finite

@@ -38,9 +38,8 @@ ZERO_TWIST.setflags(write=False)
 class Reference:
     """Desired end-effector pose ``x_ref`` (8,) and, for tracking, its body twist and its rate.
 
-    ``twist`` is ``xi_d^b`` with ``dx_ref/dt = 1/2 x_ref xi_d^b`` (3.12) and ``twist_rate`` its
-    time
-    derivative, both pure dual quaternions (8,); zero for regulation.
+    ``twist`` is ``xi_d^b`` with ``dx_ref/dt = 1/2 x_ref xi_d^b`` (3.12) and ``twist_rate``
+    its time derivative, both pure dual quaternions (8,); zero for regulation.
     """
 
     x_ref: np.ndarray

@@ -2,9 +2,9 @@
 
 ``u_f = F N^dagger K vec8(1 - x~')`` with the left-invariant error ``x~' = x_wb* x_d`` and the
 constrained Jacobian ``N = H-(x_d) C8 J_wb`` (Figueredo et al., 2013): ``d vec8(x~')/dt = N
-q_dot``,
-so ``N q_dot = K vec8(1 - x~')`` makes every coefficient of ``1 - x~'`` decay at rate ``K``.  The
-effort is proportional to the error, hence the large initial command the thesis criticises.
+q_dot``, so ``N q_dot = K vec8(1 - x~')`` makes every coefficient of ``1 - x~'`` decay at rate
+``K``.  The effort is proportional to the error, hence the large initial command the thesis
+criticises.
 """
 
 from __future__ import annotations

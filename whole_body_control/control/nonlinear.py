@@ -39,13 +39,12 @@ def adaptive_kp_terms(log_err: np.ndarray, twist_err: np.ndarray, x_err: np.ndar
     ``A1 = <P log x~, d/dt P log x~> + <D log x~, d/dt D log x~>`` along ``dx~/dt = 1/2 x~ xi~``
     (4.11), in closed form (checked against finite differences in the tests).  The rotation part
     of both logs is ``phi/2`` and ``<phi, d phi/dt> = <phi, w>`` (the rotation vector's rate
-    differs
-    from the angular velocity only orthogonally to ``phi``).  The translation part is ``p/2``:
+    differs from the angular velocity only orthogonally to ``phi``).  The translation part is
+    ``p/2``:
 
-    * ``error_log="spatial"`` (3.13): ``dp/dt = v_s - p x w_s`` with ``w_s + eps v_s = Ad(x~)
-    xi~``,
-      so ``A1 = (<phi, w> + <p, v_s>) / 4``, and ``A1 / A2`` changes sign for large rotation
-      errors;
+    * ``error_log="spatial"`` (3.13): ``dp/dt = v_s - p x w_s`` with
+      ``w_s + eps v_s = Ad(x~) xi~``, so ``A1 = (<phi, w> + <p, v_s>) / 4``, and ``A1 / A2``
+      changes sign for large rotation errors;
     * ``error_log="body"`` (3.8): ``dp^b/dt = v - w x p^b``, so ``A1 = A2 / 2`` identically.
     """
     lp, ld = log_err[1:4], log_err[5:8]

@@ -18,8 +18,7 @@ class WholeBodyState:
     """Per-step kinematic data of one configuration (Pinocchio's model/data split).
 
     ``x_w_b``: base pose in the world; ``x_b_e``: end effector in the base frame (mount, arm,
-    tool);
-    ``x``: end effector in the world; ``J``: whole-body pose Jacobian (8, 3 + n).
+    tool); ``x``: end effector in the world; ``J``: whole-body pose Jacobian (8, 3 + n).
     """
 
     __slots__ = ("q", "x_w_b", "x_b_e", "x", "J")
@@ -33,8 +32,7 @@ class WholeBody:
     """A differential-drive base carrying a DH arm; API named after DQ Robotics.
 
     ``q = [x, y, phi, theta_1 .. theta_n]`` (m, m, rad, rad...), the holonomic coordinates of
-    (4.5).
-    The arm's base frame sits at the mount offset in the base frame; an optional tool offset
+    (4.5). The arm's base frame sits at the mount offset in the base frame; an optional tool offset
     follows
     the last DH frame.
     """
