@@ -33,6 +33,7 @@ setup(
             "experiment = whole_body_control.nodes.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",
             "repair_bag = whole_body_control.tools.repair_bag:main",
+            "report = whole_body_control.tools.report:main",
         ],
     },
 )

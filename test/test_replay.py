@@ -141,3 +141,21 @@ def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_
     assert "wheel_velocities: largest difference 1e-06 at tick 100: FAILED" in \
         result.report(1e-9)
     assert replay.main([str(bad), "--verify"]) == 1
+
+
+def test_report_of_recorded_runs(recorded_run, tmp_path):
+    from whole_body_control.tools import report
+
+    out = tmp_path / "report"
+    assert report.main([str(recorded_run), "--output", str(out), "--title", "t"]) == 0
+    md = (out / "report.md").read_text()
+    assert "| linear | 1860 |" in md
+    csv = (out / "report.csv").read_text().splitlines()
+    assert csv[0].startswith("run,ticks,") and csv[1].startswith("linear,1860.0,")
+    for png in ("error_coefficients", "error_and_commands", "joints", "lyapunov_and_gain",
+                "paths"):
+        assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
+    # The experiment wrote the same report next to its bags.
+    assert (recorded_run.parent / "report" / "report.md").read_text() == md.replace(
+        "# t", "# thesis_comparison")
+    assert report.main([str(tmp_path), "--output", str(out)]) == 2

@@ -13,7 +13,8 @@ import numpy as np  # noqa: E402
 
 from whole_body_control.simulation import Trajectory  # noqa: E402
 
-__all__ = ["plot_error_coefficients", "plot_error_and_commands", "plot_joints"]
+__all__ = ["plot_error_coefficients", "plot_error_and_commands", "plot_joints",
+           "plot_lyapunov_and_gain", "plot_paths", "write_report"]
 
 
 def _save(fig, path: Path, title: str) -> Path:
@@ -82,3 +83,84 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     return _save(fig, path, title)
+
+
+def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
+    """V (4.30) and kp (4.39) over time; the linear law has neither (NaN, not drawn)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for name, traj in runs.items():
+        k = _ticks(traj)
+        V = np.asarray(traj.V, dtype=float)
+        if np.isfinite(V).any():
+            axes[0].semilogy(k, np.where(V > 0, V, np.nan), label=name)
+        axes[1].plot(k, traj.kp, label=name)
+    axes[0].set_title("V = Vξ + Vlog")
+    axes[1].set_title("kp")
+    for ax in axes:
+        ax.set_xlabel("tick")
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    return _save(fig, path, title)
+
+
+def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) -> Path:
+    """Base and end-effector paths seen from above, the goal marked."""
+    from whole_body_control import dual_quaternion as dq
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for name, traj in runs.items():
+        q = np.asarray(traj.q)
+        ee = np.array([dq.translation(model.fkm(qq)) for qq in q[:: max(1, len(q) // 400)]])
+        (line,) = ax.plot(q[:, 0], q[:, 1], "--", label=f"{name} base")
+        ax.plot(ee[:, 0], ee[:, 1], color=line.get_color(), label=f"{name} end effector")
+        if traj.x_ref:
+            x_goal = np.asarray(traj.x_ref[-1])
+        else:  # a recorded run: x~ = x_d* x, so x_d = x x~*
+            x_goal = dq.mult(model.fkm(q[-1]), dq.conj(np.asarray(traj.x_err[-1])))
+        goal = dq.translation(x_goal)
+        ax.plot(goal[0], goal[1], "k*", ms=12)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path, title)
+
+
+REPORT_COLUMNS = ("ticks", "time", "ticks_to_real_criterion", "effort", "smoothness",
+                  "peak_wheel_speed", "peak_joint_speed", "limit_excess", "final_error")
+
+
+def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
+                 metrics_of) -> list[Path]:
+    """``report.md``, ``report.csv`` and the PNGs for ``runs`` (name -> trajectory) in ``out``.
+
+    ``metrics_of(traj)`` gives a run's figures (:func:`whole_body_control.simulation.metrics`).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    rows = {name: metrics_of(traj) for name, traj in runs.items()}
+    head = "| run | " + " | ".join(REPORT_COLUMNS) + " |"
+    md = [f"# {title}", "", head, "|" + "---|" * (len(REPORT_COLUMNS) + 1)]
+    csv = ["run," + ",".join(REPORT_COLUMNS)]
+    for name, m in rows.items():
+        md.append(f"| {name} | " + " | ".join(f"{m.get(c, float('nan')):.6g}"
+                                              for c in REPORT_COLUMNS) + " |")
+        csv.append(name + "," + ",".join(repr(float(m.get(c, float("nan"))))
+                                         for c in REPORT_COLUMNS))
+    names = list(rows)
+    if len(names) >= 2 and rows[names[1]].get("effort"):
+        md += ["", f"effort ratio {names[0]} / {names[1]}: "
+               f"{rows[names[0]]['effort'] / rows[names[1]]['effort']:.4f}"]
+    figures = [
+        plot_error_coefficients(runs, out / "error_coefficients.png", f"{title}: x̃"),
+        plot_error_and_commands(runs, out / "error_and_commands.png",
+                                f"{title}: error and commands"),
+        plot_joints(runs, out / "joints.png", f"{title}: joint angles and limits"),
+        plot_lyapunov_and_gain(runs, out / "lyapunov_and_gain.png", f"{title}: V and kp"),
+        plot_paths(runs, model, out / "paths.png", f"{title}: paths from above"),
+    ]
+    md += [""] + [f"![{p.stem}]({p.name})" for p in figures]
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    (out / "report.csv").write_text("\n".join(csv) + "\n")
+    return [out / "report.md", out / "report.csv", *figures]

@@ -5,8 +5,9 @@
 For each run it starts ``recorder``, ``controller``, ``goal_publisher`` and ``kinematic_robot``
 as their own processes (no ``launch``), waits for the run to end (the last goal's stop criterion,
 or the scenario's time), stops every process (SIGINT, then SIGKILL after a grace period; also on
-Ctrl-C), and writes ``DIR/<scenario>/<run>/`` (the bag) and ``DIR/metrics.json``; then prints a
-table per scenario beside the thesis's figures.
+Ctrl-C), and writes ``DIR/<scenario>/<run>/`` (the bag), ``DIR/<scenario>/report/`` (tables and
+plots, as ``report`` makes them) and ``DIR/metrics.json``; then prints a table per scenario
+beside the thesis's figures.
 
 ``lockstep`` (default): the kinematic robot owns ``/clock`` and advances one tick per command,
 so a run goes as fast as the machine allows and two runs publish identical commands.
@@ -38,7 +39,13 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.bag_io import BagError, trajectory_from_bag
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
-from whole_body_control.simulation import metrics
+from whole_body_control.analysis import write_report
+from whole_body_control.simulation import (
+    REAL_ROBOT_CRITERION,
+    StopCriterion,
+    Trajectory,
+    metrics,
+)
 
 __all__ = ["main", "node_params", "run_experiment"]
 
@@ -160,8 +167,8 @@ def _stop(procs: Sequence[subprocess.Popen]) -> None:
 
 
 def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
-             wall_timeout: float | None = None) -> dict[str, float]:
-    """One run as four processes; returns its metrics (from the bag it recorded)."""
+             wall_timeout: float | None = None) -> tuple[dict[str, Any], Trajectory]:
+    """One run as four processes; its metrics and record, both from the bag it recorded."""
     run_dir = out_dir / scenario.name / run.name
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     bag = run_dir
@@ -210,23 +217,28 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     m = metrics(traj, scenario.phases[-1].stop)
     m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
     m["ticks_per_wall_second"] = rate
-    return m
+    return m, traj
 
 
 def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
                    runs: Sequence[str] | None = None) -> list[dict[str, Any]]:
     results = []
+    trajectories = {}
     for run in scenario.runs:
         if runs and run.name not in runs:
             continue
         print(f"[{scenario.name}] {run.name} ...", file=sys.stderr, flush=True)
         t0 = time.monotonic()
-        m = run_once(scenario, run, out_dir, lockstep=lockstep)
+        m, trajectories[run.name] = run_once(scenario, run, out_dir, lockstep=lockstep)
         wall = time.monotonic() - t0
         m["wall_time"] = wall
         print(f"[{scenario.name}] {run.name}: {int(m['ticks'])} ticks in {wall:.1f} s",
               file=sys.stderr, flush=True)
         results.append({"name": run.name, "metrics": m})
+    if trajectories:
+        print(f"[{scenario.name}] writing the report ...", file=sys.stderr, flush=True)
+        write_report(trajectories, scenario.model(), out_dir / scenario.name / "report",
+                     scenario.name, lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)))
     return results
 
 

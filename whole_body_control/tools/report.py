@@ -1,0 +1,52 @@
+"""``report BAG... --output DIR``: metrics table (Markdown and CSV) and plots of recorded runs.
+
+Several bags overlay in each figure (named by their ``run`` custom data, or their folder). The
+robot and period come from each bag's ``custom_data`` (the package defaults otherwise).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from whole_body_control.analysis import write_report
+from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
+from whole_body_control.config import load_robot_config, robot_config_from_flat
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.simulation import REAL_ROBOT_CRITERION, StopCriterion, metrics
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="report", description=__doc__.split("\n\n")[0])
+    parser.add_argument("bags", nargs="+")
+    parser.add_argument("--output", required=True)
+    parser.add_argument("--title", default="report")
+    args = parser.parse_args(argv)
+    runs, model = {}, None
+    try:
+        for i, bag in enumerate(args.bags, 1):
+            print(f"[{i}/{len(args.bags)}] reading {bag}", file=sys.stderr, flush=True)
+            custom = read_metadata(bag)["custom_data"]
+            robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
+                     else load_robot_config())
+            period = json.loads(custom["gains"])["period"] if "gains" in custom else 0.01
+            model = WholeBody(robot)
+            name = custom.get("run", Path(bag).name)
+            runs[name] = trajectory_from_bag(bag, period=period, q_min=model.q_min,
+                                             q_max=model.q_max)
+    except BagError as exc:
+        print(f"report: {exc}", file=sys.stderr)
+        return 2
+    print("plotting ...", file=sys.stderr, flush=True)
+    files = write_report(runs, model, Path(args.output), args.title,
+                         lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)))
+    for f in files:
+        print(f)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
