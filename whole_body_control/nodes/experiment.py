@@ -36,10 +36,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
+from whole_body_control.analysis import write_report
 from whole_body_control.bag_io import BagError, trajectory_from_bag
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
-from whole_body_control.analysis import write_report
 from whole_body_control.simulation import (
     REAL_ROBOT_CRITERION,
     StopCriterion,
