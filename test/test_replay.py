@@ -159,3 +159,49 @@ def test_report_of_recorded_runs(recorded_run, tmp_path):
     assert (recorded_run.parent / "report" / "report.md").read_text() == md.replace(
         "# t", "# thesis_comparison")
     assert report.main([str(tmp_path), "--output", str(out)]) == 2
+
+
+def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
+        recorded_run, processes, tmp_path):  # noqa: F811
+    """The recorded inputs and /clock drive a fresh controller (sim time, lockstep) to the same
+    commands the recorded run sent."""
+    import json
+
+    import yaml
+
+    from whole_body_control.bag_io import read_messages
+    from whole_body_control.config import flatten
+
+    gains = json.loads(read_metadata(recorded_run)["custom_data"]["gains"])
+    params = tmp_path / "controller.yaml"
+    params.write_text(yaml.safe_dump({"controller": {"ros__parameters": {
+        **flatten({"controller": gains}), "use_sim_time": True, "lockstep": True,
+        "stop.threshold": [1e-4], "stop.hold_ticks": [50]}}}))
+    recorded = [list(m.data) for _topic, _t, m in read_messages(recorded_run,
+                                                                ["wheel_velocities"])]
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("listener", context=context)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        got = []
+        node.create_subscription(Float64MultiArray, "wheel_velocities",
+                                 lambda m: got.append(list(m.data)),
+                                 QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE))
+        processes.node("controller", "--params-file", str(params))
+        wait_for(lambda: node.count_publishers("wheel_velocities") > 0, 30, "the controller",
+                 poll=lambda: ex.spin_once(timeout_sec=0.01))
+        processes.start("replay", [sys.executable, "-m", "whole_body_control.nodes.replay",
+                                   str(recorded_run), "--clock", "--rate", "5",
+                                   "--topics", "base_pose", "joint_states", "goal_pose",
+                                   "--wait-for-subscribers", "1"])
+        n = len(recorded) - 1  # the recorded run ended with its shutdown zero command
+        wait_for(lambda: len(got) >= n, 120, f"{n} commands",
+                 poll=lambda: ex.spin_once(timeout_sec=0.01))
+        np.testing.assert_allclose(np.array(got[:n]), np.array(recorded[:n]), atol=1e-9,
+                                   rtol=0)
+        ex.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -94,6 +94,8 @@ class ControllerNode(Node):
         self._goal: np.ndarray | None = None
         self._goal_count = 0
         self._last_tick_stamp: float | None = None
+        self._lock_base: dict[float, np.ndarray] = {}
+        self._lock_joints: dict[float, np.ndarray] = {}
         self._below = 0
         self._converged_goal = -1
         self.rejected: Counter[str] = Counter()
@@ -101,7 +103,8 @@ class ControllerNode(Node):
         self.mode, self.reason = "waiting", "no goal yet"
         self.ticks = 0
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        # Deep enough that a bag replayed faster than real time loses no tick.
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, qos)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
@@ -175,7 +178,7 @@ class ControllerNode(Node):
         parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_msg)
         if parsed is not None:
             (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
-            self._maybe_lockstep_tick()
+            self._buffer(self._lock_base, self._base_stamp, self._q_base)
 
     def _on_joint_states(self, msg: JointState) -> None:
         names = self.model.config.arm.joint_names
@@ -184,6 +187,11 @@ class ControllerNode(Node):
         if parsed is not None:
             (self._q_arm, self._joints_stamp), self._joints_received = (
                 parsed, self.get_clock().now())
+            self._buffer(self._lock_joints, self._joints_stamp, self._q_arm)
+
+    def _buffer(self, store: dict[float, np.ndarray], stamp: float, value: np.ndarray) -> None:
+        if self.lockstep and (self._last_tick_stamp is None or stamp > self._last_tick_stamp):
+            store[stamp] = value
             self._maybe_lockstep_tick()
 
     def _on_goal(self, msg: PoseStamped) -> None:
@@ -204,27 +212,40 @@ class ControllerNode(Node):
 
     # ----------------------------------------------------------------------------- ticking
     def _maybe_lockstep_tick(self) -> None:
-        if not self.lockstep or self._base_stamp is None or self._base_stamp != self._joints_stamp:
+        """Lockstep: compute one tick per stamp that has both a base pose and joint states.
+
+        Inputs are kept per stamp, so a bag replayed faster than the controller runs, or two
+        topics that arrive interleaved, lose no tick; a stamp already computed is ignored.
+        """
+        if not self.lockstep:
             return
-        if self._base_stamp == self._last_tick_stamp:
-            return
-        if not self._subscribers_ready:
-            pubs = {"wheel_velocities": self.pub_wheels, "arm_joint_velocities": self.pub_arm,
-                    "end_effector_pose": self.pub_ee, "status": self.pub_status,
-                    "controller_state": self.pub_state}
-            if any(pubs[t].get_subscription_count() < n
-                   for t, n in self._wait_subscribers.items()):
-                return  # the robot repeats this tick; nothing is lost
-            self._subscribers_ready = True
-        if self._goal is None:
-            self._set_mode("waiting", "no goal yet")
-            self._publish_status(self._base_stamp, None)
-            return
-        if self.hold_when_converged and self._converged_goal == self._goal_count:
-            self._publish_status(self._base_stamp, None)
-            return
-        self._last_tick_stamp = self._base_stamp
-        self.tick(self._base_stamp)
+        while True:
+            common = sorted(set(self._lock_base) & set(self._lock_joints))
+            if not common:
+                return
+            stamp = common[0]
+            if self._goal is None:
+                self._set_mode("waiting", "no goal yet")
+                self._publish_status(stamp, None)
+                return
+            if self.hold_when_converged and self._converged_goal == self._goal_count:
+                self._publish_status(stamp, None)
+                return
+            if not self._subscribers_ready:
+                pubs = {"wheel_velocities": self.pub_wheels, "arm_joint_velocities": self.pub_arm,
+                        "end_effector_pose": self.pub_ee, "status": self.pub_status,
+                        "controller_state": self.pub_state}
+                if any(pubs[t].get_subscription_count() < n
+                       for t, n in self._wait_subscribers.items()):
+                    return  # the robot repeats this tick; nothing is lost
+                self._subscribers_ready = True
+            self._q_base = self._lock_base.pop(stamp)
+            self._q_arm = self._lock_joints.pop(stamp)
+            self._last_tick_stamp = stamp
+            for older in [s for s in (*self._lock_base, *self._lock_joints) if s <= stamp]:
+                self._lock_base.pop(older, None)
+                self._lock_joints.pop(older, None)
+            self.tick(stamp)
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()
