@@ -181,8 +181,10 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         traj.q.append(s[nf + 8 + n:nf + 8 + n + 3 + n])
         traj.u_f.append(s[nf + 8 + n + 3 + n:])
         traj.phase.append(0)
-        if f["converged"] > 0.5 and traj.converged_tick is None:
-            traj.converged_tick = len(traj.t)
+    # The run converged if its last tick met the (last goal's) stop criterion; an earlier goal
+    # of a sequence converging does not count.
+    if states and states[-1][list(STATE_FIELDS).index("converged")] > 0.5:
+        traj.converged_tick = len(traj.t)
     return traj
 
 
