@@ -9,6 +9,7 @@ publishes zero velocities, the recorder closes its bag), and the process exits w
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -19,6 +20,21 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 __all__ = ["run_node"]
+
+
+def _executor():
+    """rclpy's C++ events executor where this rclpy has it (far less overhead per callback,
+    which sets the lockstep rate: about 700 ticks/s instead of 300-500 here), else the
+    single-threaded one; ``WBC_EXECUTOR=single`` forces the latter (the events executor is
+    still marked experimental in Jazzy)."""
+    if os.environ.get("WBC_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
 
 
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
@@ -37,7 +53,7 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
     try:
         if not stop:
             node = factory()
-            executor = SingleThreadedExecutor()
+            executor = _executor()
             executor.add_node(node)
             while rclpy.ok() and not stop:
                 executor.spin_once(timeout_sec=0.1)
