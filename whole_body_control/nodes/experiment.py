@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -211,6 +212,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     finally:
         _stop(procs)
         watcher.destroy_node()
+    shutil.rmtree(work, ignore_errors=True)  # the logs are kept only when a run fails
     model = scenario.model()
     traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
                                q_max=model.q_max)
