@@ -9,11 +9,14 @@ Fixtures (import them in a test module or conftest):
   any command) with logs in ``tmp_path``, and at teardown stops every child (SIGINT, then SIGKILL
   after a grace period) and fails the test on a traceback in any child's output or a bad exit
   code;
-* ``wait_for(predicate, timeout)`` -- poll until true or fail, no fixed sleeps.
+* ``wait_for(predicate, timeout)`` -- poll until true or fail, no fixed sleeps;
+* ``private_node(name)`` -- a node of the test process in a context of its own, with an
+  executor, torn down on exit.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import signal
@@ -24,6 +27,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 
 _DOMAINS = itertools.count((os.getpid() % 40) + 20)
 
@@ -51,6 +56,22 @@ def wait_for(predicate: Callable[[], bool], timeout: float, what: str,
             return
         time.sleep(0.01)
     pytest.fail(f"timed out after {timeout} s waiting for {what}")
+
+
+@contextlib.contextmanager
+def private_node(name: str):
+    """``(node, executor)`` in a private context (the test's own ROS_DOMAIN_ID)."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        yield node, executor
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 class Processes:

@@ -7,10 +7,8 @@ import sys
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -37,12 +35,7 @@ def third_party_bag(path, n=50):
 def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):  # noqa: F811
     bag = tmp_path / "bag"
     third_party_bag(bag)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node("listener", context=context)
-        ex = SingleThreadedExecutor(context=context)
-        ex.add_node(node)
+    with private_node("listener") as (node, ex):
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         data, clock = [], []
         node.create_subscription(Float64MultiArray, "/replayed",
@@ -60,10 +53,6 @@ def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):  # n
         assert clock == [1_000_000_000 + i * 10_000_000 for i in range(50)]
         wait_for(lambda: proc.poll() is not None, 30, "replay to end")
         assert proc.returncode == 0
-        ex.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.parametrize("case", ["missing", "not_a_bag", "truncated", "no_topics"])
@@ -179,12 +168,7 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
         "stop.threshold": [1e-4], "stop.hold_ticks": [50]}}}))
     recorded = [list(m.data) for _topic, _t, m in read_messages(recorded_run,
                                                                 ["wheel_velocities"])]
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node("listener", context=context)
-        ex = SingleThreadedExecutor(context=context)
-        ex.add_node(node)
+    with private_node("listener") as (node, ex):
         got = []
         node.create_subscription(Float64MultiArray, "wheel_velocities",
                                  lambda m: got.append(list(m.data)),
@@ -201,7 +185,3 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
                  poll=lambda: ex.spin_once(timeout_sec=0.01))
         np.testing.assert_allclose(np.array(got[:n]), np.array(recorded[:n]), atol=1e-9,
                                    rtol=0)
-        ex.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)

@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -158,12 +158,7 @@ def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):  # n
     processes.node("kinematic_robot")
     processes.node("goal_publisher", "-p", f"goals_file:={goals}")
     controller = processes.node("controller")
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node("listener", context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
+    with private_node("listener") as (node, executor):
         wheels: list[list[float]] = []
         node.create_subscription(Float64MultiArray, "wheel_velocities",
                                  lambda m: wheels.append(list(m.data)), 100)
@@ -173,10 +168,6 @@ def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):  # n
         assert controller.wait(timeout=10) == 0
         spin_until(executor, lambda: len(wheels) > count and wheels[-1] == [0.0, 0.0], 5,
                    "the zero command sent on shutdown")
-        executor.shutdown()
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
