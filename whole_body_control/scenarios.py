@@ -125,7 +125,8 @@ def load_scenario(path: str | Path) -> Scenario:
         candidate = default_config_dir() / "scenarios" / path
         if candidate.is_file():
             path = candidate
-    raw = load_yaml(path)
+    tree = _read_tree(path)
+    raw = flatten(tree)
     name = str(raw.get("name", path.stem))
     robot_file = raw.get("robot", "robot.yaml")
     robot_path = Path(robot_file)
@@ -140,7 +141,7 @@ def load_scenario(path: str | Path) -> Scenario:
     period = raw.get("controller.period")
     if period is not None:
         base_ctrl = base_ctrl.replace(period=float(period))
-    phases_raw = _load_list(path, "phases")
+    phases_raw = _list(tree, path, "phases")
     phases = []
     for i, ph in enumerate(phases_raw):
         stop = ph.get("stop", {"threshold": 1e-4, "hold_ticks": 50})
@@ -153,7 +154,7 @@ def load_scenario(path: str | Path) -> Scenario:
             label=str(ph.get("label", f"phase {i}")),
         ))
     runs = []
-    for i, run in enumerate(_load_list(path, "runs")):
+    for i, run in enumerate(_list(tree, path, "runs")):
         overrides = flatten({"controller": run.get("controller", {})})
         try:
             ctrl = controller_config_from_flat(overrides, base_ctrl)
@@ -162,27 +163,31 @@ def load_scenario(path: str | Path) -> Scenario:
         runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl))
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
-    thesis = _load_mapping(path, "thesis")
+    thesis = tree.get("thesis") if isinstance(tree.get("thesis"), dict) else {}
     return Scenario(name, str(raw.get("description", "")), robot, start, tuple(phases),
                     tuple(runs), thesis, path)
 
 
-def _load_list(path: Path, key: str) -> list[dict[str, Any]]:
-    import yaml  # the flat loader cannot keep lists of mappings
+def _read_tree(path: Path) -> dict[str, Any]:
+    """The scenario file as nested YAML (phases and runs are lists of mappings), read once."""
+    import yaml
 
-    tree = yaml.safe_load(path.read_text()) or {}
+    try:
+        tree = yaml.safe_load(path.read_text()) or {}
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path}: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
+    if not isinstance(tree, dict):
+        raise ConfigError(f"{path} must hold a mapping at the top level")
+    return tree
+
+
+def _list(tree: dict[str, Any], path: Path, key: str) -> list[dict[str, Any]]:
     value = tree.get(key, [])
     if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
         raise ConfigError(f"{path}: {key} must be a list of mappings")
     return value
-
-
-def _load_mapping(path: Path, key: str) -> dict[str, Any]:
-    import yaml
-
-    tree = yaml.safe_load(path.read_text()) or {}
-    value = tree.get(key, {})
-    return value if isinstance(value, dict) else {}
 
 
 def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> list[RunResult]:

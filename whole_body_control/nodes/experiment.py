@@ -60,6 +60,11 @@ def _flat_lists(flat: dict[str, Any]) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in flat.items()}
 
 
+def _total_ticks(scenario: Scenario, run: RunSpec) -> int:
+    """Ticks of the scenario's whole time: the robot's cap and the watcher's end of a run."""
+    return int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
+
+
 def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                 goals_file: Path) -> dict[str, dict[str, Any]]:
     """ROS parameters of each node for one run (the params files the experiment writes)."""
@@ -73,9 +78,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
         "effector": {"translation": scenario.robot.effector_translation,
                      "rotation": scenario.robot.effector_rotation}}})
     controller = flatten({"controller": dataclasses.asdict(run.controller)})
-    phases = scenario.phases
-    total_ticks = int(sum(round(p.max_time / run.controller.period) for p in phases))
-    stops = [p.stop for p in phases]
+    total_ticks = _total_ticks(scenario, run)
+    stops = [p.stop for p in scenario.phases]
     return {
         "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
                        "hold_when_converged": True,
@@ -191,7 +195,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     try:
         for module in ("recorder", "controller", "goal_publisher", "kinematic_robot"):
             procs.append(_start(module, files[module], work / f"{module}.log"))
-        max_ticks = int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
+        max_ticks = _total_ticks(scenario, run)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not watcher.done and watcher.ticks < max_ticks:
             rclpy.spin_once(watcher, timeout_sec=0.05)
