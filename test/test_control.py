@@ -87,7 +87,7 @@ def test_modified_clamping_unblocks_a_joint_pulled_back():
     # (2.3): blocked whatever the command.
     np.testing.assert_array_equal(blocked_joints(q, pulling_in, q_min, q_max, "original", 1e-9),
                                   [True, True, False])
-    assert not blocked_joints(q, pushing_out, q_min, q_max, "none", 1e-9).any()
+    assert not any(blocked_joints(q, pushing_out, q_min, q_max, "none", 1e-9))
 
 
 def test_saturation_scale_keeps_the_direction():
@@ -179,3 +179,61 @@ def test_redundancy_options_change_the_split_but_not_the_task(model, rng, option
     J = model.pose_jacobian(q)
     np.testing.assert_allclose(J @ a.q_dot, J @ b.q_dot, atol=1e-9)
     assert np.abs(a.u_f - b.u_f).max() > 1e-4
+
+
+def svd_damped_pinv(A, b, damping, region):
+    """Independent oracle: the damped pseudoinverse from numpy's SVD, as (4.19) states it."""
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    sigma = s[min(6, s.size) - 1]
+    lam2 = damping**2 * (1 - (sigma / region) ** 2) if sigma < region else 0.0
+    inv = np.where(s > 1e-7, s / (s * s + lam2), 0.0)
+    return Vt.T @ (inv * (U.T @ b)), sigma
+
+
+@pytest.mark.parametrize("shape", [(6, 8), (6, 5), (8, 8), (6, 6)])
+def test_gram_solver_matches_the_svd_oracle(rng, shape):
+    for scale in (1.0, 0.03, 0.01, 0.001):  # outside, at the edge of, and inside the region
+        A = rng.normal(size=shape)
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+        s[min(6, s.size) - 1] *= scale
+        A = (U * s) @ Vt
+        b = rng.normal(size=shape[0])
+        u, sigma = damped_pinv_solve(A, b, 0.02, 0.02)
+        u_ref, sigma_ref = svd_damped_pinv(A, b, 0.02, 0.02)
+        # Squaring: sigma from the Gram matrix is good to ~eps sigma_max^2 / sigma.
+        assert sigma == pytest.approx(sigma_ref, abs=1e-10)
+        np.testing.assert_allclose(u, u_ref, atol=1e-8 * max(1.0, np.abs(u_ref).max()))
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law):
+    """The laws solve (4.19) / (4.46) in tangent coordinates; the 8-row vec8 system solved by SVD
+    must give the same command (the rows span the same space, with the same metric)."""
+    cfg = load_controller_config().replace(law=law, clamping="none", damping=0.0)
+    for _ in range(10):
+        q = Q_START + rng.normal(scale=0.3, size=Q_START.shape)
+        x_d = model.fkm(q + rng.normal(scale=0.3, size=q.shape))
+        ctrl = NonlinearController(model, cfg) if law == "nonlinear" else LinearController(
+            model, cfg)
+        q_dot_prev = rng.normal(scale=0.1, size=q.shape)
+        if law == "nonlinear":
+            ctrl._q_dot_prev = q_dot_prev.copy()
+        res = ctrl.step(q, Reference(x_d))
+        J = model.pose_jacobian(q)
+        x = model.fkm(q)
+        if law == "nonlinear":
+            # (4.17)-(4.19) in vec8, spelled out from the thesis
+            xi = 2 * dq.mult(dq.conj(x), J @ q_dot_prev)
+            x_err = dq.pose_error(x, x_d)
+            U = -res.kp * dq.dq_log_body(x_err) - cfg.kv * xi
+            A, b = J, 0.5 * dq.mult(x, cfg.period * U + xi)
+        else:
+            err = dq.mult(dq.conj(x), x_d)
+            xd = -x_d if err[0] < 0 else x_d
+            err = dq.mult(dq.conj(x), xd)
+            A, b = dq.hamiminus8(xd) @ dq.C8 @ J, cfg.linear_gain * (dq.IDENTITY - err)
+        u_ref, _ = svd_damped_pinv(A, b, 0.0, cfg.singular_region)
+        wheels = model.base.remap(float(q[2])) @ u_ref[:3]
+        u_f_ref = np.concatenate((wheels, u_ref[3:]))
+        u_f_ref *= saturation_scale(u_f_ref, ctrl.solver.u_max)
+        np.testing.assert_allclose(res.u_f, u_f_ref, atol=1e-9)

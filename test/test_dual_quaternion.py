@@ -137,3 +137,25 @@ def test_checks_name_the_actual_shape():
         dq.check_dual_quaternion(np.zeros(7))
     with pytest.raises(dq.DualQuaternionError, match="not a unit"):
         dq.check_unit_dual_quaternion(np.ones(8))
+
+
+def test_tangent_factor_gives_an_orthonormal_basis_of_the_tangent_space(rng):
+    pure = [1, 2, 3, 5, 6, 7]
+    for _ in range(50):
+        y = random_pose(rng, 2.0)
+        W = dq.hamiminus8(y)[:, pure]  # vec8(xi y) = W xi
+        R = dq.tangent_factor(y.tolist())
+        np.testing.assert_allclose(W.T @ W, R.T @ R, atol=1e-12)
+        E = W @ np.linalg.inv(R)
+        np.testing.assert_allclose(E.T @ E, np.eye(6), atol=1e-12)
+        v = rng.normal(size=8)
+        np.testing.assert_allclose(dq.tangent_coordinates_t(y.tolist(), v.tolist()), E.T @ v,
+                                   atol=1e-12)
+
+
+def test_twist_adjoint_matrix_matches_the_product(rng):
+    pure = [1, 2, 3, 5, 6, 7]
+    for _ in range(50):
+        x, xi = random_pose(rng, 2.0), random_pure(rng)
+        np.testing.assert_allclose(dq.twist_adjoint(x.tolist()) @ xi[pure], dq.ad(x, xi)[pure],
+                                   atol=1e-12)

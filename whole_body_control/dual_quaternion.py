@@ -16,6 +16,7 @@ with :func:`check_dual_quaternion` / :func:`check_unit_dual_quaternion`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -24,14 +25,17 @@ __all__ = [
     "DualQuaternionError",
     "IDENTITY",
     "ad",
+    "ad_t",
     "check_dual_quaternion",
     "check_unit_dual_quaternion",
     "conj",
+    "conj_t",
     "cross",
     "dot",
     "dq_exp",
     "dq_log",
     "dq_log_body",
+    "dq_log_body_t",
     "dq_exp_body",
     "dual_quaternion_from_pose",
     "dual_quaternion_from_translation_rotation",
@@ -43,6 +47,7 @@ __all__ = [
     "inverse_vec8",
     "is_unit",
     "mult",
+    "mult_t",
     "norm",
     "normalize",
     "pose_error",
@@ -52,7 +57,12 @@ __all__ = [
     "rotation",
     "rotation_quaternion",
     "shortest",
+    "shortest_t",
+    "tangent_coordinates_t",
+    "tangent_factor",
     "translation",
+    "translation_t",
+    "twist_adjoint",
     "vec8",
 ]
 
@@ -108,22 +118,52 @@ def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------- dual quaternions
 # (3.4-3.8)
+def mult_t(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
+    """Dual-quaternion product on plain floats: 8 in, 8 out (the kernel of :func:`mult`).
+
+    Hot paths (the control step) chain these on tuples: one numpy array per product would cost
+    more than the arithmetic.
+    """
+    a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (
+        a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
+        a1 * b2 + a2 * b1 + a3 * b4 - a4 * b3,
+        a1 * b3 - a2 * b4 + a3 * b1 + a4 * b2,
+        a1 * b4 + a2 * b3 - a3 * b2 + a4 * b1,
+        a1 * b5 - a2 * b6 - a3 * b7 - a4 * b8 + a5 * b1 - a6 * b2 - a7 * b3 - a8 * b4,
+        a1 * b6 + a2 * b5 + a3 * b8 - a4 * b7 + a5 * b2 + a6 * b1 + a7 * b4 - a8 * b3,
+        a1 * b7 - a2 * b8 + a3 * b5 + a4 * b6 + a5 * b3 - a6 * b4 + a7 * b1 + a8 * b2,
+        a1 * b8 + a2 * b7 - a3 * b6 + a4 * b5 + a5 * b4 + a6 * b3 - a7 * b2 + a8 * b1,
+    )
+
+
+def conj_t(x: Sequence[float]) -> tuple[float, ...]:
+    """:func:`conj` on plain floats."""
+    return (x[0], -x[1], -x[2], -x[3], x[4], -x[5], -x[6], -x[7])
+
+
+def ad_t(x: Sequence[float], y: Sequence[float]) -> tuple[float, ...]:
+    """:func:`ad` on plain floats."""
+    return mult_t(mult_t(x, y), conj_t(x))
+
+
+def shortest_t(x: Sequence[float]) -> tuple[float, ...]:
+    """:func:`shortest` on plain floats."""
+    return tuple(-v for v in x) if x[0] < 0.0 else tuple(x)
+
+
+def translation_t(x: Sequence[float]) -> tuple[float, float, float]:
+    """:func:`translation` on plain floats: ``p = 2 D(x) P(x)*``."""
+    a1, a2, a3, a4, b1, b2, b3, b4 = x
+    return (2.0 * (-b1 * a2 + b2 * a1 - b3 * a4 + b4 * a3),
+            2.0 * (-b1 * a3 + b2 * a4 + b3 * a1 - b4 * a2),
+            2.0 * (-b1 * a4 - b2 * a3 + b3 * a2 + b4 * a1))
+
+
 def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
-    a1, a2, a3, a4, a5, a6, a7, a8 = a.tolist()
-    b1, b2, b3, b4, b5, b6, b7, b8 = b.tolist()
-    return np.array(
-        [
-            a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
-            a1 * b2 + a2 * b1 + a3 * b4 - a4 * b3,
-            a1 * b3 - a2 * b4 + a3 * b1 + a4 * b2,
-            a1 * b4 + a2 * b3 - a3 * b2 + a4 * b1,
-            a1 * b5 - a2 * b6 - a3 * b7 - a4 * b8 + a5 * b1 - a6 * b2 - a7 * b3 - a8 * b4,
-            a1 * b6 + a2 * b5 + a3 * b8 - a4 * b7 + a5 * b2 + a6 * b1 + a7 * b4 - a8 * b3,
-            a1 * b7 - a2 * b8 + a3 * b5 + a4 * b6 + a5 * b3 - a6 * b4 + a7 * b1 + a8 * b2,
-            a1 * b8 + a2 * b7 - a3 * b6 + a4 * b5 + a5 * b4 + a6 * b3 - a7 * b2 + a8 * b1,
-        ]
-    )
+    return np.array(mult_t(a.tolist(), b.tolist()))
 
 
 def conj(x: np.ndarray) -> np.ndarray:
@@ -177,8 +217,7 @@ def shortest(x: np.ndarray) -> np.ndarray:
 
 def translation(x: np.ndarray) -> np.ndarray:
     """Translation ``p = 2 D(x) P(x)*`` of a unit dual quaternion, as a 3-vector (metres)."""
-    t = qmult(x[4:], qconj(x[:4]))
-    return 2.0 * t[1:]
+    return np.array(translation_t(x.tolist()))
 
 
 def rotation(x: np.ndarray) -> np.ndarray:
@@ -270,7 +309,7 @@ def hamiminus8(x: np.ndarray) -> np.ndarray:
 
 def ad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Adjoint ``Ad(x) y = x y x*``: ``y`` (a twist or a pose) expressed through ``x``."""
-    return mult(mult(x, y), conj(x))
+    return np.array(ad_t(x.tolist(), y.tolist()))
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -325,12 +364,19 @@ def dq_log_body(x: np.ndarray) -> np.ndarray:
     the frame of ``x`` itself: ``p^b = 2 P(x)* D(x)``.  For the error ``x~`` of (4.8), whose body
     twist drives the closed loop (4.11), this is the log whose gradient points at the goal.
     """
-    x = shortest(x)
-    s = math.sqrt(float(x[1] ** 2 + x[2] ** 2 + x[3] ** 2))
-    half_angle = math.atan2(s, float(x[0]))
-    k = half_angle / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
-    t = qmult(qconj(x[:4]), x[4:])
-    return np.array([0.0, k * x[1], k * x[2], k * x[3], 0.0, t[1], t[2], t[3]])
+    return np.array(dq_log_body_t(x.tolist()))
+
+
+def dq_log_body_t(x: Sequence[float]) -> tuple[float, ...]:
+    """:func:`dq_log_body` on plain floats."""
+    a1, a2, a3, a4, b1, b2, b3, b4 = shortest_t(x)
+    s = math.sqrt(a2 * a2 + a3 * a3 + a4 * a4)
+    k = math.atan2(s, a1) / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    # p^b / 2 = P(x)* D(x), imaginary part
+    return (0.0, k * a2, k * a3, k * a4, 0.0,
+            a1 * b2 - a2 * b1 - a3 * b4 + a4 * b3,
+            a1 * b3 + a2 * b4 - a3 * b1 - a4 * b2,
+            a1 * b4 - a2 * b3 + a3 * b2 - a4 * b1)
 
 
 def dq_exp_body(y: np.ndarray) -> np.ndarray:
@@ -354,6 +400,83 @@ def error_norm(x_err: np.ndarray) -> float:
     """``||vec8(1 - x~)||`` for an error already on the short side (:func:`pose_error`)."""
     e = shortest(x_err)
     return math.sqrt(float((1.0 - e[0]) ** 2 + e[1:] @ e[1:]))
+
+
+# ----------------------------------------------------------------------- tangent coordinates
+# A pose task ``A q_dot = b`` on unit dual quaternions lives in the 6-dimensional tangent space
+# ``T_y = {xi y : xi pure}`` of R^8 (vec8).  With ``W = H-(y) P`` (8, 6), P picking the pure
+# part, the Euclidean Gram matrix factors in closed form as ``W^T W = R^T R``,
+#     R = [[I + a h h^T, 0], [-[h]x, I]],   h = p(y) / 2,   a = 1 / (sqrt(1 + |h|^2) + 1),
+# so ``E = W R^-1`` is an orthonormal basis of T_y.  Solving in E's coordinates
+# (``E^T A q_dot = E^T b``, 6 rows) gives the same least-squares and damped solutions and the
+# same singular values as the 8-row system, at less than half the cost.
+def tangent_factor(y: Sequence[float]) -> np.ndarray:
+    """``R`` (6, 6) with ``H-(y) P = E R``, ``E`` orthonormal, for a unit dual quaternion ``y``.
+
+    A twist ``xi = [w; m]`` (6,) moves ``y`` by ``vec8(xi y) = W xi = E (R xi)``, so ``R xi`` are
+    its coordinates in the orthonormal basis ``E``.
+    """
+    hx, hy, hz = (0.5 * v for v in translation_t(y))
+    a = 1.0 / (math.sqrt(1.0 + hx * hx + hy * hy + hz * hz) + 1.0)
+    ax, ay, az = a * hx, a * hy, a * hz
+    return np.array((
+        1.0 + ax * hx, ax * hy, ax * hz, 0.0, 0.0, 0.0,
+        ay * hx, 1.0 + ay * hy, ay * hz, 0.0, 0.0, 0.0,
+        az * hx, az * hy, 1.0 + az * hz, 0.0, 0.0, 0.0,
+        0.0, hz, -hy, 1.0, 0.0, 0.0,
+        -hz, 0.0, hx, 0.0, 1.0, 0.0,
+        hy, -hx, 0.0, 0.0, 0.0, 1.0,
+    )).reshape(6, 6)
+
+
+def tangent_coordinates_t(y: Sequence[float], v: Sequence[float]) -> tuple[float, ...]:
+    """``E^T v`` (6,) for ``v`` (8,) and the basis ``E`` of :func:`tangent_factor`.
+
+    ``E^T v = R^-T W^T v``, with ``W^T v = [Im(P(v) r* + D(v) d*); Im(D(v) r*)]`` for
+    ``y = r + eps d``.
+    """
+    r0, r1, r2, r3, d0, d1, d2, d3 = y
+    p0, p1, p2, p3, q0, q1, q2, q3 = v
+    # Im(u a*) for quaternions u, a
+    y1 = (-p0 * r1 + p1 * r0 - p2 * r3 + p3 * r2 - q0 * d1 + q1 * d0 - q2 * d3 + q3 * d2,
+          -p0 * r2 + p1 * r3 + p2 * r0 - p3 * r1 - q0 * d2 + q1 * d3 + q2 * d0 - q3 * d1,
+          -p0 * r3 - p1 * r2 + p2 * r1 + p3 * r0 - q0 * d3 - q1 * d2 + q2 * d1 + q3 * d0)
+    y2 = (-q0 * r1 + q1 * r0 - q2 * r3 + q3 * r2,
+          -q0 * r2 + q1 * r3 + q2 * r0 - q3 * r1,
+          -q0 * r3 - q1 * r2 + q2 * r1 + q3 * r0)
+    hx, hy, hz = (0.5 * v for v in translation_t(y))
+    sq = math.sqrt(1.0 + hx * hx + hy * hy + hz * hz)
+    beta = -1.0 / (sq * (sq + 1.0))  # S^-1 = I + beta h h^T
+    # top = S^-1 (y1 - h x y2)
+    t0 = y1[0] - (hy * y2[2] - hz * y2[1])
+    t1 = y1[1] - (hz * y2[0] - hx * y2[2])
+    t2 = y1[2] - (hx * y2[1] - hy * y2[0])
+    k = beta * (hx * t0 + hy * t1 + hz * t2)
+    return (t0 + k * hx, t1 + k * hy, t2 + k * hz, y2[0], y2[1], y2[2])
+
+
+def twist_adjoint(x: Sequence[float]) -> np.ndarray:
+    """``Ad(x)`` on twists ``[w; m]`` (6, 6): ``[[R, 0], [[p]x R, R]]``, ``x = r + eps 1/2 p r``.
+
+    ``twist_adjoint(x) @ xi`` is the pure part of ``x xi x*`` (a line or twist moved by ``x``).
+    """
+    r0, r1, r2, r3 = x[:4]
+    px, py, pz = translation_t(x)
+    R00, R01, R02 = 1.0 - 2.0 * (r2 * r2 + r3 * r3), 2.0 * (r1 * r2 - r0 * r3), \
+        2.0 * (r1 * r3 + r0 * r2)
+    R10, R11, R12 = 2.0 * (r1 * r2 + r0 * r3), 1.0 - 2.0 * (r1 * r1 + r3 * r3), \
+        2.0 * (r2 * r3 - r0 * r1)
+    R20, R21, R22 = 2.0 * (r1 * r3 - r0 * r2), 2.0 * (r2 * r3 + r0 * r1), \
+        1.0 - 2.0 * (r1 * r1 + r2 * r2)
+    # [p]x R, row by row
+    return np.array((
+        R00, R01, R02, 0.0, 0.0, 0.0,
+        R10, R11, R12, 0.0, 0.0, 0.0,
+        R20, R21, R22, 0.0, 0.0, 0.0,
+        py * R20 - pz * R10, py * R21 - pz * R11, py * R22 - pz * R12, R00, R01, R02,
+        pz * R00 - px * R20, pz * R01 - px * R21, pz * R02 - px * R22, R10, R11, R12,
+        px * R10 - py * R00, px * R11 - py * R01, px * R12 - py * R02, R20, R21, R22,
+    )).reshape(6, 6)
 
 
 # ------------------------------------------------------------------------------------ validation

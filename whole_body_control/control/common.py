@@ -1,7 +1,11 @@
 """What both control laws share: the reference, the step result, input mapping, limits.
 
 A law turns the current configuration and the reference into a task-space equation
-``A(q) q_dot = b`` in holonomic coordinates (``q_dot = [x_dot, y_dot, phi_dot, theta_dot]``).
+``A(q) q_dot = b`` in holonomic coordinates (``q_dot = [x_dot, y_dot, phi_dot, theta_dot]``),
+8 rows in vec8 whose columns span the 6-dimensional tangent space of a unit dual quaternion.  It
+hands the solver the same equation in orthonormal coordinates of that space, ``M q_dot = c`` with
+``M = E^T A`` (6, 3 + n) and ``c = E^T b`` (6,) (:func:`~whole_body_control.dual_quaternion.
+tangent_factor`): same solutions, same singular values, a third of the work.
 :class:`WholeBodySolver` then solves it for the robot's feasible inputs
 ``u_f = [w_right, w_left, theta_dot_1..n]`` (rad/s):
 
@@ -25,7 +29,7 @@ import numpy as np
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.limits import blocked_joints, saturation_scale
-from whole_body_control.control.solver import clamped_damped_solve
+from whole_body_control.control.solver import clamped_damped_solve, damped_pinv_solve
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
 __all__ = ["Reference", "StepResult", "WholeBodySolver", "ZERO_TWIST"]
@@ -45,9 +49,14 @@ class Reference:
     x_ref: np.ndarray
     twist: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
     twist_rate: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
+    #: True when the reference moves (a twist or twist rate is set); computed, not passed.
+    moving: bool = field(init=False, default=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "moving", bool(self.twist.any() or self.twist_rate.any()))
 
 
-@dataclass
+@dataclass(slots=True)
 class StepResult:
     """Everything one control tick produced, for the robot and for the status topic.
 
@@ -84,6 +93,11 @@ class WholeBodySolver:
             (np.full(2, model.config.base.wheel_speed_max), model.joint_velocity_max))
         self._n = n
         self._base_fixed = model.config.base.fixed
+        self._u_max_t = self.u_max.tolist()
+        self._none_clamped = [False] * n
+        self._none_clamped_arr = np.zeros(n, dtype=bool)
+        self._none_clamped_arr.setflags(write=False)
+        self._q_min, self._q_max = model.q_min.tolist(), model.q_max.tolist()
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
 
@@ -100,18 +114,21 @@ class WholeBodySolver:
             np.ndarray, np.ndarray, np.ndarray, float, float]:
         """``(u_f, q_dot_command, clamped, scale, sigma)`` for the task ``A q_dot = b``.
 
+        ``A`` (6, 3 + n) and ``b`` (6,): the law's task in tangent coordinates (module doc).
+
         ``q_dot_command`` is the holonomic command before remapping (the thesis's ``u`` of 4.19);
         for the nonholonomic Jacobian it equals the executed rates.  ``sigma`` is the smallest task
         singular value of the (clamped) system that was solved.
         """
         cfg, model, n = self.config, self.model, self._n
         q = state.q
+        q_arm = q.tolist()[3:]
         phi = float(q[2])
         nonholonomic = cfg.base_mapping == "nonholonomic_jacobian"
         w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
         if nonholonomic:
             # (A G) with G = blkdiag(Gamma(phi), I): columns for v, w, theta_dot.
-            Am = np.empty((8, 2 + n))
+            Am = np.empty((A.shape[0], 2 + n))
             Am[:, 0] = (A[:, 0] * math.cos(phi) + A[:, 1] * math.sin(phi)) * cfg.base_weight
             Am[:, 1] = A[:, 2] * cfg.base_weight * w_rot
             Am[:, 2:] = A[:, 3:]
@@ -119,55 +136,72 @@ class WholeBodySolver:
         else:
             Am = A
             nb = 3
-        active = np.ones(nb + n, dtype=bool)
-        if self._base_fixed:
-            active[:nb] = False
-        clamped = np.zeros(n, dtype=bool)
+        clamped = self._none_clamped
         if cfg.clamping == "original":
-            clamped = blocked_joints(q[3:], None, model.q_min, model.q_max, "original",
+            clamped = blocked_joints(q_arm, None, self._q_min, self._q_max, "original",
                                      cfg.limit_tolerance)
-            active[nb:] = ~clamped
         z = None
         if cfg.joint_centering_gain > 0.0:
             # Liegeois-style gradient towards mid-range, projected into the null space.
             z = np.zeros(nb + n)
             z[nb:] = -cfg.joint_centering_gain * (q[3:] - self._q_mid) / self._q_half_range
-        u, sigma = clamped_damped_solve(Am, b, cfg.damping, cfg.singular_region, active, z)
-        if cfg.clamping == "modified":
+        u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
+        if cfg.clamping == "modified" and self._near_limit(q_arm):
             # (4.47) tests the sign of the unclamped command; re-solving can push another joint
             # into its limit, so repeat until the blocked set stops growing (at most n times).
             for _ in range(n):
-                newly = blocked_joints(q[3:], u[nb:], model.q_min, model.q_max, "modified",
-                                       cfg.limit_tolerance) & ~clamped
-                if not newly.any():
+                blocked = blocked_joints(q_arm, u[nb:], self._q_min, self._q_max, "modified",
+                                         cfg.limit_tolerance)
+                newly = [bj and not c for bj, c in zip(blocked, clamped, strict=True)]
+                if not any(newly):
                     break
-                clamped |= newly
-                active[nb:] = ~clamped
-                u, sigma = clamped_damped_solve(Am, b, cfg.damping, cfg.singular_region,
-                                                active, z)
-        u_f = np.empty(2 + n)
+                clamped = [bj or c for bj, c in zip(blocked, clamped, strict=True)]
+                u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
+        base = model.base
         if nonholonomic:
-            vw = u[:2] * cfg.base_weight
-            vw[1] *= w_rot
-            u_f[:2] = model.base.wheel_speeds(vw[0], vw[1])
+            v, w = u[0] * cfg.base_weight, u[1] * cfg.base_weight * w_rot
             q_dot_cmd = None
         else:
-            u_f[:2] = model.base.remap(phi) @ u[:3]  # (4.26)
+            v, w = base.remap_body_speeds(phi, u[0], u[1], u[2])  # (4.26)
             q_dot_cmd = u
-        u_f[2:] = u[nb:]
-        scale = saturation_scale(u_f, self.u_max)
+        u_f = list(base.wheel_speeds_t(v, w)) + u[nb:]
+        scale = saturation_scale(u_f, self._u_max_t)
         if scale < 1.0:
-            u_f *= scale
+            u_f = [scale * v for v in u_f]
             if q_dot_cmd is not None:
-                q_dot_cmd = q_dot_cmd * scale
+                q_dot_cmd = [scale * v for v in q_dot_cmd]
+        u_f_arr = np.array(u_f)
+        clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
+            np.array(clamped)
         if q_dot_cmd is None:
-            q_dot_cmd = self.feasible_to_holonomic(u_f, phi)
-        return u_f, q_dot_cmd, clamped, scale, sigma
+            return u_f_arr, self.feasible_to_holonomic(u_f_arr, phi), clamped_arr, scale, sigma
+        return u_f_arr, np.array(q_dot_cmd), clamped_arr, scale, sigma
+
+    def _near_limit(self, q_arm: list[float]) -> bool:
+        """Whether any arm joint is within the tolerance of a limit (else nothing can clamp)."""
+        tol = self.config.limit_tolerance
+        return any(qi >= hi - tol or qi <= lo + tol
+                   for qi, lo, hi in zip(q_arm, self._q_min, self._q_max, strict=True))
+
+    def _clamped_solve(self, Am: np.ndarray, b: np.ndarray, nb: int, clamped: list[bool],
+                       z: np.ndarray | None) -> tuple[list[float], float]:
+        """The damped solve with clamped arm columns (and a fixed base's) zeroed (4.47, 2.3)."""
+        if not self._base_fixed and not any(clamped):
+            u, sigma = damped_pinv_solve(Am, b, self.config.damping, self.config.singular_region,
+                                         z)
+            return u.tolist(), sigma
+        active = np.array([not self._base_fixed] * nb + [not c for c in clamped])
+        u, sigma = clamped_damped_solve(Am, b, self.config.damping, self.config.singular_region,
+                                        active, z)
+        return u.tolist(), sigma
 
     def result(self, u_f: np.ndarray, q_dot: np.ndarray, state: WholeBodyState,
                x_ref: np.ndarray, clamped: np.ndarray, scale: float, sigma: float,
-               t: float) -> StepResult:
-        x_err = dq.pose_error(state.x, x_ref)
+               t: float, x_err: tuple[float, ...] | None = None) -> StepResult:
+        """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way) if the law has it."""
+        if x_err is None:
+            x_err = dq.shortest_t(dq.mult_t(dq.conj_t(x_ref.tolist()), state.x_t))
+        e0, e1, e2, e3, e4, e5, e6, e7 = x_err
         return StepResult(
             u_f=u_f,
             wheel_speeds=u_f[:2],
@@ -175,8 +209,9 @@ class WholeBodySolver:
             base_twist=self.model.base.body_speeds(u_f[:2]),
             q_dot=q_dot,
             x=state.x,
-            x_err=x_err,
-            error_norm=dq.error_norm(x_err),
+            x_err=np.array(x_err),
+            error_norm=math.sqrt((1.0 - e0) ** 2 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4
+                                 + e5 * e5 + e6 * e6 + e7 * e7),
             saturation_scale=scale,
             clamped=clamped,
             sigma=sigma,

@@ -38,12 +38,18 @@ class LinearController:
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         state = self.model.state(q)
-        x_d = reference.x_ref
-        err = dq.mult(dq.conj(state.x), x_d)
+        x = state.x_t
+        x_d = reference.x_ref.tolist()
+        err = dq.mult_t(dq.conj_t(x), x_d)
         if err[0] < 0.0:
             # Take the short way: use the representative -x_d, which is the same pose.
-            x_d, err = -x_d, -err
-        N = dq.hamiminus8(x_d) @ dq.C8 @ state.J
-        b = self.config.linear_gain * (dq.IDENTITY - err)
-        u_f, q_dot, clamped, scale, sigma = self.solver.solve(N, b, state)
+            err = tuple(-v for v in err)
+        # N q_dot = vec8(d/dt x* x_d) = -1/2 xi_b x~' with the body twist xi_b = Ad(x*) Xi q_dot,
+        # i.e. N = H-(x_d) C8 J_wb = -1/2 H-(x~') P Ad(x*) Xi: in the tangent coordinates at x~',
+        # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
+        K = self.config.linear_gain
+        M = -0.5 * (dq.tangent_factor(err) @ (dq.twist_adjoint(dq.conj_t(x)) @ state.Xi))
+        b = (K * (1.0 - err[0]),) + tuple(-K * v for v in err[1:])
+        c = np.array(dq.tangent_coordinates_t(err, b))
+        u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state)
         return self.solver.result(u_f, q_dot, state, reference.x_ref, clamped, scale, sigma, t)

@@ -19,6 +19,8 @@ it (after a halt the robot is at rest).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
@@ -32,8 +34,8 @@ __all__ = ["NonlinearController", "adaptive_kp_terms", "lyapunov_terms"]
 _A2_EPS = 1e-12
 
 
-def adaptive_kp_terms(log_err: np.ndarray, twist_err: np.ndarray, x_err: np.ndarray,
-                      error_log: str = "body") -> tuple[float, float]:
+def adaptive_kp_terms(log_err: Sequence[float], twist_err: Sequence[float],
+                      x_err: Sequence[float], error_log: str = "body") -> tuple[float, float]:
     """``(A1, A2)`` of (4.33) and (4.37) for ``log x~`` (8,), ``xi~`` (8,) and ``x~`` (8,).
 
     ``A1 = <P log x~, d/dt P log x~> + <D log x~, d/dt D log x~>`` along ``dx~/dt = 1/2 x~ xi~``
@@ -47,21 +49,23 @@ def adaptive_kp_terms(log_err: np.ndarray, twist_err: np.ndarray, x_err: np.ndar
       changes sign for large rotation errors;
     * ``error_log="body"`` (3.8): ``dp^b/dt = v - w x p^b``, so ``A1 = A2 / 2`` identically.
     """
-    lp, ld = log_err[1:4], log_err[5:8]
-    tp, td = twist_err[1:4], twist_err[5:8]
-    rot = float(lp @ tp)
-    A2 = rot + float(ld @ td)
+    _, l1, l2, l3, _, l5, l6, l7 = log_err
+    _, t1, t2, t3, _, t5, t6, t7 = twist_err
+    rot = l1 * t1 + l2 * t2 + l3 * t3
+    A2 = rot + l5 * t5 + l6 * t6 + l7 * t7
     if error_log == "body":
         return 0.5 * A2, A2
-    spatial = dq.ad(x_err, twist_err)
-    return 0.5 * rot + 0.5 * float(ld @ spatial[5:8]), A2
+    spatial = dq.ad_t(x_err, twist_err)
+    return 0.5 * rot + 0.5 * (l5 * spatial[5] + l6 * spatial[6] + l7 * spatial[7]), A2
 
 
-def lyapunov_terms(log_err: np.ndarray, twist_err: np.ndarray,
+def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
                    kp_bar: float) -> tuple[float, float, float]:
     """``(V, V_xi, V_log)`` of (4.28)-(4.30)."""
-    v_xi = float(twist_err @ twist_err)
-    v_log = kp_bar * float(log_err @ log_err)
+    _, t1, t2, t3, _, t5, t6, t7 = twist_err
+    _, l1, l2, l3, _, l5, l6, l7 = log_err
+    v_xi = t1 * t1 + t2 * t2 + t3 * t3 + t5 * t5 + t6 * t6 + t7 * t7
+    v_log = kp_bar * (l1 * l1 + l2 * l2 + l3 * l3 + l5 * l5 + l6 * l6 + l7 * l7)
     return v_xi + v_log, v_xi, v_log
 
 
@@ -87,37 +91,49 @@ class NonlinearController:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         cfg, model = self.config, self.model
         state = model.state(q)
-        x, x_d = state.x, reference.x_ref
-        x_err = dq.pose_error(x, x_d)
-        # (4.17): the end effector's body twist under the last command.
-        xi_wb = 2.0 * dq.mult(dq.conj(x), state.J @ self._q_dot_prev)
-        log_err = dq.dq_log_body(x_err) if cfg.error_log == "body" else dq.dq_log(x_err)
-        x_err_c = dq.conj(x_err)
-        if cfg.tracking_feedforward and (reference.twist.any() or reference.twist_rate.any()):
-            xi_d = dq.ad(x_err_c, reference.twist)  # Ad(x~*) xi_d
-            twist_err = xi_wb - xi_d  # (4.10)
-            feedforward = dq.ad(x_err_c, reference.twist_rate) + dq.cross(xi_d, twist_err)
+        x = state.x_t
+        x_err = dq.shortest_t(dq.mult_t(dq.conj_t(reference.x_ref.tolist()), x))  # (4.8)
+        # (4.17): the end effector's body twist under the last command, 2 x* vec8^-1(J q_dot)
+        # = Ad(x*) (Xi q_dot) with the spatial twist Jacobian.
+        w0, w1, w2, m0, m1, m2 = (state.Xi @ self._q_dot_prev).tolist()
+        xi_wb = dq.ad_t(dq.conj_t(x), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
+        if cfg.error_log == "body":
+            log_err = dq.dq_log_body_t(x_err)
+        else:
+            log_err = tuple(dq.dq_log(np.array(x_err)).tolist())
+        if cfg.tracking_feedforward and reference.moving:
+            x_err_c = dq.conj_t(x_err)
+            xi_d = dq.ad(np.array(x_err_c), reference.twist)  # Ad(x~*) xi_d
+            twist_err_a = np.array(xi_wb) - xi_d  # (4.10)
+            feedforward = (dq.ad(np.array(x_err_c), reference.twist_rate)
+                           + dq.cross(xi_d, twist_err_a)).tolist()
+            twist_err = tuple(twist_err_a.tolist())
         else:
             twist_err = xi_wb
-            feedforward = None
+            feedforward = (0.0,) * 8
         kp = self.gain(log_err, twist_err, x_err)
-        U = -kp * log_err - cfg.kv * twist_err  # (4.14)
-        if feedforward is not None:
-            U += feedforward
-        u_xi = cfg.period * U + xi_wb  # (4.18)
-        b = 0.5 * dq.mult(x, u_xi)  # vec8(1/2 x_wb u_xi) of (4.19)
-        u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(state.J, b, state)
+        kv, T = cfg.kv, cfg.period
+        # (4.14) U = -kp log x~ - kv xi~ (+ feed-forward); (4.18) u_xi = T U + xi_wb
+        u_xi = tuple(T * (f - kp * lg - kv * e) + w
+                     for lg, e, f, w in zip(log_err, twist_err, feedforward, xi_wb, strict=True))
+        # (4.19) J_wb q_dot = vec8(1/2 x_wb u_xi), with J_wb = 1/2 H-(x) P Xi, in the tangent
+        # coordinates at x: (1/2 R Xi) q_dot = E^T vec8(1/2 x u_xi).
+        b = tuple(0.5 * v for v in dq.mult_t(x, u_xi))
+        M = 0.5 * (dq.tangent_factor(x) @ state.Xi)
+        c = np.array(dq.tangent_coordinates_t(x, b))
+        u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state)
         if cfg.base_mapping == "thesis_remap" and cfg.twist_source == "executed":
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
         else:
             self._q_dot_prev = q_dot_cmd
-        res = self.solver.result(u_f, self._q_dot_prev, state, x_d, clamped, scale,
-                                  sigma, t)
+        res = self.solver.result(u_f, self._q_dot_prev, state, reference.x_ref, clamped, scale,
+                                 sigma, t, x_err)
         res.kp = kp
         res.V, res.V_xi, res.V_log = lyapunov_terms(log_err, twist_err, cfg.kp_bar)
         return res
 
-    def gain(self, log_err: np.ndarray, twist_err: np.ndarray, x_err: np.ndarray) -> float:
+    def gain(self, log_err: Sequence[float], twist_err: Sequence[float],
+             x_err: Sequence[float]) -> float:
         """``kp`` of (4.39)/(4.44), bounded to ``[kp_min_ratio, kp_max_ratio] * kp_bar``."""
         cfg = self.config
         if not cfg.kp_adaptive:

@@ -11,6 +11,8 @@ generated twist loses 6 % per tick along that direction and the last millimetres
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["TASK_DIM", "clamped_damped_solve", "damped_pinv_solve"]
@@ -19,28 +21,69 @@ __all__ = ["TASK_DIM", "clamped_damped_solve", "damped_pinv_solve"]
 TASK_DIM = 6
 # Singular values below this are exact null directions (redundancy, non-tangent rows).
 _NULL = 1e-10
+# Eigenvalues of a Gram matrix below this fraction of the largest are rounding noise.
+_GRAM_EPS = 1e-13
+
+# numpy.linalg's public eigvalsh/solve spend twice the LAPACK time on argument checks and an
+# errstate context; the gufuncs behind them (present since numpy 1.8, pinned in requirements) are
+# called directly where they exist.  Inputs here are finite 6 x 6 Gram matrices by construction.
+try:
+    from numpy.linalg import _umath_linalg
+
+    _eigvalsh = _umath_linalg.eigvalsh_lo
+    _solve1 = _umath_linalg.solve1
+except (ImportError, AttributeError):  # pragma: no cover - other numpy builds
+    _eigvalsh = np.linalg.eigvalsh
+    _solve1 = np.linalg.solve
 
 
 def damped_pinv_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_region: float,
                       secondary: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """``(A^dagger b + (I - A^dagger A) z, sigma_min)``, the damped pseudoinverse of (4.19).
 
-    ``z`` (``secondary``, shape (m,)) is a motion wanted in the task's null space (joint-limit
-    avoidance); it changes nothing the task can see.  ``sigma_min`` is the smallest of the first
-    ``min(6, m)`` singular values of ``A`` (m columns), the task's own conditioning; the further
-    ones are null directions of a redundant robot.
+    ``A`` (k, m), ``b`` (k,).  ``z`` (``secondary``, shape (m,)) is a motion wanted in the task's
+    null space (joint-limit avoidance); it changes nothing the task can see.  ``sigma_min`` is the
+    smallest of the first ``min(6, k, m)`` singular values of ``A``, the task's own conditioning;
+    further ones are null directions of a redundant robot.
+
+    Computed on the smaller Gram matrix (``A A^T`` for the 6-row tasks the laws build, see
+    :func:`~whole_body_control.dual_quaternion.tangent_factor`): its eigenvalues give the singular
+    values and, when none is null, ``u = A^T (A A^T + lambda^2 I)^-1 b`` is one 6 x 6 solve.  That
+    is a third of an SVD's time.  Squaring loses half the digits of the smallest singular values,
+    so directions with ``sigma < ~3e-7 sigma_max`` count as null (exact rank loss, handled by an
+    eigen-decomposition); inside the singular region (``sigma < 0.02`` by default) the damping
+    keeps the solution bounded anyway.
     """
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    k = min(TASK_DIM, s.shape[0])
-    sigma = float(s[k - 1]) if k else 0.0
+    k, m = A.shape
+    rows = k <= m
+    G = A @ A.T if rows else A.T @ A
+    w = _eigvalsh(G).tolist()  # ascending
+    n_task = min(TASK_DIM, len(w))
+    w_task = w[len(w) - n_task] if n_task else 0.0
+    sigma = math.sqrt(w_task) if w_task > 0.0 else 0.0
     lam2 = 0.0
     if sigma < singular_region:
         lam2 = damping * damping * (1.0 - (sigma / singular_region) ** 2)
-    inv = np.divide(s, s * s + lam2, out=np.zeros_like(s), where=s > _NULL)
-    u = Vt.T @ (inv * (U.T @ b))
-    if secondary is not None:
-        # (I - A^dagger A) z with A^dagger A = V diag(s inv) V^T.
-        u += secondary - Vt.T @ ((s * inv) * (Vt @ secondary))
+    null = max(_NULL * _NULL, _GRAM_EPS * w[-1]) if w else 0.0
+    if rows and w and w[0] > null:
+        # Full row rank: the regularised normal equations, no null directions to drop.
+        if lam2 > 0.0:
+            G = G + lam2 * np.eye(k)
+        u = A.T @ _solve1(G, b)
+        if secondary is not None:
+            u += secondary - A.T @ _solve1(G, A @ secondary)
+        return u, sigma
+    wv, V = np.linalg.eigh(G)
+    inv = np.divide(1.0, wv + lam2, out=np.zeros_like(wv), where=wv > null)
+    if rows:
+        # u = A^T V diag(1 / (s^2 + lam2)) V^T b over the non-null directions
+        u = A.T @ (V @ (inv * (V.T @ b)))
+        if secondary is not None:
+            u += secondary - A.T @ (V @ (inv * (V.T @ (A @ secondary))))
+    else:
+        u = V @ (inv * (V.T @ (A.T @ b)))
+        if secondary is not None:
+            u += secondary - V @ ((wv * inv) * (V.T @ secondary))
     return u, sigma
 
 

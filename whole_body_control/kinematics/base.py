@@ -58,14 +58,29 @@ class DifferentialDriveBase:
         """``D C^-1 B`` of (4.26): holonomic rates (3,) -> feasible wheel speeds (2,), shape (2,
         3)."""
         c, s, d = math.cos(phi), math.sin(phi), self.d
-        B = np.array([[1.0, 0.0, -d * s], [0.0, 1.0, d * c]])
-        C_inv = np.array([[c, s], [-s / d, c / d]])  # inverse of [[c, -d s], [s, d c]], det = d
-        return self.D @ C_inv @ B
+        # B = [[1, 0, -d s], [0, 1, d c]], C^-1 = [[c, s], [-s/d, c/d]] (C = [[c, -d s], [s, d c]])
+        # give C^-1 B = [[c, s, 0], [-s/d, c/d, 1]]: see remap_body_speeds.
+        return self.D @ np.array([[c, s, 0.0], [-s / d, c / d, 1.0]])
+
+    def remap_body_speeds(self, phi: float, x_dot: float, y_dot: float,
+                          phi_dot: float) -> tuple[float, float]:
+        """``[v, w] = C^-1 B [x_dot, y_dot, phi_dot]`` of (4.26) on plain floats: the body speeds
+        that move the look-ahead point as the holonomic rates ask."""
+        c, s = math.cos(phi), math.sin(phi)
+        return c * x_dot + s * y_dot, (c * y_dot - s * x_dot) / self.d + phi_dot
 
     def wheel_speeds(self, v: float, w: float) -> np.ndarray:
         """``[w_r, w_l]`` (rad/s) for body speeds ``v`` (m/s) and ``w`` (rad/s), (4.25)."""
-        return self.D @ np.array([v, w])
+        return np.array(self.wheel_speeds_t(v, w))
+
+    def wheel_speeds_t(self, v: float, w: float) -> tuple[float, float]:
+        """:meth:`wheel_speeds` on plain floats."""
+        return (v + self.b * w) / self.r, (v - self.b * w) / self.r
 
     def body_speeds(self, wheel_speeds: np.ndarray) -> np.ndarray:
         """``[v, w]`` from ``[w_r, w_l]``: the inverse of :meth:`wheel_speeds`."""
-        return self.D_inv @ wheel_speeds
+        return np.array(self.body_speeds_t(float(wheel_speeds[0]), float(wheel_speeds[1])))
+
+    def body_speeds_t(self, w_right: float, w_left: float) -> tuple[float, float]:
+        """:meth:`body_speeds` on plain floats."""
+        return 0.5 * self.r * (w_right + w_left), 0.5 * self.r * (w_right - w_left) / self.b

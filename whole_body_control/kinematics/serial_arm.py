@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -34,22 +35,52 @@ class SerialArm:
         # Python floats for the per-step scalar math (numpy scalars are far slower).
         self._rows = [tuple(float(v) for v in row)
                       for row in zip(self.theta, self.d, self.a, self.alpha, strict=True)]
+        # x_{i-1,i} = Rz(theta) C_i with the constant C_i = Tz(d) Tx(a) Rx(alpha), whose
+        # primary part is ca + i sa and dual part 1/2 (a i + d k)(ca + i sa).
+        self._consts = []
+        for _theta, d, a, alpha in self._rows:
+            ca, sa = math.cos(0.5 * alpha), math.sin(0.5 * alpha)
+            self._consts.append((ca, sa, -0.5 * a * sa, 0.5 * a * ca, 0.5 * d * sa, 0.5 * d * ca))
 
     def link(self, i: int, angle: float) -> np.ndarray:
         """Pose of frame i+1 in frame i (0-based link i) at joint angle ``angle``, shape (8,)."""
+        return np.array(self.link_t(i, float(angle)))
+
+    def link_t(self, i: int, angle: float) -> tuple[float, ...]:
+        """:meth:`link` on plain floats (8-tuple), for the control step."""
         theta, d, a, alpha = self._rows[i]
-        th = 0.5 * (float(angle) + theta)
+        th = 0.5 * (angle + theta)
         al = 0.5 * alpha
         ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
         # r = (ct + k st)(ca + i sa); D = 1/2 t r with t = a (cos theta i + sin theta j) + d k,
         # the translation Rz(theta) Tz(d) Tx(a) puts between the frames.
         r0, r1, r2, r3 = ct * ca, ct * sa, st * sa, st * ca
-        t1, t2, t3 = a * math.cos(2 * th), a * math.sin(2 * th), d
-        return np.array([r0, r1, r2, r3,
-                         0.5 * (-t1 * r1 - t2 * r2 - t3 * r3),
-                         0.5 * (t1 * r0 + t2 * r3 - t3 * r2),
-                         0.5 * (-t1 * r3 + t2 * r0 + t3 * r1),
-                         0.5 * (t1 * r2 - t2 * r1 + t3 * r0)])
+        t1, t2, t3 = a * (ct * ct - st * st), a * 2.0 * st * ct, d
+        return (r0, r1, r2, r3,
+                0.5 * (-t1 * r1 - t2 * r2 - t3 * r3),
+                0.5 * (t1 * r0 + t2 * r3 - t3 * r2),
+                0.5 * (-t1 * r3 + t2 * r0 + t3 * r1),
+                0.5 * (t1 * r2 - t2 * r1 + t3 * r0))
+
+    def chain_t(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
+        """``frame x_{i-1,i}(angle)`` on plain floats: :meth:`link_t` fused with the product.
+
+        Uses the sparsity of ``Rz(theta)`` and of ``C_i``: 48 multiplications instead of 64 plus
+        the link's own.
+        """
+        th = 0.5 * (angle + self._rows[i][0])
+        c, s = math.cos(th), math.sin(th)
+        p0, p1, p2, p3, d0, d1, d2, d3 = frame
+        # frame Rz(theta): (q0 + q1 i + q2 j + q3 k)(c + k s), primary and dual alike
+        a0, a1, a2, a3 = c * p0 - s * p3, c * p1 + s * p2, c * p2 - s * p1, c * p3 + s * p0
+        b0, b1, b2, b3 = c * d0 - s * d3, c * d1 + s * d2, c * d2 - s * d1, c * d3 + s * d0
+        ca, sa, e0, e1, e2, e3 = self._consts[i]
+        # (a + eps b)(ca + i sa + eps e) = a (ca + i sa) + eps (a e + b (ca + i sa))
+        return (a0 * ca - a1 * sa, a0 * sa + a1 * ca, a2 * ca + a3 * sa, a3 * ca - a2 * sa,
+                a0 * e0 - a1 * e1 - a2 * e2 - a3 * e3 + b0 * ca - b1 * sa,
+                a0 * e1 + a1 * e0 + a2 * e3 - a3 * e2 + b0 * sa + b1 * ca,
+                a0 * e2 - a1 * e3 + a2 * e0 + a3 * e1 + b2 * ca + b3 * sa,
+                a0 * e3 + a1 * e2 - a2 * e1 + a3 * e0 + b3 * ca - b2 * sa)
 
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """Poses of frames 0..n in frame 0 (n + 1 entries, the first the identity)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -11,21 +12,43 @@ from whole_body_control.config import RobotConfig, load_robot_config
 from whole_body_control.kinematics.base import DifferentialDriveBase
 from whole_body_control.kinematics.serial_arm import SerialArm
 
-__all__ = ["WholeBody", "WholeBodyState"]
+__all__ = ["PURE", "WholeBody", "WholeBodyState"]
+
+
+#: Rows of ``H-(x)`` (and of vec8) that hold the pure part of a dual quaternion: i, j, k, eps i..k.
+PURE = (1, 2, 3, 5, 6, 7)
 
 
 class WholeBodyState:
     """Per-step kinematic data of one configuration (Pinocchio's model/data split).
 
-    ``x_w_b``: base pose in the world; ``x_b_e``: end effector in the base frame (mount, arm,
-    tool); ``x``: end effector in the world; ``J``: whole-body pose Jacobian (8, 3 + n).
+    ``x``: end-effector pose in the world (8,); ``Xi``: spatial twist Jacobian (6, 3 + n): column
+    ``k`` is the twist ``[w; m]`` (the pure dual quaternion ``w + eps m``) the end effector gets
+    from a unit rate of ``q_k``, with ``dx/dt = 1/2 xi x``.  For a revolute joint it is the
+    Pluecker line of the joint's axis (direction, moment about the world origin).  The pose
+    Jacobian of (4.7) follows as ``J = 1/2 H-(x) P Xi`` (:attr:`J`, built only when asked for);
+    the control laws work on ``Xi`` directly.
     """
 
-    __slots__ = ("q", "x_w_b", "x_b_e", "x", "J")
+    __slots__ = ("q", "x", "x_t", "Xi", "_J", "_x_w_b_t")
 
-    def __init__(self, q: np.ndarray, x_w_b: np.ndarray, x_b_e: np.ndarray, x: np.ndarray,
-                 J: np.ndarray) -> None:
-        self.q, self.x_w_b, self.x_b_e, self.x, self.J = q, x_w_b, x_b_e, x, J
+    def __init__(self, q: np.ndarray, x_t: tuple[float, ...], Xi: np.ndarray,
+                 x_w_b_t: tuple[float, ...]) -> None:
+        self.q, self.x_t, self.Xi, self._x_w_b_t = q, x_t, Xi, x_w_b_t
+        self.x = np.array(x_t)
+        self._J: np.ndarray | None = None
+
+    @property
+    def J(self) -> np.ndarray:
+        """Whole-body pose Jacobian ``J_wb`` (8, 3 + n) of (4.7)."""
+        if self._J is None:
+            self._J = 0.5 * (dq.hamiminus8(self.x)[:, PURE] @ self.Xi)
+        return self._J
+
+    @property
+    def x_w_b(self) -> np.ndarray:
+        """Base pose in the world (8,)."""
+        return np.array(self._x_w_b_t)
 
 
 class WholeBody:
@@ -55,6 +78,8 @@ class WholeBody:
         self.joint_velocity_max = np.array(a.joint_velocity_max)
         for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max):
             arr.setflags(write=False)
+        self._x_b_m_t = tuple(self.x_b_m.tolist())
+        self._x_n_e_t = tuple(self.x_n_e.tolist())
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> WholeBody:
@@ -63,24 +88,39 @@ class WholeBody:
 
     # ------------------------------------------------------------------ kinematics
     def state(self, q: np.ndarray) -> WholeBodyState:
-        """Pose and Jacobian of configuration ``q`` (3 + n,) in one pass."""
-        frames = self.arm.frames(q[3:])
-        J_arm = self.arm.pose_jacobian(q[3:], frames)
-        x_arm_e = dq.mult(frames[-1], self.x_n_e)
-        x_b_e = dq.mult(self.x_b_m, x_arm_e)
-        x_w_b = self.base.fkm(q[:3])
-        x = dq.mult(x_w_b, x_b_e)
-        J = np.empty((8, self.dof))
-        # (4.7): J_wb = [H-(x_m) J_h, H+(x_h) J_m], with the mount folded into x_h and the tool
-        # offset into x_m: d(x_arm x_n_e) = d(x_arm) x_n_e.
-        J[:, :3] = dq.hamiminus8(x_b_e) @ self.base.pose_jacobian(q[:3])
-        J[:, 3:] = dq.hamiplus8(dq.mult(x_w_b, self.x_b_m)) @ dq.hamiminus8(self.x_n_e) @ J_arm
-        return WholeBodyState(q, x_w_b, x_b_e, x, J)
+        """Pose and twist Jacobian of configuration ``q`` (3 + n,) in one pass.
+
+        Plain-float arithmetic on tuples: this is the control step's kinematics, and per-product
+        numpy arrays would cost more than the products.
+        """
+        qs = q.tolist()
+        px, py, phi = qs[0], qs[1], qs[2]
+        c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
+        # (4.4)
+        x_w_b = (c, 0.0, 0.0, s, 0.0, 0.5 * (px * c + py * s), 0.5 * (py * c - px * s), 0.0)
+        # Base columns: translations along world x and y; rotation about the vertical axis
+        # through the base origin (the line k + eps (p_b x k)).
+        cols = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                0.0, 0.0, 1.0, py, -px, 0.0]
+        frame = dq.mult_t(x_w_b, self._x_b_m_t)
+        chain_t = self.arm.chain_t
+        for i in range(self.n_arm):
+            # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
+            r0, r1, r2, r3, b0, b1, b2, b3 = frame
+            nx, ny, nz = 2.0 * (r1 * r3 + r0 * r2), 2.0 * (r2 * r3 - r0 * r1), \
+                1.0 - 2.0 * (r1 * r1 + r2 * r2)
+            # the frame's origin, p = 2 D P* (dual_quaternion.translation_t, inlined)
+            ax = 2.0 * (-b0 * r1 + b1 * r0 - b2 * r3 + b3 * r2)
+            ay = 2.0 * (-b0 * r2 + b1 * r3 + b2 * r0 - b3 * r1)
+            az = 2.0 * (-b0 * r3 - b1 * r2 + b2 * r1 + b3 * r0)
+            cols += (nx, ny, nz, ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx)
+            frame = chain_t(frame, i, qs[3 + i])
+        x = dq.mult_t(frame, self._x_n_e_t)
+        return WholeBodyState(q, x, np.array(cols).reshape(self.dof, 6).T, x_w_b)
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
-        x_b_e = dq.mult(self.x_b_m, dq.mult(self.arm.fkm(q[3:]), self.x_n_e))
-        return dq.mult(self.base.fkm(q[:3]), x_b_e)
+        return self.state(q).x
 
     def pose_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Whole-body pose Jacobian ``J_wb`` (4.7), shape (8, 3 + n)."""
