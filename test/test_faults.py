@@ -12,7 +12,7 @@ import rclpy.duration
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401 (fixtures)
 from std_msgs.msg import Float64MultiArray
 
 pytestmark = pytest.mark.ros
@@ -138,3 +138,40 @@ def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp
     assert 400 - 70 <= n <= 400
     values = [m.data[0] for _t, _s, m in ((t, s, m) for s, t, m in read_messages(fixed))]
     assert values == [float(i) for i in range(n)]
+
+
+@pytest.mark.parametrize("rate, overload", [(1000.0, False), (30000.0, True)])
+def test_recorder_reports_dropped_messages(processes, tmp_path, rate, overload):  # noqa: F811
+    """The sequence-checking recorder counts what it lost: nothing at a scenario's rate, and,
+    flooded beyond what it can take, about what is missing from the bag."""
+    import json
+    import time
+
+    from whole_body_control.bag_io import read_messages, read_metadata
+
+    bag = tmp_path / "bag"
+    recorder = processes.node("recorder", "-p", f"output:={bag}", "-p",
+                              "topics:=[wheel_velocities]", "-p", "sequence_check:=true")
+    with private_node("flood") as (node, _ex):
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        pub = node.create_publisher(Float64MultiArray, "wheel_velocities", qos)
+        wait_for(lambda: pub.get_subscription_count() > 0, 30, "the recorder")
+        time.sleep(1.5)  # the recorder's 1 Hz check of single publishers has run
+        msg = Float64MultiArray(data=[0.0, 0.0])
+        sent, start = int(rate * 2), time.perf_counter()
+        for i in range(sent):
+            while time.perf_counter() < start + i / rate:
+                pass
+            pub.publish(msg)
+        pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
+        time.sleep(0.5)
+    assert processes.stop(recorder) == 0
+    recorded = sum(1 for _ in read_messages(bag))
+    reported = json.loads(read_metadata(bag)["custom_data"]["dropped_messages"])["total"]
+    missing = sent - recorded
+    if not overload:
+        assert (missing, reported) == (0, 0)
+    else:
+        # Flooded: most of what is missing was seen as gaps (a lost tail shows no gap).
+        assert missing > 0 and 0.5 * missing <= reported <= missing
+        assert "dropped" in processes.log("recorder")

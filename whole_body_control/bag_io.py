@@ -80,6 +80,11 @@ class BagWriter:
             self._connections[topic] = self._writer.add_connection(
                 topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[RELIABLE_QOS])
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Add or replace one ``custom_data`` entry of ``metadata.yaml`` (written on close)."""
+        self._custom[key] = value
+        self._writer.set_custom_data(key, value)
+
     def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Write one serialized (CDR) message received at ``timestamp_ns``."""
         self._writer.write(self._connections[topic], int(timestamp_ns), data)

@@ -18,6 +18,7 @@ runs are identical; otherwise a timer ticks at ``1 / controller.period`` on the 
 from __future__ import annotations
 
 import sys
+import time
 from collections import Counter
 
 import numpy as np
@@ -53,6 +54,7 @@ from whole_body_control.nodes.params import (
     validate_controller_change,
 )
 from whole_body_control.state_layout import state_labels, state_vector
+from whole_body_control.timing import LoopStats
 
 __all__ = ["ControllerNode", "main"]
 
@@ -76,6 +78,8 @@ class ControllerNode(Node):
         self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
         self.stop_measure = [str(v) for v in p["stop.measure"]]
         self.max_goal_distance: float = p["max_goal_distance"]
+        self.status_period: float = p["status_period"]
+        self._status_sent: tuple[float, str, str, int] | None = None  # t, mode, reason, rejected
         self._wait_subscribers = {}
         for entry in p["lockstep.wait_subscribers"]:
             if entry:
@@ -83,6 +87,8 @@ class ControllerNode(Node):
                 self._wait_subscribers[topic.strip()] = int(count)
         self._subscribers_ready = not self._wait_subscribers
         self.law = make_controller(self.model, self.config)
+        # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
+        self.loop = LoopStats(None if self.lockstep else self.config.period)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._q_base: np.ndarray | None = None
@@ -138,6 +144,8 @@ class ControllerNode(Node):
                                                 "matched subscribers (a recorder that joined)"),
             "max_goal_distance": (20.0, "m: goals farther from the base are rejected"),
             "publish_cmd_vel": (False, "also publish the base command as TwistStamped cmd_vel"),
+            "status_period": (0.1, "s between status messages (node clock); a change of mode "
+                                   "or a rejected input is published at once; 0: every tick"),
         }
         out = {}
         for name, (default, text) in specs.items():
@@ -152,6 +160,7 @@ class ControllerNode(Node):
                 self.law = make_controller(self.model, new)
                 if self.timer is not None and new.period != self.config.period:
                     self.timer.timer_period_ns = int(round(new.period * 1e9))
+                    self.loop.reset(new.period)
             else:
                 self.law.reconfigure(new)
             self.config = new
@@ -242,12 +251,14 @@ class ControllerNode(Node):
             self._q_base = self._lock_base.pop(stamp)
             self._q_arm = self._lock_joints.pop(stamp)
             self._last_tick_stamp = stamp
+            self.loop.tick_started(time.perf_counter())
             for older in [s for s in (*self._lock_base, *self._lock_joints) if s <= stamp]:
                 self._lock_base.pop(older, None)
                 self._lock_joints.pop(older, None)
             self.tick(stamp)
 
     def _on_timer(self) -> None:
+        self.loop.tick_started(time.perf_counter())
         now = self.get_clock().now()
         stale = self._stale_input(now)
         if stale:
@@ -298,6 +309,7 @@ class ControllerNode(Node):
         stamp = _stamp(t)
         self.pub_wheels.publish(array_msg(res.wheel_speeds))
         self.pub_arm.publish(array_msg(res.arm_rates))
+        self.loop.tick_done(time.perf_counter())
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(res.base_twist, stamp)
         self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
@@ -345,6 +357,12 @@ class ControllerNode(Node):
         self.pub_cmd_vel.publish(msg)
 
     def _publish_status(self, t: float, res: StepResult | None) -> None:
+        # Diagnostics at a few Hz, as ROS's diagnostics do; controller_state has every tick.
+        key = (self.mode, self.reason, sum(self.rejected.values()))
+        if (self._status_sent is not None and key == self._status_sent[1:]
+                and 0.0 <= t - self._status_sent[0] < self.status_period):
+            return
+        self._status_sent = (t, *key)
         level = {"moving": DiagnosticStatus.OK, "converged": DiagnosticStatus.OK,
                  "waiting": DiagnosticStatus.WARN, "halted": DiagnosticStatus.ERROR}[self.mode]
         status = DiagnosticStatus(level=level, name="whole_body_controller",
@@ -354,6 +372,7 @@ class ControllerNode(Node):
                   "ticks": str(self.ticks),
                   "rejected": ", ".join(f"{k}={v}" for k, v in sorted(self.rejected.items())),
                   "last_rejection": self._last_rejection}
+        values.update({f"loop.{k}": f"{v:.4g}" for k, v in self.loop.summary().items()})
         if res is not None:
             clamped = [n for n, c in zip(self.model.config.arm.joint_names, res.clamped,
                                          strict=True) if c]

@@ -3,6 +3,7 @@ with the reason, which the nodes count and report instead of acting on it."""
 
 from __future__ import annotations
 
+import array
 import math
 from collections.abc import Sequence
 
@@ -110,16 +111,22 @@ def joint_state_msg(names: Sequence[str], positions: np.ndarray, velocities: np.
     msg = JointState()
     msg.header.stamp = stamp
     msg.name = list(names)
-    msg.position = [float(v) for v in positions]
-    msg.velocity = [float(v) for v in velocities]
+    msg.position = _doubles(positions)
+    msg.velocity = _doubles(velocities)
     return msg
 
 
 def array_msg(values: np.ndarray, labels: Sequence[str] | None = None) -> Float64MultiArray:
     """Float64MultiArray of ``values``; ``labels`` name the entries in the layout (for plots)."""
     msg = Float64MultiArray()
-    msg.data = [float(v) for v in values]
+    msg.data = _doubles(values)
     if labels is not None:
         msg.layout.dim = [MultiArrayDimension(label=",".join(labels), size=len(values),
                                               stride=len(values))]
     return msg
+
+
+def _doubles(values: np.ndarray | Sequence[float]) -> array.array:
+    """A float64[] field value: rosidl takes an ``array('d')`` as is, while a list is checked
+    value by value (the larger part of a message's cost at 1 kHz)."""
+    return array.array("d", np.asarray(values, dtype=float).tolist())

@@ -164,7 +164,6 @@ class KinematicRobotNode(Node):
         self._last_publish = self._wall.now()
         if self.lockstep:
             stamp = seconds_to_stamp(self.t)
-            self.pub_clock.publish(ClockMsg(clock=stamp))
         else:
             stamp = self.get_clock().now().to_msg()
         q = self.plant.q
@@ -178,6 +177,9 @@ class KinematicRobotNode(Node):
         self.pub_joints.publish(joints)
         if self.lockstep:
             self.pub_pose.publish(pose_msg)
+            # The controller ticks on the stamps of the two messages above; /clock follows them
+            # so that the controller starts computing before it is sent.
+            self.pub_clock.publish(ClockMsg(clock=stamp))
             return
         if self.rng.random() < float(self.p["dropout"]):
             return

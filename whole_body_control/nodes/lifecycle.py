@@ -22,12 +22,13 @@ from rclpy.signals import SignalHandlerOptions
 __all__ = ["run_node"]
 
 
-def _executor():
+def _executor(kind: str):
     """rclpy's C++ events executor where this rclpy has it (far less overhead per callback,
     which sets the lockstep rate: about 700 ticks/s instead of 300-500 here), else the
-    single-threaded one; ``WBC_EXECUTOR=single`` forces the latter (the events executor is
-    still marked experimental in Jazzy)."""
-    if os.environ.get("WBC_EXECUTOR", "events") != "single":
+    single-threaded one; ``WBC_EXECUTOR=single`` or ``kind="single"`` forces the latter (the
+    events executor is still marked experimental in Jazzy and cannot hand a callback its
+    MessageInfo)."""
+    if kind != "single" and os.environ.get("WBC_EXECUTOR", "events") != "single":
         try:
             from rclpy.experimental import EventsExecutor
         except ImportError:
@@ -38,7 +39,8 @@ def _executor():
 
 
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
-             on_exit: Callable[[Node], None] | None = None) -> int:
+             on_exit: Callable[[Node], None] | None = None,
+             executor_kind: str | Callable[[Node], str] = "events") -> int:
     stop: list[int] = []
 
     def request_stop(signum, frame):  # noqa: ARG001 - signal handler signature
@@ -53,7 +55,8 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
     try:
         if not stop:
             node = factory()
-            executor = _executor()
+            executor = _executor(executor_kind(node) if callable(executor_kind)
+                                 else executor_kind)
             executor.add_node(node)
             while rclpy.ok() and not stop:
                 executor.spin_once(timeout_sec=0.1)

@@ -4,16 +4,27 @@ Raw subscriptions hand over the serialized CDR bytes, which are written untouche
 deserialization on the hot path).  Timestamps come from the node's clock, so under
 ``use_sim_time`` the bag is in simulated time.  On SIGINT or SIGTERM the bag is closed with its
 metadata.  ``custom_data`` (``key=value`` strings) goes into ``metadata.yaml``.
+
+Dropped messages are reported (a warning while recording, the totals in the closing log line and
+in ``metadata.yaml`` as ``custom_data.dropped_messages``) from DDS message-lost events and, with
+``sequence_check:=true``, from gaps in the publishers' sequence numbers
+(``MessageInfo.publication_sequence_number``, on topics with a single publisher, where a gap
+cannot be another publisher's).  Jazzy's events executor cannot pass MessageInfo to a callback,
+so the sequence check runs the single-threaded executor, which takes about 6000 messages/s here
+against more than 20000 (``bench/recorder_throughput.py``); Fast DDS raises message-lost events
+for best-effort gaps, not for a reliable reader whose history overflowed.
 """
 
 from __future__ import annotations
 
 import importlib
+import json
 import sys
 import time
 from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -52,9 +63,12 @@ class RecorderNode(Node):
             ("topics", list(DEFAULT_TOPICS), "topics to record (relative names resolve in "
                                              "the node's namespace)"),
             ("custom_data", [""], "key=value entries for metadata.yaml custom_data"),
+            ("sequence_check", False, "count gaps in the publishers' sequence numbers as drops "
+                                      "(slower executor: about 6000 instead of 20000 msgs/s)"),
         ):
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
             p[name] = self.get_parameter(name).value
+        self.sequence_check: bool = p["sequence_check"]
         output = p["output"] or f"bags/run_{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
         custom = {"package_version": __version__}
         for entry in p["custom_data"]:
@@ -65,6 +79,9 @@ class RecorderNode(Node):
         self.bag = BagWriter(output, custom_data=custom).__enter__()
         self.output = output
         self._pending = {}
+        self.dropped: dict[str, int] = {}
+        self._last_seq: dict[str, int] = {}
+        self._single_publisher: dict[str, bool] = {}
         for topic in p["topics"]:
             resolved = self.resolve_topic_name(topic)
             msgtype = DEFAULT_TOPICS.get(topic)
@@ -74,15 +91,48 @@ class RecorderNode(Node):
                 self._subscribe(topic, resolved, msgtype)
         if self._pending:
             self.create_timer(0.1, self._discover)
+        if self.sequence_check:
+            self.create_timer(1.0, self._count_publishers)
         self.get_logger().info(f"recording {len(p['topics'])} topics to {output}")
 
     def _subscribe(self, topic: str, resolved: str, msgtype: str) -> None:
         self.bag.add_topic(resolved, msgtype)
+        self.dropped[resolved] = 0
+        self._single_publisher[resolved] = False
 
-        def on_message(data: bytes, name: str = resolved) -> None:
-            self.bag.write(name, self.get_clock().now().nanoseconds, data)
+        def on_message(data: bytes) -> None:
+            self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
 
-        self.create_subscription(get_message(msgtype), topic, on_message, QOS, raw=True)
+        def on_message_checked(data: bytes, info: dict) -> None:
+            self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
+            seq = info.get("publication_sequence_number")
+            if seq is None:
+                return
+            last = self._last_seq.get(resolved)
+            self._last_seq[resolved] = seq
+            if last is not None and seq > last + 1 and self._single_publisher[resolved]:
+                self._drop(resolved, seq - last - 1)
+
+        def on_lost(status, name: str = resolved) -> None:
+            self._drop(name, int(status.total_count_change))
+
+        self.create_subscription(
+            get_message(msgtype), topic,
+            on_message_checked if self.sequence_check else on_message, QOS, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
+
+    def _drop(self, topic: str, count: int) -> None:
+        if count > 0:
+            self.dropped[topic] += count
+            self.get_logger().warn(f"dropped {count} message(s) on {topic} "
+                                   f"({self.dropped[topic]} so far)", throttle_duration_sec=1.0)
+
+    def _count_publishers(self) -> None:
+        for topic in self._single_publisher:
+            single = self.count_publishers(topic) == 1
+            if not single:
+                self._last_seq.pop(topic, None)  # sequence numbers of several writers mix
+            self._single_publisher[topic] = single
 
     def _discover(self) -> None:
         """Subscribe to topics whose type was not known once a publisher shows it."""
@@ -102,12 +152,18 @@ class RecorderNode(Node):
                 rclpy.spin_once(self, timeout_sec=0.3)
                 if self.bag.count == before:
                     break
+        dropped = sum(self.dropped.values())
+        self.bag.set_custom_data("dropped_messages", json.dumps(
+            {"total": dropped, **{t: n for t, n in self.dropped.items() if n}}))
         self.bag.close()
-        self.get_logger().info(f"wrote {self.bag.count} messages to {self.output}")
+        self.get_logger().info(f"wrote {self.bag.count} messages to {self.output}, "
+                               f"dropped {dropped}")
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(RecorderNode, args, on_exit=RecorderNode.close)
+    # The sequence check needs MessageInfo, which only the single-threaded executor passes.
+    return run_node(RecorderNode, args, on_exit=RecorderNode.close,
+                    executor_kind=lambda node: "single" if node.sequence_check else "events")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,60 @@
+"""Loop timing statistics of a periodic controller: period error and tick latency.
+
+No ROS here: the controller node feeds it wall-clock readings, the status reports it and the
+benchmarks print it.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+__all__ = ["LoopStats"]
+
+
+class LoopStats:
+    """Rolling record of the last ``window`` ticks of a loop of nominal ``period`` (s).
+
+    ``period=None``: ticks are event-driven (lockstep); only latency is recorded.
+
+    :meth:`tick_started` takes the wall time at which a tick began, :meth:`tick_done` the time its
+    command was published.  Period error is ``|t_k - t_{k-1} - period|``; latency is publish time
+    minus start time (the controller's own computation and conversion, callback to publish).
+    """
+
+    def __init__(self, period: float | None, window: int = 2000) -> None:
+        self.period = None if period is None else float(period)
+        self._errors: deque[float] = deque(maxlen=window)
+        self._latencies: deque[float] = deque(maxlen=window)
+        self._last_start: float | None = None
+        self._start: float | None = None
+
+    def reset(self, period: float | None = None) -> None:
+        """Forget the history (after a halt or a change of period)."""
+        if period is not None and self.period is not None:
+            self.period = float(period)
+        self._errors.clear()
+        self._latencies.clear()
+        self._last_start = self._start = None
+
+    def tick_started(self, now: float) -> None:
+        if self._last_start is not None and self.period is not None:
+            self._errors.append(abs(now - self._last_start - self.period))
+        self._last_start = self._start = now
+
+    def tick_done(self, now: float) -> None:
+        if self._start is not None:
+            self._latencies.append(now - self._start)
+            self._start = None
+
+    def summary(self) -> dict[str, float]:
+        """p50/p99/max of the period error and latency in ms over the window (NaN if empty)."""
+        out: dict[str, float] = {}
+        for name, values in (("period_error", self._errors), ("latency", self._latencies)):
+            arr = np.array(values) * 1e3
+            for label, q in (("p50", 50), ("p99", 99)):
+                out[f"{name}_{label}_ms"] = float(np.percentile(arr, q)) if arr.size else np.nan
+            out[f"{name}_max_ms"] = float(arr.max()) if arr.size else np.nan
+        out["samples"] = float(len(self._latencies))
+        return out
