@@ -28,7 +28,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -53,12 +52,13 @@ from whole_body_control.nodes.params import (
     declare_robot_parameters,
     validate_controller_change,
 )
+from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.timing import LoopStats
 
 __all__ = ["ControllerNode", "main"]
 
-COMMAND_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS = RELIABLE_DEEP
 
 
 class ControllerNode(Node):
@@ -109,10 +109,9 @@ class ControllerNode(Node):
         self.mode, self.reason = "waiting", "no goal yet"
         self.ticks = 0
 
-        # Deep enough that a bag replayed faster than real time loses no tick.
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        qos = stream_qos(lockstep=self.lockstep, reliable=p["reliable_inputs"])
         self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
-        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, qos)
+        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, RELIABLE_DEEP)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", COMMAND_QOS)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities",
@@ -144,6 +143,9 @@ class ControllerNode(Node):
                                                 "matched subscribers (a recorder that joined)"),
             "max_goal_distance": (20.0, "m: goals farther from the base are rejected"),
             "publish_cmd_vel": (False, "also publish the base command as TwistStamped cmd_vel"),
+            "reliable_inputs": (False, "reliable base_pose/joint_states readers in real time "
+                                       "too (default best effort: a lost sample then does not "
+                                       "hold the newer ones back; lockstep is always reliable)"),
             "status_period": (0.1, "s between status messages (node clock); a change of mode "
                                    "or a rejected input is published at once; 0: every tick"),
         }

@@ -33,13 +33,13 @@ import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import write_report
 from whole_body_control.bag_io import BagError, trajectory_from_bag
 from whole_body_control.config import ConfigError, flatten
+from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
 from whole_body_control.simulation import (
     REAL_ROBOT_CRITERION,
@@ -125,8 +125,7 @@ class _Watcher(Node):
         self.first_tick_wall: float | None = None
         self.first_tick = 0
         self.last_tick_wall = 0.0
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(DiagnosticArray, "status", self._on_status, qos)
+        self.create_subscription(DiagnosticArray, "status", self._on_status, RELIABLE_DEEP)
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         if not msg.status:

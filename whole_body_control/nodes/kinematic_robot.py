@@ -25,7 +25,6 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -34,11 +33,12 @@ from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, seconds_to_stamp
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import declare_robot_parameters
+from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.simulation import KinematicPlant
 
 __all__ = ["KinematicRobotNode", "main"]
 
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+QOS = RELIABLE_DEEP
 
 
 class KinematicRobotNode(Node):
@@ -64,6 +64,8 @@ class KinematicRobotNode(Node):
             ("delay", 0.0, "s, base_pose measurement delay (real time)"),
             ("dropout", 0.0, "probability that a base_pose message is not sent (real time)"),
             ("seed", 0, "seed of the noise and dropouts"),
+            ("reliable_commands", False, "reliable command readers in real time too (default "
+                                         "best effort; lockstep is always reliable)"),
         ):
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
             p[name] = self.get_parameter(name).value
@@ -88,8 +90,9 @@ class KinematicRobotNode(Node):
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", QOS)
         self.pub_joints = self.create_publisher(JointState, "joint_states", QOS)
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.lockstep else None
-        self.create_subscription(Float64MultiArray, "wheel_velocities", self._on_wheels, QOS)
-        self.create_subscription(Float64MultiArray, "arm_joint_velocities", self._on_arm, QOS)
+        cmd_qos = stream_qos(lockstep=self.lockstep, reliable=bool(p["reliable_commands"]))
+        self.create_subscription(Float64MultiArray, "wheel_velocities", self._on_wheels, cmd_qos)
+        self.create_subscription(Float64MultiArray, "arm_joint_velocities", self._on_arm, cmd_qos)
         self._names = list(self.model.config.arm.joint_names) + list(
             self.model.config.base.wheel_joint_names)
         if self.lockstep:

@@ -26,11 +26,11 @@ from pathlib import Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
 from whole_body_control.bag_io import BagWriter
 from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.qos import RELIABLE_DEEP
 
 __all__ = ["DEFAULT_TOPICS", "RecorderNode", "main"]
 
@@ -45,7 +45,7 @@ DEFAULT_TOPICS = {
     "controller_state": "std_msgs/msg/Float64MultiArray",
 }
 
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+QOS = RELIABLE_DEEP
 
 
 def get_message(msgtype: str) -> type:

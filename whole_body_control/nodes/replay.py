@@ -24,17 +24,17 @@ import rclpy
 import rclpy.duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
 from whole_body_control.bag_io import BagError, read_metadata
 from whole_body_control.nodes.conversions import seconds_to_stamp
+from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.verify import verify_bag
 
 __all__ = ["main"]
 
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+QOS = RELIABLE_DEEP
 
 
 def _message_class(msgtype: str) -> type:

@@ -1,0 +1,25 @@
+"""QoS of the streams between robot and controller.
+
+Real time: the newest sample is what matters, and a reliable reader over a lossy link (Wi-Fi)
+holds every later sample back until a lost one is repaired, which with Fast DDS's default
+heartbeat can take seconds: the controller then halts on "stale" input that was on its way.  So
+in real time the readers of base_pose, joint_states and the commands are best effort (they match
+reliable writers; nothing else changes).  Lockstep and bag replay need every tick: reliable, deep.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = ["RELIABLE_DEEP", "stream_qos"]
+
+#: Every message, even from a bag replayed faster than real time.
+RELIABLE_DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stream_qos(*, lockstep: bool, reliable: bool) -> QoSProfile:
+    """Reader QoS of a robot/controller stream: reliable in lockstep or when asked for."""
+    if lockstep or reliable:
+        return RELIABLE_DEEP
+    return QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.BEST_EFFORT)
