@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND ?= Agg
 
-.PHONY: venv demo test bench lint clean
+.PHONY: venv demo test bench lint clean reference-bags
 
 venv: $(STAMP)
 
@@ -34,6 +34,23 @@ clean:
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
-	$(BIN)/python bench/realtime_jitter.py --rate 50
 	$(BIN)/python bench/realtime_jitter.py --rate 100
 	$(BIN)/python bench/realtime_jitter.py --rate 500
+	$(BIN)/python bench/recorder_throughput.py
+
+# The committed reference bags (bags/): the thesis's three scenarios in lockstep, each run cut
+# to its first seconds and recorded without the status and end-effector topics, to stay small.
+# The test suite checks every one with `replay --verify`.
+REF_TOPICS := base_pose joint_states goal_pose wheel_velocities arm_joint_velocities \
+	controller_state
+reference-bags: $(STAMP)
+	rm -rf bags/thesis_comparison bags/thesis_gains bags/thesis_clamping bags/metrics.json
+	$(BIN)/experiment thesis_comparison.yaml --output bags/tmp_comparison --max-time 10 \
+		--topics $(REF_TOPICS) --no-report
+	$(BIN)/experiment thesis_gains.yaml --output bags/tmp_gains --max-time 4 \
+		--topics $(REF_TOPICS) --no-report
+	$(BIN)/experiment thesis_clamping.yaml --output bags/tmp_clamping --max-time 21 \
+		--topics $(REF_TOPICS) --no-report
+	for d in comparison gains clamping; do mv bags/tmp_$$d/thesis_$$d bags/; \
+		mv bags/tmp_$$d/metrics.json bags/thesis_$$d/metrics.json; rm -r bags/tmp_$$d; done
+	du -sh bags

@@ -86,6 +86,10 @@ class StopCriterion:
         return res.error_norm if self.measure == "error" else float(np.linalg.norm(res.u_f))
 
 
+#: The stop criterion of a run that names none (immutable, so safe as a default argument).
+DEFAULT_STOP = StopCriterion()
+
+
 @dataclass
 class Trajectory:
     """Recorded closed-loop run, one row per tick (arrays stacked by :meth:`finish`)."""
@@ -148,7 +152,7 @@ class Phase:
 
 def run_closed_loop(controller: Controller, plant: KinematicPlant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
-                    stop: StopCriterion | None = StopCriterion()) -> Trajectory:
+                    stop: StopCriterion | None = DEFAULT_STOP) -> Trajectory:
     """Run ``controller`` on ``plant`` through the phases of ``goal``; record every tick.
 
     ``goal`` is a fixed pose (8,) -- one phase with ``stop`` and ``max_time`` -- or a sequence

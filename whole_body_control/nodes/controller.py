@@ -23,7 +23,6 @@ from collections import Counter
 
 import numpy as np
 import rclpy
-import rclpy.duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
@@ -340,12 +339,10 @@ class ControllerNode(Node):
             self._publish_cmd_vel(np.zeros(2), self.get_clock().now().to_msg())
 
     def stop_robot(self) -> None:
-        """Shutdown: zero velocities, waiting (briefly) until subscribers have them."""
+        """Shutdown: zero velocities (``run_node`` then waits until subscribers have them)."""
         if not rclpy.ok():
             return
         self.publish_zero()
-        for pub in (self.pub_wheels, self.pub_arm):
-            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=0.5))
 
     def _publish_zero(self, t: float) -> None:
         self.publish_zero()

@@ -1,6 +1,7 @@
 """``experiment``: run a scenario's runs as separate ROS processes and record each one.
 
     experiment SCENARIO.yaml [--output DIR] [--runs NAME ...] [--clock lockstep|realtime]
+               [--topics TOPIC ...] [--max-time S] [--no-report]
 
 For each run it starts ``recorder``, ``controller``, ``goal_publisher`` and ``kinematic_robot``
 as their own processes (no ``launch``), waits for the run to end (the last goal's stop criterion,
@@ -12,12 +13,17 @@ beside the thesis's figures.
 ``lockstep`` (default): the kinematic robot owns ``/clock`` and advances one tick per command,
 so a run goes as fast as the machine allows and two runs publish identical commands.
 ``realtime``: everything ticks on the wall clock at the controller's rate, as on the robot.
+
+``--topics`` records only these topics (default: all the recorder knows); ``--max-time`` ends
+every run after S simulated seconds (the reference bags in ``bags/`` are made with both, see
+``make reference-bags``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import signal
@@ -40,6 +46,7 @@ from whole_body_control.analysis import write_report
 from whole_body_control.bag_io import BagError, trajectory_from_bag
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.nodes.qos import RELIABLE_DEEP
+from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
 from whole_body_control.simulation import (
     REAL_ROBOT_CRITERION,
@@ -47,11 +54,23 @@ from whole_body_control.simulation import (
     Trajectory,
     metrics,
 )
+from whole_body_control.verify import verify_bag
 
 __all__ = ["main", "node_params", "run_experiment"]
 
-GRACE = 5.0  # s between SIGINT and SIGKILL
+GRACE = 10.0  # s between SIGINT and SIGKILL (a node waits up to 4 s for acknowledgements)
 DRAIN = 0.5  # s after the end of a run before the nodes are stopped
+VERIFY_TOLERANCE = 1e-9  # rad/s: a lockstep bag against the library, as `replay --verify`
+
+
+#: The controller's status period in experiments (sim time) and the wall time without a status
+#: after which a run that reached its tick cap is over.
+STATUS_PERIOD = 0.1
+IDLE = 0.5
+
+#: What a run's bag must have for its report and for ``replay --verify``.
+NEEDED_TOPICS = frozenset({"base_pose", "joint_states", "goal_pose", "wheel_velocities",
+                           "arm_joint_velocities", "controller_state"})
 
 
 def _flat_lists(flat: dict[str, Any]) -> dict[str, Any]:
@@ -60,13 +79,18 @@ def _flat_lists(flat: dict[str, Any]) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in flat.items()}
 
 
-def _total_ticks(scenario: Scenario, run: RunSpec) -> int:
-    """Ticks of the scenario's whole time: the robot's cap and the watcher's end of a run."""
-    return int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
+def _total_ticks(scenario: Scenario, run: RunSpec, max_time: float | None = None) -> int:
+    """Ticks of the scenario's whole time (or of ``max_time`` s if shorter): the robot's cap and
+    the watcher's end of a run."""
+    ticks = int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
+    if max_time is not None:
+        ticks = min(ticks, int(round(max_time / run.controller.period)))
+    return ticks
 
 
 def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
-                goals_file: Path) -> dict[str, dict[str, Any]]:
+                goals_file: Path, topics: Sequence[str] | None = None,
+                max_time: float | None = None) -> dict[str, dict[str, Any]]:
     """ROS parameters of each node for one run (the params files the experiment writes)."""
     import dataclasses
 
@@ -78,16 +102,22 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
         "effector": {"translation": scenario.robot.effector_translation,
                      "rotation": scenario.robot.effector_rotation}}})
     controller = flatten({"controller": dataclasses.asdict(run.controller)})
-    total_ticks = _total_ticks(scenario, run)
+    total_ticks = _total_ticks(scenario, run, max_time)
     stops = [p.stop for p in scenario.phases]
+    recorded = list(topics) if topics else list(DEFAULT_TOPICS)
+    # In lockstep the controller computes no tick before everyone who listens has matched:
+    # the recorder (on what it records), the robot (commands), the goal publisher and the
+    # experiment's watcher (status).
+    listeners = {"wheel_velocities": 1, "arm_joint_velocities": 1, "status": 2}
+    for topic in ("wheel_velocities", "arm_joint_velocities", "controller_state",
+                  "end_effector_pose", "status"):
+        n = listeners.get(topic, 0) + (topic in recorded)
+        if n:
+            listeners[topic] = n
     return {
         "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
-                       "hold_when_converged": True,
-                       # recorder + robot on the commands, recorder on the state, recorder +
-                       # goal publisher + the experiment's watcher on the status
-                       "lockstep.wait_subscribers": [
-                           "wheel_velocities=2", "arm_joint_velocities=2",
-                           "controller_state=1", "end_effector_pose=1", "status=3"]
+                       "hold_when_converged": True, "status_period": STATUS_PERIOD,
+                       "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
                        if lockstep else [""],
                        "stop.threshold": [s.threshold if s else 0.0 for s in stops],
                        "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
@@ -96,7 +126,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                             "period": run.controller.period, "lockstep": lockstep,
                             "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks},
         "goal_publisher": {**robot, "goals_file": str(goals_file)},
-        "recorder": {"output": str(bag), "use_sim_time": lockstep, "custom_data": [
+        "recorder": {"output": str(bag), "use_sim_time": lockstep, "topics": recorded,
+                     "custom_data": [
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             f"gains={json.dumps(dataclasses.asdict(run.controller), sort_keys=True)}",
             f"robot={json.dumps(robot, sort_keys=True)}",
@@ -125,9 +156,11 @@ class _Watcher(Node):
         self.first_tick_wall: float | None = None
         self.first_tick = 0
         self.last_tick_wall = 0.0
+        self.last_status_wall = time.monotonic()
         self.create_subscription(DiagnosticArray, "status", self._on_status, RELIABLE_DEEP)
 
     def _on_status(self, msg: DiagnosticArray) -> None:
+        self.last_status_wall = time.monotonic()
         if not msg.status:
             return
         values = {kv.key: kv.value for kv in msg.status[0].values}
@@ -158,20 +191,25 @@ def _start(module: str, params_file: Path, log: Path) -> subprocess.Popen:
 
 
 def _stop(procs: Sequence[subprocess.Popen]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + GRACE
-    for p in procs:
-        try:
-            p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+    """SIGINT, then SIGKILL after GRACE; the recorder (the first) last, once the others have
+    flushed what they published to it."""
+    recorder, others = procs[:1], procs[1:]
+    for group in (others, recorder):
+        for p in group:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + GRACE
+        for p in group:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
 
 
 def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
-             wall_timeout: float | None = None) -> tuple[dict[str, Any], Trajectory]:
+             wall_timeout: float | None = None, topics: Sequence[str] | None = None,
+             max_time: float | None = None) -> tuple[dict[str, Any], Trajectory]:
     """One run as four processes; its metrics and record, both from the bag it recorded."""
     run_dir = out_dir / scenario.name / run.name
     run_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -183,10 +221,13 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     goals_file.write_text(_goals_yaml(scenario))
     files = {}
     for name, params in node_params(scenario, run, lockstep=lockstep, bag=bag,
-                                    goals_file=goals_file).items():
+                                    goals_file=goals_file, topics=topics,
+                                    max_time=max_time).items():
         files[name] = work / f"{name}.yaml"
         files[name].write_text(yaml.safe_dump({name: {"ros__parameters": _flat_lists(params)}}))
     sim_time = sum(p.max_time for p in scenario.phases)
+    if max_time is not None:
+        sim_time = min(sim_time, max_time)
     timeout = wall_timeout if wall_timeout is not None else (
         60.0 + (10.0 * sim_time if lockstep else 2.0 * sim_time))
     watcher = _Watcher(len(scenario.phases))
@@ -194,15 +235,25 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     try:
         for module in ("recorder", "controller", "goal_publisher", "kinematic_robot"):
             procs.append(_start(module, files[module], work / f"{module}.log"))
-        max_ticks = _total_ticks(scenario, run)
+        max_ticks = _total_ticks(scenario, run, max_time)
+        # The status comes every status_period (sim time), so the last one can show up to that
+        # many ticks fewer than the robot's cap; once it is that close and the clock has
+        # stopped (no status for IDLE s of wall time), the run is over.
+        slack = int(math.ceil(STATUS_PERIOD / run.controller.period)) + 1
+
+        def over() -> bool:
+            return watcher.done or watcher.ticks >= max_ticks or (
+                watcher.ticks >= max_ticks - slack
+                and time.monotonic() - watcher.last_status_wall > IDLE)
+
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not watcher.done and watcher.ticks < max_ticks:
+        while time.monotonic() < deadline and not over():
             rclpy.spin_once(watcher, timeout_sec=0.05)
             dead = [p for p in procs if p.poll() is not None]
             if dead:
                 raise RuntimeError(f"a node exited early (code {dead[0].returncode}); see "
                                    f"{work}")
-        if not (watcher.done or watcher.ticks >= max_ticks):
+        if not over():
             raise RuntimeError(f"run {run.name} did not finish within {timeout:.0f} s (wall); "
                                f"logs in {work}")
         # The run is over (the controller holds, the clock stands still); let the recorder
@@ -219,6 +270,13 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     model = scenario.model()
     traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
                                q_max=model.q_max)
+    if lockstep:
+        # The bag must reproduce the run tick by tick: a recording with a hole is an error,
+        # not a result.
+        check = verify_bag(bag)
+        if not check.ok(VERIFY_TOLERANCE):
+            raise RuntimeError(f"run {run.name}: the bag {bag} does not reproduce the run:\n"
+                               + check.report(VERIFY_TOLERANCE))
     m = metrics(traj, scenario.phases[-1].stop)
     m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
     m["ticks_per_wall_second"] = rate
@@ -226,7 +284,9 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
 
 
 def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
-                   runs: Sequence[str] | None = None) -> list[dict[str, Any]]:
+                   runs: Sequence[str] | None = None, topics: Sequence[str] | None = None,
+                   max_time: float | None = None, report: bool = True
+                   ) -> list[dict[str, Any]]:
     results = []
     trajectories = {}
     for run in scenario.runs:
@@ -234,13 +294,14 @@ def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
             continue
         print(f"[{scenario.name}] {run.name} ...", file=sys.stderr, flush=True)
         t0 = time.monotonic()
-        m, trajectories[run.name] = run_once(scenario, run, out_dir, lockstep=lockstep)
+        m, trajectories[run.name] = run_once(scenario, run, out_dir, lockstep=lockstep,
+                                             topics=topics, max_time=max_time)
         wall = time.monotonic() - t0
         m["wall_time"] = wall
         print(f"[{scenario.name}] {run.name}: {int(m['ticks'])} ticks in {wall:.1f} s",
               file=sys.stderr, flush=True)
         results.append({"name": run.name, "metrics": m})
-    if trajectories:
+    if trajectories and report:
         print(f"[{scenario.name}] writing the report ...", file=sys.stderr, flush=True)
         write_report(trajectories, scenario.model(), out_dir / scenario.name / "report",
                      scenario.name, lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)))
@@ -259,7 +320,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                         "metrics.json (default: out/experiments)")
     parser.add_argument("--runs", nargs="*", help="only these runs")
     parser.add_argument("--clock", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--topics", nargs="*", help="record only these topics (default: all "
+                        "of " + ", ".join(DEFAULT_TOPICS) + ")")
+    parser.add_argument("--max-time", type=float, help="end every run after this many "
+                        "simulated seconds")
+    parser.add_argument("--no-report", action="store_true", help="bags and metrics.json only "
+                        "(no plots)")
     args = parser.parse_args(argv)
+    if args.topics is not None:
+        unknown = sorted(set(args.topics) - set(DEFAULT_TOPICS))
+        missing = sorted(NEEDED_TOPICS - set(args.topics))
+        if unknown or missing:
+            parser.error("--topics: " + (f"unknown {', '.join(unknown)}" if unknown else
+                                         f"{', '.join(missing)} needed (report and --verify "
+                                         f"use them)"))
     out = Path(args.output)
     rclpy.init(args=["experiment", *ros_args])
     report: dict[str, Any] = {}
@@ -267,7 +341,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name in args.scenarios:
             scenario = load_scenario(name)
             results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
-                                     runs=args.runs)
+                                     runs=args.runs, topics=args.topics,
+                                     max_time=args.max_time, report=not args.no_report)
             print(format_table(scenario, results))
             print()
             report[scenario.name] = {r["name"]: r["metrics"] for r in results}

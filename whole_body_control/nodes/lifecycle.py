@@ -12,14 +12,16 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 from collections.abc import Callable
 
 import rclpy
+import rclpy.duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-__all__ = ["run_node"]
+__all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
 
 
 def _executor(kind: str):
@@ -36,6 +38,28 @@ def _executor(kind: str):
         else:
             return EventsExecutor()
     return SingleThreadedExecutor()
+
+
+#: s a node waits on exit for its subscribers to acknowledge what it published.
+FLUSH_TIMEOUT = 4.0
+
+
+def flush(node: Node, timeout: float = FLUSH_TIMEOUT) -> bool:
+    """Wait until every matched reliable subscriber has acknowledged every message.
+
+    A reader that discovered a writer later than the writer discovered it (discovery is not
+    symmetric) gets the first messages only when reliability repairs them, at the writer's next
+    heartbeat (3 s by default in Fast DDS).  A node that leaves before that takes them away: a
+    recorder would miss the first commands of a short lockstep run.  True if all were acked.
+    """
+    if not rclpy.ok(context=node.context):
+        return False
+    deadline = time.monotonic() + timeout
+    ok = True
+    for pub in node.publishers:
+        left = max(0.0, deadline - time.monotonic())
+        ok = pub.wait_for_all_acked(rclpy.duration.Duration(seconds=left)) and ok
+    return ok
 
 
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
@@ -66,6 +90,7 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         if node is not None:
             if on_exit is not None:
                 on_exit(node)
+            flush(node)
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
