@@ -410,27 +410,31 @@ def error_norm(x_err: np.ndarray) -> float:
 # so ``E = W R^-1`` is an orthonormal basis of T_y.  Solving in E's coordinates
 # (``E^T A q_dot = E^T b``, 6 rows) gives the same least-squares and damped solutions and the
 # same singular values as the 8-row system, at less than half the cost.
-def tangent_factor(y: Sequence[float]) -> np.ndarray:
-    """``R`` (6, 6) with ``H-(y) P = E R``, ``E`` orthonormal, for a unit dual quaternion ``y``.
+def tangent_factor(y: Sequence[float], scale: float = 1.0) -> np.ndarray:
+    """``R`` (6, 6) with ``H-(y) P = E R``, ``E`` orthonormal, for a unit dual quaternion ``y``
+    (times ``scale``, which the control laws fold in).
 
     A twist ``xi = [w; m]`` (6,) moves ``y`` by ``vec8(xi y) = W xi = E (R xi)``, so ``R xi`` are
     its coordinates in the orthonormal basis ``E``.
     """
     hx, hy, hz = (0.5 * v for v in translation_t(y))
-    a = 1.0 / (math.sqrt(1.0 + hx * hx + hy * hy + hz * hz) + 1.0)
+    a = scale / (math.sqrt(1.0 + hx * hx + hy * hy + hz * hz) + 1.0)
     ax, ay, az = a * hx, a * hy, a * hz
+    sx, sy, sz = scale * hx, scale * hy, scale * hz
     return np.array((
-        1.0 + ax * hx, ax * hy, ax * hz, 0.0, 0.0, 0.0,
-        ay * hx, 1.0 + ay * hy, ay * hz, 0.0, 0.0, 0.0,
-        az * hx, az * hy, 1.0 + az * hz, 0.0, 0.0, 0.0,
-        0.0, hz, -hy, 1.0, 0.0, 0.0,
-        -hz, 0.0, hx, 0.0, 1.0, 0.0,
-        hy, -hx, 0.0, 0.0, 0.0, 1.0,
+        scale + ax * hx, ax * hy, ax * hz, 0.0, 0.0, 0.0,
+        ay * hx, scale + ay * hy, ay * hz, 0.0, 0.0, 0.0,
+        az * hx, az * hy, scale + az * hz, 0.0, 0.0, 0.0,
+        0.0, sz, -sy, scale, 0.0, 0.0,
+        -sz, 0.0, sx, 0.0, scale, 0.0,
+        sy, -sx, 0.0, 0.0, 0.0, scale,
     )).reshape(6, 6)
 
 
-def tangent_coordinates_t(y: Sequence[float], v: Sequence[float]) -> tuple[float, ...]:
-    """``E^T v`` (6,) for ``v`` (8,) and the basis ``E`` of :func:`tangent_factor`.
+def tangent_coordinates_t(y: Sequence[float], v: Sequence[float],
+                          scale: float = 1.0) -> tuple[float, ...]:
+    """``E^T v`` (6,) for ``v`` (8,) and the basis ``E`` of :func:`tangent_factor` (times
+    ``scale``).
 
     ``E^T v = R^-T W^T v``, with ``W^T v = [Im(P(v) r* + D(v) d*); Im(D(v) r*)]`` for
     ``y = r + eps d``.
@@ -452,7 +456,8 @@ def tangent_coordinates_t(y: Sequence[float], v: Sequence[float]) -> tuple[float
     t1 = y1[1] - (hz * y2[0] - hx * y2[2])
     t2 = y1[2] - (hx * y2[1] - hy * y2[0])
     k = beta * (hx * t0 + hy * t1 + hz * t2)
-    return (t0 + k * hx, t1 + k * hy, t2 + k * hz, y2[0], y2[1], y2[2])
+    return (scale * (t0 + k * hx), scale * (t1 + k * hy), scale * (t2 + k * hz),
+            scale * y2[0], scale * y2[1], scale * y2[2])
 
 
 def twist_adjoint(x: Sequence[float]) -> np.ndarray:

@@ -48,8 +48,9 @@ class LinearController:
         # i.e. N = H-(x_d) C8 J_wb = -1/2 H-(x~') P Ad(x*) Xi: in the tangent coordinates at x~',
         # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
         K = self.config.linear_gain
-        M = -0.5 * (dq.tangent_factor(err) @ (dq.twist_adjoint(dq.conj_t(x)) @ state.Xi))
-        b = (K * (1.0 - err[0]),) + tuple(-K * v for v in err[1:])
-        c = np.array(dq.tangent_coordinates_t(err, b))
+        M = dq.tangent_factor(err, -0.5) @ (dq.twist_adjoint(dq.conj_t(x)) @ state.Xi)
+        e0, e1, e2, e3, e4, e5, e6, e7 = err
+        c = np.array(dq.tangent_coordinates_t(err, (1.0 - e0, -e1, -e2, -e3, -e4, -e5, -e6, -e7),
+                                              K))
         u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state)
         return self.solver.result(u_f, q_dot, state, reference.x_ref, clamped, scale, sigma, t)

@@ -114,13 +114,15 @@ class NonlinearController:
         kp = self.gain(log_err, twist_err, x_err)
         kv, T = cfg.kv, cfg.period
         # (4.14) U = -kp log x~ - kv xi~ (+ feed-forward); (4.18) u_xi = T U + xi_wb
-        u_xi = tuple(T * (f - kp * lg - kv * e) + w
-                     for lg, e, f, w in zip(log_err, twist_err, feedforward, xi_wb, strict=True))
+        # Both pure: the real parts (0 and 4) stay zero.
+        Tkp, Tkv = T * kp, T * kv
+        u_xi = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        for i in (1, 2, 3, 5, 6, 7):
+            u_xi[i] = T * feedforward[i] - Tkp * log_err[i] - Tkv * twist_err[i] + xi_wb[i]
         # (4.19) J_wb q_dot = vec8(1/2 x_wb u_xi), with J_wb = 1/2 H-(x) P Xi, in the tangent
         # coordinates at x: (1/2 R Xi) q_dot = E^T vec8(1/2 x u_xi).
-        b = tuple(0.5 * v for v in dq.mult_t(x, u_xi))
-        M = 0.5 * (dq.tangent_factor(x) @ state.Xi)
-        c = np.array(dq.tangent_coordinates_t(x, b))
+        M = dq.tangent_factor(x, 0.5) @ state.Xi
+        c = np.array(dq.tangent_coordinates_t(x, dq.mult_t(x, u_xi), 0.5))
         u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state)
         if cfg.base_mapping == "thesis_remap" and cfg.twist_source == "executed":
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))

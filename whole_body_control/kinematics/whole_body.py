@@ -30,11 +30,13 @@ class WholeBodyState:
     the control laws work on ``Xi`` directly.
     """
 
-    __slots__ = ("q", "x", "x_t", "Xi", "_J", "_x_w_b_t")
+    __slots__ = ("q", "qs", "x", "x_t", "Xi", "_J", "_x_w_b_t")
 
     def __init__(self, q: np.ndarray, x_t: tuple[float, ...], Xi: np.ndarray,
-                 x_w_b_t: tuple[float, ...]) -> None:
+                 x_w_b_t: tuple[float, ...], qs: list[float] | None = None) -> None:
         self.q, self.x_t, self.Xi, self._x_w_b_t = q, x_t, Xi, x_w_b_t
+        #: ``q`` as a list of floats (the hot paths read it per entry)
+        self.qs = q.tolist() if qs is None else qs
         self.x = np.array(x_t)
         self._J: np.ndarray | None = None
 
@@ -116,7 +118,7 @@ class WholeBody:
             cols += (nx, ny, nz, ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx)
             frame = chain_t(frame, i, qs[3 + i])
         x = dq.mult_t(frame, self._x_n_e_t)
-        return WholeBodyState(q, x, np.array(cols).reshape(self.dof, 6).T, x_w_b)
+        return WholeBodyState(q, x, np.array(cols).reshape(self.dof, 6).T, x_w_b, qs)
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
