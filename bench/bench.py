@@ -4,7 +4,9 @@
     dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
     step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.5)
     lockstep_ticks_per_s=<median>                          experiment across processes
+    replay_msgs_per_s=<median> replay_speedup=<x>          replay of a reference bag, no waits
     realtime ...                                           see bench/realtime_jitter.py
+    recorder_throughput ...                                see bench/recorder_throughput.py
 """
 
 from __future__ import annotations
@@ -106,6 +108,34 @@ def lockstep_rate(repeats: int = 3) -> float:
     return float(np.median(rates))
 
 
+def replay_rate(repeats: int = 5) -> tuple[float, float]:
+    """Messages per second ``replay`` publishes from bags/thesis_comparison/nonlinear at an
+    unbounded rate, and how many times faster than recorded that is (medians)."""
+    import rclpy
+
+    from whole_body_control.bag_io import read_metadata
+    from whole_body_control.nodes import replay
+
+    bag = Path(__file__).resolve().parents[1] / "bags" / "thesis_comparison" / "nonlinear"
+    duration = read_metadata(bag)["duration_ns"] * 1e-9
+    args, _ = replay._parse([str(bag), "--rate", "1e9"])
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    rclpy.init()
+    node = rclpy.create_node("bench_replay")
+    rates, speedups = [], []
+    try:
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            sent = replay.play(node, bag, args)
+            wall = time.perf_counter() - t0
+            rates.append(sent / wall)
+            speedups.append(duration / wall)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return float(np.median(rates)), float(np.median(speedups))
+
+
 def main() -> int:
     model = WholeBody.from_yaml()
     goal = model.fkm(Q + 0.2)
@@ -123,6 +153,8 @@ def main() -> int:
     print(f"step_ratio_vs_dqrobotics nonlinear={ours['nonlinear'] / theirs['nonlinear']:.2f} "
           f"linear={ours['linear'] / theirs['linear']:.2f}")
     print(f"lockstep_ticks_per_s={lockstep_rate():.0f}")
+    rate, speedup = replay_rate()
+    print(f"replay_msgs_per_s={rate:.0f} replay_speedup={speedup:.0f}")
     return 0
 
 

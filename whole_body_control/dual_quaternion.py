@@ -242,20 +242,32 @@ def dual_quaternion_from_pose(
     :class:`DualQuaternionError` is raised (a zero or garbage quaternion is a bad message, not a
     rotation).  Non-finite input raises as well.
     """
-    position = np.asarray(position, dtype=float)
-    orientation = np.asarray(orientation, dtype=float)
-    if position.shape != (3,) or orientation.shape != (4,):
+    # Plain floats: this runs on every pose message at up to 1 kHz.
+    try:
+        p = [float(v) for v in position]
+        r = [float(v) for v in orientation]
+    except (TypeError, ValueError):
+        p = r = []
+    if len(p) != 3 or len(r) != 4:
         raise DualQuaternionError(
-            f"expected position (3,) and orientation (4,), got {position.shape} and "
-            f"{orientation.shape}"
+            f"expected position (3,) and orientation (4,), got {np.shape(position)} and "
+            f"{np.shape(orientation)}"
         )
-    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(orientation))):
+    if not all(math.isfinite(v) for v in (*p, *r)):
         raise DualQuaternionError("pose has non-finite values")
-    n = float(np.linalg.norm(orientation))
+    w, x, y, z = r
+    n = math.sqrt(w * w + x * x + y * y + z * z)
     if abs(n - 1.0) > tol:
         raise DualQuaternionError(
             f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
-    return dual_quaternion_from_translation_rotation(position, orientation / n)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    px, py, pz = p
+    # 1/2 (i px + j py + k pz)(w + i x + j y + k z)
+    return np.array([w, x, y, z,
+                     0.5 * (-px * x - py * y - pz * z),
+                     0.5 * (px * w + py * z - pz * y),
+                     0.5 * (-px * z + py * w + pz * x),
+                     0.5 * (px * y - py * x + pz * w)])
 
 
 def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -6,11 +6,27 @@ benchmarks print it.
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 __all__ = ["LoopStats"]
+
+
+class _Ring:
+    """The last ``size`` floats, in a preallocated array (no allocation per tick)."""
+
+    def __init__(self, size: int) -> None:
+        self.data = np.empty(size)
+        self.n = 0
+
+    def append(self, value: float) -> None:
+        self.data[self.n % self.data.shape[0]] = value
+        self.n += 1
+
+    def values(self) -> np.ndarray:
+        return self.data[:min(self.n, self.data.shape[0])]
+
+    def clear(self) -> None:
+        self.n = 0
 
 
 class LoopStats:
@@ -25,13 +41,13 @@ class LoopStats:
 
     def __init__(self, period: float | None, window: int = 2000) -> None:
         self.period = None if period is None else float(period)
-        self._errors: deque[float] = deque(maxlen=window)
-        self._latencies: deque[float] = deque(maxlen=window)
+        self._errors = _Ring(window)
+        self._latencies = _Ring(window)
         self._last_start: float | None = None
         self._start: float | None = None
 
     def reset(self, period: float | None = None) -> None:
-        """Forget the history (after a halt or a change of period)."""
+        """Forget the history (after a change of period)."""
         if period is not None and self.period is not None:
             self.period = float(period)
         self._errors.clear()
@@ -51,10 +67,13 @@ class LoopStats:
     def summary(self) -> dict[str, float]:
         """p50/p99/max of the period error and latency in ms over the window (NaN if empty)."""
         out: dict[str, float] = {}
-        for name, values in (("period_error", self._errors), ("latency", self._latencies)):
-            arr = np.array(values) * 1e3
-            for label, q in (("p50", 50), ("p99", 99)):
-                out[f"{name}_{label}_ms"] = float(np.percentile(arr, q)) if arr.size else np.nan
-            out[f"{name}_max_ms"] = float(arr.max()) if arr.size else np.nan
-        out["samples"] = float(len(self._latencies))
+        for name, ring in (("period_error", self._errors), ("latency", self._latencies)):
+            arr = ring.values()
+            if arr.size:
+                p50, p99 = np.percentile(arr, (50, 99)) * 1e3
+                out.update({f"{name}_p50_ms": float(p50), f"{name}_p99_ms": float(p99),
+                            f"{name}_max_ms": float(arr.max()) * 1e3})
+            else:
+                out.update({f"{name}_{k}_ms": float("nan") for k in ("p50", "p99", "max")})
+        out["samples"] = float(min(self._latencies.n, self._latencies.data.shape[0]))
         return out

@@ -97,6 +97,7 @@ class ControllerNode(Node):
         self._base_received: Time | None = None
         self._joints_received: Time | None = None
         self._goal: np.ndarray | None = None
+        self._reference: Reference | None = None  # of _goal, built when the goal changes
         self._goal_count = 0
         self._last_tick_stamp: float | None = None
         self._lock_base: dict[float, np.ndarray] = {}
@@ -289,8 +290,10 @@ class ControllerNode(Node):
         assert self._q_base is not None and self._q_arm is not None and self._goal is not None
         q = np.concatenate((self._q_base, self._q_arm))
         try:
-            res = self.law.step(q, Reference(self._goal), t)
-            if not np.all(np.isfinite(res.u_f)):
+            if self._reference is None or self._reference.x_ref is not self._goal:
+                self._reference = Reference(self._goal)
+            res = self.law.step(q, self._reference, t)
+            if not np.isfinite(res.u_f).all():
                 raise FloatingPointError(f"non-finite command {res.u_f}")
         except (FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)

@@ -61,23 +61,25 @@ def pose_from_msg(msg: PoseStamped) -> np.ndarray:
 
 def base_pose_from_msg(msg: PoseStamped) -> np.ndarray:
     """``[x, y, phi]`` of a planar base pose; the heading is the rotation about z (REP 103)."""
-    x = pose_from_msg(msg)
-    r = x[:4]
+    x = pose_from_msg(msg).tolist()
     # Planar base: the rotation must be (nearly) about z.  A tilted tracker pose is rejected.
-    if abs(r[1]) > 0.05 or abs(r[2]) > 0.05:
-        raise InputError(f"base pose is not planar (rotation quaternion {np.round(r, 3)})")
-    p = dq.translation(x)
-    return np.array([p[0], p[1], 2.0 * math.atan2(r[3], r[0])])
+    if abs(x[1]) > 0.05 or abs(x[2]) > 0.05:
+        raise InputError(f"base pose is not planar (rotation quaternion "
+                         f"{[round(v, 3) for v in x[:4]]})")
+    px, py, _ = dq.translation_t(x)
+    return np.array([px, py, 2.0 * math.atan2(x[3], x[0])])
 
 
 def pose_msg(x: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
-    position, r = dq.pose_from_dual_quaternion(x)
+    """PoseStamped of a unit dual quaternion (the shortest sign: w >= 0)."""
+    xs = dq.shortest_t(x.tolist())
     msg = PoseStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    p = msg.pose.position
+    p.x, p.y, p.z = dq.translation_t(xs)
     o = msg.pose.orientation
-    o.w, o.x, o.y, o.z = (float(v) for v in r)
+    o.w, o.x, o.y, o.z = xs[:4]
     return msg
 
 
@@ -96,12 +98,16 @@ def joint_positions_from_msg(msg: JointState, names: Sequence[str]) -> np.ndarra
     if len(msg.position) != len(msg.name):
         raise InputError(f"joint_states has {len(msg.name)} names but {len(msg.position)} "
                          f"positions")
-    index = {n: i for i, n in enumerate(msg.name)}
-    missing = [n for n in names if n not in index]
-    if missing:
-        raise InputError(f"joint_states is missing {', '.join(missing)}")
-    q = np.array([msg.position[index[n]] for n in names], dtype=float)
-    if not np.all(np.isfinite(q)):
+    k = len(names)
+    if list(msg.name[:k]) == list(names):
+        q = np.array(msg.position[:k], dtype=float)  # the usual order: no lookup
+    else:
+        index = {n: i for i, n in enumerate(msg.name)}
+        missing = [n for n in names if n not in index]
+        if missing:
+            raise InputError(f"joint_states is missing {', '.join(missing)}")
+        q = np.array([msg.position[index[n]] for n in names], dtype=float)
+    if not np.isfinite(q).all():
         raise InputError(f"joint_states has non-finite positions: {q}")
     return q
 
