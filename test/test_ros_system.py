@@ -43,6 +43,11 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
             assert got[key] == pytest.approx(value, abs=1e-9, rel=0), (name, key)
         assert got["final_error"] < 1e-3
     assert report["nonlinear"]["effort"] < 0.8 * report["linear"]["effort"]
+    # The report beside the bags shows the ratio next to Table 5.1's and the thesis's figures.
+    md = (out / "thesis_comparison" / "report" / "report.md").read_text()
+    ratio = report["nonlinear"]["effort"] / report["linear"]["effort"]
+    assert f"effort ratio nonlinear / linear: {ratio:.4f} (thesis Table 5.1: 0.5293)" in md
+    assert "| nonlinear |" in md and "| 4.8729 | 650 |" in md
     # Both bags read back with rosbags and with the independent mcap + mcap_ros2 reader.
     for name in ("nonlinear", "linear"):
         bag = out / "thesis_comparison" / name

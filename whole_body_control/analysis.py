@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -133,25 +134,35 @@ REPORT_COLUMNS = ("ticks", "time", "ticks_to_real_criterion", "effort", "smoothn
 
 
 def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
-                 metrics_of) -> list[Path]:
+                 metrics_of, thesis: Mapping[str, Any] | None = None) -> list[Path]:
     """``report.md``, ``report.csv`` and the PNGs for ``runs`` (name -> trajectory) in ``out``.
 
     ``metrics_of(traj)`` gives a run's figures (:func:`whole_body_control.simulation.metrics`).
+    ``thesis`` is a scenario's ``thesis:`` block (per-run ``effort``/``ticks`` and
+    ``effort_ratio``); its figures are shown beside the measured ones.
     """
     out.mkdir(parents=True, exist_ok=True)
+    thesis = thesis or {}
     rows = {name: metrics_of(traj) for name, traj in runs.items()}
-    head = "| run | " + " | ".join(REPORT_COLUMNS) + " |"
-    md = [f"# {title}", "", head, "|" + "---|" * (len(REPORT_COLUMNS) + 1)]
+    extra = ["thesis effort", "thesis ticks"] if any(n in thesis for n in rows) else []
+    head = "| run | " + " | ".join([*REPORT_COLUMNS, *extra]) + " |"
+    md = [f"# {title}", "", head, "|" + "---|" * (len(REPORT_COLUMNS) + len(extra) + 1)]
     csv = ["run," + ",".join(REPORT_COLUMNS)]
     for name, m in rows.items():
-        md.append(f"| {name} | " + " | ".join(f"{m.get(c, float('nan')):.6g}"
-                                              for c in REPORT_COLUMNS) + " |")
+        ref = thesis.get(name, {}) if isinstance(thesis.get(name), Mapping) else {}
+        cells = [f"{m.get(c, float('nan')):.6g}" for c in REPORT_COLUMNS]
+        if extra:
+            cells += [str(ref.get("effort", "")), str(ref.get("ticks", ""))]
+        md.append(f"| {name} | " + " | ".join(cells) + " |")
         csv.append(name + "," + ",".join(repr(float(m.get(c, float("nan"))))
                                          for c in REPORT_COLUMNS))
     names = list(rows)
     if len(names) >= 2 and rows[names[1]].get("effort"):
-        md += ["", f"effort ratio {names[0]} / {names[1]}: "
-               f"{rows[names[0]]['effort'] / rows[names[1]]['effort']:.4f}"]
+        ratio = rows[names[0]]["effort"] / rows[names[1]]["effort"]
+        md += ["", f"effort ratio {names[0]} / {names[1]}: {ratio:.4f}"
+               + (f" (thesis Table 5.1: {float(thesis['effort_ratio']):.4f})"
+                  if "effort_ratio" in thesis and set(names[:2]) == {"nonlinear", "linear"}
+                  else "")]
     figures = [
         plot_error_coefficients(runs, out / "error_coefficients.png", f"{title}: x̃"),
         plot_error_and_commands(runs, out / "error_and_commands.png",

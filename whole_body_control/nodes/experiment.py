@@ -304,7 +304,8 @@ def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
     if trajectories and report:
         print(f"[{scenario.name}] writing the report ...", file=sys.stderr, flush=True)
         write_report(trajectories, scenario.model(), out_dir / scenario.name / "report",
-                     scenario.name, lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)))
+                     scenario.name, lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)),
+                     thesis=scenario.thesis)
     return results
 
 

@@ -14,9 +14,20 @@ from pathlib import Path
 
 from whole_body_control.analysis import write_report
 from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
-from whole_body_control.config import load_robot_config, robot_config_from_flat
+from whole_body_control.config import default_config_dir, load_robot_config, robot_config_from_flat
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.scenarios import load_scenario
 from whole_body_control.simulation import REAL_ROBOT_CRITERION, StopCriterion, metrics
+
+
+def _thesis_figures(scenarios: set[str]) -> dict:
+    """The ``thesis:`` block of the shipped scenario the bags all come from, if any."""
+    if len(scenarios) != 1:
+        return {}
+    path = default_config_dir() / "scenarios" / f"{next(iter(scenarios))}.yaml"
+    if not path.is_file():
+        return {}
+    return dict(load_scenario(path).thesis)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -26,6 +37,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--title", default="report")
     args = parser.parse_args(argv)
     runs, model = {}, None
+    scenarios: set[str] = set()
     try:
         for i, bag in enumerate(args.bags, 1):
             print(f"[{i}/{len(args.bags)}] reading {bag}", file=sys.stderr, flush=True)
@@ -35,6 +47,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             period = json.loads(custom["gains"])["period"] if "gains" in custom else 0.01
             model = WholeBody(robot)
             name = custom.get("run", Path(bag).name)
+            scenarios.add(custom.get("scenario", ""))
             runs[name] = trajectory_from_bag(bag, period=period, q_min=model.q_min,
                                              q_max=model.q_max)
     except BagError as exc:
@@ -42,7 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print("plotting ...", file=sys.stderr, flush=True)
     files = write_report(runs, model, Path(args.output), args.title,
-                         lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)))
+                         lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)),
+                         thesis=_thesis_figures(scenarios))
     for f in files:
         print(f)
     return 0
