@@ -24,7 +24,7 @@ def main() -> int:
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     out = {"outcome": "timeout", "modes": [], "halt_reasons": [], "commands": 0,
            "nonfinite": 0, "max_wheel": 0.0, "max_joint": 0.0, "error_norm": None,
-           "seconds": None}
+           "seconds": None, "moving_commands_since_halt": 0}
     start = time.monotonic()
 
     def on_status(msg: DiagnosticArray) -> None:
@@ -34,8 +34,10 @@ def main() -> int:
         mode = values.get("mode", "")
         if not out["modes"] or out["modes"][-1] != mode:
             out["modes"].append(mode)
-        if mode == "halted" and values.get("reason") not in out["halt_reasons"]:
-            out["halt_reasons"].append(values.get("reason"))
+        if mode == "halted":
+            out["moving_commands_since_halt"] = 0
+            if values.get("reason") not in out["halt_reasons"]:
+                out["halt_reasons"].append(values.get("reason"))
         if "error_norm" in values:
             out["error_norm"] = float(values["error_norm"])
         if mode == "converged" and out["outcome"] == "timeout":
@@ -48,6 +50,8 @@ def main() -> int:
             out["nonfinite"] += 1
         else:
             out[key] = max(out[key], max((abs(v) for v in msg.data), default=0.0))
+            if any(msg.data):
+                out["moving_commands_since_halt"] += 1
 
     node.create_subscription(DiagnosticArray, "status", on_status, qos)
     node.create_subscription(Float64MultiArray, "wheel_velocities",

@@ -53,8 +53,10 @@ def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_pa
         assert out["commands"] > 100, report
         assert out["nonfinite"] == 0, report
         assert out["max_wheel"] <= 13.9 + 1e-9 and out["max_joint"] <= 3.0 + 1e-9, report
-        # Converged, or halted (zero velocities) on stale input: never moving on regardless.
-        assert out["outcome"] == "converged" or out["modes"][-1] == "halted", report
+        # Converged, or halted on stale input and commanding zero since: never moving on
+        # regardless of what the link does.
+        assert out["outcome"] == "converged" or (
+            out["modes"][-1] == "halted" and out["moving_commands_since_halt"] == 0), report
     finally:
         problems = processes.stop_all()
         link_cm.__exit__(None, None, None)

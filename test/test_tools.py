@@ -41,3 +41,19 @@ def test_plots_are_written(model, tmp_path):
     for f in (plot_error_coefficients, plot_error_and_commands, plot_joints):
         path = f(runs, tmp_path / f"{f.__name__}.png", "t")
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(capsys):
+    import pytest
+
+    from whole_body_control.nodes import experiment
+
+    with pytest.raises(SystemExit) as exc:
+        experiment.main(["thesis_comparison.yaml", "--topics", "base_pose", "joint_states"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "arm_joint_velocities, controller_state, goal_pose, wheel_velocities needed" in err
+    with pytest.raises(SystemExit):
+        experiment.main(["thesis_comparison.yaml", "--topics", *experiment.NEEDED_TOPICS,
+                         "no_such_topic"])
+    assert "unknown no_such_topic" in capsys.readouterr().err
