@@ -14,6 +14,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
+from whole_body_control import dual_quaternion as dq
 from whole_body_control.bag_io import read_metadata
 
 pytestmark = pytest.mark.ros
@@ -185,3 +186,74 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
                  poll=lambda: ex.spin_once(timeout_sec=0.01))
         np.testing.assert_allclose(np.array(got[:n]), np.array(recorded[:n]), atol=1e-9,
                                    rtol=0)
+
+
+def test_a_third_party_bag_of_a_whole_run_reports_like_the_pure_run(tmp_path, model):
+    """base_pose, joint_states, goal_pose and both command topics written by hand with rosbags
+    (no controller_state, no custom data): report rebuilds the run and gets the pure runner's
+    figures."""
+    from whole_body_control.control import make_controller
+    from whole_body_control.scenarios import load_scenario
+    from whole_body_control.simulation import (
+        REAL_ROBOT_CRITERION,
+        KinematicPlant,
+        StopCriterion,
+        metrics,
+        run_closed_loop,
+    )
+    from whole_body_control.tools import report
+
+    sc = load_scenario("thesis_comparison.yaml")
+    run = next(r for r in sc.runs if r.name == "linear")
+    goal = sc.phases[0].goal
+    traj = run_closed_loop(make_controller(model, run.controller), KinematicPlant(model, sc.start),
+                           goal, max_time=30.0, stop=sc.phases[0].stop)
+    want = metrics(traj, StopCriterion(REAL_ROBOT_CRITERION, 1))
+    T = TS.types
+    Header, Time = T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"]
+    Pose, PoseStamped = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/PoseStamped"]
+    Point, Quat = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"]
+    JS, F64 = T["sensor_msgs/msg/JointState"], T["std_msgs/msg/Float64MultiArray"]
+    Layout = T["std_msgs/msg/MultiArrayLayout"]
+    names = list(model.config.arm.joint_names)
+
+    def pose_msg(p, r, ns):
+        return PoseStamped(header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9),
+                                         frame_id="world"),
+                           pose=Pose(position=Point(x=p[0], y=p[1], z=p[2]),
+                                     orientation=Quat(w=r[0], x=r[1], y=r[2], z=r[3])))
+
+    bag = tmp_path / "foreign"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = {t: w.add_connection(f"/robot/{t}", ty, typestore=TS) for t, ty in (
+            ("base_pose", PoseStamped.__msgtype__), ("joint_states", JS.__msgtype__),
+            ("goal_pose", PoseStamped.__msgtype__), ("wheel_velocities", F64.__msgtype__),
+            ("arm_joint_velocities", F64.__msgtype__))}
+
+        def put(topic, msg, ns):
+            w.write(c[topic], ns, TS.serialize_cdr(msg, msg.__msgtype__))
+
+        gp, gr = dq.pose_from_dual_quaternion(goal)
+        put("goal_pose", pose_msg(gp, gr, 0), 0)
+        for k, (q, u) in enumerate(zip(traj.q, traj.u_f, strict=True)):
+            ns = 10**6 + k * 10**7
+            put("base_pose", pose_msg([q[0], q[1], 0.0],
+                                      [np.cos(q[2] / 2), 0.0, 0.0, np.sin(q[2] / 2)], ns), ns)
+            put("joint_states", JS(header=Header(stamp=Time(sec=ns // 10**9,
+                                                            nanosec=ns % 10**9), frame_id=""),
+                                   name=names, position=np.asarray(q[3:], float),
+                                   velocity=np.zeros(0), effort=np.zeros(0)), ns)
+            for topic, part in (("wheel_velocities", u[:2]), ("arm_joint_velocities", u[2:])):
+                put(topic, F64(layout=Layout(dim=[], data_offset=0),
+                               data=np.asarray(part, float)), ns + 1000)
+    from whole_body_control.bag_io import read_messages
+
+    assert list(read_messages(bag, ["controller_state"])) == []  # absent topic: nothing
+    out = tmp_path / "report"
+    assert report.main([str(bag), "--output", str(out)]) == 0
+    header, row = (out / "report.csv").read_text().splitlines()
+    got = dict(zip(header.split(",")[1:], map(float, row.split(",")[1:]), strict=True))
+    for key in ("ticks", "ticks_to_real_criterion", "effort", "smoothness", "peak_wheel_speed",
+                "final_error"):
+        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-12), key
+    assert (out / "paths.png").read_bytes()[:4] == b"\x89PNG"

@@ -9,6 +9,7 @@ deserializes a bag; :func:`trajectory_from_bag` rebuilds the controller's per-ti
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -26,11 +27,13 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 
+from whole_body_control import dual_quaternion as dq
 from whole_body_control.simulation import Trajectory
 from whole_body_control.state_layout import STATE_FIELDS
 
-__all__ = ["BagError", "BagWriter", "read_messages", "read_metadata", "repair_bag",
-           "trajectory_from_bag"]
+__all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "pose_of",
+           "read_messages", "read_metadata", "repair_bag", "stamp_ns", "trajectory_from_bag",
+           "trajectory_from_streams"]
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -127,6 +130,8 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None
             return None
 
         conns = [c for c in reader.connections if name(c.topic) is not None]
+        if not conns:
+            return  # rosbags reads every connection when given none
         try:
             for conn, t, raw in reader.messages(connections=conns):
                 yield name(conn.topic), t, TYPESTORE.deserialize_cdr(raw, conn.msgtype)
@@ -159,16 +164,48 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
         reader.close()
 
 
-def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
-                        q_max: np.ndarray) -> Trajectory:
-    """The controller's per-tick record from a bag with ``controller_state``.
+def stamp_ns(msg: Any) -> int:
+    """``header.stamp`` of a stamped message in nanoseconds."""
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
-    One ``controller_state`` message per tick carries everything (layout in
-    :mod:`whole_body_control.state_layout`).
+
+def base_configuration(msg: Any) -> np.ndarray:
+    """``[x, y, phi]`` of a recorded planar base pose (PoseStamped)."""
+    o, p = msg.pose.orientation, msg.pose.position
+    return np.array([p.x, p.y, 2.0 * math.atan2(o.z, o.w)])
+
+
+def arm_configuration(msg: Any, names: Iterable[str]) -> np.ndarray | None:
+    """Positions of ``names`` from a recorded JointState, or None if one is missing."""
+    index = {n: i for i, n in enumerate(msg.name)}
+    names = list(names)
+    if not all(n in index for n in names):
+        return None
+    return np.array([msg.position[index[n]] for n in names], dtype=float)
+
+
+def pose_of(msg: Any) -> np.ndarray:
+    """Unit dual quaternion (8,) of a recorded PoseStamped."""
+    p, o = msg.pose.position, msg.pose.orientation
+    return dq.dual_quaternion_from_pose(np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z]),
+                                        tol=1e-3)
+
+
+def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
+                        q_max: np.ndarray, model: Any = None) -> Trajectory:
+    """The controller's per-tick record from a bag.
+
+    With ``controller_state`` (this package's controller): one message per tick carries
+    everything (layout in :mod:`whole_body_control.state_layout`).  Without it (a bag from
+    another controller or written by hand) and given the robot ``model``, the record is rebuilt
+    from ``base_pose``, ``joint_states``, ``goal_pose`` and the two command topics
+    (:func:`trajectory_from_streams`).
     """
     states = [np.asarray(m.data, dtype=float)
               for _topic, _t, m in read_messages(path, ["controller_state"])]
     if not states:
+        if model is not None:
+            return trajectory_from_streams(path, model, period=period)
         raise BagError(f"{path}: no controller_state messages (not a controller run?)")
     traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
     nf = len(STATE_FIELDS)
@@ -190,6 +227,68 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
     # of a sequence converging does not count.
     if states and states[-1][list(STATE_FIELDS).index("converged")] > 0.5:
         traj.converged_tick = len(traj.t)
+    return traj
+
+
+def trajectory_from_streams(path: str | Path, model: Any, *, period: float) -> Trajectory:
+    """Per-tick record rebuilt from the inputs and commands of any bag.
+
+    Tick k is the k-th ``wheel_velocities`` message with the k-th ``arm_joint_velocities``
+    message, at the former's record time; its configuration is the latest ``base_pose`` and
+    ``joint_states`` recorded by then and its goal the latest ``goal_pose`` (the first one for
+    ticks before it).  Pose error and error norm follow from the robot's kinematics; what only
+    the controller knew (V, kp, saturation, clamping, sigma) is NaN or False.
+    """
+    topics = ["base_pose", "joint_states", "goal_pose", "wheel_velocities",
+              "arm_joint_velocities"]
+    names = list(model.config.arm.joint_names)
+    events: list[tuple[int, str, Any]] = []
+    found: set[str] = set()
+    for topic, t_rec, msg in read_messages(path, topics):
+        name = topic.lstrip("/").rsplit("/", 1)[-1]
+        found.add(name)
+        events.append((t_rec, name, msg))
+    missing = [t for t in topics if t not in found]
+    if missing:
+        raise BagError(f"{path}: no controller_state, and no {', '.join(missing)} to rebuild "
+                       f"the run from")
+    wheels = [(t, np.asarray(m.data, dtype=float)) for t, n, m in events
+              if n == "wheel_velocities"]
+    arms = [np.asarray(m.data, dtype=float) for _t, n, m in events
+            if n == "arm_joint_velocities"]
+    goals = [(t, pose_of(m)) for t, n, m in events if n == "goal_pose"]
+    traj = Trajectory(period=period, q_min=model.q_min, q_max=model.q_max)
+    base = arm = None
+    i = 0
+    inputs = [(t, n, m) for t, n, m in events if n in ("base_pose", "joint_states")]
+    t0 = events[0][0]
+    for (t_cmd, wheel), arm_cmd in zip(wheels, arms, strict=False):
+        while i < len(inputs) and inputs[i][0] <= t_cmd:
+            _t, n, m = inputs[i]
+            if n == "base_pose":
+                base = base_configuration(m)
+            elif (parsed := arm_configuration(m, names)) is not None:
+                arm = parsed  # a joint_states without the arm's joints changes nothing
+            i += 1
+        if base is None or arm is None:
+            continue
+        usable = [g for t, g in goals if t <= t_cmd] or [goals[0][1]]
+        q = np.concatenate((base, arm))
+        x = model.fkm(q)
+        x_err = dq.pose_error(x, usable[-1])
+        traj.t.append((t_cmd - t0) * 1e-9)
+        traj.q.append(q)
+        traj.u_f.append(np.concatenate((wheel, arm_cmd)))
+        traj.x.append(x)
+        traj.x_ref.append(usable[-1])
+        traj.x_err.append(x_err)
+        traj.error_norm.append(dq.error_norm(x_err))
+        for column in (traj.kp, traj.V, traj.scale, traj.sigma):
+            column.append(float("nan"))
+        traj.clamped.append(np.zeros(len(names), dtype=bool))
+        traj.phase.append(0)
+    if not traj.t:
+        raise BagError(f"{path}: no command with a base pose and joint states before it")
     return traj
 
 

@@ -17,8 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.bag_io import BagError, read_messages, read_metadata
+from whole_body_control.bag_io import (
+    BagError,
+    arm_configuration,
+    base_configuration,
+    pose_of,
+    read_messages,
+    read_metadata,
+    stamp_ns,
+)
 from whole_body_control.config import (
     ControllerConfig,
     load_robot_config,
@@ -53,10 +60,6 @@ class VerifyResult:
         return "\n".join(lines)
 
 
-def _stamp(msg) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-
-
 def verify_bag(path: str | Path) -> VerifyResult:
     """Recompute every tick of a recorded controller run; see the module docs."""
     meta = read_metadata(path)
@@ -77,16 +80,13 @@ def verify_bag(path: str | Path) -> VerifyResult:
     # state and its commands are recorded with the same timestamp, in no defined order.
     for topic, t_rec, msg in read_messages(path, TOPICS):
         if topic == "base_pose":
-            o, p = msg.pose.orientation, msg.pose.position
-            bases[_stamp(msg)] = np.array([p.x, p.y, 2.0 * math.atan2(o.z, o.w)])
+            bases[stamp_ns(msg)] = base_configuration(msg)
         elif topic == "joint_states":
-            index = {n: i for i, n in enumerate(msg.name)}
-            if all(n in index for n in names):
-                arms[_stamp(msg)] = np.array([msg.position[index[n]] for n in names])
+            arm = arm_configuration(msg, names)
+            if arm is not None:
+                arms[stamp_ns(msg)] = arm
         elif topic == "goal_pose":
-            p, o = msg.pose.position, msg.pose.orientation
-            goals.append((t_rec, dq.dual_quaternion_from_pose(
-                np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z]), tol=1e-3)))
+            goals.append((t_rec, pose_of(msg)))
         elif topic == "controller_state":
             states.append((t_rec, float(msg.data[0])))
         else:

@@ -1,7 +1,9 @@
 """``report BAG... --output DIR``: metrics table (Markdown and CSV) and plots of recorded runs.
 
 Several bags overlay in each figure (named by their ``run`` custom data, or their folder). The
-robot and period come from each bag's ``custom_data`` (the package defaults otherwise).
+robot and period come from each bag's ``custom_data`` (the package defaults otherwise).  A bag
+without ``controller_state`` (another controller, a bag written by hand) is rebuilt from its
+``base_pose``, ``joint_states``, ``goal_pose`` and command topics; V and kp are then unknown.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             name = custom.get("run", Path(bag).name)
             scenarios.add(custom.get("scenario", ""))
             runs[name] = trajectory_from_bag(bag, period=period, q_min=model.q_min,
-                                             q_max=model.q_max)
+                                             q_max=model.q_max, model=model)
     except BagError as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2
