@@ -38,3 +38,30 @@ def test_reference_bag_verifies_against_the_library(bag, capsys):
     # The command users run, with its exit code.
     assert replay.main([str(bag), "--verify"]) == 0
     assert "FAILED" not in capsys.readouterr().out
+
+
+def test_clamping_reference_bags_include_the_switch_of_goals():
+    """The verified ticks include the return phase, where the two clampings differ: the
+    controller_state's goal field names the goal each tick used."""
+    from whole_body_control.bag_io import read_messages
+    from whole_body_control.state_layout import fields_of
+
+    for run in ("modified", "original"):
+        msgs = [m for _t, _s, m in read_messages(BAGS / "thesis_clamping" / run,
+                                                 ["controller_state"])]
+        col = fields_of(msgs[0]).index("goal")
+        goals = [int(m.data[col]) for m in msgs]
+        assert goals[0] == 1 and goals[-1] == 2 and goals == sorted(goals)
+
+
+def test_state_fields_of_a_bag_without_labels_are_the_first_layout():
+    from types import SimpleNamespace
+
+    from whole_body_control.state_layout import STATE_FIELDS, fields_of
+
+    n = 5
+    msg = SimpleNamespace(layout=SimpleNamespace(dim=[]),
+                          data=[0.0] * (len(STATE_FIELDS) + 8 + n + 3 + n + 2 + n))
+    labels = fields_of(msg)
+    assert len(labels) == len(msg.data) and "goal" not in labels
+    assert labels[:9] == list(STATE_FIELDS) and labels[9] == "x_err_0"

@@ -29,7 +29,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.simulation import Trajectory
-from whole_body_control.state_layout import STATE_FIELDS
+from whole_body_control.state_layout import fields_of
 
 __all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "pose_of",
            "read_messages", "read_metadata", "repair_bag", "stamp_ns", "trajectory_from_bag",
@@ -201,31 +201,36 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
     from ``base_pose``, ``joint_states``, ``goal_pose`` and the two command topics
     (:func:`trajectory_from_streams`).
     """
-    states = [np.asarray(m.data, dtype=float)
-              for _topic, _t, m in read_messages(path, ["controller_state"])]
-    if not states:
+    msgs = [m for _topic, _t, m in read_messages(path, ["controller_state"])]
+    if not msgs:
         if model is not None:
             return trajectory_from_streams(path, model, period=period)
         raise BagError(f"{path}: no controller_state messages (not a controller run?)")
+    labels = fields_of(msgs[0])
+    col = {name: i for i, name in enumerate(labels)}
+    x0 = col["x_err_0"]
+    clamped = [i for name, i in col.items() if name.startswith("clamped_")]
+    q_cols = [col["q_x"], col["q_y"], col["q_phi"]] + [
+        i for name, i in col.items() if name.startswith("q_") and name not in
+        ("q_x", "q_y", "q_phi")]
+    u_cols = [i for name, i in col.items() if name.startswith("u_")]  # wheels, then the arm
     traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
-    nf = len(STATE_FIELDS)
-    n = (len(states[0]) - nf - 8 - 5) // 3  # 8 + n + (3 + n) + (2 + n) after the fields
-    for s in states:
-        f = dict(zip(STATE_FIELDS, s[:nf], strict=True))
-        traj.t.append(f["t"])
-        traj.error_norm.append(f["error_norm"])
-        traj.kp.append(f["kp"])
-        traj.V.append(f["V"])
-        traj.scale.append(f["saturation_scale"])
-        traj.sigma.append(f["sigma"])
-        traj.x_err.append(s[nf:nf + 8])
-        traj.clamped.append(s[nf + 8:nf + 8 + n] > 0.5)
-        traj.q.append(s[nf + 8 + n:nf + 8 + n + 3 + n])
-        traj.u_f.append(s[nf + 8 + n + 3 + n:])
-        traj.phase.append(0)
+    for m in msgs:
+        s = np.asarray(m.data, dtype=float)
+        traj.t.append(s[col["t"]])
+        traj.error_norm.append(s[col["error_norm"]])
+        traj.kp.append(s[col["kp"]])
+        traj.V.append(s[col["V"]])
+        traj.scale.append(s[col["saturation_scale"]])
+        traj.sigma.append(s[col["sigma"]])
+        traj.x_err.append(s[x0:x0 + 8])
+        traj.clamped.append(s[clamped] > 0.5)
+        traj.q.append(s[q_cols])
+        traj.u_f.append(s[u_cols])
+        traj.phase.append(int(s[col["goal"]]) - 1 if "goal" in col else 0)
     # The run converged if its last tick met the (last goal's) stop criterion; an earlier goal
     # of a sequence converging does not count.
-    if states and states[-1][list(STATE_FIELDS).index("converged")] > 0.5:
+    if np.asarray(msgs[-1].data)[col["converged"]] > 0.5:
         traj.converged_tick = len(traj.t)
     return traj
 

@@ -56,6 +56,7 @@ __all__ = [
     "qmult",
     "rotation",
     "rotation_quaternion",
+    "same_pose",
     "shortest",
     "shortest_t",
     "tangent_coordinates_t",
@@ -406,6 +407,14 @@ def pose_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     """Right error ``x~ = x_ref* x`` (4.8), shortest representative (``x~ -> 1`` as ``x ->
     x_ref``)."""
     return shortest(mult(conj(x_ref), x))
+
+
+def same_pose(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> bool:
+    """Whether ``a`` and ``b`` are the same pose (either sign): ``||vec8(1 - b* a)|| <= tol``.
+
+    The controller counts a goal as new when it is not the same pose as the last one.
+    """
+    return error_norm(pose_error(a, b)) <= tol
 
 
 def error_norm(x_err: np.ndarray) -> float:

@@ -5,7 +5,9 @@ to the control law tick by tick with the parameters stored in the bag's ``custom
 and robot; the package defaults where a bag has none), and the commands it computes are compared
 with the recorded ``wheel_velocities`` and ``arm_joint_velocities``.  A tick is where the
 controller published a ``controller_state``: it used the base pose and joint states with that
-tick's stamp and the latest goal recorded before it.  No rclpy.
+tick's stamp and the goal its ``goal`` field names (in bags from before that field, the latest
+goal recorded before the tick, which is ambiguous at a switch of goals under sim time).  No
+rclpy.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from whole_body_control import dual_quaternion as dq
 from whole_body_control.bag_io import (
     BagError,
     arm_configuration,
@@ -33,6 +36,7 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.state_layout import fields_of
 
 __all__ = ["VerifyResult", "verify_bag"]
 
@@ -60,6 +64,11 @@ class VerifyResult:
         return "\n".join(lines)
 
 
+def _goal_column(msg) -> int | None:
+    labels = fields_of(msg)
+    return labels.index("goal") if "goal" in labels else None
+
+
 def verify_bag(path: str | Path) -> VerifyResult:
     """Recompute every tick of a recorded controller run; see the module docs."""
     meta = read_metadata(path)
@@ -74,8 +83,9 @@ def verify_bag(path: str | Path) -> VerifyResult:
     bases: dict[int, np.ndarray] = {}
     arms: dict[int, np.ndarray] = {}
     goals: list[tuple[int, np.ndarray]] = []
-    states: list[tuple[int, float]] = []
+    states: list[tuple[int, float, int | None]] = []  # record time, t, goal index
     recorded: dict[str, list[np.ndarray]] = {"wheel_velocities": [], "arm_joint_velocities": []}
+    goal_col: dict[str, int | None] = {}
     # Topics are matched by stamps, not by their order in the bag: under sim time a tick's
     # state and its commands are recorded with the same timestamp, in no defined order.
     for topic, t_rec, msg in read_messages(path, TOPICS):
@@ -88,12 +98,21 @@ def verify_bag(path: str | Path) -> VerifyResult:
         elif topic == "goal_pose":
             goals.append((t_rec, pose_of(msg)))
         elif topic == "controller_state":
-            states.append((t_rec, float(msg.data[0])))
+            if "goal" not in goal_col:
+                goal_col["goal"] = _goal_column(msg)
+            col = goal_col["goal"]
+            states.append((t_rec, float(msg.data[0]),
+                           None if col is None else int(round(msg.data[col]))))
         else:
             recorded[topic].append(np.asarray(msg.data, dtype=float))
     computed: list[np.ndarray] = []
     problems: list[str] = []
-    for t_rec, t in states:
+    # The goals as the controller counted them: a message with the same pose is not a new goal.
+    distinct: list[np.ndarray] = []
+    for _r, g in goals:
+        if not distinct or not dq.same_pose(g, distinct[-1]):
+            distinct.append(g)
+    for t_rec, t, goal_index in states:
         stamp = round(t * 1e9)
         missing = [name for name, ok in (("base_pose", stamp in bases),
                                          ("joint_states", stamp in arms),
@@ -101,12 +120,15 @@ def verify_bag(path: str | Path) -> VerifyResult:
         if missing:
             problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
-        # The latest goal recorded by then.  The controller ticks only once it has a goal, so a
-        # goal recorded a little later than the first tick (clocks of different nodes) is the
-        # one that tick used.
-        usable = [g for r, g in goals if r <= t_rec] or [goals[0][1]]
+        if goal_index is not None and 1 <= goal_index <= len(distinct):
+            goal = distinct[goal_index - 1]  # the controller says which goal it used
+        else:
+            # Older bags: the latest goal recorded by then.  The controller ticks only once it
+            # has a goal, so a goal recorded a little later than the first tick (clocks of
+            # different nodes) is the one that tick used.
+            goal = ([g for r, g in goals if r <= t_rec] or [goals[0][1]])[-1]
         q = np.concatenate((bases[stamp], arms[stamp]))
-        computed.append(law.step(q, Reference(usable[-1]), t).u_f)
+        computed.append(law.step(q, Reference(goal), t).u_f)
     if not computed and not problems:
         raise BagError(f"{path}: no controller ticks (controller_state) to verify")
     n = len(computed)

@@ -216,7 +216,7 @@ class ControllerNode(Node):
         except InputError as exc:
             self._reject("goal_pose", str(exc))
             return
-        if self._goal is None or dq.error_norm(dq.pose_error(goal, self._goal)) > 1e-12:
+        if self._goal is None or not dq.same_pose(goal, self._goal):
             self._goal_count += 1
             self._below = 0
         self._goal = goal
@@ -317,7 +317,8 @@ class ControllerNode(Node):
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(res.base_twist, stamp)
         self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
-        self.pub_state.publish(array_msg(state_vector(t, res, converged, q), self._state_labels))
+        self.pub_state.publish(array_msg(state_vector(t, res, converged, q, self._goal_count),
+                                         self._state_labels))
         self._publish_status(t, res)
         return res
 

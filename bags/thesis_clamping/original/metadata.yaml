@@ -29,20 +29,20 @@ rosbag2_bagfile_information:
     run: original
     scenario: thesis_clamping
   duration:
-    nanoseconds: 20250000000
+    nanoseconds: 21000000000
   files:
   - duration:
-      nanoseconds: 20250000000
-    message_count: 10544
+      nanoseconds: 21000000000
+    message_count: 10545
     path: original.mcap
     starting_time:
-      nanoseconds_since_epoch: 750000000
-  message_count: 10544
+      nanoseconds_since_epoch: 0
+  message_count: 10545
   relative_file_paths:
   - original.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 750000000
+    nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 2102
@@ -91,7 +91,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 35
+  - message_count: 36
     topic_metadata:
       name: /goal_pose
       offered_qos_profiles:

@@ -29,20 +29,20 @@ rosbag2_bagfile_information:
     run: kv1_kp0.6
     scenario: thesis_gains
   duration:
-    nanoseconds: 4000000000
+    nanoseconds: 2580000000
   files:
   - duration:
-      nanoseconds: 4000000000
-    message_count: 2021
+      nanoseconds: 2580000000
+    message_count: 2022
     path: kv1_kp0.6.mcap
     starting_time:
-      nanoseconds_since_epoch: 0
-  message_count: 2021
+      nanoseconds_since_epoch: 1420000000
+  message_count: 2022
   relative_file_paths:
   - kv1_kp0.6.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 0
+    nanoseconds_since_epoch: 1420000000
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 401
@@ -91,7 +91,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 14
+  - message_count: 15
     topic_metadata:
       name: /goal_pose
       offered_qos_profiles:

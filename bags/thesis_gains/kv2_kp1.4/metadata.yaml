@@ -33,11 +33,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 4000000000
-    message_count: 2023
+    message_count: 2021
     path: kv2_kp1.4.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2023
+  message_count: 2021
   relative_file_paths:
   - kv2_kp1.4.mcap
   ros_distro: rosbags
@@ -91,7 +91,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 16
+  - message_count: 14
     topic_metadata:
       name: /goal_pose
       offered_qos_profiles:

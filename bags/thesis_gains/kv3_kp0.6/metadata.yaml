@@ -33,11 +33,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 4000000000
-    message_count: 2026
+    message_count: 2083
     path: kv3_kp0.6.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2026
+  message_count: 2083
   relative_file_paths:
   - kv3_kp0.6.mcap
   ros_distro: rosbags
@@ -45,7 +45,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 402
+  - message_count: 416
     topic_metadata:
       name: /base_pose
       offered_qos_profiles:
@@ -68,7 +68,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 402
+  - message_count: 416
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -91,7 +91,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 17
+  - message_count: 46
     topic_metadata:
       name: /goal_pose
       offered_qos_profiles:
