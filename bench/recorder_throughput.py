@@ -38,7 +38,8 @@ def run(rate: float, seconds: float, work: Path, sequence_check: bool) -> str:
     deadline = time.monotonic() + 30
     while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
         time.sleep(0.01)
-    time.sleep(0.5)  # the recorder subscribes to an unknown type once discovery shows it
+    time.sleep(1.5)  # the recorder subscribes to an unknown type once discovery shows it, and
+    # its check of single publishers (1 Hz) has run
     msg = Float64MultiArray()
     msg.data = [float(i) for i in range(8)]
     n = int(rate * seconds)

@@ -172,9 +172,10 @@ def test_recorder_reports_dropped_messages(processes, tmp_path, rate, overload):
     if not overload:
         assert (missing, reported) == (0, 0)
     else:
-        # Flooded: most of what is missing was seen as gaps (a lost tail shows no gap); under
-        # a 30 kHz flood the gaps have been seen to exceed the missing count by 0.5 %.
-        assert missing > 0 and 0.5 * missing <= reported <= 1.1 * missing
+        # Flooded: what is missing was seen in the sequence numbers (all of it but a lost
+        # tail, which no later number reveals), and never more than is missing.
+        print(f"flooded recorder: {missing} missing, {reported} reported")
+        assert missing > 0 and 0.9 * missing <= reported <= missing, (missing, reported)
         assert "dropped" in processes.log("recorder")
 
 

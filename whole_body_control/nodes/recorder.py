@@ -6,13 +6,14 @@ deserialization on the hot path).  Timestamps come from the node's clock, so und
 metadata.  ``custom_data`` (``key=value`` strings) goes into ``metadata.yaml``.
 
 Dropped messages are reported (a warning while recording, the totals in the closing log line and
-in ``metadata.yaml`` as ``custom_data.dropped_messages``) from DDS message-lost events and, with
-``sequence_check:=true``, from gaps in the publishers' sequence numbers
-(``MessageInfo.publication_sequence_number``, on topics with a single publisher, where a gap
-cannot be another publisher's).  Jazzy's events executor cannot pass MessageInfo to a callback,
-so the sequence check runs the single-threaded executor, which takes about 6000 messages/s here
-against more than 20000 (``bench/recorder_throughput.py``); Fast DDS raises message-lost events
-for best-effort gaps, not for a reliable reader whose history overflowed.
+in ``metadata.yaml`` as ``custom_data.dropped_messages``): from DDS message-lost events, or, with
+``sequence_check:=true``, from the publishers' sequence numbers
+(``MessageInfo.publication_sequence_number``: the numbers spanned minus the messages received,
+on topics with a single publisher, where a gap cannot be another publisher's).  Jazzy's events
+executor cannot pass MessageInfo to a callback, so the sequence check runs the single-threaded
+executor, which takes about 6000 messages/s here against more than 20000
+(``bench/recorder_throughput.py``); Fast DDS raises message-lost events for best-effort gaps,
+not for a reliable reader whose history overflowed.
 """
 
 from __future__ import annotations
@@ -80,7 +81,8 @@ class RecorderNode(Node):
         self.output = output
         self._pending = {}
         self.dropped: dict[str, int] = {}
-        self._last_seq: dict[str, int] = {}
+        self._spans: dict[str, list[int]] = {}
+        self.lost_events: dict[str, int] = {}
         self._single_publisher: dict[str, bool] = {}
         for topic in p["topics"]:
             resolved = self.resolve_topic_name(topic)
@@ -106,20 +108,37 @@ class RecorderNode(Node):
         def on_message_checked(data: bytes, info: dict) -> None:
             self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
             seq = info.get("publication_sequence_number")
-            if seq is None:
-                return
-            last = self._last_seq.get(resolved)
-            self._last_seq[resolved] = seq
-            if last is not None and seq > last + 1 and self._single_publisher[resolved]:
-                self._drop(resolved, seq - last - 1)
+            if seq is not None and self._single_publisher[resolved]:
+                self._sequence(resolved, seq)
 
         def on_lost(status, name: str = resolved) -> None:
-            self._drop(name, int(status.total_count_change))
+            # With the sequence check these are the same losses again: kept apart.
+            count = int(status.total_count_change)
+            self.lost_events[name] = self.lost_events.get(name, 0) + count
+            if not self.sequence_check:
+                self._drop(name, count)
 
         self.create_subscription(
             get_message(msgtype), topic,
             on_message_checked if self.sequence_check else on_message, QOS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
+
+    def _sequence(self, topic: str, seq: int) -> None:
+        """Missing = the sequence numbers spanned so far minus the messages received.
+
+        Counting each jump instead over-counted under load (by 28 % once): a sample repaired
+        late arrives after a newer one and would open a second gap.
+        """
+        span = self._spans.get(topic)
+        if span is None:
+            self._spans[topic] = [seq, seq, 1, 0]  # first, highest, received, reported
+            return
+        span[1] = max(span[1], seq)
+        span[2] += 1
+        missing = span[1] - span[0] + 1 - span[2]
+        if missing > span[3]:
+            self._drop(topic, missing - span[3])
+            span[3] = missing
 
     def _drop(self, topic: str, count: int) -> None:
         if count > 0:
@@ -131,7 +150,7 @@ class RecorderNode(Node):
         for topic in self._single_publisher:
             single = self.count_publishers(topic) == 1
             if not single:
-                self._last_seq.pop(topic, None)  # sequence numbers of several writers mix
+                self._spans.pop(topic, None)  # sequence numbers of several writers mix
             self._single_publisher[topic] = single
 
     def _discover(self) -> None:
@@ -154,7 +173,9 @@ class RecorderNode(Node):
                     break
         dropped = sum(self.dropped.values())
         self.bag.set_custom_data("dropped_messages", json.dumps(
-            {"total": dropped, **{t: n for t, n in self.dropped.items() if n}}))
+            {"total": dropped, **{t: n for t, n in self.dropped.items() if n},
+             "method": "sequence numbers" if self.sequence_check else "DDS lost events",
+             "dds_lost_events": sum(self.lost_events.values())}))
         self.bag.close()
         self.get_logger().info(f"wrote {self.bag.count} messages to {self.output}, "
                                f"dropped {dropped}")
