@@ -24,6 +24,7 @@ __all__ = [
     "C8",
     "DualQuaternionError",
     "IDENTITY",
+    "IDENTITY_T",
     "ad",
     "ad_t",
     "check_dual_quaternion",
@@ -74,6 +75,8 @@ C8.setflags(write=False)
 #: The identity pose ``1``.
 IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
 IDENTITY.setflags(write=False)
+#: The identity as a tuple, for the plain-float kernels.
+IDENTITY_T = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # Below this rotation angle (rad) the exp/log series replace sin(a)/a, which loses precision.
 _SMALL_ANGLE = 1e-6
@@ -228,10 +231,19 @@ def rotation(x: np.ndarray) -> np.ndarray:
 
 def dual_quaternion_from_translation_rotation(p: np.ndarray, r: np.ndarray) -> np.ndarray:
     """``x = r + eps 1/2 p r`` (3.7) from translation ``p`` (3,) and unit quaternion ``r`` (4,)."""
-    out = np.empty(8)
-    out[:4] = r
-    out[4:] = 0.5 * qmult(np.array([0.0, p[0], p[1], p[2]]), r)
-    return out
+    px, py, pz = (float(v) for v in p)
+    w, x, y, z = (float(v) for v in r)
+    return np.array(_from_translation_rotation_t(px, py, pz, w, x, y, z))
+
+
+def _from_translation_rotation_t(px: float, py: float, pz: float, w: float, x: float, y: float,
+                                 z: float) -> tuple[float, ...]:
+    # 1/2 (i px + j py + k pz)(w + i x + j y + k z)
+    return (w, x, y, z,
+            0.5 * (-px * x - py * y - pz * z),
+            0.5 * (px * w + py * z - pz * y),
+            0.5 * (-px * z + py * w + pz * x),
+            0.5 * (px * y - py * x + pz * w))
 
 
 def dual_quaternion_from_pose(
@@ -261,14 +273,7 @@ def dual_quaternion_from_pose(
     if abs(n - 1.0) > tol:
         raise DualQuaternionError(
             f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
-    w, x, y, z = w / n, x / n, y / n, z / n
-    px, py, pz = p
-    # 1/2 (i px + j py + k pz)(w + i x + j y + k z)
-    return np.array([w, x, y, z,
-                     0.5 * (-px * x - py * y - pz * z),
-                     0.5 * (px * w + py * z - pz * y),
-                     0.5 * (-px * z + py * w + pz * x),
-                     0.5 * (px * y - py * x + pz * w)])
+    return np.array(_from_translation_rotation_t(*p, w / n, x / n, y / n, z / n))
 
 
 def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

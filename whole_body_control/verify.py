@@ -85,7 +85,8 @@ def verify_bag(path: str | Path) -> VerifyResult:
     goals: list[tuple[int, np.ndarray]] = []
     states: list[tuple[int, float, int | None]] = []  # record time, t, goal index
     recorded: dict[str, list[np.ndarray]] = {"wheel_velocities": [], "arm_joint_velocities": []}
-    goal_col: dict[str, int | None] = {}
+    goal_col: int | None = None  # where the goal index is in controller_state, if anywhere
+    first_state = True
     # Topics are matched by stamps, not by their order in the bag: under sim time a tick's
     # state and its commands are recorded with the same timestamp, in no defined order.
     for topic, t_rec, msg in read_messages(path, TOPICS):
@@ -98,11 +99,10 @@ def verify_bag(path: str | Path) -> VerifyResult:
         elif topic == "goal_pose":
             goals.append((t_rec, pose_of(msg)))
         elif topic == "controller_state":
-            if "goal" not in goal_col:
-                goal_col["goal"] = _goal_column(msg)
-            col = goal_col["goal"]
+            if first_state:
+                goal_col, first_state = _goal_column(msg), False
             states.append((t_rec, float(msg.data[0]),
-                           None if col is None else int(round(msg.data[col]))))
+                           None if goal_col is None else int(round(msg.data[goal_col]))))
         else:
             recorded[topic].append(np.asarray(msg.data, dtype=float))
     computed: list[np.ndarray] = []

@@ -124,18 +124,6 @@ class WholeBodySolver:
         q = state.q
         q_arm = state.qs[3:]
         phi = state.qs[2]
-        if (cfg.base_mapping == "thesis_remap" and not self._base_fixed
-                and cfg.joint_centering_gain == 0.0 and cfg.clamping != "original"
-                and (cfg.clamping == "none" or not self._near_limit(q_arm))):
-            # The common tick, nothing clamped: the same steps as below without the branches.
-            u, sigma = damped_pinv_solve(A, b, cfg.damping, cfg.singular_region)
-            ul = u.tolist()
-            v, w = model.base.remap_body_speeds(phi, ul[0], ul[1], ul[2])  # (4.26)
-            u_f = [*model.base.wheel_speeds_t(v, w), *ul[3:]]
-            scale = saturation_scale(u_f, self._u_max_t)
-            if scale < 1.0:
-                return (np.array(u_f) * scale, u * scale, self._none_clamped_arr, scale, sigma)
-            return np.array(u_f), u, self._none_clamped_arr, scale, sigma
         nonholonomic = cfg.base_mapping == "nonholonomic_jacobian"
         w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
         if nonholonomic:

@@ -32,9 +32,14 @@ class DifferentialDriveBase:
     def fkm(q_h: np.ndarray) -> np.ndarray:
         """``x_h = r_h + eps 1/2 p_h r_h`` (4.4), shape (8,)."""
         x, y, phi = (float(v) for v in q_h[:3])
+        return np.array(DifferentialDriveBase.fkm_t(x, y, phi))
+
+    @staticmethod
+    def fkm_t(x: float, y: float, phi: float) -> tuple[float, ...]:
+        """:meth:`fkm` on plain floats (8-tuple)."""
         c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
         # 1/2 (i x + j y)(c + k s)
-        return np.array([c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0])
+        return (c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0)
 
     @staticmethod
     def pose_jacobian(q_h: np.ndarray) -> np.ndarray:

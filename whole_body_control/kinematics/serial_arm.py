@@ -47,23 +47,11 @@ class SerialArm:
         return np.array(self.link_t(i, float(angle)))
 
     def link_t(self, i: int, angle: float) -> tuple[float, ...]:
-        """:meth:`link` on plain floats (8-tuple), for the control step."""
-        theta, d, a, alpha = self._rows[i]
-        th = 0.5 * (angle + theta)
-        al = 0.5 * alpha
-        ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
-        # r = (ct + k st)(ca + i sa); D = 1/2 t r with t = a (cos theta i + sin theta j) + d k,
-        # the translation Rz(theta) Tz(d) Tx(a) puts between the frames.
-        r0, r1, r2, r3 = ct * ca, ct * sa, st * sa, st * ca
-        t1, t2, t3 = a * (ct * ct - st * st), a * 2.0 * st * ct, d
-        return (r0, r1, r2, r3,
-                0.5 * (-t1 * r1 - t2 * r2 - t3 * r3),
-                0.5 * (t1 * r0 + t2 * r3 - t3 * r2),
-                0.5 * (-t1 * r3 + t2 * r0 + t3 * r1),
-                0.5 * (t1 * r2 - t2 * r1 + t3 * r0))
+        """:meth:`link` on plain floats (8-tuple)."""
+        return self.chain_t(dq.IDENTITY_T, i, angle)
 
     def chain_t(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
-        """``frame x_{i-1,i}(angle)`` on plain floats: :meth:`link_t` fused with the product.
+        """``frame x_{i-1,i}(angle)`` on plain floats: the link and the product in one.
 
         Uses the sparsity of ``Rz(theta)`` and of ``C_i``: 48 multiplications instead of 64 plus
         the link's own.
@@ -85,10 +73,10 @@ class SerialArm:
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """Poses of frames 0..n in frame 0 (n + 1 entries, the first the identity)."""
         out = [dq.IDENTITY]
-        x = dq.IDENTITY
-        for i in range(self.dof):
-            x = dq.mult(x, self.link(i, q[i]))
-            out.append(x)
+        x = dq.IDENTITY_T
+        for i, angle in enumerate(np.asarray(q, dtype=float).tolist()):
+            x = self.chain_t(x, i, angle)
+            out.append(np.array(x))
         return out
 
     def fkm(self, q: np.ndarray) -> np.ndarray:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -96,10 +95,8 @@ class WholeBody:
         numpy arrays would cost more than the products.
         """
         qs = q.tolist()
-        px, py, phi = qs[0], qs[1], qs[2]
-        c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
-        # (4.4)
-        x_w_b = (c, 0.0, 0.0, s, 0.0, 0.5 * (px * c + py * s), 0.5 * (py * c - px * s), 0.0)
+        px, py = qs[0], qs[1]
+        x_w_b = self.base.fkm_t(px, py, qs[2])  # (4.4)
         # Base columns: translations along world x and y; rotation about the vertical axis
         # through the base origin (the line k + eps (p_b x k)).
         cols = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
@@ -108,13 +105,10 @@ class WholeBody:
         chain_t = self.arm.chain_t
         for i in range(self.n_arm):
             # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
-            r0, r1, r2, r3, b0, b1, b2, b3 = frame
+            r0, r1, r2, r3 = frame[:4]
             nx, ny, nz = 2.0 * (r1 * r3 + r0 * r2), 2.0 * (r2 * r3 - r0 * r1), \
                 1.0 - 2.0 * (r1 * r1 + r2 * r2)
-            # the frame's origin, p = 2 D P* (dual_quaternion.translation_t, inlined)
-            ax = 2.0 * (-b0 * r1 + b1 * r0 - b2 * r3 + b3 * r2)
-            ay = 2.0 * (-b0 * r2 + b1 * r3 + b2 * r0 - b3 * r1)
-            az = 2.0 * (-b0 * r3 - b1 * r2 + b2 * r1 + b3 * r0)
+            ax, ay, az = dq.translation_t(frame)
             cols += (nx, ny, nz, ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx)
             frame = chain_t(frame, i, qs[3 + i])
         x = dq.mult_t(frame, self._x_n_e_t)

@@ -57,9 +57,6 @@ from whole_body_control.timing import LoopStats
 
 __all__ = ["ControllerNode", "main"]
 
-COMMAND_QOS = RELIABLE_DEEP
-
-
 class ControllerNode(Node):
     """Whole-body controller; all math in :mod:`whole_body_control.control`."""
 
@@ -113,13 +110,13 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, RELIABLE_DEEP)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
-        self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", COMMAND_QOS)
-        self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities",
-                                             COMMAND_QOS)
-        self.pub_ee = self.create_publisher(PoseStamped, "end_effector_pose", COMMAND_QOS)
-        self.pub_status = self.create_publisher(DiagnosticArray, "status", COMMAND_QOS)
-        self.pub_state = self.create_publisher(Float64MultiArray, "controller_state", COMMAND_QOS)
-        self.pub_cmd_vel = (self.create_publisher(TwistStamped, "cmd_vel", COMMAND_QOS)
+        out = RELIABLE_DEEP
+        self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
+        self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
+        self.pub_ee = self.create_publisher(PoseStamped, "end_effector_pose", out)
+        self.pub_status = self.create_publisher(DiagnosticArray, "status", out)
+        self.pub_state = self.create_publisher(Float64MultiArray, "controller_state", out)
+        self.pub_cmd_vel = (self.create_publisher(TwistStamped, "cmd_vel", out)
                             if p["publish_cmd_vel"] else None)
         self._state_labels = state_labels(self.model.config.arm.joint_names)
         self.timer = None if self.lockstep else self.create_timer(self.config.period,

@@ -38,9 +38,6 @@ from whole_body_control.simulation import KinematicPlant
 
 __all__ = ["KinematicRobotNode", "main"]
 
-QOS = RELIABLE_DEEP
-
-
 class KinematicRobotNode(Node):
     """A kinematic mobile manipulator that executes velocity commands."""
 
@@ -87,9 +84,10 @@ class KinematicRobotNode(Node):
         self._last_publish = self._wall.now()
         self._started = False
 
-        self.pub_pose = self.create_publisher(PoseStamped, "base_pose", QOS)
-        self.pub_joints = self.create_publisher(JointState, "joint_states", QOS)
-        self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.lockstep else None
+        self.pub_pose = self.create_publisher(PoseStamped, "base_pose", RELIABLE_DEEP)
+        self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE_DEEP)
+        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", RELIABLE_DEEP)
+                          if self.lockstep else None)
         cmd_qos = stream_qos(lockstep=self.lockstep, reliable=bool(p["reliable_commands"]))
         self.create_subscription(Float64MultiArray, "wheel_velocities", self._on_wheels, cmd_qos)
         self.create_subscription(Float64MultiArray, "arm_joint_velocities", self._on_arm, cmd_qos)

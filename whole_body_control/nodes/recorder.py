@@ -46,9 +46,6 @@ DEFAULT_TOPICS = {
     "controller_state": "std_msgs/msg/Float64MultiArray",
 }
 
-QOS = RELIABLE_DEEP
-
-
 def get_message(msgtype: str) -> type:
     """The Python class of ``pkg/msg/Type`` (rosidl_runtime_py is not on PyPI)."""
     package, _, name = msgtype.split("/")
@@ -120,7 +117,7 @@ class RecorderNode(Node):
 
         self.create_subscription(
             get_message(msgtype), topic,
-            on_message_checked if self.sequence_check else on_message, QOS, raw=True,
+            on_message_checked if self.sequence_check else on_message, RELIABLE_DEEP, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
 
     def _sequence(self, topic: str, seq: int) -> None:

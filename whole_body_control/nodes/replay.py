@@ -34,9 +34,6 @@ from whole_body_control.verify import verify_bag
 
 __all__ = ["main"]
 
-QOS = RELIABLE_DEEP
-
-
 def _message_class(msgtype: str) -> type:
     package, _, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{package}.msg"), name)
@@ -75,7 +72,7 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
     """Publish the bag once; returns the number of messages sent."""
     remap = dict(r.split(":=", 1) for r in args.remap)
     wanted = set(args.topics) if args.topics else None
-    clock_pub = node.create_publisher(Clock, "/clock", QOS) if args.clock else None
+    clock_pub = node.create_publisher(Clock, "/clock", RELIABLE_DEEP) if args.clock else None
     sent = 0
     with Reader(bag) as reader:
         conns = [c for c in reader.connections
@@ -89,7 +86,7 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
             except (ImportError, AttributeError) as exc:
                 raise BagError(f"{bag}: message type {c.msgtype} of {c.topic} is not "
                                f"installed") from exc
-            pubs[c.id] = node.create_publisher(cls, remap.get(c.topic, c.topic), QOS)
+            pubs[c.id] = node.create_publisher(cls, remap.get(c.topic, c.topic), RELIABLE_DEEP)
         everyone = [*pubs.values(), *([clock_pub] if clock_pub is not None else [])]
         deadline = time.monotonic() + 30.0
         while args.wait_for_subscribers and time.monotonic() < deadline and any(
