@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import sub
 
 import numpy as np
 
@@ -51,9 +52,14 @@ class Reference:
     twist_rate: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
     #: True when the reference moves (a twist or twist rate is set); computed, not passed.
     moving: bool = field(init=False, default=False)
+    #: ``x_ref`` and its conjugate as plain-float 8-tuples for the laws (computed once per goal).
+    x_ref_t: tuple[float, ...] = field(init=False, default=(), repr=False)
+    x_ref_conj_t: tuple[float, ...] = field(init=False, default=(), repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "moving", bool(self.twist.any() or self.twist_rate.any()))
+        object.__setattr__(self, "x_ref_t", tuple(self.x_ref.tolist()))
+        object.__setattr__(self, "x_ref_conj_t", dq.conj_t(self.x_ref_t))
 
 
 @dataclass(slots=True)
@@ -125,8 +131,8 @@ class WholeBodySolver:
         q_arm = state.qs[3:]
         phi = state.qs[2]
         nonholonomic = cfg.base_mapping == "nonholonomic_jacobian"
-        w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
         if nonholonomic:
+            w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
             # (A G) with G = blkdiag(Gamma(phi), I): columns for v, w, theta_dot.
             Am = np.empty((A.shape[0], 2 + n))
             Am[:, 0] = (A[:, 0] * math.cos(phi) + A[:, 1] * math.sin(phi)) * cfg.base_weight
@@ -178,10 +184,13 @@ class WholeBodySolver:
         return u_f_arr, np.array(q_dot_cmd), clamped_arr, scale, sigma
 
     def _near_limit(self, q_arm: list[float]) -> bool:
-        """Whether any arm joint is within the tolerance of a limit (else nothing can clamp)."""
-        tol = self.config.limit_tolerance
-        return any(qi >= hi - tol or qi <= lo + tol
-                   for qi, lo, hi in zip(q_arm, self._q_min, self._q_max, strict=True))
+        """Whether any arm joint is near a limit (else nothing can clamp): a cheap pre-check.
+
+        Twice the tolerance, so that rounding in ``hi - q`` versus ``hi - tol`` cannot miss a joint
+        :func:`blocked_joints` would block; that function decides exactly.
+        """
+        tol = 2.0 * self.config.limit_tolerance
+        return min(map(sub, self._q_max, q_arm)) <= tol or min(map(sub, q_arm, self._q_min)) <= tol
 
     def _clamped_solve(self, Am: np.ndarray, b: np.ndarray, nb: int, clamped: list[bool],
                        z: np.ndarray | None) -> tuple[list[float], float]:
@@ -196,11 +205,11 @@ class WholeBodySolver:
         return u.tolist(), sigma
 
     def result(self, u_f: np.ndarray, q_dot: np.ndarray, state: WholeBodyState,
-               x_ref: np.ndarray, clamped: np.ndarray, scale: float, sigma: float,
+               reference: Reference, clamped: np.ndarray, scale: float, sigma: float,
                t: float, x_err: tuple[float, ...] | None = None) -> StepResult:
         """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way) if the law has it."""
         if x_err is None:
-            x_err = dq.shortest_t(dq.mult_t(dq.conj_t(x_ref.tolist()), state.x_t))
+            x_err = dq.shortest_t(dq.mult_t(reference.x_ref_conj_t, state.x_t))
         e0, e1, e2, e3, e4, e5, e6, e7 = x_err
         return StepResult(
             u_f=u_f,

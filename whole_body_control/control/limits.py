@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import truediv
 
 import numpy as np
 
@@ -38,9 +39,7 @@ def saturation_scale(u: np.ndarray | list[float], u_max: np.ndarray | list[float
     """
     us = u.tolist() if isinstance(u, np.ndarray) else u
     ms = u_max.tolist() if isinstance(u_max, np.ndarray) else u_max
-    worst = 0.0
-    for a, b in zip(us, ms, strict=True):
-        r = abs(a) / b
-        if r > worst:
-            worst = r
+    if len(us) != len(ms):
+        raise ValueError(f"u has {len(us)} entries, u_max {len(ms)}")
+    worst = max(map(truediv, map(abs, us), ms), default=0.0)
     return 1.0 if worst <= 1.0 else 1.0 / worst

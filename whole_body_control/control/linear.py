@@ -39,8 +39,7 @@ class LinearController:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         state = self.model.state(q)
         x = state.x_t
-        x_d = reference.x_ref.tolist()
-        err = dq.mult_t(dq.conj_t(x), x_d)
+        err = dq.mult_t(dq.conj_t(x), reference.x_ref_t)
         if err[0] < 0.0:
             # Take the short way: use the representative -x_d, which is the same pose.
             err = tuple(-v for v in err)
@@ -53,4 +52,4 @@ class LinearController:
         c = np.array(dq.tangent_coordinates_t(err, (1.0 - e0, -e1, -e2, -e3, -e4, -e5, -e6, -e7),
                                               K))
         u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state)
-        return self.solver.result(u_f, q_dot, state, reference.x_ref, clamped, scale, sigma, t)
+        return self.solver.result(u_f, q_dot, state, reference, clamped, scale, sigma, t)

@@ -92,7 +92,7 @@ class NonlinearController:
         cfg, model = self.config, self.model
         state = model.state(q)
         x = state.x_t
-        x_err = dq.shortest_t(dq.mult_t(dq.conj_t(reference.x_ref.tolist()), x))  # (4.8)
+        x_err = dq.shortest_t(dq.mult_t(reference.x_ref_conj_t, x))  # (4.8)
         # (4.17): the end effector's body twist under the last command, 2 x* vec8^-1(J q_dot)
         # = Ad(x*) (Xi q_dot) with the spatial twist Jacobian.
         w0, w1, w2, m0, m1, m2 = (state.Xi @ self._q_dot_prev).tolist()
@@ -128,7 +128,7 @@ class NonlinearController:
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
         else:
             self._q_dot_prev = q_dot_cmd
-        res = self.solver.result(u_f, self._q_dot_prev, state, reference.x_ref, clamped, scale,
+        res = self.solver.result(u_f, self._q_dot_prev, state, reference, clamped, scale,
                                  sigma, t, x_err)
         res.kp = kp
         res.V, res.V_xi, res.V_log = lyapunov_terms(log_err, twist_err, cfg.kp_bar)
