@@ -140,28 +140,39 @@ def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp
     assert values == [float(i) for i in range(n)]
 
 
-@pytest.mark.parametrize("rate, overload", [(1000.0, False), (30000.0, True)])
-def test_recorder_reports_dropped_messages(processes, tmp_path, rate, overload):  # noqa: F811
-    """The sequence-checking recorder counts what it lost: nothing at a scenario's rate, and,
-    flooded beyond what it can take, about what is missing from the bag."""
+@pytest.mark.parametrize("stall", [False, True])
+def test_recorder_reports_dropped_messages(processes, tmp_path, stall):  # noqa: F811
+    """The recorder counts what it lost: nothing at a scenario's rate, and when it stalls (SIGSTOP
+    for 1.5 s, like a disk that blocks) while the publisher keeps only its last 100 messages,
+    about what is missing from the bag."""
     import json
+    import os
+    import signal
     import time
 
     from whole_body_control.bag_io import read_messages, read_metadata
 
     bag = tmp_path / "bag"
     recorder = processes.node("recorder", "-p", f"output:={bag}", "-p",
-                              "topics:=[wheel_velocities]", "-p", "sequence_check:=true")
+                              "topics:=[wheel_velocities]")  # sequence_check is the default
+    rate, seconds = 1000.0, 3.0
     with private_node("flood") as (node, _ex):
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         pub = node.create_publisher(Float64MultiArray, "wheel_velocities", qos)
         wait_for(lambda: pub.get_subscription_count() > 0, 30, "the recorder")
         time.sleep(1.5)  # the recorder's 1 Hz check of single publishers has run
         msg = Float64MultiArray(data=[0.0, 0.0])
-        sent, start = int(rate * 2), time.perf_counter()
+        sent, start = int(rate * seconds), time.perf_counter()
+        stopped = False
         for i in range(sent):
             while time.perf_counter() < start + i / rate:
                 pass
+            if stall and i == int(rate * 0.5):
+                os.kill(recorder.pid, signal.SIGSTOP)
+                stopped = True
+            if stopped and i == int(rate * 2.0):
+                os.kill(recorder.pid, signal.SIGCONT)
+                stopped = False
             pub.publish(msg)
         pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
         time.sleep(0.5)
@@ -169,13 +180,14 @@ def test_recorder_reports_dropped_messages(processes, tmp_path, rate, overload):
     recorded = sum(1 for _ in read_messages(bag))
     reported = json.loads(read_metadata(bag)["custom_data"]["dropped_messages"])["total"]
     missing = sent - recorded
-    if not overload:
+    if not stall:
         assert (missing, reported) == (0, 0)
     else:
-        # Flooded: what is missing was seen in the sequence numbers (all of it but a lost
-        # tail, which no later number reveals), and never more than is missing.
-        print(f"flooded recorder: {missing} missing, {reported} reported")
-        assert missing > 0 and 0.9 * missing <= reported <= missing, (missing, reported)
+        # 1500 sent while stopped; the publisher keeps 100 to repair and the transport buffers
+        # some more (900-1400 went missing here).  What is missing was seen in the sequence
+        # numbers (all of it but a lost tail, which no later number reveals), never more.
+        print(f"stalled recorder: {missing} missing, {reported} reported")
+        assert missing > 100 and 0.9 * missing <= reported <= missing, (missing, reported)
         assert "dropped" in processes.log("recorder")
 
 

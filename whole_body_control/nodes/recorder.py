@@ -6,14 +6,16 @@ deserialization on the hot path).  Timestamps come from the node's clock, so und
 metadata.  ``custom_data`` (``key=value`` strings) goes into ``metadata.yaml``.
 
 Dropped messages are reported (a warning while recording, the totals in the closing log line and
-in ``metadata.yaml`` as ``custom_data.dropped_messages``): from DDS message-lost events, or, with
-``sequence_check:=true``, from the publishers' sequence numbers
-(``MessageInfo.publication_sequence_number``: the numbers spanned minus the messages received,
-on topics with a single publisher, where a gap cannot be another publisher's).  Jazzy's events
-executor cannot pass MessageInfo to a callback, so the sequence check runs the single-threaded
-executor, which takes about 6000 messages/s here against more than 20000
-(``bench/recorder_throughput.py``); Fast DDS raises message-lost events for best-effort gaps,
-not for a reliable reader whose history overflowed.
+in ``metadata.yaml`` as ``custom_data.dropped_messages``).  By default (``sequence_check``) they
+come from the publishers' sequence numbers (``MessageInfo.publication_sequence_number``: the
+numbers spanned minus the messages received, on topics with a single publisher, where a gap
+cannot be another publisher's).  Jazzy's events executor cannot pass MessageInfo to a callback,
+so this runs the single-threaded executor, and each callback takes the rest of its topic's queue
+itself (up to 100 messages): the executor's round trip per message, not the write, limited it to
+about 6000 messages/s; drained, it records 30 000 messages/s without a loss
+(``bench/recorder_throughput.py``).  ``sequence_check:=false`` uses the events executor and
+counts DDS message-lost events only, which Fast DDS raises for best-effort gaps but not for a
+reliable reader whose history overflowed: a weaker count.
 """
 
 from __future__ import annotations
@@ -46,6 +48,11 @@ DEFAULT_TOPICS = {
     "controller_state": "std_msgs/msg/Float64MultiArray",
 }
 
+# Messages taken per callback beyond the one the executor handed over, so that one busy topic
+# cannot starve the others, the timers or a shutdown request.
+_DRAIN_MAX = 100
+
+
 def get_message(msgtype: str) -> type:
     """The Python class of ``pkg/msg/Type`` (rosidl_runtime_py is not on PyPI)."""
     package, _, name = msgtype.split("/")
@@ -61,8 +68,8 @@ class RecorderNode(Node):
             ("topics", list(DEFAULT_TOPICS), "topics to record (relative names resolve in "
                                              "the node's namespace)"),
             ("custom_data", [""], "key=value entries for metadata.yaml custom_data"),
-            ("sequence_check", False, "count gaps in the publishers' sequence numbers as drops "
-                                      "(slower executor: about 6000 instead of 20000 msgs/s)"),
+            ("sequence_check", True, "count drops from the publishers' sequence numbers "
+                                     "(false: from DDS message-lost events only)"),
         ):
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
             p[name] = self.get_parameter(name).value
@@ -102,11 +109,23 @@ class RecorderNode(Node):
         def on_message(data: bytes) -> None:
             self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
 
-        def on_message_checked(data: bytes, info: dict) -> None:
+        def record_checked(data: bytes, info: dict) -> None:
             self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
             seq = info.get("publication_sequence_number")
             if seq is not None and self._single_publisher[resolved]:
                 self._sequence(resolved, seq)
+
+        def on_message_checked(data: bytes, info: dict) -> None:
+            # The executor hands over one message per wake-up, and its wait-set round trip
+            # costs far more than the write: take what else is queued here, in order.
+            record_checked(data, info)
+            handle = sub[0].handle
+            with handle:
+                for _ in range(_DRAIN_MAX):
+                    taken = handle.take_message(msg_class, True)
+                    if taken is None:
+                        break
+                    record_checked(*taken)
 
         def on_lost(status, name: str = resolved) -> None:
             # With the sequence check these are the same losses again: kept apart.
@@ -115,10 +134,11 @@ class RecorderNode(Node):
             if not self.sequence_check:
                 self._drop(name, count)
 
-        self.create_subscription(
-            get_message(msgtype), topic,
+        msg_class = get_message(msgtype)
+        sub = [self.create_subscription(
+            msg_class, topic,
             on_message_checked if self.sequence_check else on_message, RELIABLE_DEEP, raw=True,
-            event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
+            event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))]
 
     def _sequence(self, topic: str, seq: int) -> None:
         """Missing = the sequence numbers spanned so far minus the messages received.
