@@ -42,6 +42,7 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
                 continue  # per-phase ticks are the pure runner's extra
             assert got[key] == pytest.approx(value, abs=1e-9, rel=0), (name, key)
         assert got["final_error"] < 1e-3
+        assert got["dropped_messages"] == 0  # the recorder's own count, beside the bag check
     assert report["nonlinear"]["effort"] < 0.8 * report["linear"]["effort"]
     # The report beside the bags shows the ratio next to Table 5.1's and the thesis's figures.
     md = (out / "thesis_comparison" / "report" / "report.md").read_text()
@@ -54,6 +55,8 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
         meta = read_metadata(bag)
         assert meta["custom_data"]["controller"] == name
         assert meta["custom_data"]["scenario"] == "thesis_comparison"
+        drops = json.loads(meta["custom_data"]["dropped_messages"])
+        assert (drops["total"], drops["method"]) == (0, "sequence numbers")
         ours = [np.asarray(m.data) for _t, _s, m in
                 ((t, s, m) for s, t, m in read_messages(bag, ["wheel_velocities"]))]
         (mcap_file,) = bag.glob("*.mcap")

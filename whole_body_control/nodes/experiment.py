@@ -7,8 +7,9 @@ For each run it starts ``recorder``, ``controller``, ``goal_publisher`` and ``ki
 as their own processes (no ``launch``), waits for the run to end (the last goal's stop criterion,
 or the scenario's time), stops every process (SIGINT, then SIGKILL after a grace period; also on
 Ctrl-C), and writes ``DIR/<scenario>/<run>/`` (the bag), ``DIR/<scenario>/report/`` (tables and
-plots, as ``report`` makes them) and ``DIR/metrics.json``; then prints a table per scenario
-beside the thesis's figures.
+plots, as ``report`` makes them) and ``DIR/metrics.json`` (with ``dropped_messages``, the
+recorder's own count); then prints a table per scenario beside the thesis's figures.  Each
+lockstep bag must reproduce its run tick by tick (``replay --verify``), or the experiment fails.
 
 ``lockstep`` (default): the kinematic robot owns ``/clock`` and advances one tick per command,
 so a run goes as fast as the machine allows and two runs publish identical commands.
@@ -43,7 +44,7 @@ from rclpy.node import Node
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import write_report
-from whole_body_control.bag_io import BagError, trajectory_from_bag
+from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
@@ -270,17 +271,29 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     model = scenario.model()
     traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
                                q_max=model.q_max)
+    dropped = recorder_drops(bag)
     if lockstep:
         # The bag must reproduce the run tick by tick: a recording with a hole is an error,
         # not a result.
         check = verify_bag(bag)
         if not check.ok(VERIFY_TOLERANCE):
-            raise RuntimeError(f"run {run.name}: the bag {bag} does not reproduce the run:\n"
+            raise RuntimeError(f"run {run.name}: the bag {bag} does not reproduce the run "
+                               f"(the recorder reported {dropped} dropped message(s)):\n"
                                + check.report(VERIFY_TOLERANCE))
+    elif dropped:
+        print(f"[{scenario.name}] {run.name}: the recorder reported {dropped} dropped "
+              f"message(s); the bag has holes", file=sys.stderr, flush=True)
     m = metrics(traj, scenario.phases[-1].stop)
     m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
     m["ticks_per_wall_second"] = rate
+    m["dropped_messages"] = dropped
     return m, traj
+
+
+def recorder_drops(bag: Path) -> int:
+    """Messages the recorder reported lost (``custom_data.dropped_messages``; 0 if absent)."""
+    entry = read_metadata(bag).get("custom_data", {}).get("dropped_messages")
+    return int(json.loads(entry)["total"]) if entry else 0
 
 
 def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
