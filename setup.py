@@ -17,7 +17,7 @@ setup(
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
     install_requires=["setuptools", "numpy>=1.26", "pyyaml"],
-    zip_safe=True,
+    zip_safe=False,  # numba caches compiled kernels next to the source
     maintainer="whole_body_control maintainers",
     maintainer_email="maintainers@whole-body-control.invalid",
     description="Whole-body control of a nonholonomic mobile manipulator with dual quaternions",

@@ -1,6 +1,8 @@
 """``make bench``: timing figures, one line each (medians over repeated runs in one process).
 
     control_step_us nonlinear=<median> linear=<median>     this package, default robot
+    control_step_kernels=numba <version> | python          how its kernels ran (see jit.py)
+    control_step_us_plain_python nonlinear=.. linear=..    the same without numba (WBC_JIT=0)
     dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
     step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.5)
     lockstep_ticks_per_s=<median>                          experiment across processes
@@ -27,9 +29,16 @@ from dqrobotics.robots import Ax18ManipulatorRobot
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import Reference, make_controller
+from whole_body_control.jit import JIT_ENABLED
 from whole_body_control.kinematics import WholeBody
 
 Q = np.array([0.1, 0.2, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3])
+
+
+def numba_version() -> str:
+    import numba
+
+    return numba.__version__
 
 
 def median_us(fn, n=3000) -> float:
@@ -136,18 +145,37 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
     return float(np.median(rates)), float(np.median(speedups))
 
 
-def main() -> int:
+def our_step_us() -> dict[str, float]:
+    """Median step of each law (compiled kernels unless ``WBC_JIT=0``)."""
     model = WholeBody.from_yaml()
     goal = model.fkm(Q + 0.2)
-    ours, theirs = {}, {}
+    out = {}
     for law in ("nonlinear", "linear"):
         ctrl = make_controller(model, load_controller_config().replace(law=law))
         ref = Reference(goal)
-        ours[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
+        out[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
+    return out
+
+
+def main() -> int:
+    if "--step-only" in sys.argv:
+        ours = our_step_us()
+        print(f"{ours['nonlinear']:.1f} {ours['linear']:.1f}")
+        return 0
+    model = WholeBody.from_yaml()
+    goal = model.fkm(Q + 0.2)
+    ours, theirs = our_step_us(), {}
+    for law in ("nonlinear", "linear"):
         base = DqrStep(model, law)
         x_d = DQ(dq.vec8(goal))
         theirs[law] = median_us(lambda b=base, g=x_d: b.step(Q, g))
     print(f"control_step_us nonlinear={ours['nonlinear']:.1f} linear={ours['linear']:.1f}")
+    print(f"control_step_kernels={'numba ' + numba_version() if JIT_ENABLED else 'python'}")
+    # The same source without numba (WBC_JIT=0), in a child process of this run.
+    plain = subprocess.run([sys.executable, __file__, "--step-only"], check=True, text=True,
+                           capture_output=True, env=dict(os.environ, WBC_JIT="0"),
+                           timeout=600).stdout.split()
+    print(f"control_step_us_plain_python nonlinear={plain[0]} linear={plain[1]}")
     print(f"dqrobotics_step_us nonlinear={theirs['nonlinear']:.1f} "
           f"linear={theirs['linear']:.1f}")
     print(f"step_ratio_vs_dqrobotics nonlinear={ours['nonlinear'] / theirs['nonlinear']:.2f} "

@@ -149,8 +149,8 @@ def test_tangent_factor_gives_an_orthonormal_basis_of_the_tangent_space(rng):
         E = W @ np.linalg.inv(R)
         np.testing.assert_allclose(E.T @ E, np.eye(6), atol=1e-12)
         v = rng.normal(size=8)
-        np.testing.assert_allclose(dq.tangent_coordinates_t(y.tolist(), v.tolist()), E.T @ v,
-                                   atol=1e-12)
+        coords = dq.tangent_coordinates_t(tuple(y.tolist()), tuple(v.tolist()))
+        np.testing.assert_allclose(coords, E.T @ v, atol=1e-12)
 
 
 def test_twist_adjoint_matrix_matches_the_product(rng):

@@ -20,6 +20,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from whole_body_control.jit import jit
+
 __all__ = [
     "C8",
     "DualQuaternionError",
@@ -32,9 +34,11 @@ __all__ = [
     "conj",
     "conj_t",
     "cross",
+    "cross_t",
     "dot",
     "dq_exp",
     "dq_log",
+    "dq_log_t",
     "dq_log_body",
     "dq_log_body_t",
     "dq_exp_body",
@@ -60,17 +64,28 @@ __all__ = [
     "same_pose",
     "shortest",
     "shortest_t",
+    "tangent_apply",
     "tangent_coordinates_t",
     "tangent_factor",
     "translation",
     "translation_t",
     "twist_adjoint",
+    "twist_adjoint_apply",
     "vec8",
 ]
 
 #: ``C8 = diag(1, -1, -1, -1, 1, -1, -1, -1)``: ``vec8(x*) = C8 vec8(x)`` (used in 4.46).
 C8 = np.diag([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
 C8.setflags(write=False)
+
+def _t(x: np.ndarray) -> tuple[float, ...]:
+    """An array as a tuple of Python floats: what the ``*_t`` kernels take (fast in plain Python,
+    one compiled signature under numba)."""
+    return tuple(x.tolist())
+
+
+_EYE6 = np.eye(6)
+_EYE6.setflags(write=False)
 
 #: The identity pose ``1``.
 IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
@@ -122,6 +137,7 @@ def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------- dual quaternions
 # (3.4-3.8)
+@jit
 def mult_t(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
     """Dual-quaternion product on plain floats: 8 in, 8 out (the kernel of :func:`mult`).
 
@@ -142,21 +158,28 @@ def mult_t(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
     )
 
 
+@jit
 def conj_t(x: Sequence[float]) -> tuple[float, ...]:
     """:func:`conj` on plain floats."""
     return (x[0], -x[1], -x[2], -x[3], x[4], -x[5], -x[6], -x[7])
 
 
+@jit
 def ad_t(x: Sequence[float], y: Sequence[float]) -> tuple[float, ...]:
     """:func:`ad` on plain floats."""
     return mult_t(mult_t(x, y), conj_t(x))
 
 
+@jit
 def shortest_t(x: Sequence[float]) -> tuple[float, ...]:
     """:func:`shortest` on plain floats."""
-    return tuple(-v for v in x) if x[0] < 0.0 else tuple(x)
+    x0, x1, x2, x3, x4, x5, x6, x7 = x
+    if x0 < 0.0:
+        return (-x0, -x1, -x2, -x3, -x4, -x5, -x6, -x7)
+    return (x0, x1, x2, x3, x4, x5, x6, x7)
 
 
+@jit
 def translation_t(x: Sequence[float]) -> tuple[float, float, float]:
     """:func:`translation` on plain floats: ``p = 2 D(x) P(x)*``."""
     a1, a2, a3, a4, b1, b2, b3, b4 = x
@@ -167,7 +190,7 @@ def translation_t(x: Sequence[float]) -> tuple[float, float, float]:
 
 def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
-    return np.array(mult_t(a.tolist(), b.tolist()))
+    return np.array(mult_t(_t(a), _t(b)))
 
 
 def conj(x: np.ndarray) -> np.ndarray:
@@ -221,7 +244,7 @@ def shortest(x: np.ndarray) -> np.ndarray:
 
 def translation(x: np.ndarray) -> np.ndarray:
     """Translation ``p = 2 D(x) P(x)*`` of a unit dual quaternion, as a 3-vector (metres)."""
-    return np.array(translation_t(x.tolist()))
+    return np.array(translation_t(_t(x)))
 
 
 def rotation(x: np.ndarray) -> np.ndarray:
@@ -327,12 +350,21 @@ def hamiminus8(x: np.ndarray) -> np.ndarray:
 
 def ad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Adjoint ``Ad(x) y = x y x*``: ``y`` (a twist or a pose) expressed through ``x``."""
-    return np.array(ad_t(x.tolist(), y.tolist()))
+    return np.array(ad_t(_t(x), _t(y)))
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of pure (dual) quaternions ``(a b - b a) / 2`` (3.10, 4.12)."""
-    return 0.5 * (mult(a, b) - mult(b, a))
+    return np.array(cross_t(_t(a), _t(b)))
+
+
+@jit
+def cross_t(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
+    """:func:`cross` on plain floats."""
+    ab0, ab1, ab2, ab3, ab4, ab5, ab6, ab7 = mult_t(a, b)
+    ba0, ba1, ba2, ba3, ba4, ba5, ba6, ba7 = mult_t(b, a)
+    return (0.5 * (ab0 - ba0), 0.5 * (ab1 - ba1), 0.5 * (ab2 - ba2), 0.5 * (ab3 - ba3),
+            0.5 * (ab4 - ba4), 0.5 * (ab5 - ba5), 0.5 * (ab6 - ba6), 0.5 * (ab7 - ba7))
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -352,13 +384,20 @@ def dq_log(x: np.ndarray) -> np.ndarray:
     representative, so ``log(-x) = log(x)`` and a 350 degree rotation gives 10 degrees.  Finite
     and exact at the identity (no 0/0).
     """
-    x = shortest(x)
-    s = math.sqrt(float(x[1] ** 2 + x[2] ** 2 + x[3] ** 2))
-    half_angle = math.atan2(s, float(x[0]))  # in [0, pi/2] since x[0] >= 0
-    # theta/2 * n = half_angle * v / s, with v/s -> v/|v| and half_angle/s -> 1 near identity.
-    k = half_angle / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
-    p = translation(x)
-    return np.array([0.0, k * x[1], k * x[2], k * x[3], 0.0, 0.5 * p[0], 0.5 * p[1], 0.5 * p[2]])
+    return np.array(dq_log_t(_t(x)))
+
+
+@jit
+def dq_log_t(x: Sequence[float]) -> tuple[float, ...]:
+    """:func:`dq_log` on plain floats."""
+    y = shortest_t(x)
+    a1, a2, a3, a4 = y[0], y[1], y[2], y[3]
+    s = math.sqrt(a2 * a2 + a3 * a3 + a4 * a4)
+    # theta/2 * n = half_angle * v / s, with v/s -> v/|v| and half_angle/s -> 1 near identity;
+    # half_angle = atan2(s, a1) is in [0, pi/2] since a1 >= 0.
+    k = math.atan2(s, a1) / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    px, py, pz = translation_t(y)
+    return (0.0, k * a2, k * a3, k * a4, 0.0, 0.5 * px, 0.5 * py, 0.5 * pz)
 
 
 def dq_exp(y: np.ndarray) -> np.ndarray:
@@ -382,9 +421,10 @@ def dq_log_body(x: np.ndarray) -> np.ndarray:
     the frame of ``x`` itself: ``p^b = 2 P(x)* D(x)``.  For the error ``x~`` of (4.8), whose body
     twist drives the closed loop (4.11), this is the log whose gradient points at the goal.
     """
-    return np.array(dq_log_body_t(x.tolist()))
+    return np.array(dq_log_body_t(_t(x)))
 
 
+@jit
 def dq_log_body_t(x: Sequence[float]) -> tuple[float, ...]:
     """:func:`dq_log_body` on plain floats."""
     a1, a2, a3, a4, b1, b2, b3, b4 = shortest_t(x)
@@ -443,20 +483,35 @@ def tangent_factor(y: Sequence[float], scale: float = 1.0) -> np.ndarray:
     A twist ``xi = [w; m]`` (6,) moves ``y`` by ``vec8(xi y) = W xi = E (R xi)``, so ``R xi`` are
     its coordinates in the orthonormal basis ``E``.
     """
-    hx, hy, hz = (0.5 * v for v in translation_t(y))
+    return tangent_apply(tuple(y), scale, _EYE6)
+
+
+@jit
+def tangent_apply(y: Sequence[float], scale: float, X: np.ndarray) -> np.ndarray:
+    """``tangent_factor(y, scale) @ X`` for twists ``X`` (6, m), without forming ``R``.
+
+    ``R = scale [[I + a h h^T, 0], [-[h]x, I]]``: the rows of ``X`` are combined directly.
+    """
+    px, py, pz = translation_t(y)
+    hx, hy, hz = 0.5 * px, 0.5 * py, 0.5 * pz
     a = scale / (math.sqrt(1.0 + hx * hx + hy * hy + hz * hz) + 1.0)
     ax, ay, az = a * hx, a * hy, a * hz
     sx, sy, sz = scale * hx, scale * hy, scale * hz
-    return np.array((
-        scale + ax * hx, ax * hy, ax * hz, 0.0, 0.0, 0.0,
-        ay * hx, scale + ay * hy, ay * hz, 0.0, 0.0, 0.0,
-        az * hx, az * hy, scale + az * hz, 0.0, 0.0, 0.0,
-        0.0, sz, -sy, scale, 0.0, 0.0,
-        -sz, 0.0, sx, 0.0, scale, 0.0,
-        sy, -sx, 0.0, 0.0, 0.0, scale,
-    )).reshape(6, 6)
+    m = X.shape[1]
+    out = np.empty((6, m))
+    for k in range(m):
+        w0, w1, w2, m0, m1, m2 = X[0, k], X[1, k], X[2, k], X[3, k], X[4, k], X[5, k]
+        hw = hx * w0 + hy * w1 + hz * w2
+        out[0, k] = scale * w0 + ax * hw
+        out[1, k] = scale * w1 + ay * hw
+        out[2, k] = scale * w2 + az * hw
+        out[3, k] = sz * w1 - sy * w2 + scale * m0
+        out[4, k] = sx * w2 - sz * w0 + scale * m1
+        out[5, k] = sy * w0 - sx * w1 + scale * m2
+    return out
 
 
+@jit
 def tangent_coordinates_t(y: Sequence[float], v: Sequence[float],
                           scale: float = 1.0) -> tuple[float, ...]:
     """``E^T v`` (6,) for ``v`` (8,) and the basis ``E`` of :func:`tangent_factor` (times
@@ -474,7 +529,8 @@ def tangent_coordinates_t(y: Sequence[float], v: Sequence[float],
     y2 = (-q0 * r1 + q1 * r0 - q2 * r3 + q3 * r2,
           -q0 * r2 + q1 * r3 + q2 * r0 - q3 * r1,
           -q0 * r3 - q1 * r2 + q2 * r1 + q3 * r0)
-    hx, hy, hz = (0.5 * v for v in translation_t(y))
+    px, py, pz = translation_t(y)
+    hx, hy, hz = 0.5 * px, 0.5 * py, 0.5 * pz
     sq = math.sqrt(1.0 + hx * hx + hy * hy + hz * hz)
     beta = -1.0 / (sq * (sq + 1.0))  # S^-1 = I + beta h h^T
     # top = S^-1 (y1 - h x y2)
@@ -491,7 +547,14 @@ def twist_adjoint(x: Sequence[float]) -> np.ndarray:
 
     ``twist_adjoint(x) @ xi`` is the pure part of ``x xi x*`` (a line or twist moved by ``x``).
     """
-    r0, r1, r2, r3 = x[:4]
+    return twist_adjoint_apply(tuple(x), _EYE6)
+
+
+@jit
+def twist_adjoint_apply(x: Sequence[float], X: np.ndarray) -> np.ndarray:
+    """``twist_adjoint(x) @ X`` for twists ``X`` (6, m): each column rotated, and its moment
+    shifted by ``p x (R w)``."""
+    r0, r1, r2, r3 = x[0], x[1], x[2], x[3]
     px, py, pz = translation_t(x)
     R00, R01, R02 = 1.0 - 2.0 * (r2 * r2 + r3 * r3), 2.0 * (r1 * r2 - r0 * r3), \
         2.0 * (r1 * r3 + r0 * r2)
@@ -499,15 +562,18 @@ def twist_adjoint(x: Sequence[float]) -> np.ndarray:
         2.0 * (r2 * r3 - r0 * r1)
     R20, R21, R22 = 2.0 * (r1 * r3 - r0 * r2), 2.0 * (r2 * r3 + r0 * r1), \
         1.0 - 2.0 * (r1 * r1 + r2 * r2)
-    # [p]x R, row by row
-    return np.array((
-        R00, R01, R02, 0.0, 0.0, 0.0,
-        R10, R11, R12, 0.0, 0.0, 0.0,
-        R20, R21, R22, 0.0, 0.0, 0.0,
-        py * R20 - pz * R10, py * R21 - pz * R11, py * R22 - pz * R12, R00, R01, R02,
-        pz * R00 - px * R20, pz * R01 - px * R21, pz * R02 - px * R22, R10, R11, R12,
-        px * R10 - py * R00, px * R11 - py * R01, px * R12 - py * R02, R20, R21, R22,
-    )).reshape(6, 6)
+    m = X.shape[1]
+    out = np.empty((6, m))
+    for k in range(m):
+        w0, w1, w2, m0, m1, m2 = X[0, k], X[1, k], X[2, k], X[3, k], X[4, k], X[5, k]
+        v0 = R00 * w0 + R01 * w1 + R02 * w2
+        v1 = R10 * w0 + R11 * w1 + R12 * w2
+        v2 = R20 * w0 + R21 * w1 + R22 * w2
+        out[0, k], out[1, k], out[2, k] = v0, v1, v2
+        out[3, k] = py * v2 - pz * v1 + R00 * m0 + R01 * m1 + R02 * m2
+        out[4, k] = pz * v0 - px * v2 + R10 * m0 + R11 * m1 + R12 * m2
+        out[5, k] = px * v1 - py * v0 + R20 * m0 + R21 * m1 + R22 * m2
+    return out
 
 
 # ------------------------------------------------------------------------------------ validation

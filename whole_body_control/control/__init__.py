@@ -16,6 +16,7 @@ __all__ = [
     "StepResult",
     "WholeBodySolver",
     "make_controller",
+    "warm_up",
 ]
 
 Controller = NonlinearController | LinearController
@@ -26,3 +27,17 @@ def make_controller(model: WholeBody, config: ControllerConfig) -> Controller:
     if config.law == "nonlinear":
         return NonlinearController(model, config)
     return LinearController(model, config)
+
+
+def warm_up(model: WholeBody, config: ControllerConfig) -> None:
+    """Step both laws once, so that compiling their kernels (numba, :mod:`whole_body_control.jit`)
+    or loading them from its cache happens now and not in the first control tick.
+
+    About 0.3 s with a warm cache, a few seconds on the first run after an install.
+    """
+    import numpy as np
+
+    q = np.concatenate((np.zeros(3), 0.5 * (model.q_min + model.q_max)))
+    goal = Reference(model.fkm(q + 0.1))
+    for law in ("nonlinear", "linear"):
+        make_controller(model, config.replace(law=law)).step(q, goal)

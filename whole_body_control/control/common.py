@@ -52,14 +52,20 @@ class Reference:
     twist_rate: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
     #: True when the reference moves (a twist or twist rate is set); computed, not passed.
     moving: bool = field(init=False, default=False)
-    #: ``x_ref`` and its conjugate as plain-float 8-tuples for the laws (computed once per goal).
+    #: ``x_ref``, its conjugate, ``twist`` and ``twist_rate`` as plain-float 8-tuples for the
+    #: laws' kernels (computed once per goal).
     x_ref_t: tuple[float, ...] = field(init=False, default=(), repr=False)
     x_ref_conj_t: tuple[float, ...] = field(init=False, default=(), repr=False)
+    twist_t: tuple[float, ...] = field(init=False, default=(), repr=False)
+    twist_rate_t: tuple[float, ...] = field(init=False, default=(), repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "moving", bool(self.twist.any() or self.twist_rate.any()))
-        object.__setattr__(self, "x_ref_t", tuple(self.x_ref.tolist()))
+        object.__setattr__(self, "x_ref_t", tuple(np.asarray(self.x_ref, float).tolist()))
         object.__setattr__(self, "x_ref_conj_t", dq.conj_t(self.x_ref_t))
+        object.__setattr__(self, "twist_t", tuple(np.asarray(self.twist, float).tolist()))
+        object.__setattr__(self, "twist_rate_t",
+                           tuple(np.asarray(self.twist_rate, float).tolist()))
 
 
 @dataclass(slots=True)
@@ -205,11 +211,9 @@ class WholeBodySolver:
         return u.tolist(), sigma
 
     def result(self, u_f: np.ndarray, q_dot: np.ndarray, state: WholeBodyState,
-               reference: Reference, clamped: np.ndarray, scale: float, sigma: float,
-               t: float, x_err: tuple[float, ...] | None = None) -> StepResult:
-        """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way) if the law has it."""
-        if x_err is None:
-            x_err = dq.shortest_t(dq.mult_t(reference.x_ref_conj_t, state.x_t))
+               clamped: np.ndarray, scale: float, sigma: float, t: float,
+               x_err: tuple[float, ...]) -> StepResult:
+        """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way)."""
         e0, e1, e2, e3, e4, e5, e6, e7 = x_err
         return StepResult(
             u_f=u_f,

@@ -14,9 +14,10 @@ import numpy as np
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.jit import jit
 from whole_body_control.kinematics.whole_body import WholeBody
 
-__all__ = ["LinearController"]
+__all__ = ["LinearController", "linear_task_t"]
 
 
 class LinearController:
@@ -38,18 +39,29 @@ class LinearController:
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         state = self.model.state(q)
-        x = state.x_t
-        err = dq.mult_t(dq.conj_t(x), reference.x_ref_t)
-        if err[0] < 0.0:
-            # Take the short way: use the representative -x_d, which is the same pose.
-            err = tuple(-v for v in err)
-        # N q_dot = vec8(d/dt x* x_d) = -1/2 xi_b x~' with the body twist xi_b = Ad(x*) Xi q_dot,
-        # i.e. N = H-(x_d) C8 J_wb = -1/2 H-(x~') P Ad(x*) Xi: in the tangent coordinates at x~',
-        # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
-        K = self.config.linear_gain
-        M = dq.tangent_factor(err, -0.5) @ (dq.twist_adjoint(dq.conj_t(x)) @ state.Xi)
-        e0, e1, e2, e3, e4, e5, e6, e7 = err
-        c = np.array(dq.tangent_coordinates_t(err, (1.0 - e0, -e1, -e2, -e3, -e4, -e5, -e6, -e7),
-                                              K))
+        M, c, x_err = linear_task_t(state.x_t, state.Xi, reference.x_ref_t,
+                                    reference.x_ref_conj_t, self.config.linear_gain)
         u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state)
-        return self.solver.result(u_f, q_dot, state, reference, clamped, scale, sigma, t)
+        return self.solver.result(u_f, q_dot, state, clamped, scale, sigma, t, x_err)
+
+
+@jit
+def linear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref: tuple[float, ...],
+                  x_ref_conj: tuple[float, ...], K: float):
+    """The task ``M q_dot = c`` of (4.46) in tangent coordinates, and the error ``x_ref* x``.
+
+    ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian; ``K``:
+    the scalar gain.  Returns ``(M (6, 3 + n), c (6,), x_err)``; ``x_err`` is the short-way
+    ``x_ref* x`` the status reports (the law itself runs on ``x~' = x* x_ref``).
+    """
+    err = dq.shortest_t(dq.mult_t(dq.conj_t(x), x_ref))
+    # Short way: if the sign flipped, this is the representative -x_ref, the same pose.
+    # N q_dot = vec8(d/dt x* x_d) = -1/2 xi_b x~' with the body twist xi_b = Ad(x*) Xi q_dot,
+    # i.e. N = H-(x_d) C8 J_wb = -1/2 H-(x~') P Ad(x*) Xi: in the tangent coordinates at x~',
+    # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
+    M = dq.tangent_apply(err, -0.5, dq.twist_adjoint_apply(dq.conj_t(x), Xi))
+    e0, e1, e2, e3, e4, e5, e6, e7 = err
+    c = np.empty(6)
+    c[0], c[1], c[2], c[3], c[4], c[5] = dq.tangent_coordinates_t(
+        err, (1.0 - e0, -e1, -e2, -e3, -e4, -e5, -e6, -e7), K)
+    return M, c, dq.shortest_t(dq.mult_t(x_ref_conj, x))

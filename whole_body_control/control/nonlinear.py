@@ -26,9 +26,11 @@ import numpy as np
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.jit import jit
 from whole_body_control.kinematics.whole_body import WholeBody
 
-__all__ = ["NonlinearController", "adaptive_kp_terms", "lyapunov_terms"]
+__all__ = ["NonlinearController", "adaptive_gain_t", "adaptive_kp_terms", "kp_terms_t",
+           "lyapunov_terms", "nonlinear_task_t"]
 
 # |A2| below this is treated as A2 = 0 in (4.44).
 _A2_EPS = 1e-12
@@ -49,16 +51,37 @@ def adaptive_kp_terms(log_err: Sequence[float], twist_err: Sequence[float],
       changes sign for large rotation errors;
     * ``error_log="body"`` (3.8): ``dp^b/dt = v - w x p^b``, so ``A1 = A2 / 2`` identically.
     """
+    return kp_terms_t(tuple(log_err), tuple(twist_err), tuple(x_err), error_log == "body")
+
+
+@jit
+def kp_terms_t(log_err: Sequence[float], twist_err: Sequence[float], x_err: Sequence[float],
+               body_log: bool) -> tuple[float, float]:
+    """:func:`adaptive_kp_terms` on plain floats (``body_log``: ``error_log == "body"``)."""
     _, l1, l2, l3, _, l5, l6, l7 = log_err
     _, t1, t2, t3, _, t5, t6, t7 = twist_err
     rot = l1 * t1 + l2 * t2 + l3 * t3
     A2 = rot + l5 * t5 + l6 * t6 + l7 * t7
-    if error_log == "body":
+    if body_log:
         return 0.5 * A2, A2
     spatial = dq.ad_t(x_err, twist_err)
     return 0.5 * rot + 0.5 * (l5 * spatial[5] + l6 * spatial[6] + l7 * spatial[7]), A2
 
 
+@jit
+def adaptive_gain_t(log_err: Sequence[float], twist_err: Sequence[float],
+                    x_err: Sequence[float], body_log: bool, adaptive: bool, kp_bar: float,
+                    min_ratio: float, max_ratio: float) -> float:
+    """``kp`` of (4.39)/(4.44), bounded to ``[min_ratio, max_ratio] * kp_bar``."""
+    if not adaptive:
+        return kp_bar
+    A1, A2 = kp_terms_t(log_err, twist_err, x_err, body_log)
+    if abs(A2) <= _A2_EPS:
+        return kp_bar
+    return kp_bar * min(max(A1 / A2, min_ratio), max_ratio)
+
+
+@jit
 def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
                    kp_bar: float) -> tuple[float, float, float]:
     """``(V, V_xi, V_log)`` of (4.28)-(4.30)."""
@@ -67,6 +90,66 @@ def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
     v_xi = t1 * t1 + t2 * t2 + t3 * t3 + t5 * t5 + t6 * t6 + t7 * t7
     v_log = kp_bar * (l1 * l1 + l2 * l2 + l3 * l3 + l5 * l5 + l6 * l6 + l7 * l7)
     return v_xi + v_log, v_xi, v_log
+
+
+@jit
+def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref_conj: tuple[float, ...],
+                     q_dot_prev: np.ndarray, twist: tuple[float, ...],
+                     twist_rate: tuple[float, ...], feedforward: bool, body_log: bool,
+                     adaptive: bool, kp_bar: float, min_ratio: float, max_ratio: float,
+                     kv: float, period: float):
+    """One tick of the law up to the whole-body task: ``(M, c, x_err, log_err, twist_err, kp)``.
+
+    ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian;
+    ``x_ref_conj``: the goal's conjugate; ``q_dot_prev`` (3 + n,): the last command;
+    ``twist`` / ``twist_rate``: the goal's body twist and its rate (used with ``feedforward``).
+    ``M`` (6, 3 + n) and ``c`` (6,) are the task ``M q_dot = c`` in tangent coordinates at ``x``.
+    """
+    x_err = dq.shortest_t(dq.mult_t(x_ref_conj, x))  # (4.8)
+    # (4.17): the end effector's body twist under the last command, 2 x* vec8^-1(J q_dot)
+    # = Ad(x*) (Xi q_dot) with the spatial twist Jacobian.
+    w0 = w1 = w2 = m0 = m1 = m2 = 0.0
+    for k in range(Xi.shape[1]):
+        r = q_dot_prev[k]
+        w0 += Xi[0, k] * r
+        w1 += Xi[1, k] * r
+        w2 += Xi[2, k] * r
+        m0 += Xi[3, k] * r
+        m1 += Xi[4, k] * r
+        m2 += Xi[5, k] * r
+    xi_wb = dq.ad_t(dq.conj_t(x), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
+    log_err = dq.dq_log_body_t(x_err) if body_log else dq.dq_log_t(x_err)
+    if feedforward:
+        x_err_c = dq.conj_t(x_err)
+        d0, d1, d2, d3, d4, d5, d6, d7 = dq.ad_t(x_err_c, twist)  # Ad(x~*) xi_d
+        b0, b1, b2, b3, b4, b5, b6, b7 = xi_wb
+        twist_err = (b0 - d0, b1 - d1, b2 - d2, b3 - d3, b4 - d4, b5 - d5, b6 - d6, b7 - d7)
+        f = dq.ad_t(x_err_c, twist_rate)
+        g = dq.cross_t((d0, d1, d2, d3, d4, d5, d6, d7), twist_err)
+        ff = (f[0] + g[0], f[1] + g[1], f[2] + g[2], f[3] + g[3], f[4] + g[4], f[5] + g[5],
+              f[6] + g[6], f[7] + g[7])
+    else:
+        twist_err = xi_wb
+        ff = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    kp = adaptive_gain_t(log_err, twist_err, x_err, body_log, adaptive, kp_bar, min_ratio,
+                         max_ratio)
+    # (4.14) U = -kp log x~ - kv xi~ (+ feed-forward); (4.18) u_xi = T U + xi_wb.
+    # Both pure: the real parts (0 and 4) stay zero.
+    Tkp, Tkv, T = period * kp, period * kv, period
+    u = (0.0,
+         T * ff[1] - Tkp * log_err[1] - Tkv * twist_err[1] + xi_wb[1],
+         T * ff[2] - Tkp * log_err[2] - Tkv * twist_err[2] + xi_wb[2],
+         T * ff[3] - Tkp * log_err[3] - Tkv * twist_err[3] + xi_wb[3],
+         0.0,
+         T * ff[5] - Tkp * log_err[5] - Tkv * twist_err[5] + xi_wb[5],
+         T * ff[6] - Tkp * log_err[6] - Tkv * twist_err[6] + xi_wb[6],
+         T * ff[7] - Tkp * log_err[7] - Tkv * twist_err[7] + xi_wb[7])
+    # (4.19) J_wb q_dot = vec8(1/2 x_wb u_xi), with J_wb = 1/2 H-(x) P Xi, in the tangent
+    # coordinates at x: (1/2 R Xi) q_dot = E^T vec8(1/2 x u_xi).
+    M = dq.tangent_apply(x, 0.5, Xi)
+    c = np.empty(6)
+    c[0], c[1], c[2], c[3], c[4], c[5] = dq.tangent_coordinates_t(x, dq.mult_t(x, u), 0.5)
+    return M, c, x_err, log_err, twist_err, kp
 
 
 class NonlinearController:
@@ -89,47 +172,20 @@ class NonlinearController:
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        cfg, model = self.config, self.model
-        state = model.state(q)
-        x = state.x_t
-        x_err = dq.shortest_t(dq.mult_t(reference.x_ref_conj_t, x))  # (4.8)
-        # (4.17): the end effector's body twist under the last command, 2 x* vec8^-1(J q_dot)
-        # = Ad(x*) (Xi q_dot) with the spatial twist Jacobian.
-        w0, w1, w2, m0, m1, m2 = (state.Xi @ self._q_dot_prev).tolist()
-        xi_wb = dq.ad_t(dq.conj_t(x), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
-        if cfg.error_log == "body":
-            log_err = dq.dq_log_body_t(x_err)
-        else:
-            log_err = tuple(dq.dq_log(np.array(x_err)).tolist())
-        if cfg.tracking_feedforward and reference.moving:
-            x_err_c = dq.conj_t(x_err)
-            xi_d = dq.ad(np.array(x_err_c), reference.twist)  # Ad(x~*) xi_d
-            twist_err_a = np.array(xi_wb) - xi_d  # (4.10)
-            feedforward = (dq.ad(np.array(x_err_c), reference.twist_rate)
-                           + dq.cross(xi_d, twist_err_a)).tolist()
-            twist_err = tuple(twist_err_a.tolist())
-        else:
-            twist_err = xi_wb
-            feedforward = (0.0,) * 8
-        kp = self.gain(log_err, twist_err, x_err)
-        kv, T = cfg.kv, cfg.period
-        # (4.14) U = -kp log x~ - kv xi~ (+ feed-forward); (4.18) u_xi = T U + xi_wb
-        # Both pure: the real parts (0 and 4) stay zero.
-        Tkp, Tkv = T * kp, T * kv
-        u_xi = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-        for i in (1, 2, 3, 5, 6, 7):
-            u_xi[i] = T * feedforward[i] - Tkp * log_err[i] - Tkv * twist_err[i] + xi_wb[i]
-        # (4.19) J_wb q_dot = vec8(1/2 x_wb u_xi), with J_wb = 1/2 H-(x) P Xi, in the tangent
-        # coordinates at x: (1/2 R Xi) q_dot = E^T vec8(1/2 x u_xi).
-        M = dq.tangent_factor(x, 0.5) @ state.Xi
-        c = np.array(dq.tangent_coordinates_t(x, dq.mult_t(x, u_xi), 0.5))
+        cfg = self.config
+        state = self.model.state(q)
+        M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
+            state.x_t, state.Xi, reference.x_ref_conj_t, self._q_dot_prev, reference.twist_t,
+            reference.twist_rate_t, cfg.tracking_feedforward and reference.moving,
+            cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar, cfg.kp_min_ratio,
+            cfg.kp_max_ratio, cfg.kv, cfg.period)
         u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state)
         if cfg.base_mapping == "thesis_remap" and cfg.twist_source == "executed":
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
         else:
             self._q_dot_prev = q_dot_cmd
-        res = self.solver.result(u_f, self._q_dot_prev, state, reference, clamped, scale,
-                                 sigma, t, x_err)
+        res = self.solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t,
+                                 x_err)
         res.kp = kp
         res.V, res.V_xi, res.V_log = lyapunov_terms(log_err, twist_err, cfg.kp_bar)
         return res
@@ -138,10 +194,6 @@ class NonlinearController:
              x_err: Sequence[float]) -> float:
         """``kp`` of (4.39)/(4.44), bounded to ``[kp_min_ratio, kp_max_ratio] * kp_bar``."""
         cfg = self.config
-        if not cfg.kp_adaptive:
-            return cfg.kp_bar
-        A1, A2 = adaptive_kp_terms(log_err, twist_err, x_err, cfg.error_log)
-        if abs(A2) <= _A2_EPS:
-            return cfg.kp_bar
-        ratio = min(max(A1 / A2, cfg.kp_min_ratio), cfg.kp_max_ratio)
-        return cfg.kp_bar * ratio
+        return adaptive_gain_t(tuple(log_err), tuple(twist_err), tuple(x_err),
+                               cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar,
+                               cfg.kp_min_ratio, cfg.kp_max_ratio)

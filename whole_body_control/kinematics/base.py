@@ -7,7 +7,9 @@ import math
 
 import numpy as np
 
-__all__ = ["DifferentialDriveBase"]
+from whole_body_control.jit import jit
+
+__all__ = ["DifferentialDriveBase", "base_fkm_t"]
 
 
 class DifferentialDriveBase:
@@ -37,9 +39,7 @@ class DifferentialDriveBase:
     @staticmethod
     def fkm_t(x: float, y: float, phi: float) -> tuple[float, ...]:
         """:meth:`fkm` on plain floats (8-tuple)."""
-        c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
-        # 1/2 (i x + j y)(c + k s)
-        return (c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0)
+        return base_fkm_t(x, y, phi)
 
     @staticmethod
     def pose_jacobian(q_h: np.ndarray) -> np.ndarray:
@@ -89,3 +89,11 @@ class DifferentialDriveBase:
     def body_speeds_t(self, w_right: float, w_left: float) -> tuple[float, float]:
         """:meth:`body_speeds` on plain floats."""
         return 0.5 * self.r * (w_right + w_left), 0.5 * self.r * (w_right - w_left) / self.b
+
+
+@jit
+def base_fkm_t(x: float, y: float, phi: float) -> tuple[float, ...]:
+    """``x_h = r_h + eps 1/2 p_h r_h`` (4.4) of the base pose ``(x, y, phi)`` on plain floats."""
+    c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    # 1/2 (i x + j y)(c + k s)
+    return (c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0)

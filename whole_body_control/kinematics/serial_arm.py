@@ -8,8 +8,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
+from whole_body_control.jit import jit
 
-__all__ = ["SerialArm"]
+__all__ = ["SerialArm", "dh_chain_t"]
 
 _K = np.array([0.0, 0, 0, 1.0, 0, 0, 0, 0])  # the z axis of a joint frame, as a line
 
@@ -37,10 +38,14 @@ class SerialArm:
                       for row in zip(self.theta, self.d, self.a, self.alpha, strict=True)]
         # x_{i-1,i} = Rz(theta) C_i with the constant C_i = Tz(d) Tx(a) Rx(alpha), whose
         # primary part is ca + i sa and dual part 1/2 (a i + d k)(ca + i sa).
-        self._consts = []
+        consts = []
         for _theta, d, a, alpha in self._rows:
             ca, sa = math.cos(0.5 * alpha), math.sin(0.5 * alpha)
-            self._consts.append((ca, sa, -0.5 * a * sa, 0.5 * a * ca, 0.5 * d * sa, 0.5 * d * ca))
+            consts.append((ca, sa, -0.5 * a * sa, 0.5 * a * ca, 0.5 * d * sa, 0.5 * d * ca))
+        #: Per link, the constants :func:`dh_chain_t` takes (tuples: the compiled kernels' input).
+        self.link_constants = tuple(consts)
+        #: The DH ``theta`` offsets as a tuple of floats.
+        self.theta_offsets = tuple(row[0] for row in self._rows)
 
     def link(self, i: int, angle: float) -> np.ndarray:
         """Pose of frame i+1 in frame i (0-based link i) at joint angle ``angle``, shape (8,)."""
@@ -51,24 +56,8 @@ class SerialArm:
         return self.chain_t(dq.IDENTITY_T, i, angle)
 
     def chain_t(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
-        """``frame x_{i-1,i}(angle)`` on plain floats: the link and the product in one.
-
-        Uses the sparsity of ``Rz(theta)`` and of ``C_i``: 48 multiplications instead of 64 plus
-        the link's own.
-        """
-        th = 0.5 * (angle + self._rows[i][0])
-        c, s = math.cos(th), math.sin(th)
-        p0, p1, p2, p3, d0, d1, d2, d3 = frame
-        # frame Rz(theta): (q0 + q1 i + q2 j + q3 k)(c + k s), primary and dual alike
-        a0, a1, a2, a3 = c * p0 - s * p3, c * p1 + s * p2, c * p2 - s * p1, c * p3 + s * p0
-        b0, b1, b2, b3 = c * d0 - s * d3, c * d1 + s * d2, c * d2 - s * d1, c * d3 + s * d0
-        ca, sa, e0, e1, e2, e3 = self._consts[i]
-        # (a + eps b)(ca + i sa + eps e) = a (ca + i sa) + eps (a e + b (ca + i sa))
-        return (a0 * ca - a1 * sa, a0 * sa + a1 * ca, a2 * ca + a3 * sa, a3 * ca - a2 * sa,
-                a0 * e0 - a1 * e1 - a2 * e2 - a3 * e3 + b0 * ca - b1 * sa,
-                a0 * e1 + a1 * e0 + a2 * e3 - a3 * e2 + b0 * sa + b1 * ca,
-                a0 * e2 - a1 * e3 + a2 * e0 + a3 * e1 + b2 * ca + b3 * sa,
-                a0 * e3 + a1 * e2 - a2 * e1 + a3 * e0 + b3 * ca - b2 * sa)
+        """``frame x_{i-1,i}(angle)`` on plain floats: the link and the product in one."""
+        return dh_chain_t(frame, self.link_constants[i], self.theta_offsets[i], angle)
 
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """Poses of frames 0..n in frame 0 (n + 1 entries, the first the identity)."""
@@ -97,3 +86,28 @@ class SerialArm:
             axis = dq.ad(frames[i], _K)
             J[:, i] = 0.5 * dq.mult(axis, x)
         return J
+
+
+@jit
+def dh_chain_t(frame: Sequence[float], link: Sequence[float], theta: float,
+               angle: float) -> tuple[float, ...]:
+    """``frame Rz(angle + theta) C`` on plain floats, for a link's constant
+    ``C = Tz(d) Tx(a) Rx(alpha)`` given as ``link = (cos alpha/2, sin alpha/2, e0..e3)``
+    (:class:`SerialArm` computes them; ``e`` is the dual part of ``C``).
+
+    Uses the sparsity of ``Rz`` and of ``C``: 48 multiplications instead of 64 plus the link's
+    own.
+    """
+    th = 0.5 * (angle + theta)
+    c, s = math.cos(th), math.sin(th)
+    p0, p1, p2, p3, d0, d1, d2, d3 = frame
+    # frame Rz(theta): (q0 + q1 i + q2 j + q3 k)(c + k s), primary and dual alike
+    a0, a1, a2, a3 = c * p0 - s * p3, c * p1 + s * p2, c * p2 - s * p1, c * p3 + s * p0
+    b0, b1, b2, b3 = c * d0 - s * d3, c * d1 + s * d2, c * d2 - s * d1, c * d3 + s * d0
+    ca, sa, e0, e1, e2, e3 = link
+    # (a + eps b)(ca + i sa + eps e) = a (ca + i sa) + eps (a e + b (ca + i sa))
+    return (a0 * ca - a1 * sa, a0 * sa + a1 * ca, a2 * ca + a3 * sa, a3 * ca - a2 * sa,
+            a0 * e0 - a1 * e1 - a2 * e2 - a3 * e3 + b0 * ca - b1 * sa,
+            a0 * e1 + a1 * e0 + a2 * e3 - a3 * e2 + b0 * sa + b1 * ca,
+            a0 * e2 - a1 * e3 + a2 * e0 + a3 * e1 + b2 * ca + b3 * sa,
+            a0 * e3 + a1 * e2 - a2 * e1 + a3 * e0 + b3 * ca - b2 * sa)

@@ -8,10 +8,11 @@ import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import RobotConfig, load_robot_config
-from whole_body_control.kinematics.base import DifferentialDriveBase
-from whole_body_control.kinematics.serial_arm import SerialArm
+from whole_body_control.jit import jit
+from whole_body_control.kinematics.base import DifferentialDriveBase, base_fkm_t
+from whole_body_control.kinematics.serial_arm import SerialArm, dh_chain_t
 
-__all__ = ["PURE", "WholeBody", "WholeBodyState"]
+__all__ = ["PURE", "WholeBody", "WholeBodyState", "whole_body_state_t"]
 
 
 #: Rows of ``H-(x)`` (and of vec8) that hold the pure part of a dual quaternion: i, j, k, eps i..k.
@@ -91,28 +92,13 @@ class WholeBody:
     def state(self, q: np.ndarray) -> WholeBodyState:
         """Pose and twist Jacobian of configuration ``q`` (3 + n,) in one pass.
 
-        Plain-float arithmetic on tuples: this is the control step's kinematics, and per-product
-        numpy arrays would cost more than the products.
+        :func:`whole_body_state_t` on plain floats: this is the control step's kinematics, and
+        per-product numpy arrays would cost more than the products.
         """
         qs = q.tolist()
-        px, py = qs[0], qs[1]
-        x_w_b = self.base.fkm_t(px, py, qs[2])  # (4.4)
-        # Base columns: translations along world x and y; rotation about the vertical axis
-        # through the base origin (the line k + eps (p_b x k)).
-        cols = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-                0.0, 0.0, 1.0, py, -px, 0.0]
-        frame = dq.mult_t(x_w_b, self._x_b_m_t)
-        chain_t = self.arm.chain_t
-        for i in range(self.n_arm):
-            # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
-            r0, r1, r2, r3 = frame[:4]
-            nx, ny, nz = 2.0 * (r1 * r3 + r0 * r2), 2.0 * (r2 * r3 - r0 * r1), \
-                1.0 - 2.0 * (r1 * r1 + r2 * r2)
-            ax, ay, az = dq.translation_t(frame)
-            cols += (nx, ny, nz, ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx)
-            frame = chain_t(frame, i, qs[3 + i])
-        x = dq.mult_t(frame, self._x_n_e_t)
-        return WholeBodyState(q, x, np.array(cols).reshape(self.dof, 6).T, x_w_b, qs)
+        x, x_w_b, Xi = whole_body_state_t(tuple(qs), self._x_b_m_t, self._x_n_e_t,
+                                          self.arm.link_constants, self.arm.theta_offsets)
+        return WholeBodyState(q, x, Xi, x_w_b, qs)
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
@@ -130,3 +116,37 @@ class WholeBody:
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"q has non-finite values: {arr}")
         return arr
+
+
+@jit
+def whole_body_state_t(q: tuple[float, ...], x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                       links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
+                       ) -> tuple[tuple[float, ...], tuple[float, ...], np.ndarray]:
+    """``(x, x_w_b, Xi)`` of ``q = (x, y, phi, theta_1..n)``: end-effector pose, base pose (both
+    8-tuples) and the spatial twist Jacobian (6, 3 + n) of :class:`WholeBodyState`.
+
+    ``x_b_m``: arm mount in the base frame; ``x_n_e``: tool in the last DH frame; ``links`` and
+    ``theta``: :attr:`SerialArm.link_constants` and :attr:`SerialArm.theta_offsets`.
+    """
+    n = len(theta)
+    px, py = q[0], q[1]
+    x_w_b = base_fkm_t(px, py, q[2])  # (4.4)
+    Xi = np.zeros((6, 3 + n))
+    # Base columns: translations along world x and y; rotation about the vertical axis through
+    # the base origin (the line k + eps (p_b x k)).
+    Xi[3, 0] = 1.0
+    Xi[4, 1] = 1.0
+    Xi[2, 2], Xi[3, 2], Xi[4, 2] = 1.0, py, -px
+    frame = dq.mult_t(x_w_b, x_b_m)
+    for i in range(n):
+        # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
+        r0, r1, r2, r3 = frame[0], frame[1], frame[2], frame[3]
+        nx = 2.0 * (r1 * r3 + r0 * r2)
+        ny = 2.0 * (r2 * r3 - r0 * r1)
+        nz = 1.0 - 2.0 * (r1 * r1 + r2 * r2)
+        ax, ay, az = dq.translation_t(frame)
+        k = 3 + i
+        Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
+        Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
+        frame = dh_chain_t(frame, links[i], theta[i], q[3 + i])
+    return dq.mult_t(frame, x_n_e), x_w_b, Xi

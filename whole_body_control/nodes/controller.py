@@ -33,7 +33,7 @@ from std_msgs.msg import Float64MultiArray
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control import Reference, StepResult, make_controller
+from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.nodes.conversions import (
     InputError,
@@ -83,6 +83,7 @@ class ControllerNode(Node):
                 self._wait_subscribers[topic.strip()] = int(count)
         self._subscribers_ready = not self._wait_subscribers
         self.law = make_controller(self.model, self.config)
+        warm_up(self.model, self.config)  # compiled kernels ready before the first tick
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
         self.add_on_set_parameters_callback(self._on_set_parameters)

@@ -61,7 +61,7 @@ def pose_from_msg(msg: PoseStamped) -> np.ndarray:
 
 def base_pose_from_msg(msg: PoseStamped) -> np.ndarray:
     """``[x, y, phi]`` of a planar base pose; the heading is the rotation about z (REP 103)."""
-    x = pose_from_msg(msg).tolist()
+    x = tuple(pose_from_msg(msg).tolist())
     # Planar base: the rotation must be (nearly) about z.  A tilted tracker pose is rejected.
     if abs(x[1]) > 0.05 or abs(x[2]) > 0.05:
         raise InputError(f"base pose is not planar (rotation quaternion "
@@ -72,7 +72,7 @@ def base_pose_from_msg(msg: PoseStamped) -> np.ndarray:
 
 def pose_msg(x: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
     """PoseStamped of a unit dual quaternion (the shortest sign: w >= 0)."""
-    xs = dq.shortest_t(x.tolist())
+    xs = dq.shortest_t(tuple(x.tolist()))
     msg = PoseStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id

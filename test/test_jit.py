@@ -1,0 +1,86 @@
+"""The compiled kernels (numba) and the same source run as plain Python (``WBC_JIT=0``) agree.
+
+``python test/test_jit.py OUT.npz`` runs :func:`closed_loop_commands` and saves them; the test
+runs it in a child with ``WBC_JIT=0`` and compares with its own, compiled, run.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+#: Each case: (law, config changes, moving goal), covering every branch of the laws' kernels.
+CASES = {
+    "nonlinear": ("nonlinear", {}, False),
+    "nonlinear_spatial_log": ("nonlinear", {"error_log": "spatial"}, False),
+    "nonlinear_fixed_gain": ("nonlinear", {"kp_adaptive": False}, False),
+    "nonlinear_tracking": ("nonlinear", {"base_mapping": "nonholonomic_jacobian"}, True),
+    "linear": ("linear", {}, False),
+    "linear_nonholonomic": ("linear", {"base_mapping": "nonholonomic_jacobian"}, False),
+}
+
+
+def closed_loop_commands(seconds: float = 3.0) -> dict[str, np.ndarray]:
+    """Per case, every tick's ``u_f`` and status numbers of a closed loop from a fixed start."""
+    from whole_body_control import dual_quaternion as dq
+    from whole_body_control.config import load_controller_config
+    from whole_body_control.control import Reference, make_controller
+    from whole_body_control.kinematics import WholeBody
+    from whole_body_control.simulation import KinematicPlant, Phase, run_closed_loop
+
+    model = WholeBody.from_yaml()
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
+    x0 = model.fkm(q0 + np.array([0.3, -0.2, 0.4, 0.2, 0.1, 0.2, -0.1, 0.3]))
+    v = np.array([0.03, 0.01, 0.0])
+
+    def moving(t: float) -> Reference:
+        x = dq.dual_quaternion_from_translation_rotation(dq.translation(x0) + v * t, x0[:4])
+        return Reference(x, twist=dq.ad(dq.conj(x), np.array([0, 0, 0, 0, 0, *v])),
+                         twist_rate=np.zeros(8))
+
+    out = {}
+    for name, (law, changes, is_moving) in CASES.items():
+        cfg = load_controller_config().replace(law=law, **changes)
+        goal = moving if is_moving else x0
+        traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, q0),
+                               [Phase(goal, stop=None, max_time=seconds)])
+        out[name] = np.column_stack((np.array(traj.u_f), traj.error_norm, traj.kp, traj.V,
+                                     traj.sigma, traj.scale))
+    return out
+
+
+def test_the_suite_runs_the_compiled_kernels():
+    """numba is pinned in requirements.txt: here every test exercises the compiled path."""
+    from whole_body_control import dual_quaternion as dq
+    from whole_body_control.jit import JIT_ENABLED
+    from whole_body_control.kinematics.whole_body import whole_body_state_t
+
+    assert JIT_ENABLED
+    assert hasattr(dq.mult_t, "signatures") and hasattr(whole_body_state_t, "signatures")
+
+
+def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
+    out = tmp_path / "plain.npz"
+    env = dict(os.environ, WBC_JIT="0")
+    subprocess.run([sys.executable, str(Path(__file__)), str(out)], env=env, check=True,
+                   timeout=600)
+    plain = np.load(out)
+    compiled = closed_loop_commands()
+    for name in CASES:
+        assert compiled[name].shape == plain[name].shape and len(plain[name]) >= 300, name
+        # Same source, same IEEE operations in the same order: equal to rounding, in practice
+        # bit for bit (the largest difference seen here was 0).
+        np.testing.assert_allclose(compiled[name], plain[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+        assert np.abs(compiled[name][:, :7]).max() > 1e-3, name  # the robot did move
+
+
+if __name__ == "__main__":
+    from whole_body_control.jit import JIT_ENABLED
+
+    assert JIT_ENABLED == (os.environ.get("WBC_JIT") != "0")
+    np.savez(sys.argv[1], **closed_loop_commands())

@@ -1,0 +1,44 @@
+"""Compilation of the control step's plain-float kernels with numba, when it is installed.
+
+The kernels (``*_t`` functions: dual-quaternion products, the DH chain, the whole-body state, the
+laws' task) are ordinary Python on floats, tuples and small arrays.  :func:`jit` compiles them
+with ``numba.njit`` (cached on disk next to the source, or in the user's cache directory where
+that is read-only), which makes the control step about twice as fast as the same step written with
+DQ Robotics (``make bench``).  The source is the only implementation either way: without numba,
+or with ``WBC_JIT=0`` in the environment, the same functions run as plain Python, slower but
+with the same results (a test compares the two).
+
+The first call of a kernel with new argument types compiles it (about a second for the step's
+kernels on a cold cache); nodes warm their kernels up before they tick.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+__all__ = ["JIT_ENABLED", "jit"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _numba_njit() -> Callable[[F], F] | None:
+    if os.environ.get("WBC_JIT", "1").strip().lower() in ("0", "false", "no", "off"):
+        return None
+    try:
+        import numba
+    except ImportError:  # numba is optional: a plain-Python step is correct, only slower
+        return None
+    return numba.njit(cache=True, nogil=True)
+
+
+_NJIT = _numba_njit()
+
+#: Whether :func:`jit` compiles (numba present and not disabled by ``WBC_JIT=0``).
+JIT_ENABLED = _NJIT is not None
+
+
+def jit(fn: F) -> F:
+    """``numba.njit(cache=True)`` of ``fn`` where numba is available, else ``fn`` itself."""
+    return fn if _NJIT is None else _NJIT(fn)
