@@ -56,7 +56,7 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
         assert meta["custom_data"]["controller"] == name
         assert meta["custom_data"]["scenario"] == "thesis_comparison"
         drops = json.loads(meta["custom_data"]["dropped_messages"])
-        assert (drops["total"], drops["method"]) == (0, "sequence numbers")
+        assert (drops["total"], drops["method"]) == (0, "DDS lost events")  # lockstep: verified
         ours = [np.asarray(m.data) for _t, _s, m in
                 ((t, s, m) for s, t, m in read_messages(bag, ["wheel_velocities"]))]
         (mcap_file,) = bag.glob("*.mcap")

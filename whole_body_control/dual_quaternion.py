@@ -11,6 +11,10 @@ sign whose real part is non-negative, so a tracker that sends either sign change
 
 The functions never import rclpy and trust the shapes of their arguments: validate at the boundary
 with :func:`check_dual_quaternion` / :func:`check_unit_dual_quaternion`.
+
+The ``*_t`` functions are the kernels: plain floats in, 8-tuples out (pass tuples, not lists),
+compiled by :func:`whole_body_control.jit.jit` where numba is installed; the array functions wrap
+them.
 """
 
 from __future__ import annotations
