@@ -82,6 +82,7 @@ __all__ = [
 C8 = np.diag([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
 C8.setflags(write=False)
 
+
 def _t(x: np.ndarray) -> tuple[float, ...]:
     """An array as a tuple of Python floats: what the ``*_t`` kernels take (fast in plain Python,
     one compiled signature under numba)."""
@@ -90,6 +91,7 @@ def _t(x: np.ndarray) -> tuple[float, ...]:
 
 _EYE6 = np.eye(6)
 _EYE6.setflags(write=False)
+
 
 #: The identity pose ``1``.
 IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])

@@ -123,6 +123,7 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref_conj: tuple[flo
         x_err_c = dq.conj_t(x_err)
         d0, d1, d2, d3, d4, d5, d6, d7 = dq.ad_t(x_err_c, twist)  # Ad(x~*) xi_d
         b0, b1, b2, b3, b4, b5, b6, b7 = xi_wb
+        # (4.10) xi~ = xi_wb - Ad(x~*) xi_d; feed-forward Ad(x~*) xi_d_dot + (Ad(x~*) xi_d) x xi~
         twist_err = (b0 - d0, b1 - d1, b2 - d2, b3 - d3, b4 - d4, b5 - d5, b6 - d6, b7 - d7)
         f = dq.ad_t(x_err_c, twist_rate)
         g = dq.cross_t((d0, d1, d2, d3, d4, d5, d6, d7), twist_err)

@@ -15,7 +15,8 @@ itself (up to 100 messages): the executor's round trip per message, not the writ
 about 6000 messages/s; drained, it records 30 000 messages/s without a loss
 (``bench/recorder_throughput.py``).  ``sequence_check:=false`` uses the events executor and
 counts DDS message-lost events only, which Fast DDS raises for best-effort gaps but not for a
-reliable reader whose history overflowed: a weaker count.
+reliable reader whose history overflowed: a weaker count, but less CPU per message when messages
+come one at a time (``experiment`` records lockstep runs so, and verifies their bags instead).
 """
 
 from __future__ import annotations
