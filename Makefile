@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND ?= Agg
 
-.PHONY: venv demo test bench lint clean reference-bags
+.PHONY: venv demo test bench lint clean clean-jit reference-bags
 
 venv: $(STAMP)
 
@@ -29,8 +29,12 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check whole_body_control test
 
-clean:
+clean: clean-jit
 	rm -rf $(VENV) build install log
+
+# numba's cached kernels (whole_body_control/jit.py): stale after editing a kernel another calls.
+clean-jit:
+	find whole_body_control -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py

@@ -8,8 +8,12 @@ DQ Robotics (``make bench``).  The source is the only implementation either way:
 or with ``WBC_JIT=0`` in the environment, the same functions run as plain Python, slower but
 with the same results (a test compares the two).
 
-The first call of a kernel with new argument types compiles it (about a second for the step's
-kernels on a cold cache); nodes warm their kernels up before they tick.
+The first call of a kernel with new argument types compiles it (a few seconds for the step's
+kernels on a cold cache); the controller warms its kernels up before it ticks.
+
+Numba's cache notices when a kernel's own file changes, not when a kernel it calls from another
+file does: after editing a kernel, ``make clean-jit`` (or delete the ``*.nbi`` / ``*.nbc`` files
+under ``__pycache__``).  ``test_jit.py`` catches a stale cache: compiled and plain runs differ.
 """
 
 from __future__ import annotations
