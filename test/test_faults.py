@@ -93,7 +93,10 @@ def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_p
                    "-p", "noise.position_std:=0.005", "-p", "noise.heading_std:=0.01")
     processes.node("goal_publisher", "-p", f"goals_file:={goals}")
     processes.node("controller", "-p", "stop.threshold:=[0.04]")
-    wait_for(lambda: listener.moved_since(0) > 0.2, 60, "most of the way", poll=listener.spin)
+    # The listener's reader can match the controller's writer a second or two after the first
+    # commands (discovery is not symmetric; they are volatile), so wait for enough of them too.
+    wait_for(lambda: listener.moved_since(0) > 0.2 and len(listener.wheels) > 100, 60,
+             "most of the way and 100 commands", poll=listener.spin)
     assert len(listener.wheels) > 100
     assert all(np.all(np.isfinite(w)) and max(abs(v) for v in w) <= 13.9 + 1e-9
                for w in listener.wheels)
