@@ -49,6 +49,7 @@ __all__ = [
     "dual_quaternion_from_pose",
     "dual_quaternion_from_translation_rotation",
     "error_norm",
+    "error_norm_t",
     "hamiminus4",
     "hamiminus8",
     "hamiplus4",
@@ -469,9 +470,16 @@ def same_pose(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> bool:
 
 
 def error_norm(x_err: np.ndarray) -> float:
-    """``||vec8(1 - x~)||`` for an error already on the short side (:func:`pose_error`)."""
-    e = shortest(x_err)
-    return math.sqrt(float((1.0 - e[0]) ** 2 + e[1:] @ e[1:]))
+    """``||vec8(1 - x~)||`` of an error, taken on the short side (:func:`pose_error`)."""
+    return error_norm_t(_t(x_err))
+
+
+@jit
+def error_norm_t(x_err: Sequence[float]) -> float:
+    """:func:`error_norm` on plain floats (``|e0|``: the short side, as :func:`shortest_t`)."""
+    e0, e1, e2, e3, e4, e5, e6, e7 = x_err
+    return math.sqrt((1.0 - abs(e0)) ** 2 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5
+                     + e6 * e6 + e7 * e7)
 
 
 # ----------------------------------------------------------------------- tangent coordinates

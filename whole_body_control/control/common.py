@@ -214,7 +214,6 @@ class WholeBodySolver:
                clamped: np.ndarray, scale: float, sigma: float, t: float,
                x_err: tuple[float, ...]) -> StepResult:
         """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way)."""
-        e0, e1, e2, e3, e4, e5, e6, e7 = x_err
         return StepResult(
             u_f=u_f,
             wheel_speeds=u_f[:2],
@@ -223,8 +222,7 @@ class WholeBodySolver:
             q_dot=q_dot,
             x=state.x,
             x_err=np.array(x_err),
-            error_norm=math.sqrt((1.0 - e0) ** 2 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4
-                                 + e5 * e5 + e6 * e6 + e7 * e7),
+            error_norm=dq.error_norm_t(x_err),
             saturation_scale=scale,
             clamped=clamped,
             sigma=sigma,

@@ -26,20 +26,13 @@ class DifferentialDriveBase:
         self.d = float(lookahead_distance)
         #: (4.25) [w_r, w_l] = D [v, w]
         self.D = np.array([[1.0, self.b], [1.0, -self.b]]) / self.r
-        self.D_inv = np.linalg.inv(self.D)
         self.D.setflags(write=False)
-        self.D_inv.setflags(write=False)
 
     @staticmethod
     def fkm(q_h: np.ndarray) -> np.ndarray:
         """``x_h = r_h + eps 1/2 p_h r_h`` (4.4), shape (8,)."""
         x, y, phi = (float(v) for v in q_h[:3])
-        return np.array(DifferentialDriveBase.fkm_t(x, y, phi))
-
-    @staticmethod
-    def fkm_t(x: float, y: float, phi: float) -> tuple[float, ...]:
-        """:meth:`fkm` on plain floats (8-tuple)."""
-        return base_fkm_t(x, y, phi)
+        return np.array(base_fkm_t(x, y, phi))
 
     @staticmethod
     def pose_jacobian(q_h: np.ndarray) -> np.ndarray:

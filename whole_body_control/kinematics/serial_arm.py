@@ -49,11 +49,7 @@ class SerialArm:
 
     def link(self, i: int, angle: float) -> np.ndarray:
         """Pose of frame i+1 in frame i (0-based link i) at joint angle ``angle``, shape (8,)."""
-        return np.array(self.link_t(i, float(angle)))
-
-    def link_t(self, i: int, angle: float) -> tuple[float, ...]:
-        """:meth:`link` on plain floats (8-tuple)."""
-        return self.chain_t(dq.IDENTITY_T, i, angle)
+        return np.array(self.chain_t(dq.IDENTITY_T, i, float(angle)))
 
     def chain_t(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
         """``frame x_{i-1,i}(angle)`` on plain floats: the link and the product in one."""
