@@ -21,6 +21,9 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- ruckig (planned references) has no rosdep key for its Python bindings: pip install ruckig
+       (setup.py's install_requires names it). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -12,7 +12,25 @@ controller:
   kp_min_ratio: 0.05          # bounds of kp / k̄p: A1/A2 changes sign with the spatial log
   kp_max_ratio: 5.0
   error_log: body             # body (3.8, default) | spatial (3.13, the thesis's literal log)
-  tracking_feedforward: true  # use the goal's twist and its rate when the goal moves (4.14)
+  tracking_feedforward: true  # use the goal's twist and its rate when the goal moves (4.14),
+                              # and the linear law's vec8(x_d_dot) term
+  # Reference (docs/reaching_and_tracking.md): planned | direct.  planned: whole-body inverse
+  # kinematics for a final configuration near the start's arm posture, a base path of turns in
+  # place and straight drives (forwards or backwards), timed by Ruckig within the limits below,
+  # tracked with feed-forward, then plain regulation at the goal.  direct: regulate straight to
+  # the goal, as the thesis does (its chapter-5 scenarios use it).
+  reference: planned
+  plan_linear_speed: 0.35         # m/s   (the wheel limit allows 0.5: 30 % left for feedback)
+  plan_angular_speed: 1.5         # rad/s (the wheel limit allows 3.8)
+  plan_linear_acceleration: 0.6   # m/s^2
+  plan_angular_acceleration: 3.0  # rad/s^2
+  plan_joint_speed: 0.8           # rad/s, every arm joint
+  plan_joint_acceleration: 2.0    # rad/s^2
+  plan_jerk_time: 0.2             # s: each acceleration ramps up in this time (jerk = a / t)
+  plan_tracking_gain: 2.0         # 1/s: null-space pull towards the plan's configuration
+  plan_max_reverse: 0.6           # m: longest drive planned backwards (a longer one turns
+                                  # round: reversing, the base's heading is unstable under an
+                                  # end-effector task, docs/reaching_and_tracking.md)
   # Linear law (4.46): K = linear_gain * I, the thesis's K = 0.5 I.
   linear_gain: 0.5            # 1/s
   # Whole-body solve (4.19): singularity-robust damped pseudoinverse (Chiaverini 1997).
@@ -21,7 +39,9 @@ controller:
   # How the nonholonomic base is handled (docs/nonholonomic_mapping.md):
   #   thesis_remap: J† in holonomic coordinates, then F = blkdiag(D C^-1 B, I) (4.26, 4.27)
   #   nonholonomic_jacobian: (J Γ)† directly in [v, w, theta_dot]
-  base_mapping: thesis_remap
+  #   auto: thesis_remap for direct regulation of a fixed goal, nonholonomic_jacobian while a
+  #         plan or a moving goal is tracked (its feed-forward is then realised exactly)
+  base_mapping: auto
   # q_dot_wb of (4.17) for thesis_remap: commanded (the holonomic command u of 4.19, default) |
   # executed (the feasible rates F u actually sent; diverges for lateral goals, kept to measure).
   twist_source: commanded

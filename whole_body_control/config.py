@@ -33,6 +33,7 @@ __all__ = [
     "TWIST_SOURCES",
     "ERROR_LOGS",
     "BASE_MAPPINGS",
+    "REFERENCE_MODES",
     "controller_config_from_flat",
     "default_config_dir",
     "flatten",
@@ -45,7 +46,12 @@ __all__ = [
 LAWS = ("nonlinear", "linear")
 CLAMPING_MODES = ("modified", "original", "none")
 #: How the nonholonomic base is handled (docs/nonholonomic_mapping.md).
-BASE_MAPPINGS = ("nonholonomic_jacobian", "thesis_remap")
+#: ``auto``: the thesis's remap for direct regulation of a fixed goal, the nonholonomic Jacobian
+#: (feasible by construction) while a plan or a moving goal is tracked.
+BASE_MAPPINGS = ("auto", "nonholonomic_jacobian", "thesis_remap")
+#: ``planned``: a timed whole-body reference a differential drive can follow (planning.py);
+#: ``direct``: regulate straight to the goal, as the thesis does.
+REFERENCE_MODES = ("planned", "direct")
 #: Where q_dot_wb of (4.17) comes from in the thesis's literal remapping.
 TWIST_SOURCES = ("executed", "commanded")
 #: The translation of log x~: body frame (3.8, default) or the thesis's spatial form (3.13).
@@ -247,13 +253,23 @@ class ControllerConfig:
     singular_region: float = 0.02
     clamping: str = "modified"
     limit_tolerance: float = 1e-6
-    base_mapping: str = "thesis_remap"
+    base_mapping: str = "auto"
     twist_source: str = "commanded"
     base_weight: float = 1.0
     joint_centering_gain: float = 0.0
     lookahead_weighting: bool = False
     error_log: str = "body"
     tracking_feedforward: bool = True
+    reference: str = "planned"
+    plan_linear_speed: float = 0.35
+    plan_angular_speed: float = 1.5
+    plan_linear_acceleration: float = 0.6
+    plan_angular_acceleration: float = 3.0
+    plan_joint_speed: float = 0.8
+    plan_joint_acceleration: float = 2.0
+    plan_jerk_time: float = 0.2
+    plan_tracking_gain: float = 2.0
+    plan_max_reverse: float = 0.6
 
     def __post_init__(self) -> None:
         _choice("controller.law", self.law, LAWS)
@@ -261,6 +277,13 @@ class ControllerConfig:
         _choice("controller.base_mapping", self.base_mapping, BASE_MAPPINGS)
         _choice("controller.twist_source", self.twist_source, TWIST_SOURCES)
         _choice("controller.error_log", self.error_log, ERROR_LOGS)
+        _choice("controller.reference", self.reference, REFERENCE_MODES)
+        for f in ("plan_linear_speed", "plan_angular_speed", "plan_linear_acceleration",
+                  "plan_angular_acceleration", "plan_joint_speed", "plan_joint_acceleration",
+                  "plan_jerk_time"):
+            _float(f"controller.{f}", getattr(self, f), low=0.0, low_open=True)
+        _float("controller.plan_tracking_gain", self.plan_tracking_gain, low=0.0)
+        _float("controller.plan_max_reverse", self.plan_max_reverse, low=0.0)
         _float("controller.period", self.period, low=0.0, low_open=True, high=1.0)
         _float("controller.kv", self.kv, low=0.0, low_open=True)
         _float("controller.kp_bar", self.kp_bar, low=0.0, low_open=True)

@@ -453,6 +453,29 @@ def dq_exp_body(y: np.ndarray) -> np.ndarray:
     return out
 
 
+def twist_motion(xi: np.ndarray, dt: float) -> np.ndarray:
+    """The displacement ``x(0)* x(dt)`` (8,) of a frame moving with constant body twist ``xi``.
+
+    ``xi = w + eps v`` (pure, 8,) with ``dx/dt = 1/2 x xi`` (3.12): a screw motion, the rotation
+    ``exp(w dt / 2)`` and the translation ``int_0^dt R(s) v ds`` in the start frame (the closed
+    form of that integral, exact for any ``dt``, also near ``|w| = 0``).
+    """
+    w = np.array([xi[1], xi[2], xi[3]], dtype=float)
+    v = np.array([xi[5], xi[6], xi[7]], dtype=float)
+    wn = float(np.linalg.norm(w))
+    theta = wn * dt
+    if wn * dt > _SMALL_ANGLE:
+        k = w / wn
+        p = (dt * v + (1.0 - math.cos(theta)) / wn * np.cross(k, v)
+             + (dt - math.sin(theta) / wn) * np.cross(k, np.cross(k, v)))
+        r = np.concatenate(([math.cos(0.5 * theta)], math.sin(0.5 * theta) * k))
+    else:
+        p = dt * v + 0.5 * dt * dt * np.cross(w, v)
+        r = np.concatenate(([1.0], 0.5 * dt * w))
+        r /= np.linalg.norm(r)
+    return dual_quaternion_from_translation_rotation(p, r)
+
+
 # -------------------------------------------------------------------------------- pose errors
 # (4.8)
 def pose_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:

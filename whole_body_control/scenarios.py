@@ -47,6 +47,8 @@ __all__ = [
     "format_table",
     "load_scenario",
     "run_scenario",
+    "GOAL_SETS",
+    "goal_set",
     "sample_reachable_goals",
 ]
 
@@ -137,10 +139,13 @@ def load_scenario(path: str | Path) -> Scenario:
     robot = robot_config_from_flat(robot_flat)
     model = WholeBody(robot)
     start = model.check_q(raw.get("start", [0.0] * model.dof))
-    base_ctrl = load_controller_config()
-    period = raw.get("controller.period")
-    if period is not None:
-        base_ctrl = base_ctrl.replace(period=float(period))
+    # A top-level ``controller:`` mapping applies to every run (each run's own keys win).
+    try:
+        base_ctrl = controller_config_from_flat(
+            {k: v for k, v in raw.items() if k.startswith("controller.")},
+            load_controller_config())
+    except ConfigError as exc:
+        raise ConfigError(f"{path.name}: controller: {exc}") from exc
     phases_raw = _list(tree, path, "phases")
     phases = []
     for i, ph in enumerate(phases_raw):
@@ -268,3 +273,47 @@ def sample_reachable_goals(model: WholeBody, q_start: np.ndarray, count: int, *,
             out.append(q)
     return out
 
+
+
+#: Goal sets of the reaching study (docs/reaching_and_tracking.md): where the goal's base stands
+#: relative to the start's (distance in m, bearing and heading spread in rad).
+GOAL_SETS: dict[str, dict[str, Any]] = {
+    # Ahead in the sense of the drive: any bearing, the goal's heading within 25 deg of it.
+    "ahead": {"distance": (0.4, 2.2), "bearing": (-math.pi, math.pi),
+              "heading": "bearing", "heading_spread": math.radians(25.0)},
+    # Any heading at all, parking-like goals included.
+    "any-heading": {"distance": (0.4, 2.2), "bearing": (-math.pi, math.pi),
+                    "heading": "any", "heading_spread": math.pi},
+    # Behind the robot (bearing 135-225 deg from its heading), close, any heading.
+    "behind": {"distance": (0.3, 1.0), "bearing": (0.75 * math.pi, 1.25 * math.pi),
+               "heading": "any", "heading_spread": math.pi},
+}
+
+
+def goal_set(model: WholeBody, q_start: np.ndarray, kind: str, count: int, *, seed: int,
+             arm_spread: float = 0.4) -> list[np.ndarray]:
+    """``count`` seeded goal configurations (3 + n,) of one of :data:`GOAL_SETS`.
+
+    The base stands at a distance and bearing (relative to the start's base pose) drawn
+    uniformly from the set's ranges, with the set's heading; the arm within ``arm_spread`` rad of
+    the start's posture and 5 % of each range inside its limits.  The goal pose is the end
+    effector's at that configuration, so every goal is reachable within the limits.
+    """
+    if kind not in GOAL_SETS:
+        raise ConfigError(f"unknown goal set {kind!r}; one of {', '.join(GOAL_SETS)}")
+    spec = GOAL_SETS[kind]
+    rng = np.random.default_rng(seed)
+    x0, y0, phi0 = (float(v) for v in q_start[:3])
+    margin = 0.05 * (model.q_max - model.q_min)
+    out: list[np.ndarray] = []
+    for _ in range(count):
+        r = rng.uniform(*spec["distance"])
+        bearing = phi0 + rng.uniform(*spec["bearing"])
+        spread = rng.uniform(-spec["heading_spread"], spec["heading_spread"])
+        heading = bearing + spread if spec["heading"] == "bearing" else phi0 + spread
+        arm = np.clip(q_start[3:] + rng.uniform(-arm_spread, arm_spread, model.n_arm),
+                      model.q_min + margin, model.q_max - margin)
+        base = [x0 + r * math.cos(bearing), y0 + r * math.sin(bearing),
+                math.remainder(heading, math.tau)]
+        out.append(np.concatenate((base, arm)))
+    return out

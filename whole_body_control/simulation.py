@@ -18,6 +18,7 @@ import numpy as np
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.planning import ReferenceGenerator
 
 __all__ = [
     "KinematicPlant",
@@ -102,6 +103,9 @@ class Trajectory:
     x_ref: list[np.ndarray] = field(default_factory=list)
     x_err: list[np.ndarray] = field(default_factory=list)
     error_norm: list[float] = field(default_factory=list)
+    #: ``||vec8(1 - x_goal* x)||`` to the phase's goal; equals ``error_norm`` except while a plan
+    #: leads there (then ``error_norm`` is the error to the plan's reference).
+    goal_error: list[float] = field(default_factory=list)
     kp: list[float] = field(default_factory=list)
     V: list[float] = field(default_factory=list)
     scale: list[float] = field(default_factory=list)
@@ -112,6 +116,10 @@ class Trajectory:
     converged_tick: int | None = None
     q_min: np.ndarray | None = None
     q_max: np.ndarray | None = None
+    #: The planned base paths ``[x, y, phi]`` (k, 3) and end-effector positions (k, 3), one per
+    #: plan made (``reference: planned``), for the report.
+    planned_base_paths: list[np.ndarray] = field(default_factory=list)
+    planned_paths: list[np.ndarray] = field(default_factory=list)
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
         self.t.append(res.t)
@@ -128,10 +136,15 @@ class Trajectory:
         self.sigma.append(res.sigma)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded columns as numpy arrays (ticks along axis 0)."""
+        """The recorded columns as numpy arrays (ticks along axis 0).
+
+        ``goal_error`` is ``error_norm`` where a run did not record it (bags without it).
+        """
+        if len(self.goal_error) != len(self.error_norm):
+            self.goal_error = list(self.error_norm)
         return {k: np.asarray(getattr(self, k)) for k in (
-            "t", "q", "u_f", "x", "x_ref", "x_err", "error_norm", "kp", "V", "scale", "clamped",
-            "sigma", "phase")}
+            "t", "q", "u_f", "x", "x_ref", "x_err", "error_norm", "goal_error", "kp", "V", "scale",
+            "clamped", "sigma", "phase")}
 
 
 @dataclass(frozen=True)
@@ -158,6 +171,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     ``goal`` is a fixed pose (8,) -- one phase with ``stop`` and ``max_time`` -- or a sequence
     of :class:`Phase`.  A phase ends when its stop criterion holds (its converged tick is recorded
     in ``Trajectory.phase_converged``) or when its time is up; the run ends after the last phase.
+    A fixed goal goes through the :class:`~whole_body_control.planning.ReferenceGenerator` of the
+    controller's ``reference`` mode (planned or direct), as in the node; a moving phase's
+    references are used as they are.
     """
     if isinstance(goal, np.ndarray) or (len(goal) == 8 and not isinstance(goal[0], Phase)):
         phases: Sequence[Phase] = [Phase(dq.check_unit_dual_quaternion(goal, "goal"), stop,
@@ -166,21 +182,34 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
         phases = goal
     T = controller.config.period
     traj = Trajectory(period=T, q_min=plant.model.q_min, q_max=plant.model.q_max)
+    generator = ReferenceGenerator(plant.model, controller.config)
     k = 0
     for index, phase in enumerate(phases):
         below = 0
         converged = None
         for _ in range(int(round(phase.max_time / T))):
             t = k * T
-            ref = phase.reference(t)
             q = plant.q.copy()
+            if callable(phase.goal):
+                ref = phase.goal(t)
+            else:
+                generator.set_goal(phase.goal, t)
+                plans = generator.plans
+                ref = generator.reference(q, t)
+                if generator.plans != plans and generator.plan is not None:
+                    traj.planned_base_paths.append(generator.plan.base_path())
+                    traj.planned_paths.append(np.array(
+                        [dq.translation(x) for x in generator.plan.end_effector_path()]))
             res = controller.step(q, ref, t)
             traj.append(q, ref.x_ref, res)
+            traj.goal_error.append(res.error_norm if ref.final else dq.error_norm_t(
+                dq.shortest_t(dq.mult_t(dq.conj_t(tuple(phase.goal.tolist())), res.x.tolist()))))
             traj.phase.append(index)
             plant.step(res.u_f, T)
             k += 1
             if phase.stop is not None:
-                below = below + 1 if phase.stop.value(res) < phase.stop.threshold else 0
+                met = ref.final and phase.stop.value(res) < phase.stop.threshold
+                below = below + 1 if met else 0
                 if below >= phase.stop.hold_ticks:
                     converged = k
                     break
@@ -241,11 +270,11 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
         "peak_command_first_second": float(np.linalg.norm(u[:first], axis=1).max())
         if len(u) else 0.0,
         "limit_excess": excess,
-        "final_error": float(a["error_norm"][-1]) if len(u) else float("nan"),
+        "final_error": float(a["goal_error"][-1]) if len(u) else float("nan"),
         "converged": float(traj.converged_tick is not None),
     }
     out["overshoot"] = overshoot(a["x_err"])
-    e = a["error_norm"]
+    e = a["goal_error"]
     for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),
                            ("ticks_to_real_criterion", REAL_ROBOT_CRITERION)):
         if threshold is not None and len(e):

@@ -38,7 +38,7 @@ from whole_body_control.control import Reference, make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.state_layout import fields_of
 
-__all__ = ["VerifyResult", "verify_bag"]
+__all__ = ["VerifyResult", "controller_config_from_bag", "verify_bag"]
 
 TOPICS = ["base_pose", "joint_states", "goal_pose", "controller_state", "wheel_velocities",
           "arm_joint_velocities"]
@@ -64,6 +64,18 @@ class VerifyResult:
         return "\n".join(lines)
 
 
+def controller_config_from_bag(custom: dict[str, str]) -> ControllerConfig:
+    """The controller settings a bag's ``custom_data`` records (the defaults if it has none).
+
+    Bags recorded before ``reference`` existed regulated straight to the goal: ``direct``.
+    """
+    if "gains" not in custom:
+        return ControllerConfig()
+    gains = json.loads(custom["gains"])
+    gains.setdefault("reference", "direct")
+    return ControllerConfig(**gains)
+
+
 def _goal_column(msg) -> int | None:
     labels = fields_of(msg)
     return labels.index("goal") if "goal" in labels else None
@@ -75,8 +87,7 @@ def verify_bag(path: str | Path) -> VerifyResult:
     custom = meta["custom_data"]
     robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
              else load_robot_config())
-    config = ControllerConfig(**json.loads(custom["gains"])) if "gains" in custom \
-        else ControllerConfig()
+    config = controller_config_from_bag(custom)
     model = WholeBody(robot)
     law = make_controller(model, config)
     names = list(robot.arm.joint_names)

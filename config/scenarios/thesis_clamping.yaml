@@ -25,6 +25,8 @@ phases:
     goal: {configuration: [0.0, 0.0, 0.0, 0.27, -0.87, -0.22, 0.9, 0.53]}
     stop: {threshold: 1.0e-5, hold_ticks: 200}
     max_time: 40.0
+# The thesis regulates straight to the goal (no planned reference): chapter 5.2.3.1 as printed.
+controller: {reference: direct}
 runs:
   - {name: modified, controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, clamping: modified}}
   - {name: original, controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, clamping: original}}

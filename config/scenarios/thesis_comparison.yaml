@@ -10,6 +10,8 @@ phases:
     goal: {configuration: [0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]}
     stop: {threshold: 1.0e-4, hold_ticks: 50}     # the thesis's simulation criterion
     max_time: 60.0
+# The thesis regulates straight to the goal (no planned reference): chapter 5.2.2 as printed.
+controller: {reference: direct}
 runs:
   - name: nonlinear
     controller: {law: nonlinear, kv: 0.5, kp_bar: 0.6, kp_adaptive: true}

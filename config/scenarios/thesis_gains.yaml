@@ -9,6 +9,8 @@ phases:
     goal: {configuration: [0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]}
     stop: {threshold: 1.0e-4, hold_ticks: 50}
     max_time: 120.0
+# The thesis regulates straight to the goal (no planned reference): chapter 5.2.1 as printed.
+controller: {reference: direct}
 runs:
   - {name: kv1_kp0.6, controller: {law: nonlinear, kv: 1.0, kp_bar: 0.6}}
   - {name: kv2_kp0.6, controller: {law: nonlinear, kv: 2.0, kp_bar: 0.6}}

@@ -13,7 +13,15 @@ tangent_factor`): same solutions, same singular values, a third of the work.
   ``G = blkdiag(Gamma(phi), I)`` (4.21) and solve ``(A G)^dagger b`` directly for the base's body
   speeds, so every command is feasible by construction (docs/nonholonomic_mapping.md);
 * ``base_mapping = "thesis_remap"``: solve ``A^dagger b`` in holonomic coordinates and remap the
-  base part with ``F = blkdiag(D C^-1 B, I)`` (4.26, 4.27), as the thesis does.
+  base part with ``F = blkdiag(D C^-1 B, I)`` (4.26, 4.27), as the thesis does;
+* ``base_mapping = "auto"`` (default): the thesis's remap for direct regulation of a fixed goal,
+  the nonholonomic Jacobian while a moving or planned reference is tracked (its feed-forward
+  twist is then realised exactly, docs/reaching_and_tracking.md).
+
+A planned reference also carries the plan's configuration ``q_ref`` and its feasible rates
+``u_ref = [v, w, theta_dot]``: they enter as the null-space motion ``z`` (``u = J^dagger b +
+(I - J^dagger J) z``), so on the plan the command is the plan's own rates and the base follows
+the planned path instead of the minimum-norm split between base and arm.
 
 Joint limits clamp Jacobian columns (4.47 or 2.3) and the result is scaled as a whole to the wheel
 and joint speed limits.
@@ -50,6 +58,13 @@ class Reference:
     x_ref: np.ndarray
     twist: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
     twist_rate: np.ndarray = field(default_factory=lambda: ZERO_TWIST)
+    #: A planned reference's configuration (3 + n,) and feasible rates ``[v, w, theta_dot]``
+    #: (2 + n,) at this instant (:mod:`whole_body_control.planning`); None otherwise.
+    q_ref: np.ndarray | None = None
+    u_ref: np.ndarray | None = None
+    #: False while a plan leads to the goal: the error to this reference is then a tracking
+    #: error, and no stop criterion counts it as convergence.
+    final: bool = True
     #: True when the reference moves (a twist or twist rate is set); computed, not passed.
     moving: bool = field(init=False, default=False)
     #: ``x_ref``, its conjugate, ``twist`` and ``twist_rate`` as plain-float 8-tuples for the
@@ -122,11 +137,48 @@ class WholeBodySolver:
         q_dot[3:] = u_f[2:]
         return q_dot
 
-    def solve(self, A: np.ndarray, b: np.ndarray, state: WholeBodyState) -> tuple[
+    def nonholonomic(self, reference: Reference | None) -> bool:
+        """Whether the task is solved with the nonholonomic Jacobian for ``reference``."""
+        mapping = self.config.base_mapping
+        if mapping == "auto":
+            return reference is not None and (reference.moving or reference.u_ref is not None)
+        return mapping == "nonholonomic_jacobian"
+
+    def _plan_motion(self, reference: Reference, state: WholeBodyState, nb: int,
+                     w_rot: float) -> np.ndarray:
+        """The null-space motion that follows a planned reference (solver coordinates).
+
+        The plan's feasible rates plus a pull towards its configuration at
+        ``plan_tracking_gain``: a unicycle tracking law for the base (Kanayama et al. 1990) and a
+        proportional one for the arm.  Only its null-space part acts: the task is untouched.
+        """
+        assert reference.u_ref is not None and reference.q_ref is not None
+        k = self.config.plan_tracking_gain
+        x, y, phi = state.qs[0], state.qs[1], state.qs[2]
+        q_ref, u_ref = reference.q_ref, reference.u_ref
+        c, s = math.cos(phi), math.sin(phi)
+        dx, dy = float(q_ref[0]) - x, float(q_ref[1]) - y
+        ex, ey = c * dx + s * dy, c * dy - s * dx
+        ephi = math.remainder(float(q_ref[2]) - phi, math.tau)
+        v_r, w_r = float(u_ref[0]), float(u_ref[1])
+        v = v_r * math.cos(ephi) + k * ex
+        w = w_r + k * math.sin(ephi) + k * k * v_r * ey
+        z = np.empty(nb + self._n)
+        z[nb:] = u_ref[2:] + k * (q_ref[3:] - state.q[3:])
+        if nb == 2:
+            bw = self.config.base_weight
+            z[0], z[1] = v / bw, w / (bw * w_rot)
+        else:
+            z[0], z[1], z[2] = v * c, v * s, w
+        return z
+
+    def solve(self, A: np.ndarray, b: np.ndarray, state: WholeBodyState,
+              reference: Reference | None = None) -> tuple[
             np.ndarray, np.ndarray, np.ndarray, float, float]:
         """``(u_f, q_dot_command, clamped, scale, sigma)`` for the task ``A q_dot = b``.
 
-        ``A`` (6, 3 + n) and ``b`` (6,): the law's task in tangent coordinates (module doc).
+        ``A`` (6, 3 + n) and ``b`` (6,): the law's task in tangent coordinates (module doc);
+        ``reference`` decides the base mapping (``auto``) and, when planned, the null-space motion.
 
         ``q_dot_command`` is the holonomic command before remapping (the thesis's ``u`` of 4.19);
         for the nonholonomic Jacobian it equals the executed rates.  ``sigma`` is the smallest task
@@ -136,9 +188,11 @@ class WholeBodySolver:
         q = state.q
         q_arm = state.qs[3:]
         phi = state.qs[2]
-        nonholonomic = cfg.base_mapping == "nonholonomic_jacobian"
+        nonholonomic = self.nonholonomic(reference)
+        w_rot = 1.0
         if nonholonomic:
-            w_rot = 1.0 / model.config.base.lookahead_distance if cfg.lookahead_weighting else 1.0
+            if cfg.lookahead_weighting:
+                w_rot = 1.0 / model.config.base.lookahead_distance
             # (A G) with G = blkdiag(Gamma(phi), I): columns for v, w, theta_dot.
             Am = np.empty((A.shape[0], 2 + n))
             Am[:, 0] = (A[:, 0] * math.cos(phi) + A[:, 1] * math.sin(phi)) * cfg.base_weight
@@ -157,6 +211,9 @@ class WholeBodySolver:
             # Liegeois-style gradient towards mid-range, projected into the null space.
             z = np.zeros(nb + n)
             z[nb:] = -cfg.joint_centering_gain * (q[3:] - self._q_mid) / self._q_half_range
+        if reference is not None and reference.u_ref is not None:
+            plan = self._plan_motion(reference, state, nb, w_rot)
+            z = plan if z is None else z + plan
         u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
         if cfg.clamping == "modified" and self._near_limit(q_arm):
             # (4.47) tests the sign of the unclamped command; re-solving can push another joint

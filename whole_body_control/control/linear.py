@@ -5,6 +5,11 @@ constrained Jacobian ``N = H-(x_d) C8 J_wb`` (Figueredo et al., 2013): ``d vec8(
 q_dot``, so ``N q_dot = K vec8(1 - x~')`` makes every coefficient of ``1 - x~'`` decay at rate
 ``K``.  The effort is proportional to the error, hence the large initial command the thesis
 criticises.
+
+For a moving reference (``dx_d/dt = 1/2 x_d xi_d``, body twist ``xi_d``) the classic tracking
+feed-forward of the DQ kinematic controller is added: ``d x~'/dt = x_dot* x_d + x* x_d_dot``, so
+``N q_dot = K vec8(1 - x~') - vec8(1/2 x~' xi_d)`` keeps the same error dynamics while the goal
+moves (``tracking_feedforward``).
 """
 
 from __future__ import annotations
@@ -39,19 +44,23 @@ class LinearController:
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         state = self.model.state(q)
+        feedforward = self.config.tracking_feedforward and reference.moving
         M, c, x_err = linear_task_t(state.x_t, state.Xi, reference.x_ref_t,
-                                    reference.x_ref_conj_t, self.config.linear_gain)
-        u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state)
+                                    reference.x_ref_conj_t, self.config.linear_gain,
+                                    reference.twist_t, feedforward)
+        u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state, reference)
         return self.solver.result(u_f, q_dot, state, clamped, scale, sigma, t, x_err)
 
 
 @jit
 def linear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref: tuple[float, ...],
-                  x_ref_conj: tuple[float, ...], K: float):
+                  x_ref_conj: tuple[float, ...], K: float, twist: tuple[float, ...],
+                  feedforward: bool):
     """The task ``M q_dot = c`` of (4.46) in tangent coordinates, and the error ``x_ref* x``.
 
     ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian; ``K``:
-    the scalar gain.  Returns ``(M (6, 3 + n), c (6,), x_err)``; ``x_err`` is the short-way
+    the scalar gain; ``twist``: the reference's body twist ``xi_d`` (8-tuple), used with
+    ``feedforward`` (module doc).  Returns ``(M (6, 3 + n), c (6,), x_err)``; ``x_err`` is the short-way
     ``x_ref* x`` the status reports (the law itself runs on ``x~' = x* x_ref``).
     """
     err = dq.shortest_t(dq.mult_t(dq.conj_t(x), x_ref))
@@ -61,7 +70,11 @@ def linear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref: tuple[float, ...]
     # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
     M = dq.tangent_apply(err, -0.5, dq.twist_adjoint_apply(dq.conj_t(x), Xi))
     e0, e1, e2, e3, e4, e5, e6, e7 = err
+    v = (K * (1.0 - e0), -K * e1, -K * e2, -K * e3, -K * e4, -K * e5, -K * e6, -K * e7)
+    if feedforward:
+        f = dq.mult_t(err, twist)  # x~' xi_d; K (1 - x~') - 1/2 x~' xi_d
+        v = (v[0] - 0.5 * f[0], v[1] - 0.5 * f[1], v[2] - 0.5 * f[2], v[3] - 0.5 * f[3],
+             v[4] - 0.5 * f[4], v[5] - 0.5 * f[5], v[6] - 0.5 * f[6], v[7] - 0.5 * f[7])
     c = np.empty(6)
-    c[0], c[1], c[2], c[3], c[4], c[5] = dq.tangent_coordinates_t(
-        err, (1.0 - e0, -e1, -e2, -e3, -e4, -e5, -e6, -e7), K)
+    c[0], c[1], c[2], c[3], c[4], c[5] = dq.tangent_coordinates_t(err, v, 1.0)
     return M, c, dq.shortest_t(dq.mult_t(x_ref_conj, x))

@@ -15,6 +15,14 @@ Per tick (T = ``config.period``):
 
 The generator's state is ``q_dot_wb``, the last command.  :meth:`NonlinearController.reset` clears
 it (after a halt the robot is at rest).
+
+Discrete time leaves open *where* (4.17) evaluates the last command's twist.  Regulating to a
+fixed goal, the thesis's reading is kept: at the current configuration.  Tracking a moving or
+planned reference, it is the twist the robot executed during the last tick, at the configuration
+that command was computed for: re-evaluating it at the new configuration adds ``T J_dot q_dot``
+to the generator every tick, which the feed-forward ``Ad(x~*) xi_d_dot`` already contains, and the
+doubled term made the tracking error grow steadily (to 0.03 over a 4 s drive with the default
+gains; docs/reaching_and_tracking.md).
 """
 
 from __future__ import annotations
@@ -93,7 +101,8 @@ def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
 
 
 @jit
-def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref_conj: tuple[float, ...],
+def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, ...],
+                     Xi_prev: np.ndarray, x_ref_conj: tuple[float, ...],
                      q_dot_prev: np.ndarray, twist: tuple[float, ...],
                      twist_rate: tuple[float, ...], feedforward: bool, body_log: bool,
                      adaptive: bool, kp_bar: float, min_ratio: float, max_ratio: float,
@@ -101,6 +110,7 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref_conj: tuple[flo
     """One tick of the law up to the whole-body task: ``(M, c, x_err, log_err, twist_err, kp)``.
 
     ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian;
+    ``x_prev``, ``Xi_prev``: where the last command's twist is evaluated (module doc);
     ``x_ref_conj``: the goal's conjugate; ``q_dot_prev`` (3 + n,): the last command;
     ``twist`` / ``twist_rate``: the goal's body twist and its rate (used with ``feedforward``).
     ``M`` (6, 3 + n) and ``c`` (6,) are the task ``M q_dot = c`` in tangent coordinates at ``x``.
@@ -109,15 +119,15 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref_conj: tuple[flo
     # (4.17): the end effector's body twist under the last command, 2 x* vec8^-1(J q_dot)
     # = Ad(x*) (Xi q_dot) with the spatial twist Jacobian.
     w0 = w1 = w2 = m0 = m1 = m2 = 0.0
-    for k in range(Xi.shape[1]):
+    for k in range(Xi_prev.shape[1]):
         r = q_dot_prev[k]
-        w0 += Xi[0, k] * r
-        w1 += Xi[1, k] * r
-        w2 += Xi[2, k] * r
-        m0 += Xi[3, k] * r
-        m1 += Xi[4, k] * r
-        m2 += Xi[5, k] * r
-    xi_wb = dq.ad_t(dq.conj_t(x), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
+        w0 += Xi_prev[0, k] * r
+        w1 += Xi_prev[1, k] * r
+        w2 += Xi_prev[2, k] * r
+        m0 += Xi_prev[3, k] * r
+        m1 += Xi_prev[4, k] * r
+        m2 += Xi_prev[5, k] * r
+    xi_wb = dq.ad_t(dq.conj_t(x_prev), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
     log_err = dq.dq_log_body_t(x_err) if body_log else dq.dq_log_t(x_err)
     if feedforward:
         x_err_c = dq.conj_t(x_err)
@@ -161,6 +171,7 @@ class NonlinearController:
         self.config = config
         self.solver = WholeBodySolver(model, config)
         self._q_dot_prev = np.zeros(model.dof)
+        self._prev: tuple[tuple[float, ...], np.ndarray] | None = None  # (x, Xi) of last tick
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """Use new gains from the next tick on, keeping the law's state (no jump)."""
@@ -170,21 +181,26 @@ class NonlinearController:
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
         self._q_dot_prev[:] = 0.0
+        self._prev = None
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         cfg = self.config
         state = self.model.state(q)
+        tracking = reference.moving or reference.u_ref is not None
+        x_prev, Xi_prev = (state.x_t, state.Xi) if not tracking or self._prev is None \
+            else self._prev
         M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
-            state.x_t, state.Xi, reference.x_ref_conj_t, self._q_dot_prev, reference.twist_t,
-            reference.twist_rate_t, cfg.tracking_feedforward and reference.moving,
+            state.x_t, state.Xi, x_prev, Xi_prev, reference.x_ref_conj_t, self._q_dot_prev,
+            reference.twist_t, reference.twist_rate_t, cfg.tracking_feedforward and reference.moving,
             cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar, cfg.kp_min_ratio,
             cfg.kp_max_ratio, cfg.kv, cfg.period)
-        u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state)
-        if cfg.base_mapping == "thesis_remap" and cfg.twist_source == "executed":
+        u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state, reference)
+        if cfg.twist_source == "executed" and not self.solver.nonholonomic(reference):
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
         else:
             self._q_dot_prev = q_dot_cmd
+        self._prev = (state.x_t, state.Xi)
         res = self.solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t,
                                  x_err)
         res.kp = kp

@@ -1,0 +1,365 @@
+"""Feasible whole-body references for the nonholonomic base (the thesis's open problem, ch. 6).
+
+The thesis's laws regulate straight to the goal; their stability holds only while the generated
+twist lies in the range of the whole-body Jacobian, which for a differential drive excludes
+sideways motion.  Goals behind, beside or facing away from the robot are then reached slowly or
+not at all (docs/reaching_and_tracking.md).  :func:`plan_whole_body` instead builds a timed
+reference that the robot can follow exactly:
+
+1. **Final configuration** by whole-body inverse kinematics (:func:`solve_ik`): the arm as close
+   as it can stay to a comfortable posture (by default the start's, kept off the joint limits),
+   the planar base wherever that puts it (scipy's bounded least squares).
+2. **A base path a differential drive can drive**: turn in place, drive straight (forwards or
+   backwards, whichever turns less), turn in place.  Time-optimal paths of a differential drive
+   with bounded wheel speeds consist of exactly such spins and straight lines (Balkcom and Mason,
+   IJRR 2002), and every piece is feasible: the wheels never need a lateral velocity.
+3. **Timing** with Ruckig (jerk-limited, time-optimal, rest to rest): each base piece on its own,
+   within the speed, acceleration and jerk limits of the configuration; the arm, all joints
+   together, synchronised to the base's duration.
+
+:class:`ReferenceGenerator` turns a goal into the reference of each tick: in ``direct`` mode the
+goal itself (the thesis's regulation, bit for bit; also for a fixed base, where nothing is
+nonholonomic); in ``planned`` mode the plan's pose, its body
+twist and twist rate (for the laws' feed-forward), and its configuration and feasible rates (the
+solver's null-space motion), then, once the plan has run out, the goal with the plan's final
+configuration (plain regulation near the goal).  A moving goal (with a twist) is tracked
+directly: its pose extrapolated along its twist.  No rclpy: the node, the pure runner and
+``replay --verify`` use the same object, so they agree tick for tick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control.common import ZERO_TWIST, Reference
+from whole_body_control.kinematics.whole_body import WholeBody
+
+__all__ = ["BasePiece", "IKResult", "ReferenceGenerator", "WholeBodyPlan", "base_pieces",
+           "body_twist", "plan_whole_body", "solve_ik"]
+
+#: Fraction of each joint's range kept free at both ends by the inverse kinematics.
+LIMIT_MARGIN = 0.05
+#: Below this base displacement (m) no drive is planned: the arm takes up the rest.
+MIN_DRIVE = 0.01
+#: Below this rotation (rad) no turn is planned.
+MIN_TURN = 1e-3
+#: Step (s) of the central difference that gives the plan's twist rate.
+_RATE_STEP = 1e-4
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """A configuration ``q`` (3 + n,) for a goal, and the pose error ``||vec8(1 - x~)||`` left."""
+
+    q: np.ndarray
+    error: float
+
+
+def _pose_residual(model: WholeBody, q: np.ndarray, x_goal_conj: tuple[float, ...]
+                   ) -> np.ndarray:
+    """Body log of ``x_goal* fkm(q)`` (rotation and translation, 6,): zero at the goal."""
+    y = dq.dq_log_body_t(dq.mult_t(x_goal_conj, tuple(model.fkm(q).tolist())))
+    return np.array([y[1], y[2], y[3], y[5], y[6], y[7]])
+
+
+def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.ndarray:
+    """The planar base pose ``[x, y, phi]`` that puts the end effector nearest ``x_goal`` with
+    the arm at ``arm``: the goal times the inverse of the arm's pose in the base frame,
+    projected on the plane (its heading from the rotated x axis)."""
+    x_b_e = model.fkm(np.concatenate((np.zeros(3), arm)))
+    x_w_b = dq.mult(x_goal, dq.conj(x_b_e))
+    p = dq.translation(x_w_b)
+    r = dq.rotation(x_w_b)
+    w, a, b, c = r
+    heading = math.atan2(2.0 * (w * c + a * b), 1.0 - 2.0 * (b * b + c * c))
+    return np.array([p[0], p[1], heading])
+
+
+def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
+             posture_weight: float = 0.05) -> IKResult:
+    """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
+    ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
+
+    Two bounded least-squares solves (scipy's trust-region reflective method): first the pose
+    error and ``posture_weight`` times the arm's distance from ``posture`` (which picks, among the
+    2-dimensional family of solutions, one near the posture), then the pose error alone from
+    there, which converges to the nearest exact solution.  The base starts where the posture
+    puts the end effector on the goal (:func:`_base_for_arm`).
+    """
+    from scipy.optimize import least_squares
+
+    margin = LIMIT_MARGIN * (model.q_max - model.q_min)
+    lo = np.concatenate((np.full(3, -np.inf), model.q_min + margin))
+    hi = np.concatenate((np.full(3, np.inf), model.q_max - margin))
+    arm0 = np.clip(np.asarray(posture, dtype=float), lo[3:], hi[3:])
+    x_goal_conj = tuple(dq.conj(x_goal).tolist())
+    q0 = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
+
+    def regularised(q: np.ndarray) -> np.ndarray:
+        return np.concatenate((_pose_residual(model, q, x_goal_conj),
+                               posture_weight * (q[3:] - arm0)))
+
+    first = least_squares(regularised, q0, bounds=(lo, hi), method="trf", xtol=1e-12,
+                          ftol=1e-12, gtol=1e-12, max_nfev=200)
+    exact = least_squares(lambda q: _pose_residual(model, q, x_goal_conj), first.x,
+                          bounds=(lo, hi), method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14,
+                          max_nfev=200)
+    q = exact.x
+    return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)))
+
+
+@dataclass(frozen=True)
+class BasePiece:
+    """One piece of a base path: ``kind`` ``"turn"`` (``amount`` rad, in place) or ``"drive"``
+    (``amount`` m along the heading, negative backwards), from base pose ``start`` [x, y, phi]."""
+
+    kind: str
+    amount: float
+    start: tuple[float, float, float]
+
+
+def base_pieces(start: Sequence[float], goal: Sequence[float], *,
+                max_reverse: float = math.inf) -> list[BasePiece]:
+    """Turn, drive straight, turn from ``start`` to ``goal`` (base poses ``[x, y, phi]``).
+
+    The drive goes forwards or backwards, whichever needs less turning in all; a displacement
+    under :data:`MIN_DRIVE` is left to the arm (one turn only), turns under :data:`MIN_TURN` are
+    left out.
+    """
+    x0, y0, phi0 = (float(v) for v in start[:3])
+    xg, yg, phig = (float(v) for v in goal[:3])
+    dx, dy = xg - x0, yg - y0
+    dist = math.hypot(dx, dy)
+    wrap = lambda a: math.remainder(a, math.tau)  # noqa: E731
+    pieces: list[BasePiece] = []
+    if dist < MIN_DRIVE:
+        turn = wrap(phig - phi0)
+        if abs(turn) >= MIN_TURN:
+            pieces.append(BasePiece("turn", turn, (x0, y0, phi0)))
+        return pieces
+    bearing = math.atan2(dy, dx)
+    forward = (wrap(bearing - phi0), dist, wrap(phig - bearing))
+    backward = (wrap(bearing + math.pi - phi0), -dist, wrap(phig - bearing - math.pi))
+    candidates = [forward] if dist > max_reverse else [forward, backward]
+    turn1, drive, turn2 = min(candidates, key=lambda p: abs(p[0]) + abs(p[2]))
+    phi = phi0
+    if abs(turn1) >= MIN_TURN:
+        pieces.append(BasePiece("turn", turn1, (x0, y0, phi)))
+        phi += turn1
+    pieces.append(BasePiece("drive", drive, (x0, y0, phi)))
+    if abs(turn2) >= MIN_TURN:
+        pieces.append(BasePiece("turn", turn2, (xg, yg, phi)))
+    return pieces
+
+
+def _profile(distance: float, speed: float, acceleration: float, jerk: float,
+             minimum_duration: float = 0.0, n: int = 1, start=None, goal=None):
+    """A Ruckig trajectory from rest to rest: one axis over ``distance``, or ``n`` axes from
+    ``start`` to ``goal``, no shorter than ``minimum_duration`` (s)."""
+    from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+    inp = InputParameter(n)
+    inp.current_position = [0.0] * n if start is None else list(map(float, start))
+    inp.target_position = [float(distance)] * n if goal is None else list(map(float, goal))
+    inp.current_velocity = inp.current_acceleration = [0.0] * n
+    inp.target_velocity = inp.target_acceleration = [0.0] * n
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [speed] * n, [acceleration] * n, \
+        [jerk] * n
+    if minimum_duration > 0.0:
+        inp.minimum_duration = minimum_duration
+    traj = Trajectory(n)
+    result = Ruckig(n).calculate(inp, traj)
+    if result not in (Result.Working, Result.Finished):
+        raise ValueError(f"no time-optimal profile for this plan: {result}")
+    return traj
+
+
+class WholeBodyPlan:
+    """A timed whole-body reference from rest at ``q_start`` to rest at ``q_goal``.
+
+    :meth:`sample` gives the configuration, its holonomic rates and the feasible rates
+    ``[v, w, theta_dot]`` at a time ``s`` (seconds from the plan's start); the base moves only as
+    a differential drive can (turns in place and straight drives), so every sample is feasible.
+    """
+
+    def __init__(self, model: WholeBody, q_start: np.ndarray, q_goal: np.ndarray,
+                 config: ControllerConfig) -> None:
+        self.model = model
+        self.q_start = np.array(q_start, dtype=float)
+        self.q_goal = np.array(q_goal, dtype=float)
+        c = config
+        lin_jerk = c.plan_linear_acceleration / c.plan_jerk_time
+        ang_jerk = c.plan_angular_acceleration / c.plan_jerk_time
+        self.pieces = base_pieces(self.q_start[:3], self.q_goal[:3],
+                                  max_reverse=c.plan_max_reverse)
+        self._timed = []
+        t = 0.0
+        for piece in self.pieces:
+            if piece.kind == "turn":
+                traj = _profile(abs(piece.amount), c.plan_angular_speed,
+                                c.plan_angular_acceleration, ang_jerk)
+            else:
+                traj = _profile(abs(piece.amount), c.plan_linear_speed,
+                                c.plan_linear_acceleration, lin_jerk)
+            self._timed.append((t, piece, traj))
+            t += traj.duration
+        n = model.n_arm
+        arm_jerk = c.plan_joint_acceleration / c.plan_jerk_time
+        self._arm = _profile(0.0, c.plan_joint_speed, c.plan_joint_acceleration, arm_jerk,
+                             minimum_duration=t, n=n, start=self.q_start[3:],
+                             goal=self.q_goal[3:])
+        #: Seconds from the plan's start to rest at ``q_goal``.
+        self.duration = max(t, self._arm.duration)
+
+    def sample(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, q_dot, u)`` at ``s`` seconds: configuration (3 + n,), holonomic rates (3 + n,)
+        and feasible rates ``[v, w, theta_dot]`` (2 + n,)."""
+        x, y, phi = (float(v) for v in self.q_start[:3])
+        v = w = 0.0
+        if self._timed and s >= self._timed[-1][0] + self._timed[-1][2].duration:
+            x, y, phi = (float(val) for val in self.q_goal[:3])
+        else:
+            for t0, piece, traj in self._timed:
+                if s < t0:
+                    break
+                pos, vel, _ = traj.at_time(min(s - t0, traj.duration))
+                sign = math.copysign(1.0, piece.amount)
+                px, py, pphi = piece.start
+                if piece.kind == "turn":
+                    x, y, phi, w, v = px, py, pphi + sign * pos[0], sign * vel[0], 0.0
+                else:
+                    d = sign * pos[0]
+                    x, y, phi = px + d * math.cos(pphi), py + d * math.sin(pphi), pphi
+                    v, w = sign * vel[0], 0.0
+        pos, vel, _ = self._arm.at_time(min(max(s, 0.0), self._arm.duration))
+        n = self.model.n_arm
+        q = np.empty(3 + n)
+        q_dot = np.empty(3 + n)
+        u = np.empty(2 + n)
+        q[:3] = x, y, phi
+        q[3:] = pos
+        q_dot[:3] = v * math.cos(phi), v * math.sin(phi), w
+        q_dot[3:] = vel
+        u[0], u[1] = v, w
+        u[2:] = vel
+        return q, q_dot, u
+
+    def reference(self, s: float) -> Reference:
+        """The reference at ``s`` seconds: pose, body twist and its rate, ``q_ref``, ``u_ref``."""
+        q, q_dot, u = self.sample(s)
+        if s >= self.duration:
+            return Reference(self.model.fkm(q), q_ref=q, u_ref=np.zeros_like(u), final=False)
+        h = _RATE_STEP
+        rate = (body_twist(self.model, *self.sample(s + h)[:2])
+                - body_twist(self.model, *self.sample(max(s - h, 0.0))[:2])) / (
+                    h + min(h, s))
+        return Reference(self.model.fkm(q), body_twist(self.model, q, q_dot), rate, q_ref=q,
+                         u_ref=u, final=False)
+
+    def base_path(self, step: float = 0.05) -> np.ndarray:
+        """Base poses ``[x, y, phi]`` (k, 3) every ``step`` seconds, for display."""
+        times = np.append(np.arange(0.0, self.duration, step), self.duration)
+        return np.array([self.sample(s)[0][:3] for s in times])
+
+    def end_effector_path(self, step: float = 0.05) -> np.ndarray:
+        """End-effector poses (k, 8) every ``step`` seconds, for display."""
+        times = np.append(np.arange(0.0, self.duration, step), self.duration)
+        return np.array([self.model.fkm(self.sample(s)[0]) for s in times])
+
+
+def body_twist(model: WholeBody, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at ``q`` under rates ``q_dot``."""
+    state = model.state(q)
+    w = state.Xi @ q_dot  # spatial twist [w; m]
+    return np.array(dq.ad_t(dq.conj_t(state.x_t),
+                            (0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5])))
+
+
+def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
+                    config: ControllerConfig, posture: Sequence[float] | None = None
+                    ) -> WholeBodyPlan:
+    """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
+    ik = solve_ik(model, x_goal, q_start[3:] if posture is None else posture)
+    return WholeBodyPlan(model, q_start, ik.q, config)
+
+
+class ReferenceGenerator:
+    """Per-tick references for a goal: direct, planned, or a moving goal (module doc).
+
+    ``set_goal`` whenever a goal arrives (a pose equal to the current goal changes nothing);
+    ``reference(q, t)`` at each tick.  A new goal, or :meth:`reset` (after a halt: the robot
+    stopped), makes the next tick plan from the configuration it is at.
+    """
+
+    def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
+        self.model = model
+        self.config = config
+        self.goal: np.ndarray | None = None
+        self.plan: WholeBodyPlan | None = None
+        self._plan_start = 0.0
+        self._replan = True
+        self._static: Reference | None = None
+        self._twist: np.ndarray | None = None
+        self._goal_time = 0.0
+        #: How many plans were made (a node reports it).
+        self.plans = 0
+
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """New settings; a change of reference mode or of the plan's limits plans anew."""
+        if config != self.config:
+            self._replan = True
+        self.config = config
+
+    def reset(self) -> None:
+        """The robot stopped (halt): plan again from where it is at the next tick."""
+        self._replan = True
+
+    def set_goal(self, x_goal: np.ndarray, t: float, twist: np.ndarray | None = None) -> bool:
+        """A goal pose (8,) valid at ``t`` (s), moving with body ``twist`` (8,) if given.
+
+        Returns whether it is a new goal (a different pose, or a moving goal's new sample).
+        """
+        moving = twist is not None and bool(np.any(twist))
+        if not moving and self._twist is None and self.goal is not None and dq.same_pose(
+                x_goal, self.goal):
+            return False
+        self.goal = np.asarray(x_goal, dtype=float)
+        self._goal_time = t
+        self._twist = np.asarray(twist, dtype=float) if moving else None
+        self._static = None
+        if not moving:
+            self._replan = True
+        return True
+
+    def reference(self, q: np.ndarray, t: float) -> Reference:
+        """The reference for the tick at ``t`` (s) with the robot at ``q`` (3 + n,)."""
+        if self.goal is None:
+            raise ValueError("no goal yet")
+        if self._twist is not None:
+            # A moving goal: extrapolate the last sample along its body twist to now.
+            dt = t - self._goal_time
+            x = dq.mult(self.goal, dq.twist_motion(self._twist, dt))
+            return Reference(x, self._twist)
+        if self.config.reference == "direct" or self.model.config.base.fixed:
+            if self._static is None:
+                self._static = Reference(self.goal)
+            return self._static
+        if self._replan or self.plan is None:
+            self.plan = plan_whole_body(self.model, q, self.goal, self.config)
+            self._plan_start = t
+            self._replan = False
+            self.plans += 1
+        s = t - self._plan_start
+        if s >= self.plan.duration:
+            if self._static is None:
+                q_goal = self.plan.q_goal
+                self._static = Reference(self.goal, ZERO_TWIST, ZERO_TWIST, q_ref=q_goal,
+                                         u_ref=np.zeros(self.model.dof - 1))
+            return self._static
+        return self.plan.reference(s)
