@@ -4,10 +4,12 @@ controller:
   law: nonlinear              # nonlinear (thesis 4.14-4.27) | linear (classic, 4.46)
   period: 0.01                # s, control period T of (4.18); the node ticks at 1 / period
   # Nonlinear law (4.14, 4.39, 4.44).  With the body-frame log kp = k̄p/2, so the linearised
-  # error obeys y'' + kv y' + (k̄p/4) y = 0: kv = sqrt(k̄p) is critical damping.  The thesis's
-  # comparison gains (kv 0.5, k̄p 0.6) are in config/scenarios/thesis_comparison.yaml.
-  kv: 1.0                     # 1/s, damping of the twist generator
-  kp_bar: 1.0                 # stiffness k̄p of the Lyapunov function (4.29)
+  # error obeys y'' + kv y' + (k̄p/4) y = 0: kv = sqrt(k̄p) is critical damping, both poles at
+  # -kv/2.  kv 2, k̄p 4 (poles at -1/s) hold a moving goal to < 2e-5 from 15 s on; kv 1, k̄p 1
+  # (-0.5/s) left 2e-3 (docs/reaching_and_tracking.md).  The thesis's comparison gains (kv 0.5,
+  # k̄p 0.6) are in config/scenarios/thesis_comparison.yaml.
+  kv: 2.0                     # 1/s, damping of the twist generator
+  kp_bar: 4.0                 # stiffness k̄p of the Lyapunov function (4.29)
   kp_adaptive: true           # kp = k̄p A1/A2 (4.39), k̄p where A2 = 0 (4.44); false: kp = k̄p
   kp_min_ratio: 0.05          # bounds of kp / k̄p: A1/A2 changes sign with the spatial log
   kp_max_ratio: 5.0

@@ -243,8 +243,8 @@ class ControllerConfig:
 
     law: str = "nonlinear"
     period: float = 0.01
-    kv: float = 1.0
-    kp_bar: float = 1.0
+    kv: float = 2.0
+    kp_bar: float = 4.0
     kp_adaptive: bool = True
     kp_min_ratio: float = 0.05
     kp_max_ratio: float = 5.0

@@ -40,7 +40,7 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.kinematics.whole_body import WholeBody
 
-__all__ = ["BasePiece", "IKResult", "ReferenceGenerator", "WholeBodyPlan", "base_pieces",
+__all__ = ["MOTIONS", "BasePiece", "GoalMotion", "IKResult", "ReferenceGenerator", "WholeBodyPlan", "base_pieces",
            "body_twist", "plan_whole_body", "solve_ik"]
 
 #: Fraction of each joint's range kept free at both ends by the inverse kinematics.
@@ -86,11 +86,12 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
     """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
     ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
 
-    Two bounded least-squares solves (scipy's trust-region reflective method): first the pose
-    error and ``posture_weight`` times the arm's distance from ``posture`` (which picks, among the
-    2-dimensional family of solutions, one near the posture), then the pose error alone from
-    there, which converges to the nearest exact solution.  The base starts where the posture
-    puts the end effector on the goal (:func:`_base_for_arm`).
+    Bounded least squares (scipy's trust-region reflective method) on the pose error plus
+    ``posture_weight`` times the arm's distance from ``posture``, which picks among the
+    2-dimensional family of solutions one near the posture; solved again with a weight ten and a
+    hundred times lighter and finally none, each from the last solution, so the pose error goes
+    to zero without leaving that branch.  The base starts where the posture puts the end
+    effector on the goal (:func:`_base_for_arm`).
     """
     from scipy.optimize import least_squares
 
@@ -101,16 +102,28 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
     x_goal_conj = tuple(dq.conj(x_goal).tolist())
     q0 = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
 
-    def regularised(q: np.ndarray) -> np.ndarray:
-        return np.concatenate((_pose_residual(model, q, x_goal_conj),
-                               posture_weight * (q[3:] - arm0)))
+    q = q0
+    # Continuation: each solve starts from the last, with a lighter pull towards the posture,
+    # so the pose error vanishes while the arm stays on the branch nearest the posture.
+    for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight, 0.0):
+        def residual(q: np.ndarray, weight: float = weight) -> np.ndarray:
+            pose = _pose_residual(model, q, x_goal_conj)
+            return np.concatenate((pose, weight * (q[3:] - arm0))) if weight else pose
 
-    first = least_squares(regularised, q0, bounds=(lo, hi), method="trf", xtol=1e-12,
-                          ftol=1e-12, gtol=1e-12, max_nfev=200)
-    exact = least_squares(lambda q: _pose_residual(model, q, x_goal_conj), first.x,
-                          bounds=(lo, hi), method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14,
-                          max_nfev=200)
-    q = exact.x
+        # Only the gradient ends a solve (relative steps and costs stall near a zero cost).
+        q = least_squares(residual, q, bounds=(lo, hi), method="trf", xtol=None, ftol=None,
+                          gtol=1e-15, max_nfev=100).x
+    # Near a bound the trust region crawls; Newton steps of least norm (the residual is half the
+    # body twist of the error to first order) finish the job, joints at a bound held there.
+    for _ in range(5):
+        r = _pose_residual(model, q, x_goal_conj)
+        if float(np.abs(r).max()) < 1e-15:
+            break
+        free = (q > lo + 1e-12) & (q < hi - 1e-12)
+        J = body_twist_jacobian(model, q)[:, free]
+        q = q.copy()
+        q[free] -= 2.0 * np.linalg.lstsq(J, r, rcond=None)[0]
+        q = np.clip(q, lo, hi)
     return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)))
 
 
@@ -198,6 +211,11 @@ class WholeBodyPlan:
         ang_jerk = c.plan_angular_acceleration / c.plan_jerk_time
         self.pieces = base_pieces(self.q_start[:3], self.q_goal[:3],
                                   max_reverse=c.plan_max_reverse)
+        # The heading the pieces end at (the goal's, up to whole turns): continuous in time.
+        phi_end = float(self.q_start[2])
+        for piece in self.pieces:
+            phi_end = piece.start[2] + (piece.amount if piece.kind == "turn" else 0.0)
+        self.q_goal[2] = phi_end
         self._timed = []
         t = 0.0
         for piece in self.pieces:
@@ -273,12 +291,16 @@ class WholeBodyPlan:
         return np.array([self.model.fkm(self.sample(s)[0]) for s in times])
 
 
+def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
+    """``J_b`` (6, 3 + n): the end effector's body twist ``[w; v] = J_b q_dot`` at ``q``."""
+    state = model.state(q)
+    return dq.twist_adjoint_apply(dq.conj_t(state.x_t), state.Xi)
+
+
 def body_twist(model: WholeBody, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
     """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at ``q`` under rates ``q_dot``."""
-    state = model.state(q)
-    w = state.Xi @ q_dot  # spatial twist [w; m]
-    return np.array(dq.ad_t(dq.conj_t(state.x_t),
-                            (0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5])))
+    w = body_twist_jacobian(model, q) @ q_dot
+    return np.array([0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5]])
 
 
 def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
@@ -363,3 +385,48 @@ class ReferenceGenerator:
                                          u_ref=np.zeros(self.model.dof - 1))
             return self._static
         return self.plan.reference(s)
+
+
+# ------------------------------------------------------------------------------ moving goals
+MOTIONS = ("line", "circle")
+
+
+@dataclass(frozen=True)
+class GoalMotion:
+    """A goal that moves at constant ``speed`` (m/s) from the pose ``x0`` (8,).
+
+    ``line``: straight along the goal's heading ``direction`` (rad, in the world's xy plane),
+    orientation fixed.  ``circle``: around the vertical axis ``radius`` m to the left of that
+    heading (negative: to the right), the orientation turning with the tangent -- a rigid
+    rotation, which the whole robot can follow with its arm still (feasible, see
+    docs/reaching_and_tracking.md).  :meth:`reference` gives the exact pose, body twist and
+    (zero) twist rate at ``t`` seconds.
+    """
+
+    kind: str
+    x0: np.ndarray
+    speed: float
+    direction: float = 0.0
+    radius: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.kind not in MOTIONS:
+            raise ValueError(f"motion must be one of {', '.join(MOTIONS)}, got {self.kind!r}")
+        if self.kind == "circle" and self.radius == 0.0:
+            raise ValueError("a circle needs a non-zero radius")
+
+    def spatial_twist(self) -> np.ndarray:
+        """The goal's constant spatial twist ``w + eps m`` (8,): ``dx/dt = 1/2 xi_s x``."""
+        c, s = math.cos(self.direction), math.sin(self.direction)
+        if self.kind == "line":
+            return np.array([0.0, 0.0, 0.0, 0.0, 0.0, self.speed * c, self.speed * s, 0.0])
+        w = self.speed / self.radius
+        p = dq.translation(self.x0)
+        cx, cy = p[0] - self.radius * s, p[1] + self.radius * c  # centre, left of the heading
+        # rotation about the vertical line through the centre: moment c x (w k)
+        return np.array([0.0, 0.0, 0.0, w, 0.0, w * cy, -w * cx, 0.0])
+
+    def reference(self, t: float) -> Reference:
+        xi_s = self.spatial_twist()
+        x = dq.mult(self.x0, dq.twist_motion(dq.ad(dq.conj(self.x0), xi_s), t))
+        return Reference(x, dq.ad(dq.conj(x), xi_s))

@@ -1,8 +1,11 @@
 """``python -m whole_body_control.tools.convergence_study``: where each formulation converges.
 
-Runs every variant on the same seeded goal sets (``sample_reachable_goals``) from the default
-start and prints a Markdown table: goals converged (||vec8(1 - x~)|| < 1e-3 held for 50 ticks
-within 60 s), median and worst ticks.  docs/nonholonomic_mapping.md quotes its output.
+Runs every variant on the same seeded goal sets (:func:`~whole_body_control.scenarios.goal_set`:
+``ahead``, ``any-heading``, ``behind``) from the default start and prints a Markdown table:
+goals converged (||vec8(1 - x~)|| < 1e-3 to the goal, held for 50 ticks, within 60 s), median and
+worst ticks, the largest wheel speed, the median effort, the worst joint-limit excess and
+whether any command was not finite.  docs/reaching_and_tracking.md quotes its output.  Runs go
+over all cores (a process pool).
 """
 
 from __future__ import annotations
@@ -11,66 +14,83 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.scenarios import sample_reachable_goals
-from whole_body_control.simulation import KinematicPlant, StopCriterion, run_closed_loop
+from whole_body_control.scenarios import GOAL_SETS, goal_set
+from whole_body_control.simulation import KinematicPlant, StopCriterion, metrics, run_closed_loop
 
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
 
 VARIANTS = {
-    "nonlinear, default (thesis_remap, commanded twist, body log, kv 1, k̄p 1)": {},
-    "nonlinear, thesis's gains (kv 0.5, k̄p 0.6)": {"kv": 0.5, "kp_bar": 0.6},
-    "nonlinear, thesis literal: executed twist in (4.17)": {"twist_source": "executed"},
-    "nonlinear, spatial log (3.13)": {"error_log": "spatial"},
-    "nonlinear, nonholonomic Jacobian (J Γ)†": {"base_mapping": "nonholonomic_jacobian"},
-    "linear (4.46), default (thesis_remap)": {"law": "linear"},
-    "linear, nonholonomic Jacobian (J Γ)†": {"law": "linear",
-                                             "base_mapping": "nonholonomic_jacobian"},
-}
-
-GOAL_SETS = {
-    "A: heading ±30°, arm ±0.4 rad (the test set)": {"heading_spread": math.pi / 6,
-                                                      "arm_spread": 0.4},
-    "B: any heading, arm ±0.4 rad": {"heading_spread": math.pi, "arm_spread": 0.4},
+    "nonlinear, planned (default)": {},
+    "linear, planned": {"law": "linear"},
+    "nonlinear, direct (the thesis's regulation)": {"reference": "direct"},
+    "linear, direct": {"law": "linear", "reference": "direct"},
+    "nonlinear, direct, nonholonomic Jacobian": {"reference": "direct",
+                                                 "base_mapping": "nonholonomic_jacobian"},
+    "nonlinear, direct, thesis literal: executed twist in (4.17)": {
+        "reference": "direct", "base_mapping": "thesis_remap", "twist_source": "executed"},
+    "nonlinear, direct, spatial log (3.13)": {"reference": "direct", "error_log": "spatial"},
 }
 
 
-def study(count: int, seed: int, variants: Sequence[str], sets: Sequence[str]) -> str:
+def run_one(args: tuple[dict, np.ndarray]) -> dict[str, float]:
+    """One closed-loop run to the pose of goal configuration ``q_goal``: its metrics."""
+    overrides, q_goal = args
     model = WholeBody.from_yaml()
+    cfg = load_controller_config().replace(**overrides)
+    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
+                           model.fkm(q_goal), max_time=60.0, stop=StopCriterion(1e-3, 50))
+    m = metrics(traj)
+    m["converged_tick"] = math.nan if traj.converged_tick is None else traj.converged_tick
+    m["finite"] = float(np.isfinite(np.asarray(traj.u_f)).all())
+    return m
+
+
+def cell(results: Sequence[dict[str, float]]) -> str:
+    """``converged/count (median m, worst w ticks; wheel ..., effort ..., excess ...)``."""
+    ticks = [r["converged_tick"] for r in results if not math.isnan(r["converged_tick"])]
+    med = f"{np.median(ticks):.0f}" if ticks else "–"
+    worst = f"{max(ticks):.0f}" if ticks else "–"
+    wheel = max(r["peak_wheel_speed"] for r in results)
+    effort = float(np.median([r["effort"] for r in results]))
+    excess = max(r["limit_excess"] for r in results)
+    finite = "" if all(r["finite"] for r in results) else ", NaN"
+    return (f"{len(ticks)}/{len(results)} (median {med}, worst {worst}; peak wheel "
+            f"{wheel:.1f} rad/s, effort {effort:.1f}, excess {excess:.0e}{finite})")
+
+
+def study(count: int, seed: int, variants: Sequence[str], sets: Sequence[str],
+          workers: int | None = None) -> str:
+    model = WholeBody.from_yaml()
+    goals = {s: goal_set(model, Q_START, s, count, seed=seed + i) for i, s in enumerate(sets)}
     lines = ["| variant | " + " | ".join(sets) + " |", "|---|" + "---|" * len(sets)]
-    goal_sets = {s: sample_reachable_goals(model, Q_START, count, seed=seed, **GOAL_SETS[s])
-                 for s in sets}
-    for name in variants:
-        cfg = load_controller_config().replace(**VARIANTS[name])
-        cells = []
-        for s in sets:
-            ticks, ok = [], 0
-            for q_goal in goal_sets[s]:
-                traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
-                                       model.fkm(q_goal), max_time=60.0,
-                                       stop=StopCriterion(1e-3, 50))
-                if traj.converged_tick is not None:
-                    ok += 1
-                    ticks.append(traj.converged_tick)
-            med = f"{np.median(ticks):.0f}" if ticks else "–"
-            worst = f"{max(ticks)}" if ticks else "–"
-            cells.append(f"{ok}/{count} (median {med}, worst {worst} ticks)")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-        print(lines[-1], file=sys.stderr, flush=True)
+    with ProcessPoolExecutor(workers) as pool:
+        for name in variants:
+            cells = []
+            for s in sets:
+                results = list(pool.map(run_one, [(VARIANTS[name], q) for q in goals[s]]))
+                cells.append(cell(results))
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+            print(lines[-1], file=sys.stderr, flush=True)
     return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--goals", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--goals", type=int, default=50, help="goals per set (default 50)")
+    parser.add_argument("--seed", type=int, default=2026, help="seed of the first set")
+    parser.add_argument("--sets", nargs="+", choices=list(GOAL_SETS), default=list(GOAL_SETS))
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS),
+                        metavar="VARIANT", help="; ".join(VARIANTS))
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     args = parser.parse_args(argv)
-    print(study(args.goals, args.seed, list(VARIANTS), list(GOAL_SETS)))
+    print(study(args.goals, args.seed, args.variants, args.sets, args.workers))
     return 0
 
 

@@ -1,0 +1,231 @@
+"""Planned references and moving goals (planning.py), checked against independent references:
+finite differences, the nonholonomic constraint, the configured limits and the goal itself."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import Q_START
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import load_controller_config
+from whole_body_control.control import Reference, make_controller
+from whole_body_control.planning import (
+    GoalMotion,
+    ReferenceGenerator,
+    base_pieces,
+    body_twist,
+    plan_whole_body,
+    solve_ik,
+)
+from whole_body_control.scenarios import goal_set
+from whole_body_control.simulation import KinematicPlant, Phase, StopCriterion, run_closed_loop
+
+
+@pytest.fixture(scope="module")
+def goals(model):
+    return (goal_set(model, Q_START, "any-heading", 6, seed=5)
+            + goal_set(model, Q_START, "behind", 4, seed=6))
+
+
+def test_ik_reaches_the_goal_inside_the_limits_near_the_posture(model, goals):
+    margin = 0.05 * (model.q_max - model.q_min)
+    for q_goal in goals:
+        x_goal = model.fkm(q_goal)
+        ik = solve_ik(model, x_goal, Q_START[3:])
+        assert dq.error_norm(dq.pose_error(model.fkm(ik.q), x_goal)) < 1e-9
+        assert ik.error < 1e-9
+        assert np.all(ik.q[3:] >= model.q_min + margin - 1e-12)
+        assert np.all(ik.q[3:] <= model.q_max - margin + 1e-12)
+        # Near the posture asked for: no farther than the goal's own configuration is.
+        assert np.linalg.norm(ik.q[3:] - Q_START[3:]) <= np.linalg.norm(q_goal[3:] - Q_START[3:])
+
+
+def test_base_path_turns_drives_and_turns_forwards_or_backwards():
+    # Straight ahead: one drive, forwards.
+    pieces = base_pieces([0, 0, 0], [1.0, 0, 0])
+    assert [(p.kind, p.amount) for p in pieces] == [("drive", 1.0)]
+    # Straight behind, same heading: backwards, no turn at all...
+    pieces = base_pieces([0, 0, 0], [-0.5, 0, 0])
+    assert [(p.kind, round(p.amount, 12)) for p in pieces] == [("drive", -0.5)]
+    # ... unless the reverse drive would be longer than allowed: turn round, drive, turn back.
+    pieces = base_pieces([0, 0, 0], [-0.5, 0, 0], max_reverse=0.3)
+    assert [p.kind for p in pieces] == ["turn", "drive", "turn"]
+    assert pieces[1].amount == pytest.approx(0.5)
+    assert abs(pieces[0].amount) == pytest.approx(math.pi)
+    # Sideways: a quarter turn, a drive, a quarter turn back.
+    pieces = base_pieces([0, 0, 0], [0, 0.8, 0])
+    assert [p.kind for p in pieces] == ["turn", "drive", "turn"]
+    assert abs(pieces[0].amount) == pytest.approx(math.pi / 2)
+    assert pieces[0].amount + pieces[2].amount == pytest.approx(0.0)
+    # Nearly in place: only the turn, the arm takes up the rest.
+    assert [p.kind for p in base_pieces([0, 0, 0], [0.005, 0, 2.0])] == ["turn"]
+
+
+def test_plan_is_feasible_within_its_limits_and_ends_at_the_goal(model, goals):
+    cfg = load_controller_config()
+    T = 0.005
+    for q_goal in goals:
+        x_goal = model.fkm(q_goal)
+        plan = plan_whole_body(model, Q_START, x_goal, cfg)
+        times = np.arange(0.0, plan.duration + 0.5, T)
+        samples = [plan.sample(s) for s in times]
+        q = np.array([s[0] for s in samples])
+        q_dot = np.array([s[1] for s in samples])
+        u = np.array([s[2] for s in samples])
+        np.testing.assert_allclose(q[0], Q_START, atol=1e-12)
+        assert dq.error_norm(dq.pose_error(model.fkm(q[-1]), x_goal)) < 1e-9
+        # The nonholonomic constraint: no lateral velocity of the base, ever.
+        lateral = -np.sin(q[:, 2]) * q_dot[:, 0] + np.cos(q[:, 2]) * q_dot[:, 1]
+        assert np.abs(lateral).max() < 1e-12
+        # The rates are the derivative of the path (finite differences) ...
+        fd = np.gradient(q, T, axis=0)
+        assert np.abs(fd[1:-1] - q_dot[1:-1]).max() < 0.02
+        # ... and stay within the limits, speed and acceleration alike.
+        assert np.abs(u[:, 0]).max() <= cfg.plan_linear_speed + 1e-9
+        assert np.abs(u[:, 1]).max() <= cfg.plan_angular_speed + 1e-9
+        assert np.abs(u[:, 2:]).max() <= cfg.plan_joint_speed + 1e-9
+        acc = np.diff(u, axis=0) / T
+        assert np.abs(acc[:, 0]).max() <= cfg.plan_linear_acceleration * 1.01
+        assert np.abs(acc[:, 1]).max() <= cfg.plan_angular_acceleration * 1.01
+        assert np.abs(acc[:, 2:]).max() <= cfg.plan_joint_acceleration * 1.01
+        # At rest at both ends.
+        assert np.abs(u[0]).max() < 1e-12 and np.abs(u[-1]).max() < 1e-12
+
+
+def test_plan_twist_and_rate_match_finite_differences(model, goals):
+    plan = plan_whole_body(model, Q_START, model.fkm(goals[0]), load_controller_config())
+    h = 1e-5
+    for s in np.linspace(0.2, plan.duration - 0.2, 17):
+        ref = plan.reference(s)
+        x_dot = (plan.reference(s + h).x_ref - plan.reference(s - h).x_ref) / (2 * h)
+        np.testing.assert_allclose(2 * dq.mult(dq.conj(ref.x_ref), x_dot), ref.twist, atol=1e-8)
+        rate = (plan.reference(s + h).twist - plan.reference(s - h).twist) / (2 * h)
+        # The plan differentiates with a 1e-4 s step: kinks of the jerk-limited profile show.
+        np.testing.assert_allclose(rate, ref.twist_rate, atol=1e-3)
+        np.testing.assert_allclose(body_twist(model, *plan.sample(s)[:2]), ref.twist, atol=1e-15)
+
+
+def test_twist_motion_integrates_a_constant_body_twist(rng):
+    for _ in range(20):
+        xi = np.concatenate(([0.0], rng.normal(size=3), [0.0], rng.normal(size=3)))
+        x0 = dq.normalize(rng.normal(size=8))
+        # Integrate dx/dt = 1/2 x xi with small RK4 steps: the reference.
+        x, n, t = x0.copy(), 2000, 0.7
+        h = t / n
+        f = lambda x: 0.5 * dq.mult(x, xi)  # noqa: E731
+        for _ in range(n):
+            k1 = f(x)
+            k2 = f(x + 0.5 * h * k1)
+            k3 = f(x + 0.5 * h * k2)
+            k4 = f(x + h * k3)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        np.testing.assert_allclose(dq.mult(x0, dq.twist_motion(xi, t)), x, atol=1e-10)
+
+
+def test_generator_direct_mode_is_the_goal_itself(model, goals):
+    cfg = load_controller_config().replace(reference="direct")
+    gen = ReferenceGenerator(model, cfg)
+    x_goal = model.fkm(goals[0])
+    gen.set_goal(x_goal, 0.0)
+    ref = gen.reference(Q_START, 0.0)
+    assert ref.final and not ref.moving and ref.u_ref is None
+    np.testing.assert_array_equal(ref.x_ref, x_goal)
+    assert gen.plans == 0
+
+
+def test_generator_plans_once_per_goal_and_again_after_a_halt(model, goals):
+    gen = ReferenceGenerator(model, load_controller_config())
+    x_goal = model.fkm(goals[1])
+    gen.set_goal(x_goal, 0.0)
+    first = gen.reference(Q_START, 0.0)
+    assert not first.final and gen.plans == 1
+    assert not gen.set_goal(-x_goal, 0.5)  # the same pose, other sign: not a new goal
+    gen.reference(Q_START, 0.5)
+    assert gen.plans == 1
+    gen.reset()
+    q = Q_START + 0.01
+    ref = gen.reference(q, 1.0)
+    assert gen.plans == 2
+    np.testing.assert_allclose(ref.x_ref, model.fkm(q), atol=1e-12)  # planned from where it is
+    end = gen.reference(q, 1.0 + gen.plan.duration)
+    assert end.final
+    np.testing.assert_array_equal(end.x_ref, x_goal)
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+@pytest.mark.parametrize("kind, speed, radius", [("line", 0.15, 0.5), ("circle", 0.05, 1.0),
+                                                 ("circle", 0.15, 0.5), ("circle", 0.15, -0.5)])
+def test_moving_goal_is_tracked_to_1e3_from_15_s(model, law, kind, speed, radius):
+    """Issue 11: the start pose carried 0.3 m ahead, then a line or a circle (0.3 rad/s)."""
+    x0 = model.fkm(Q_START)
+    start = dq.mult(dq.dual_quaternion_from_translation_rotation(np.array([0.3, 0.0, 0.0]),
+                                                                 np.array([1.0, 0, 0, 0])), x0)
+    motion = GoalMotion(kind, start, speed, 0.0, radius)
+    cfg = load_controller_config().replace(law=law)
+    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
+                           [Phase(motion.reference, stop=None, max_time=30.0)])
+    e = np.asarray(traj.error_norm)
+    assert e[1500:].max() < 1e-3, f"largest error from 15 s on: {e[1500:].max():.2e}"
+    assert np.isfinite(np.asarray(traj.u_f)).all()
+    assert max(np.abs(np.asarray(traj.u_f)[:, :2]).max(), 0.0) <= 13.9 + 1e-9
+
+
+def test_moving_goal_twist_matches_finite_differences():
+    x0 = dq.dual_quaternion_from_translation_rotation(np.array([0.5, 0.2, 0.3]),
+                                                      dq.rotation_quaternion(0.4, np.array(
+                                                          [0.0, 0.0, 1.0])))
+    for kind in ("line", "circle"):
+        motion = GoalMotion(kind, x0, 0.1, direction=0.7, radius=0.6)
+        h = 1e-6
+        for t in (0.0, 3.0, 11.0):
+            ref = motion.reference(t)
+            x_dot = (motion.reference(t + h).x_ref - motion.reference(t - h).x_ref) / (2 * h)
+            np.testing.assert_allclose(2 * dq.mult(dq.conj(ref.x_ref), x_dot), ref.twist,
+                                       atol=1e-8)
+            p = dq.translation(ref.x_ref)
+            speed = np.linalg.norm((dq.translation(motion.reference(t + h).x_ref) - p) / h)
+            assert speed == pytest.approx(0.1, rel=1e-4)
+    circle = GoalMotion("circle", x0, 0.1, direction=0.7, radius=0.6)
+    # A full turn comes back to the start.
+    period = 2 * math.pi * 0.6 / 0.1
+    assert dq.error_norm(dq.pose_error(circle.reference(period).x_ref, x0)) < 1e-9
+
+
+def test_linear_feedforward_removes_the_lag_behind_a_moving_goal(model):
+    x0 = model.fkm(Q_START)
+    motion = GoalMotion("line", x0, 0.1)
+    lags = {}
+    for ff in (True, False):
+        cfg = load_controller_config().replace(law="linear", tracking_feedforward=ff)
+        traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
+                               [Phase(motion.reference, stop=None, max_time=15.0)])
+        lags[ff] = float(np.mean(traj.error_norm[-200:]))
+    # Without it the law lags by v / K in steady state (0.1 / 0.5 = 0.2 m: ~0.1 in the norm).
+    assert lags[False] > 0.05
+    assert lags[True] < 1e-5
+
+
+def test_planned_run_converges_where_direct_regulation_crawls(model):
+    """A goal behind the robot, facing the other way: the thesis's direct regulation is still
+    far from it after 20 s, the plan gets there in well under 15 s."""
+    q_goal = np.array([-0.7, 0.1, math.pi - 0.2, 0.2, 0.3, -1.6, -1.2, 1.1])
+    x_goal = model.fkm(q_goal)
+    stop = StopCriterion(1e-3, 50)
+    planned = run_closed_loop(make_controller(model, load_controller_config()),
+                              KinematicPlant(model, Q_START), x_goal, max_time=20.0, stop=stop)
+    direct = run_closed_loop(
+        make_controller(model, load_controller_config().replace(reference="direct")),
+        KinematicPlant(model, Q_START), x_goal, max_time=20.0, stop=stop)
+    assert planned.converged_tick is not None and planned.converged_tick < 1500
+    assert direct.converged_tick is None
+    assert len(planned.planned_base_paths) == 1
+    np.testing.assert_allclose(planned.planned_base_paths[0][-1][:2], planned.q[-1][:2],
+                               atol=0.01)
+
+
+def test_reference_fields_default_to_a_fixed_goal(model):
+    ref = Reference(model.fkm(Q_START))
+    assert ref.final and not ref.moving and ref.q_ref is None and ref.u_ref is None
