@@ -102,6 +102,7 @@ IDENTITY_T = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # Below this rotation angle (rad) the exp/log series replace sin(a)/a, which loses precision.
 _SMALL_ANGLE = 1e-6
+_CONJ4 = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 class DualQuaternionError(ValueError):
@@ -474,6 +475,36 @@ def twist_motion(xi: np.ndarray, dt: float) -> np.ndarray:
         r = np.concatenate(([1.0], 0.5 * dt * w))
         r /= np.linalg.norm(r)
     return dual_quaternion_from_translation_rotation(p, r)
+
+
+def body_twist_from_velocity(x: np.ndarray, linear: np.ndarray,
+                             angular: np.ndarray) -> np.ndarray:
+    """Body twist ``xi = 2 x* x_dot`` (8,) of a frame ``x`` whose origin moves at ``linear``
+    (3,, m/s) while it turns at ``angular`` (3,, rad/s), both in the world frame (how
+    geometry_msgs/TwistStamped states a velocity in its header's frame).
+
+    ``x = r + eps 1/2 p r`` gives ``x_dot = r_dot + eps 1/2 (p_dot r + p r_dot)`` with
+    ``r_dot = 1/2 w r``.
+    """
+    r = np.asarray(x[:4], dtype=float)
+    p = translation(x)
+    w = np.concatenate(([0.0], np.asarray(angular, dtype=float)))
+    r_dot = 0.5 * qmult(w, r)
+    x_dot = np.concatenate((r_dot, 0.5 * (qmult(np.concatenate(([0.0], linear)), r)
+                                          + qmult(np.concatenate(([0.0], p)), r_dot))))
+    return 2.0 * mult(conj(x), x_dot)
+
+
+def velocity_from_body_twist(x: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`body_twist_from_velocity`: the world-frame ``(linear, angular)``
+    velocity (3,, 3,) of the origin of ``x`` moving with body twist ``xi`` (8,)."""
+    x_dot = 0.5 * mult(x, xi)
+    r, d = np.asarray(x[:4], dtype=float), np.asarray(x[4:], dtype=float)
+    r_dot, d_dot = x_dot[:4], x_dot[4:]
+    r_c, r_dot_c = r * _CONJ4, r_dot * _CONJ4
+    angular = 2.0 * qmult(r_dot, r_c)
+    linear = 2.0 * (qmult(d_dot, r_c) + qmult(d, r_dot_c))  # p = 2 d r*
+    return linear[1:], angular[1:]
 
 
 # -------------------------------------------------------------------------------- pose errors

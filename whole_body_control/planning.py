@@ -40,7 +40,8 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.kinematics.whole_body import WholeBody
 
-__all__ = ["MOTIONS", "BasePiece", "GoalMotion", "IKResult", "ReferenceGenerator", "WholeBodyPlan", "base_pieces",
+__all__ = ["MOTIONS", "BasePiece", "GoalMotion", "GoalTwistEstimator", "IKResult",
+           "ReferenceGenerator", "SampledMotion", "WholeBodyPlan", "base_pieces",
            "body_twist", "plan_whole_body", "solve_ik"]
 
 #: Fraction of each joint's range kept free at both ends by the inverse kinematics.
@@ -49,6 +50,9 @@ LIMIT_MARGIN = 0.05
 MIN_DRIVE = 0.01
 #: Below this rotation (rad) no turn is planned.
 MIN_TURN = 1e-3
+#: A fixed goal that moves less than this (||vec8(1 - x~)||, about 1 cm or 1 degree) keeps the
+#: current plan: a ceiling tracker's noise does not make the controller replan every frame.
+REPLAN_TOLERANCE = 0.01
 #: Step (s) of the central difference that gives the plan's twist rate.
 _RATE_STEP = 1e-4
 
@@ -323,6 +327,8 @@ class ReferenceGenerator:
         self.model = model
         self.config = config
         self.goal: np.ndarray | None = None
+        #: The goal the current plan was made for.
+        self.planned_goal: np.ndarray | None = None
         self.plan: WholeBodyPlan | None = None
         self._plan_start = 0.0
         self._replan = True
@@ -351,13 +357,27 @@ class ReferenceGenerator:
         if not moving and self._twist is None and self.goal is not None and dq.same_pose(
                 x_goal, self.goal):
             return False
-        self.goal = np.asarray(x_goal, dtype=float)
+        x_goal = np.asarray(x_goal, dtype=float)
+        if (not moving and self.plan is not None and not self._replan and self._twist is None
+                and self.planned_goal is not None
+                and dq.error_norm(dq.pose_error(x_goal, self.planned_goal)) < REPLAN_TOLERANCE):
+            # A fixed goal that moved by less than a tracker's noise: keep the plan, regulate
+            # to the new pose at its end (no replanning at the tracker's rate).
+            self.goal = x_goal
+            self._static = None
+            return True
+        self.goal = x_goal
         self._goal_time = t
         self._twist = np.asarray(twist, dtype=float) if moving else None
         self._static = None
         if not moving:
             self._replan = True
         return True
+
+    @property
+    def moving(self) -> bool:
+        """Whether the goal moves (it was given with a non-zero twist)."""
+        return self._twist is not None
 
     def reference(self, q: np.ndarray, t: float) -> Reference:
         """The reference for the tick at ``t`` (s) with the robot at ``q`` (3 + n,)."""
@@ -374,6 +394,7 @@ class ReferenceGenerator:
             return self._static
         if self._replan or self.plan is None:
             self.plan = plan_whole_body(self.model, q, self.goal, self.config)
+            self.planned_goal = self.goal
             self._plan_start = t
             self._replan = False
             self.plans += 1
@@ -388,19 +409,24 @@ class ReferenceGenerator:
 
 
 # ------------------------------------------------------------------------------ moving goals
-MOTIONS = ("line", "circle")
+MOTIONS = ("line", "circle", "figure_eight")
 
 
 @dataclass(frozen=True)
 class GoalMotion:
-    """A goal that moves at constant ``speed`` (m/s) from the pose ``x0`` (8,).
+    """A goal that moves at ``speed`` (m/s) from the pose ``x0`` (8,), for scenarios and
+    ``goal_publisher``.
 
-    ``line``: straight along the goal's heading ``direction`` (rad, in the world's xy plane),
+    ``line``: straight along the heading ``direction`` (rad, in the world's xy plane),
     orientation fixed.  ``circle``: around the vertical axis ``radius`` m to the left of that
     heading (negative: to the right), the orientation turning with the tangent -- a rigid
     rotation, which the whole robot can follow with its arm still (feasible, see
-    docs/reaching_and_tracking.md).  :meth:`reference` gives the exact pose, body twist and
-    (zero) twist rate at ``t`` seconds.
+    docs/reaching_and_tracking.md).  Both have a constant body twist.  ``figure_eight``: a
+    lemniscate of Gerono ``radius`` m across each loop, starting along ``direction``, the
+    orientation turning with the tangent, ``speed`` its mean speed; its twist varies (a
+    differential drive follows it too: every planar path with the heading along its tangent is
+    feasible for the base).  :meth:`reference` gives the pose, body twist and twist rate at
+    ``t`` seconds (exact for line and circle, central differences for the figure eight).
     """
 
     kind: str
@@ -412,21 +438,157 @@ class GoalMotion:
     def __post_init__(self) -> None:
         if self.kind not in MOTIONS:
             raise ValueError(f"motion must be one of {', '.join(MOTIONS)}, got {self.kind!r}")
-        if self.kind == "circle" and self.radius == 0.0:
-            raise ValueError("a circle needs a non-zero radius")
+        if self.kind != "line" and self.radius == 0.0:
+            raise ValueError(f"a {self.kind} needs a non-zero radius")
 
     def spatial_twist(self) -> np.ndarray:
-        """The goal's constant spatial twist ``w + eps m`` (8,): ``dx/dt = 1/2 xi_s x``."""
+        """The constant spatial twist ``w + eps m`` (8,) of a line or circle (``dx/dt =
+        1/2 xi_s x``)."""
         c, s = math.cos(self.direction), math.sin(self.direction)
         if self.kind == "line":
             return np.array([0.0, 0.0, 0.0, 0.0, 0.0, self.speed * c, self.speed * s, 0.0])
+        if self.kind != "circle":
+            raise ValueError(f"a {self.kind} has no constant twist")
         w = self.speed / self.radius
         p = dq.translation(self.x0)
         cx, cy = p[0] - self.radius * s, p[1] + self.radius * c  # centre, left of the heading
         # rotation about the vertical line through the centre: moment c x (w k)
         return np.array([0.0, 0.0, 0.0, w, 0.0, w * cy, -w * cx, 0.0])
 
+    def pose(self, t: float) -> np.ndarray:
+        """The goal's pose (8,) at ``t`` s."""
+        if self.kind != "figure_eight":
+            xi_s = self.spatial_twist()
+            return dq.mult(self.x0, dq.twist_motion(dq.ad(dq.conj(self.x0), xi_s), t))
+        # Gerono: (a sin u, a sin u cos u), u = w t, whose mean speed over a period is
+        # 0.9701 a w (the perimeter, numerically), so w = speed / (0.9701 a).  It starts at 45
+        # degrees: turned by -45 degrees so that it leaves along ``direction``.
+        a = self.radius
+        w = self.speed / (0.9701 * a)
+        u = w * t
+        lx, ly = a * math.sin(u), a * math.sin(u) * math.cos(u)
+        tx, ty = math.cos(u), math.cos(2.0 * u)  # tangent direction (up to a w factor)
+        yaw = math.atan2(ty, tx) - math.atan2(1.0, 1.0)  # 0 at the start
+        c, s = math.cos(self.direction - 0.25 * math.pi), math.sin(self.direction - 0.25 * math.pi)
+        offset = np.array([c * lx - s * ly, s * lx + c * ly, 0.0])
+        r = dq.rotation_quaternion(yaw, np.array([0.0, 0.0, 1.0]))
+        rot = dq.dual_quaternion_from_translation_rotation(np.zeros(3), r)
+        p0 = dq.translation(self.x0)
+        moved = dq.mult(rot, dq.dual_quaternion_from_translation_rotation(np.zeros(3),
+                                                                           self.x0[:4]))
+        return dq.dual_quaternion_from_translation_rotation(p0 + offset, moved[:4])
+
     def reference(self, t: float) -> Reference:
-        xi_s = self.spatial_twist()
-        x = dq.mult(self.x0, dq.twist_motion(dq.ad(dq.conj(self.x0), xi_s), t))
-        return Reference(x, dq.ad(dq.conj(x), xi_s))
+        x = self.pose(t)
+        if self.kind != "figure_eight":
+            return Reference(x, dq.ad(dq.conj(x), self.spatial_twist()))
+        h = _RATE_STEP
+
+        def twist(t: float) -> np.ndarray:
+            return 2.0 * dq.mult(dq.conj(self.pose(t)),
+                                 (self.pose(t + h) - self.pose(t - h)) / (2.0 * h))
+
+        return Reference(x, twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
+
+
+class SampledMotion:
+    """A goal moving along recorded samples: times ``t`` (k,) s, increasing, and poses (k, 8).
+
+    Positions are interpolated linearly and rotations along the short great arc (slerp); the
+    twist and its rate come from central differences.  Before the first sample the goal waits at
+    it, after the last it stays at the last (a fixed goal again).
+    """
+
+    def __init__(self, t: np.ndarray, poses: np.ndarray) -> None:
+        self.t = np.asarray(t, dtype=float)
+        self.poses = np.asarray(poses, dtype=float)
+        if self.t.ndim != 1 or len(self.t) < 2 or self.poses.shape != (len(self.t), 8):
+            raise ValueError(f"need k >= 2 times and (k, 8) poses, got {self.t.shape} and "
+                             f"{self.poses.shape}")
+        if not np.all(np.diff(self.t) > 0):
+            raise ValueError("sample times must increase")
+
+    @classmethod
+    def from_csv(cls, path: str) -> SampledMotion:
+        """Rows ``t, x, y, z, qw, qx, qy, qz`` (s, m, unit quaternion); ``#`` comments."""
+        rows = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
+        if rows.shape[1] != 8:
+            raise ValueError(f"{path}: rows must be t, x, y, z, qw, qx, qy, qz; got "
+                             f"{rows.shape[1]} columns")
+        poses = np.array([dq.dual_quaternion_from_pose(r[1:4], r[4:8], tol=1e-3) for r in rows])
+        return cls(rows[:, 0], poses)
+
+    def pose(self, t: float) -> np.ndarray:
+        t = min(max(t, float(self.t[0])), float(self.t[-1]))
+        i = int(min(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2))
+        s = (t - self.t[i]) / (self.t[i + 1] - self.t[i])
+        a, b = self.poses[i], self.poses[i + 1]
+        ra, rb = a[:4], b[:4] if float(a[:4] @ b[:4]) >= 0.0 else -b[:4]
+        rel = dq.qmult(ra * _CONJ, rb)  # the rotation from a to b
+        angle = 2.0 * math.atan2(float(np.linalg.norm(rel[1:])), float(rel[0]))
+        axis = rel[1:] / np.linalg.norm(rel[1:]) if angle > 1e-12 else np.array([0.0, 0.0, 1.0])
+        r = dq.qmult(ra, dq.rotation_quaternion(s * angle, axis))
+        p = (1.0 - s) * dq.translation(a) + s * dq.translation(b)
+        return dq.dual_quaternion_from_translation_rotation(p, r)
+
+    def reference(self, t: float) -> Reference:
+        h = _RATE_STEP
+
+        def twist(t: float) -> np.ndarray:
+            return 2.0 * dq.mult(dq.conj(self.pose(t)),
+                                 (self.pose(t + h) - self.pose(t - h)) / (2.0 * h))
+
+        return Reference(self.pose(t), twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+class GoalTwistEstimator:
+    """The body twist of a goal from its successive stamped poses, for goals that come without
+    one (a tracked object, a person's hand).
+
+    Finite differences ``2 log(x_prev* x) / dt`` (first order in the displacement), smoothed by
+    an exponential filter of ``time_constant`` s (a ceiling tracker at 30 Hz is noisy).  The goal
+    counts as moving only while the filtered speed exceeds ``min_speed`` m/s or its rotation
+    ``min_rate`` rad/s; below, :meth:`update` returns None (a fixed goal: plan and regulate).  A
+    step faster than ``max_speed`` m/s or ``max_rate`` rad/s is a new goal, not a motion (the next
+    goal of a sequence): the estimate starts again from it.
+    """
+
+    def __init__(self, time_constant: float = 0.2, min_speed: float = 0.01,
+                 min_rate: float = 0.02, max_speed: float = 1.0, max_rate: float = 3.0) -> None:
+        self.time_constant = time_constant
+        self.min_speed = min_speed
+        self.min_rate = min_rate
+        self.max_speed = max_speed
+        self.max_rate = max_rate
+        self.reset()
+
+    def reset(self) -> None:
+        self._last: tuple[np.ndarray, float] | None = None
+        self.twist = np.zeros(8)
+
+    def update(self, x: np.ndarray, t: float) -> np.ndarray | None:
+        """Feed the pose ``x`` (8,) stamped ``t`` (s); the filtered body twist, or None."""
+        if self._last is not None:
+            x_prev, t_prev = self._last
+            dt = t - t_prev
+            if dt <= 0.0:
+                return self._moving()
+            raw = 2.0 * dq.dq_log_body(dq.pose_error(x, x_prev)) / dt
+            if (np.linalg.norm(raw[5:8]) > self.max_speed
+                    or np.linalg.norm(raw[1:4]) > self.max_rate):
+                self.reset()
+                self._last = (np.asarray(x, dtype=float), t)
+                return None
+            alpha = dt / (self.time_constant + dt) if self.time_constant > 0.0 else 1.0
+            self.twist = self.twist + alpha * (raw - self.twist)
+        self._last = (np.asarray(x, dtype=float), t)
+        return self._moving()
+
+    def _moving(self) -> np.ndarray | None:
+        w, v = self.twist[1:4], self.twist[5:8]
+        if np.linalg.norm(v) > self.min_speed or np.linalg.norm(w) > self.min_rate:
+            return self.twist.copy()
+        return None

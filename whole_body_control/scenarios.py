@@ -9,6 +9,7 @@ them, are printed beside the measured ones.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.planning import MOTIONS, GoalMotion
 from whole_body_control.simulation import (
     KinematicPlant,
     Phase,
@@ -55,10 +57,19 @@ __all__ = [
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of a scenario: a name and the controller it uses."""
+    """One run of a scenario: a name, the controller it uses and, optionally, how the last
+    phase's goal moves in this run (overriding the phase's own ``motion``)."""
 
     name: str
     controller: ControllerConfig
+    motion: Mapping[str, Any] | None = None
+
+    def phases(self, scenario: Scenario) -> tuple[PhaseSpec, ...]:
+        """The scenario's phases as this run has them (its motion on the last one)."""
+        if self.motion is None:
+            return scenario.phases
+        last = dataclasses.replace(scenario.phases[-1], motion=dict(self.motion))
+        return (*scenario.phases[:-1], last)
 
 
 @dataclass(frozen=True)
@@ -69,6 +80,17 @@ class PhaseSpec:
     stop: StopCriterion | None
     max_time: float
     label: str = ""
+    #: ``{kind, speed, direction, radius}`` of a goal that moves from ``goal`` (the last phase
+    #: only: :class:`~whole_body_control.planning.GoalMotion`), or None.
+    motion: Mapping[str, Any] | None = None
+
+    def moving_goal(self) -> GoalMotion | None:
+        """The goal's motion, or None for a fixed goal."""
+        if self.motion is None:
+            return None
+        m = self.motion
+        return GoalMotion(str(m["kind"]), self.goal, float(m.get("speed", 0.1)),
+                          float(m.get("direction", 0.0)), float(m.get("radius", 0.5)))
 
 
 @dataclass(frozen=True)
@@ -150,6 +172,14 @@ def load_scenario(path: str | Path) -> Scenario:
     phases = []
     for i, ph in enumerate(phases_raw):
         stop = ph.get("stop", {"threshold": 1e-4, "hold_ticks": 50})
+        motion = ph.get("motion")
+        if motion is not None:
+            if not isinstance(motion, Mapping) or motion.get("kind") not in MOTIONS:
+                raise ConfigError(f"{path.name}: phases[{i}].motion must be a mapping with kind "
+                                  f"one of {', '.join(MOTIONS)}; got {motion!r}")
+            if i != len(phases_raw) - 1:
+                raise ConfigError(f"{path.name}: phases[{i}].motion: only the last phase's goal "
+                                  f"can move")
         phases.append(PhaseSpec(
             goal=_goal(ph.get("goal"), model, f"{path.name}: phases[{i}].goal"),
             stop=None if stop is None else StopCriterion(float(stop["threshold"]),
@@ -157,6 +187,7 @@ def load_scenario(path: str | Path) -> Scenario:
                                                           str(stop.get("measure", "error"))),
             max_time=float(ph.get("max_time", 60.0)),
             label=str(ph.get("label", f"phase {i}")),
+            motion=dict(motion) if motion is not None else None,
         ))
     runs = []
     for i, run in enumerate(_list(tree, path, "runs")):
@@ -165,7 +196,13 @@ def load_scenario(path: str | Path) -> Scenario:
             ctrl = controller_config_from_flat(overrides, base_ctrl)
         except ConfigError as exc:
             raise ConfigError(f"{path.name}: runs[{i}]: {exc}") from exc
-        runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl))
+        motion = run.get("motion")
+        if motion is not None and (not isinstance(motion, Mapping)
+                                   or motion.get("kind") not in MOTIONS):
+            raise ConfigError(f"{path.name}: runs[{i}].motion must be a mapping with kind one of "
+                              f"{', '.join(MOTIONS)}; got {motion!r}")
+        runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl,
+                            dict(motion) if motion is not None else None))
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
     thesis = tree.get("thesis") if isinstance(tree.get("thesis"), dict) else {}
@@ -204,7 +241,11 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
             continue
         controller = make_controller(model, spec.controller)
         plant = KinematicPlant(model, scenario.start)
-        phases = [Phase(p.goal, p.stop, p.max_time) for p in scenario.phases]
+        phases = []
+        for p in spec.phases(scenario):
+            motion = p.moving_goal()
+            phases.append(Phase(p.goal if motion is None else motion.reference, p.stop,
+                                p.max_time))
         traj = run_closed_loop(controller, plant, phases)
         m = metrics(traj, scenario.phases[-1].stop)
         for i, tick in enumerate(traj.phase_converged):

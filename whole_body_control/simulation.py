@@ -248,6 +248,8 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     * ``final_error``: ``||vec8(1 - x~)||`` at the last tick;
     * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``;
     * ``overshoot``: see :func:`overshoot`;
+    * ``max_error_after_15s``: the largest error to the goal from 15 s on (tracking a moving
+      goal; NaN for shorter runs);
     * ``ticks_to_real_criterion``: the same for the thesis's real-robot criterion, 0.04 (ch. 5).
     """
     a = traj.arrays()
@@ -274,6 +276,9 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
         "converged": float(traj.converged_tick is not None),
     }
     out["overshoot"] = overshoot(a["x_err"])
+    # Tracking a moving goal (issue 11's measure): the largest error from 15 s on.
+    late = a["goal_error"][int(round(15.0 / T)):] if len(u) else []
+    out["max_error_after_15s"] = float(np.max(late)) if len(late) else float("nan")
     e = a["goal_error"]
     for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),
                            ("ticks_to_real_criterion", REAL_ROBOT_CRITERION)):

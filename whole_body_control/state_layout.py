@@ -5,7 +5,10 @@ flags (1.0 = blocked), the configuration q (3 + n) the tick used and the command
 it published (so a recorded tick is complete even if a command message is dropped or a zero
 command from a halt or a shutdown is interleaved), then the fields added since, at the end so
 that the indices above never move (plots and layouts keep working): ``goal``, the 1-based count
-of distinct goals the controller had received, i.e. which goal of a sequence the tick used.
+of distinct goals the controller had received, i.e. which goal of a sequence the tick used;
+``goal_error``, ||vec8(1 - x_goal* x)|| to the goal itself (``error_norm`` is to the reference,
+which a plan moves); ``final``, 1 when the reference was the goal itself (0 while a plan leads
+there); ``x_ref_0..7`` and ``xi_ref_0..7``, the reference pose and its body twist the law used.
 
 The labels travel in the message's layout (``layout.dim[0].label``, comma-separated), and the
 readers look fields up by label, so bags recorded before a field was added still read.
@@ -17,14 +20,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from whole_body_control.control.common import StepResult
+from whole_body_control.control.common import Reference, StepResult
 
 __all__ = ["STATE_FIELDS", "TRAILING_FIELDS", "fields_of", "state_labels", "state_vector"]
 
 STATE_FIELDS = ("t", "error_norm", "V", "V_xi", "V_log", "kp", "saturation_scale", "sigma",
                 "converged")
 #: Appended after the command, newest last.
-TRAILING_FIELDS = ("goal",)
+TRAILING_FIELDS = ("goal", "goal_error", "final", *(f"x_ref_{i}" for i in range(8)),
+                   *(f"xi_ref_{i}" for i in range(8)))
 
 
 def state_labels(joint_names: Sequence[str], trailing: Sequence[str] = TRAILING_FIELDS
@@ -36,11 +40,13 @@ def state_labels(joint_names: Sequence[str], trailing: Sequence[str] = TRAILING_
             + list(trailing))
 
 
-def state_vector(t: float, res: StepResult, converged: bool, q: np.ndarray,
-                 goal: int) -> np.ndarray:
+def state_vector(t: float, res: StepResult, converged: bool, q: np.ndarray, goal: int,
+                 goal_error: float, reference: Reference) -> np.ndarray:
     return np.concatenate(([t, res.error_norm, res.V, res.V_xi, res.V_log, res.kp,
                             res.saturation_scale, res.sigma, float(converged)],
-                           res.x_err, res.clamped.astype(float), q, res.u_f, [float(goal)]))
+                           res.x_err, res.clamped.astype(float), q, res.u_f,
+                           [float(goal), goal_error, float(reference.final)], reference.x_ref,
+                           reference.twist))
 
 
 def fields_of(msg) -> list[str]:

@@ -6,8 +6,11 @@ and robot; the package defaults where a bag has none), and the commands it compu
 with the recorded ``wheel_velocities`` and ``arm_joint_velocities``.  A tick is where the
 controller published a ``controller_state``: it used the base pose and joint states with that
 tick's stamp and the goal its ``goal`` field names (in bags from before that field, the latest
-goal recorded before the tick, which is ambiguous at a switch of goals under sim time).  No
-rclpy.
+goal recorded before the tick, which is ambiguous at a switch of goals under sim time).  A fixed
+goal goes through the same :class:`~whole_body_control.planning.ReferenceGenerator` as in the
+node (so a planned reference is planned again, from the same configuration at the same tick);
+for a moving goal the reference the controller recorded (``x_ref``, ``xi_ref``) is used, so the
+law is checked but not the node's estimate of the goal's twist.  No rclpy.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.state_layout import fields_of
 
 __all__ = ["VerifyResult", "controller_config_from_bag", "verify_bag"]
@@ -76,9 +80,20 @@ def controller_config_from_bag(custom: dict[str, str]) -> ControllerConfig:
     return ControllerConfig(**gains)
 
 
-def _goal_column(msg) -> int | None:
+def _columns(msg) -> tuple[int | None, int | None, int | None]:
+    """Where the goal index, the ``final`` flag and ``x_ref_0`` are in controller_state."""
     labels = fields_of(msg)
-    return labels.index("goal") if "goal" in labels else None
+    return tuple(labels.index(k) if k in labels else None  # type: ignore[return-value]
+                 for k in ("goal", "final", "x_ref_0"))
+
+
+def _recorded_reference(data, final_col: int | None, ref_col: int | None) -> Reference | None:
+    """The moving reference a tick recorded (None for a fixed goal or an older bag)."""
+    if final_col is None or ref_col is None or data[final_col] != 1.0:
+        return None
+    x_ref = np.asarray(data[ref_col:ref_col + 8], dtype=float)
+    twist = np.asarray(data[ref_col + 8:ref_col + 16], dtype=float)
+    return Reference(x_ref, twist) if twist.any() else None
 
 
 def verify_bag(path: str | Path) -> VerifyResult:
@@ -90,13 +105,15 @@ def verify_bag(path: str | Path) -> VerifyResult:
     config = controller_config_from_bag(custom)
     model = WholeBody(robot)
     law = make_controller(model, config)
+    generator = ReferenceGenerator(model, config)
     names = list(robot.arm.joint_names)
     bases: dict[int, np.ndarray] = {}
     arms: dict[int, np.ndarray] = {}
     goals: list[tuple[int, np.ndarray]] = []
-    states: list[tuple[int, float, int | None]] = []  # record time, t, goal index
+    # record time, t, goal index, the recorded moving reference
+    states: list[tuple[int, float, int | None, Reference | None]] = []
     recorded: dict[str, list[np.ndarray]] = {"wheel_velocities": [], "arm_joint_velocities": []}
-    goal_col: int | None = None  # where the goal index is in controller_state, if anywhere
+    goal_col = final_col = ref_col = None  # where the fields are in controller_state
     first_state = True
     # Topics are matched by stamps, not by their order in the bag: under sim time a tick's
     # state and its commands are recorded with the same timestamp, in no defined order.
@@ -111,9 +128,10 @@ def verify_bag(path: str | Path) -> VerifyResult:
             goals.append((t_rec, pose_of(msg)))
         elif topic == "controller_state":
             if first_state:
-                goal_col, first_state = _goal_column(msg), False
+                (goal_col, final_col, ref_col), first_state = _columns(msg), False
             states.append((t_rec, float(msg.data[0]),
-                           None if goal_col is None else int(round(msg.data[goal_col]))))
+                           None if goal_col is None else int(round(msg.data[goal_col])),
+                           _recorded_reference(msg.data, final_col, ref_col)))
         else:
             recorded[topic].append(np.asarray(msg.data, dtype=float))
     computed: list[np.ndarray] = []
@@ -123,7 +141,7 @@ def verify_bag(path: str | Path) -> VerifyResult:
     for _r, g in goals:
         if not distinct or not dq.same_pose(g, distinct[-1]):
             distinct.append(g)
-    for t_rec, t, goal_index in states:
+    for t_rec, t, goal_index, moving in states:
         stamp = round(t * 1e9)
         missing = [name for name, ok in (("base_pose", stamp in bases),
                                          ("joint_states", stamp in arms),
@@ -139,7 +157,12 @@ def verify_bag(path: str | Path) -> VerifyResult:
             # different nodes) is the one that tick used.
             goal = ([g for r, g in goals if r <= t_rec] or [goals[0][1]])[-1]
         q = np.concatenate((bases[stamp], arms[stamp]))
-        computed.append(law.step(q, Reference(goal), t).u_f)
+        if moving is not None:
+            reference = moving
+        else:
+            generator.set_goal(goal, t)
+            reference = generator.reference(q, t)
+        computed.append(law.step(q, reference, t).u_f)
     if not computed and not problems:
         raise BagError(f"{path}: no controller ticks (controller_state) to verify")
     n = len(computed)

@@ -1,12 +1,19 @@
 """``controller``: the whole-body controller node (a thin adapter around the pure control laws).
 
 Subscribes ``base_pose`` (PoseStamped), ``goal_pose`` (PoseStamped), ``joint_states``
-(JointState); publishes ``wheel_velocities`` and ``arm_joint_velocities`` (Float64MultiArray,
+(JointState) and, optionally, ``goal_twist`` (TwistStamped: the goal's velocity, world frame);
+publishes ``wheel_velocities`` and ``arm_joint_velocities`` (Float64MultiArray,
 rad/s; wheels [right, left]), ``end_effector_pose`` (PoseStamped), ``status``
 (diagnostic_msgs/DiagnosticArray: mode and reason, error, Lyapunov terms, kp, clamped joints,
 saturation), ``controller_state`` (Float64MultiArray with labelled entries, for plots and
-analysis) and, when ``publish_cmd_vel`` is set, ``cmd_vel`` (TwistStamped) for robots driven by
-diff_drive_controller.
+analysis), ``planned_path`` and ``planned_base_path`` (nav_msgs/Path of the end effector and
+the base, once per plan, transient local) and, when ``publish_cmd_vel`` is set, ``cmd_vel``
+(TwistStamped) for robots driven by diff_drive_controller.
+
+Goals go through :class:`~whole_body_control.planning.ReferenceGenerator`: with
+``controller.reference: planned`` a fixed goal is reached along a planned whole-body reference;
+a moving goal (a ``goal_twist`` received within ``goal_twist.timeout``, or a twist estimated from
+successive ``goal_pose`` stamps) is tracked with feed-forward, its pose extrapolated to each tick.
 
 Modes: ``waiting`` (no goal or no inputs yet), ``moving``, ``converged`` (the stop criterion
 holds), ``halted`` (stale or invalid input, or an error in the law; zero velocities are sent).
@@ -25,8 +32,10 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -40,10 +49,12 @@ from whole_body_control.nodes.conversions import (
     array_msg,
     base_pose_from_msg,
     joint_positions_from_msg,
+    path_msg,
     pose_from_msg,
     pose_msg,
     seconds_to_stamp,
     stamp_to_seconds,
+    velocity_from_twist_msg,
 )
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import (
@@ -52,6 +63,7 @@ from whole_body_control.nodes.params import (
     validate_controller_change,
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
+from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.timing import LoopStats
 
@@ -83,6 +95,13 @@ class ControllerNode(Node):
                 self._wait_subscribers[topic.strip()] = int(count)
         self._subscribers_ready = not self._wait_subscribers
         self.law = make_controller(self.model, self.config)
+        self.generator = ReferenceGenerator(self.model, self.config)
+        self.goal_twist_timeout: float = p["goal_twist.timeout"]
+        self.estimator = GoalTwistEstimator(p["goal_twist.time_constant"],
+                                            p["goal_twist.min_speed"], p["goal_twist.min_rate"])
+        self._estimate_twist: bool = p["goal_twist.estimate"]
+        self._goal_twist: tuple[np.ndarray, np.ndarray, Time] | None = None  # lin, ang, recv
+        self._plans_published = 0
         warm_up(self.model, self.config)  # compiled kernels ready before the first tick
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
@@ -111,6 +130,7 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, RELIABLE_DEEP)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
+        self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, RELIABLE_DEEP)
         out = RELIABLE_DEEP
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
@@ -119,6 +139,10 @@ class ControllerNode(Node):
         self.pub_state = self.create_publisher(Float64MultiArray, "controller_state", out)
         self.pub_cmd_vel = (self.create_publisher(TwistStamped, "cmd_vel", out)
                             if p["publish_cmd_vel"] else None)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pub_path = self.create_publisher(Path, "planned_path", latched)
+        self.pub_base_path = self.create_publisher(Path, "planned_base_path", latched)
         self._state_labels = state_labels(self.model.config.arm.joint_names)
         self.timer = None if self.lockstep else self.create_timer(self.config.period,
                                                                  self._on_timer)
@@ -146,6 +170,12 @@ class ControllerNode(Node):
                                        "hold the newer ones back; lockstep is always reliable)"),
             "status_period": (0.1, "s between status messages (node clock); a change of mode "
                                    "or a rejected input is published at once; 0: every tick"),
+            "goal_twist.timeout": (0.5, "s: a goal_twist this old no longer applies"),
+            "goal_twist.estimate": (True, "estimate a goal's twist from successive goal_pose "
+                                          "stamps when no goal_twist comes"),
+            "goal_twist.time_constant": (0.2, "s, smoothing of the estimated goal twist"),
+            "goal_twist.min_speed": (0.01, "m/s: a slower estimated goal counts as fixed"),
+            "goal_twist.min_rate": (0.02, "rad/s: ... and a slower-turning one"),
         }
         out = {}
         for name, (default, text) in specs.items():
@@ -163,6 +193,7 @@ class ControllerNode(Node):
                     self.loop.reset(new.period)
             else:
                 self.law.reconfigure(new)
+            self.generator.reconfigure(new)
             self.config = new
         return result
 
@@ -203,6 +234,28 @@ class ControllerNode(Node):
             store[stamp] = value
             self._maybe_lockstep_tick()
 
+    def _on_goal_twist(self, msg: TwistStamped) -> None:
+        try:
+            if msg.header.frame_id not in ("", self.frame_id):
+                raise InputError(f"goal_twist must be stated in frame {self.frame_id!r} (the "
+                                 f"goal's), got {msg.header.frame_id!r}")
+            linear, angular = velocity_from_twist_msg(msg)
+        except InputError as exc:
+            self._reject("goal_twist", str(exc))
+            return
+        self._goal_twist = (linear, angular, self.get_clock().now())
+
+    def _goal_body_twist(self, goal: np.ndarray, stamp: float) -> np.ndarray | None:
+        """The goal's body twist: a fresh ``goal_twist``, else the estimate (None: fixed)."""
+        estimated = self.estimator.update(goal, stamp) if self._estimate_twist else None
+        if self._goal_twist is not None:
+            linear, angular, received = self._goal_twist
+            age = (self.get_clock().now() - received).nanoseconds * 1e-9
+            if age <= self.goal_twist_timeout:
+                twist = dq.body_twist_from_velocity(goal, linear, angular)
+                return twist if np.any(twist) else None
+        return estimated
+
     def _on_goal(self, msg: PoseStamped) -> None:
         try:
             goal = pose_from_msg(msg)
@@ -214,10 +267,15 @@ class ControllerNode(Node):
         except InputError as exc:
             self._reject("goal_pose", str(exc))
             return
+        stamp = stamp_to_seconds(msg.header.stamp)
+        if stamp == 0.0:
+            stamp = self.get_clock().now().nanoseconds * 1e-9  # unstamped: as received
+        twist = self._goal_body_twist(goal, stamp)
         if self._goal is None or not dq.same_pose(goal, self._goal):
             self._goal_count += 1
             self._below = 0
         self._goal = goal
+        self.generator.set_goal(goal, stamp, twist)
 
     # ----------------------------------------------------------------------------- ticking
     def _maybe_lockstep_tick(self) -> None:
@@ -288,8 +346,10 @@ class ControllerNode(Node):
         assert self._q_base is not None and self._q_arm is not None and self._goal is not None
         q = np.concatenate((self._q_base, self._q_arm))
         try:
-            if self._reference is None or self._reference.x_ref is not self._goal:
-                self._reference = Reference(self._goal)
+            plans = self.generator.plans
+            self._reference = self.generator.reference(q, t)
+            if self.generator.plans != plans:
+                self._publish_plan(_stamp(t))
             res = self.law.step(q, self._reference, t)
             if not np.isfinite(res.u_f).all():
                 raise FloatingPointError(f"non-finite command {res.u_f}")
@@ -302,7 +362,9 @@ class ControllerNode(Node):
         pick = lambda values: values[min(i, len(values) - 1)]  # noqa: E731
         value = (res.error_norm if pick(self.stop_measure) == "error"
                  else float(np.linalg.norm(res.u_f)))
-        self._below = self._below + 1 if value < pick(self.stop_threshold) else 0
+        # While a plan leads to the goal the error is to the plan: it does not count.
+        met = self._reference.final and value < pick(self.stop_threshold)
+        self._below = self._below + 1 if met else 0
         converged = self._below >= pick(self.stop_hold)
         if converged:
             self._converged_goal = self._goal_count
@@ -315,8 +377,11 @@ class ControllerNode(Node):
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(res.base_twist, stamp)
         self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
-        self.pub_state.publish(array_msg(state_vector(t, res, converged, q, self._goal_count),
-                                         self._state_labels))
+        goal_error = res.error_norm if self._reference.final else dq.error_norm(
+            dq.pose_error(res.x, self.generator.goal))
+        self.pub_state.publish(array_msg(
+            state_vector(t, res, converged, q, self._goal_count, goal_error, self._reference),
+            self._state_labels))
         self._publish_status(t, res)
         return res
 
@@ -330,6 +395,7 @@ class ControllerNode(Node):
     def _halt(self, reason: str, t: float | None = None) -> None:
         if self.mode != "halted":
             self.law.reset()  # the robot stops: the generator starts again from rest
+            self.generator.reset()  # and a plan starts again from where it stands
         self._set_mode("halted", reason)
         self._publish_zero(self.get_clock().now().nanoseconds * 1e-9 if t is None else t)
 
@@ -349,6 +415,17 @@ class ControllerNode(Node):
     def _publish_zero(self, t: float) -> None:
         self.publish_zero()
         self._publish_status(t, None)
+
+    def _publish_plan(self, stamp) -> None:
+        plan = self.generator.plan
+        if plan is None:
+            return
+        self.pub_path.publish(path_msg(plan.end_effector_path(), stamp, self.frame_id))
+        self.pub_base_path.publish(path_msg(plan.base_path(), stamp, self.frame_id))
+        self.get_logger().info(
+            f"planned {plan.duration:.1f} s: " + ", ".join(
+                f"{p.kind} {p.amount:+.2f} {'rad' if p.kind == 'turn' else 'm'}"
+                for p in plan.pieces))
 
     def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
         msg = TwistStamped()

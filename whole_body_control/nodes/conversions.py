@@ -9,7 +9,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -22,6 +23,9 @@ __all__ = [
     "base_pose_msg",
     "joint_positions_from_msg",
     "joint_state_msg",
+    "path_msg",
+    "twist_msg",
+    "velocity_from_twist_msg",
     "pose_from_msg",
     "pose_msg",
     "stamp_to_seconds",
@@ -136,3 +140,38 @@ def _doubles(values: np.ndarray | Sequence[float]) -> array.array:
     """A float64[] field value: rosidl takes an ``array('d')`` as is, while a list is checked
     value by value (the larger part of a message's cost at 1 kHz)."""
     return array.array("d", np.asarray(values, dtype=float).tolist())
+
+
+def velocity_from_twist_msg(msg: TwistStamped) -> tuple[np.ndarray, np.ndarray]:
+    """``(linear, angular)`` (3,, 3,) of a TwistStamped; non-finite values raise."""
+    lin, ang = msg.twist.linear, msg.twist.angular
+    linear, angular = np.array([lin.x, lin.y, lin.z]), np.array([ang.x, ang.y, ang.z])
+    if not (np.isfinite(linear).all() and np.isfinite(angular).all()):
+        raise InputError(f"non-finite twist: linear {linear}, angular {angular}")
+    return linear, angular
+
+
+def twist_msg(linear: np.ndarray, angular: np.ndarray, stamp: Time,
+              frame_id: str) -> TwistStamped:
+    msg = TwistStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(v) for v in linear)
+    msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z = (float(v) for v in angular)
+    return msg
+
+
+def path_msg(poses: Sequence[np.ndarray], stamp: Time, frame_id: str) -> Path:
+    """nav_msgs/Path through unit dual quaternions (8,) or planar base poses ``[x, y, phi]``."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    out = []
+    for x in poses:
+        if len(x) == 3:
+            stamped = base_pose_msg(np.asarray(x), stamp, frame_id)
+        else:
+            stamped = pose_msg(np.asarray(x), stamp, frame_id)
+        out.append(stamped)
+    msg.poses = out
+    return msg

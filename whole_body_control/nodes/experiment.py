@@ -126,7 +126,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
         "kinematic_robot": {**robot, "initial_configuration": [float(v) for v in scenario.start],
                             "period": run.controller.period, "lockstep": lockstep,
                             "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks},
-        "goal_publisher": {**robot, "goals_file": str(goals_file)},
+        # A moving goal moves on the experiment's clock (sim time in lockstep).
+        "goal_publisher": {**robot, "goals_file": str(goals_file), "use_sim_time": lockstep},
         # In lockstep the bag is verified tick by tick, a stricter check than the recorder's
         # sequence numbers, whose single-threaded executor would cost 17 % of the tick rate
         # (877 instead of 1061 ticks/s): the events executor records there.
@@ -141,12 +142,14 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
     }
 
 
-def _goals_yaml(scenario: Scenario) -> str:
+def _goals_yaml(scenario: Scenario, run: RunSpec) -> str:
     goals = []
-    for phase in scenario.phases:
+    phases = run.phases(scenario)
+    for phase in phases:
         p, r = dq.pose_from_dual_quaternion(phase.goal)
         goals.append({"position": [float(v) for v in p], "orientation": [float(v) for v in r]})
-    return yaml.safe_dump({"goals": goals})
+    moving = phases[-1].motion
+    return yaml.safe_dump({"goals": goals, **({"moving": dict(moving)} if moving else {})})
 
 
 class _Watcher(Node):
@@ -223,7 +226,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         raise ConfigError(f"{bag} exists already; choose another --output")
     work = Path(tempfile.mkdtemp(prefix=f"wbc_{run.name}_"))
     goals_file = work / "goals.yaml"
-    goals_file.write_text(_goals_yaml(scenario))
+    goals_file.write_text(_goals_yaml(scenario, run))
     files = {}
     for name, params in node_params(scenario, run, lockstep=lockstep, bag=bag,
                                     goals_file=goals_file, topics=topics,

@@ -6,14 +6,21 @@ The goals file is YAML::
     goals:                       # one or more; each a configuration (its FK) or a pose
       - {position: [1.0, 0.5, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}   # w, x, y, z
       - {configuration: [0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]}
-    moving:                      # optional: the last goal moves (tracking)
-      velocity: [0.05, 0.0, 0.0]   # m/s, in the world frame
-      yaw_rate: 0.0                # rad/s about the world z axis through the goal
+    moving:                      # optional: the last goal moves (tracking), from its pose
+      kind: circle                 # line | circle | figure_eight | file
+      speed: 0.1                   # m/s (figure_eight: the mean speed)
+      direction: 0.0               # rad: the heading it sets off along, world frame
+      radius: 0.5                  # m: circle (negative: turning right), figure_eight's loops
+      file: path.csv               # kind file: rows t, x, y, z, qw, qx, qy, qz
+    # or the older form: velocity: [vx, vy, vz] (m/s, world), yaw_rate: rad/s
 
 With one goal it is held; with several, the next is sent once the controller's ``status``
 reports ``converged`` for the current one (pick the cube, then the basket).  Goals are
 republished at ``rate`` Hz so a controller that starts later gets them; with no file the
-``goal.position`` / ``goal.orientation`` parameters give one fixed goal.
+``goal.position`` / ``goal.orientation`` parameters give one fixed goal.  A moving goal is
+published with its exact velocity on ``goal_twist`` (TwistStamped, the goal frame's origin in
+the world frame, same stamp), so the controller needs no estimate; its time runs on the node's
+clock (sim time in lockstep experiments) from the first publication.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -33,11 +40,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ConfigError
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.nodes.conversions import pose_msg
+from whole_body_control.nodes.conversions import pose_msg, twist_msg
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import declare_robot_parameters
+from whole_body_control.planning import MOTIONS, GoalMotion, SampledMotion
 
-__all__ = ["GoalPublisherNode", "load_goals", "main"]
+__all__ = ["GoalPublisherNode", "load_goals", "main", "motion_of"]
 
 
 def load_goals(path: str | Path, model: WholeBody) -> tuple[list[np.ndarray], dict, str]:
@@ -59,7 +67,32 @@ def load_goals(path: str | Path, model: WholeBody) -> tuple[list[np.ndarray], di
             raise ConfigError(f"{path}: goals[{i}]: {exc}") from exc
     if not goals:
         raise ConfigError(f"{path}: no goals")
-    return goals, tree.get("moving") or {}, str(tree.get("frame_id", "world"))
+    moving = tree.get("moving") or {}
+    if not isinstance(moving, dict):
+        raise ConfigError(f"{path}: moving must be a mapping, got {moving!r}")
+    kind = moving.get("kind")
+    if kind is not None and kind not in (*MOTIONS, "file"):
+        raise ConfigError(f"{path}: moving.kind must be one of {', '.join((*MOTIONS, 'file'))}; "
+                          f"got {kind!r}")
+    return goals, moving, str(tree.get("frame_id", "world"))
+
+
+def motion_of(moving: dict, x0: np.ndarray, base: Path | None = None
+              ) -> GoalMotion | SampledMotion | None:
+    """The motion a goals file's ``moving`` section describes, starting at pose ``x0``."""
+    kind = moving.get("kind")
+    if kind is None:
+        return None
+    try:
+        if kind == "file":
+            path = Path(moving["file"])
+            if base is not None and not path.is_absolute():
+                path = base / path
+            return SampledMotion.from_csv(str(path))
+        return GoalMotion(kind, x0, float(moving.get("speed", 0.1)),
+                          float(moving.get("direction", 0.0)), float(moving.get("radius", 0.5)))
+    except (KeyError, OSError, ValueError) as exc:
+        raise ConfigError(f"moving: {exc}") from exc
 
 
 class GoalPublisherNode(Node):
@@ -86,14 +119,19 @@ class GoalPublisherNode(Node):
         self.index = 0
         self._armed = False
         self._t0 = None
+        base = Path(p["goals_file"]).parent if p["goals_file"] else None
+        self.motion = motion_of(self.moving, self.goals[-1], base)
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(PoseStamped, "goal_pose", qos)
+        self.pub_twist = self.create_publisher(TwistStamped, "goal_twist", qos)
         self.create_subscription(DiagnosticArray, "status", self._on_status, qos)
         self.create_timer(1.0 / float(p["rate"]), self.publish_goal)
 
     def current(self, t: float) -> np.ndarray:
         """The goal at time ``t`` (s since the first publication)."""
         x = self.goals[self.index]
+        if self.motion is not None and self.index == len(self.goals) - 1:
+            return self.motion.reference(t).x_ref
         if self.moving and self.index == len(self.goals) - 1:
             v = np.asarray(self.moving.get("velocity", [0.0, 0.0, 0.0]), float)
             yaw = float(self.moving.get("yaw_rate", 0.0)) * t
@@ -107,7 +145,14 @@ class GoalPublisherNode(Node):
         if self._t0 is None:
             self._t0 = now
         t = (now - self._t0).nanoseconds * 1e-9
-        self.pub.publish(pose_msg(self.current(t), now.to_msg(), self.frame_id))
+        stamp = now.to_msg()
+        if self.motion is not None and self.index == len(self.goals) - 1:
+            ref = self.motion.reference(t)
+            linear, angular = dq.velocity_from_body_twist(ref.x_ref, ref.twist)
+            self.pub_twist.publish(twist_msg(linear, angular, stamp, self.frame_id))
+            self.pub.publish(pose_msg(ref.x_ref, stamp, self.frame_id))
+            return
+        self.pub.publish(pose_msg(self.current(t), stamp, self.frame_id))
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         if not msg.status or self.index >= len(self.goals) - 1:
