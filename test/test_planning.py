@@ -229,3 +229,45 @@ def test_planned_run_converges_where_direct_regulation_crawls(model):
 def test_reference_fields_default_to_a_fixed_goal(model):
     ref = Reference(model.fkm(Q_START))
     assert ref.final and not ref.moving and ref.q_ref is None and ref.u_ref is None
+
+
+def test_goal_twist_estimator_tells_motion_from_noise_and_jumps(model):
+    from whole_body_control.planning import GoalTwistEstimator
+
+    rng = np.random.default_rng(3)
+    x0 = model.fkm(Q_START)
+    est = GoalTwistEstimator()
+
+    def at(p):
+        return dq.mult(dq.dual_quaternion_from_translation_rotation(
+            np.asarray(p, float), np.array([1.0, 0, 0, 0])), x0)
+
+    # A fixed goal seen by a noisy 30 Hz tracker (1 mm): not moving.
+    flags = [est.update(at(rng.normal(0.0, 0.001, 3)), k / 30.0) for k in range(90)]
+    assert all(f is None for f in flags[30:])
+    # The next goal of a sequence, 0.5 m away: a jump, not a motion.
+    assert est.update(at([0.5, 0.0, 0.0]), 3.0 + 1 / 30) is None
+    # A goal gliding at 0.1 m/s along y: moving, its speed within 10 %.
+    est.reset()
+    for k in range(60):
+        twist = est.update(at([0.0, 0.1 * k / 30.0, 0.0]), k / 30.0)
+    assert twist is not None
+    linear, angular = dq.velocity_from_body_twist(at([0.0, 0.2, 0.0]), twist)
+    assert linear == pytest.approx([0.0, 0.1, 0.0], abs=0.01)
+    assert np.linalg.norm(angular) < 1e-9
+
+
+def test_sampled_motion_interpolates_its_samples(model):
+    from whole_body_control.planning import SampledMotion
+
+    circle = GoalMotion("circle", model.fkm(Q_START), 0.1, 0.0, 0.5)
+    times = np.linspace(0.0, 10.0, 201)
+    sampled = SampledMotion(times, np.array([circle.pose(t) for t in times]))
+    for t in (0.0, 1.234, 5.0, 9.99):
+        assert dq.error_norm(dq.pose_error(sampled.pose(t), circle.pose(t))) < 1e-4
+        np.testing.assert_allclose(sampled.reference(t).twist, circle.reference(t).twist,
+                                   atol=0.02)
+    # Past the last sample it stays there.
+    np.testing.assert_allclose(sampled.pose(20.0), sampled.pose(10.0))
+    with pytest.raises(ValueError, match="increase"):
+        SampledMotion(times[::-1], np.array([circle.pose(t) for t in times]))

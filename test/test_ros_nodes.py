@@ -138,10 +138,11 @@ def test_moves_towards_the_goal_then_halts_when_input_goes_stale(graph):
 
 def test_runtime_gain_changes_are_validated(graph):
     controller = graph[0]
+    before = controller.config.kv
     result = controller.set_parameters([Parameter("controller.kv", value=-1.0)])[0]
     assert not result.successful
     assert "controller.kv" in result.reason
-    assert controller.config.kv == 1.0
+    assert controller.config.kv == before
     result = controller.set_parameters([Parameter("controller.law", value="pid")])[0]
     assert not result.successful and "nonlinear, linear" in result.reason
     result = controller.set_parameters([Parameter("controller.kv", value=2.5)])[0]
@@ -238,3 +239,104 @@ def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale
         helper.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def _feed(executor, helper, pubs, base=(0.0, 0.0, 0.0), goal=None, goal_stamp=None):
+    """One round of inputs at the helper's clock: base pose, joint states and the goal."""
+    executor.spin_once(timeout_sec=0.01)
+    now = helper.get_clock().now().to_msg()
+    x, y, phi = base
+    pubs["base_pose"].publish(pose(x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2),
+                                   stamp=now))
+    pubs["joint_states"].publish(joints(stamp=now))
+    if goal is not None:
+        p, r = dq.pose_from_dual_quaternion(goal)
+        pubs["goal_pose"].publish(pose(*p, *r, stamp=goal_stamp or now))
+
+
+def test_a_goal_behind_is_planned_and_the_plan_published(graph):
+    """Issue 11: the default (planned) controller publishes the plan for a viewer, latched."""
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    controller, helper, executor, pubs, received = graph
+    model = WholeBody.from_yaml()
+    q_goal = np.array([-0.6, 0.1, 2.8, 0.2, 0.3, -1.6, -1.2, 1.1])
+    goal = model.fkm(q_goal)
+    wait_for(lambda: pubs["goal_pose"].get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    wait_for(lambda: controller.generator.plans >= 1, 20, "a plan",
+             poll=lambda: _feed(executor, helper, pubs, goal=goal))
+    # A viewer that joins later still gets both paths (transient local).
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {}
+    helper.create_subscription(PathMsg, "planned_path", lambda m: got.setdefault("ee", m),
+                               latched)
+    helper.create_subscription(PathMsg, "planned_base_path",
+                               lambda m: got.setdefault("base", m), latched)
+    spin_until(executor, lambda: len(got) == 2, 10, "the planned paths")
+    ee = got["ee"].poses[-1].pose
+    goal_p, _ = dq.pose_from_dual_quaternion(goal)
+    assert np.allclose([ee.position.x, ee.position.y, ee.position.z], goal_p, atol=1e-9)
+    start = got["base"].poses[0].pose.position
+    assert abs(start.x) < 1e-9 and abs(start.y) < 1e-9  # from where the base stood
+    assert got["base"].header.frame_id == "world"
+    # The goal pose arriving again (the publisher republishes it) plans nothing new.
+    plans = controller.generator.plans
+    for _ in range(20):
+        _feed(executor, helper, pubs, goal=goal)
+    assert controller.generator.plans == plans
+    # While the plan leads there, the controller is moving, not converged.
+    assert controller.mode == "moving" and not controller._reference.final
+
+
+def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
+    from geometry_msgs.msg import TwistStamped
+
+    from whole_body_control.nodes.conversions import twist_msg
+
+    controller, helper, executor, pubs, received = graph
+    pub_twist = helper.create_publisher(TwistStamped, "goal_twist", 10)
+    model = WholeBody.from_yaml()
+    goal = model.fkm(np.array([0.3, 0.0, 0.0, *Q0]))
+    wait_for(lambda: pub_twist.get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    pub_twist.publish(twist_msg(np.array([0.1, 0.0, 0.0]), np.zeros(3),
+                                helper.get_clock().now().to_msg(), "base_link"))
+    spin_until(executor, lambda: controller.rejected["goal_twist"] == 1, 10, "the rejection")
+    assert "frame 'world'" in controller._last_rejection
+
+    def feed():
+        pub_twist.publish(twist_msg(np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, 0.2]),
+                                    helper.get_clock().now().to_msg(), "world"))
+        _feed(executor, helper, pubs, goal=goal)
+
+    wait_for(lambda: controller.generator.moving and controller.ticks > 5, 10,
+             "a moving goal", poll=feed)
+    ref = controller._reference
+    assert ref.moving and ref.final and controller.generator.plans == 0
+    linear, angular = dq.velocity_from_body_twist(ref.x_ref, ref.twist)
+    assert np.allclose(linear, [0.1, 0.0, 0.0], atol=1e-9)
+    assert np.allclose(angular, [0.0, 0.0, 0.2], atol=1e-9)
+
+
+def test_goal_twist_is_estimated_from_goal_stamps(graph):
+    """A tracked goal moving at 0.1 m/s, sampled at 30 Hz: the controller estimates its twist."""
+    from builtin_interfaces.msg import Time as TimeMsg
+
+    controller, helper, executor, pubs, received = graph
+    model = WholeBody.from_yaml()
+    x0 = model.fkm(np.array([0.3, 0.0, 0.0, *Q0]))
+    wait_for(lambda: pubs["goal_pose"].get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    for k in range(60):
+        t = 100.0 + k / 30.0
+        x = dq.mult(dq.dual_quaternion_from_translation_rotation(
+            np.array([0.1 * (t - 100.0), 0.0, 0.0]), np.array([1.0, 0, 0, 0])), x0)
+        _feed(executor, helper, pubs, goal=x,
+              goal_stamp=TimeMsg(sec=int(t), nanosec=int(round((t % 1) * 1e9)) % 10**9))
+    spin_until(executor, lambda: controller.generator.moving, 10, "a moving goal")
+    twist = controller.estimator.twist
+    linear, _ = dq.velocity_from_body_twist(controller.generator.goal, twist)
+    assert linear == pytest.approx([0.1, 0.0, 0.0], abs=0.01)

@@ -85,3 +85,38 @@ def test_two_lockstep_runs_publish_identical_commands(processes, tmp_path):  # n
     assert len(streams[0]["wheel_velocities"]) > 1000
     # Bit for bit, on each topic (the interleaving of two topics in a bag is not defined).
     assert streams[0] == streams[1]
+
+
+def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  # noqa: F811
+                                                                    tmp_path):
+    """Issue 11: planned references across processes in lockstep, three goals in sequence
+    (behind, beside, heading reversed); every bag verifies (the experiment checks it) and the
+    figures are the pure runner's."""
+    scenario = load_scenario("reach_anywhere.yaml")
+    pure = {r.name: r for r in run_scenario(scenario, runs=["nonlinear", "linear"])}
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "reach_anywhere.yaml", "--runs", "nonlinear",
+                                "linear")["reach_anywhere"]
+    for name in ("nonlinear", "linear"):
+        got, want = report[name], pure[name].metrics
+        assert got["converged"] == 1.0 and got["final_error"] < 1e-3
+        for key in ("ticks", "effort", "final_error", "peak_wheel_speed"):
+            assert got[key] == pytest.approx(want[key], abs=1e-9, rel=0), (name, key)
+        # The plans were published for a viewer: one per goal, the last ending at the goal.
+        paths = [m for _t, _s, m in ((t, s, m) for s, t, m in read_messages(
+            out / "reach_anywhere" / name, ["planned_base_path"]))]
+        assert len(paths) == 3
+        last = paths[-1].poses[-1].pose.position
+        q_end = pure[name].trajectory.q[-1]
+        assert abs(last.x - q_end[0]) < 0.01 and abs(last.y - q_end[1]) < 0.01
+
+
+def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: F811
+    """Issue 11: the goal on a circle (0.15 m/s, 0.3 rad/s) and on a line, with its twist on
+    goal_twist: error below 1e-3 from 15 s on, both laws, in lockstep."""
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "moving_goal.yaml", "--runs",
+                                "nonlinear_circle", "linear_line")["moving_goal"]
+    for name in ("nonlinear_circle", "linear_line"):
+        assert report[name]["ticks"] == 3000
+        assert report[name]["max_error_after_15s"] < 1e-3, (name, report[name])

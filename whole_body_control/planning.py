@@ -42,7 +42,7 @@ from whole_body_control.kinematics.whole_body import WholeBody
 
 __all__ = ["MOTIONS", "BasePiece", "GoalMotion", "GoalTwistEstimator", "IKResult",
            "ReferenceGenerator", "SampledMotion", "WholeBodyPlan", "base_pieces",
-           "body_twist", "plan_whole_body", "solve_ik"]
+           "body_twist", "plan_whole_body", "solve_ik", "warm_up"]
 
 #: Fraction of each joint's range kept free at both ends by the inverse kinematics.
 LIMIT_MARGIN = 0.05
@@ -313,6 +313,13 @@ def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
     """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
     ik = solve_ik(model, x_goal, q_start[3:] if posture is None else posture)
     return WholeBodyPlan(model, q_start, ik.q, config)
+
+
+def warm_up(model: WholeBody, config: ControllerConfig) -> None:
+    """Plan once (imports scipy and Ruckig, fills caches) so that a node's first plan does
+    not stall its first tick."""
+    q = np.concatenate((np.zeros(3), 0.5 * (model.q_min + model.q_max)))
+    plan_whole_body(model, q, model.fkm(q + 0.1), config).reference(0.1)
 
 
 class ReferenceGenerator:

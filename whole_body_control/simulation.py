@@ -19,6 +19,7 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import ReferenceGenerator
+from whole_body_control.sensing import BasePosePredictor, TrackerModel, unicycle_step
 
 __all__ = [
     "KinematicPlant",
@@ -58,15 +59,9 @@ class KinematicPlant:
             wheels = np.zeros(2)
         rates = np.clip(u_f[2:], -m.joint_velocity_max, m.joint_velocity_max)
         v, w = m.base.body_speeds(wheels)
-        x, y, phi = self.q[:3]
-        if abs(w) > 1e-9:
-            # Exact integration on the arc of radius v / w.
-            x += v / w * (math.sin(phi + w * dt) - math.sin(phi))
-            y -= v / w * (math.cos(phi + w * dt) - math.cos(phi))
-        else:
-            x += v * dt * math.cos(phi + 0.5 * w * dt)
-            y += v * dt * math.sin(phi + 0.5 * w * dt)
-        self.q[0], self.q[1], self.q[2] = x, y, phi + w * dt
+        # Exact integration on the arc of radius v / w.
+        self.q[0], self.q[1], self.q[2] = unicycle_step(
+            (float(self.q[0]), float(self.q[1]), float(self.q[2])), float(v), float(w), dt)
         self.q[3:] = np.clip(self.q[3:] + rates * dt, m.q_min, m.q_max)
         self.wheel_positions += wheels * dt
 
@@ -165,7 +160,9 @@ class Phase:
 
 def run_closed_loop(controller: Controller, plant: KinematicPlant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
-                    stop: StopCriterion | None = DEFAULT_STOP) -> Trajectory:
+                    stop: StopCriterion | None = DEFAULT_STOP,
+                    tracker: TrackerModel | None = None,
+                    predictor: BasePosePredictor | None = None) -> Trajectory:
     """Run ``controller`` on ``plant`` through the phases of ``goal``; record every tick.
 
     ``goal`` is a fixed pose (8,) -- one phase with ``stop`` and ``max_time`` -- or a sequence
@@ -173,7 +170,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     in ``Trajectory.phase_converged``) or when its time is up; the run ends after the last phase.
     A fixed goal goes through the :class:`~whole_body_control.planning.ReferenceGenerator` of the
     controller's ``reference`` mode (planned or direct), as in the node; a moving phase's
-    references are used as they are.
+    references are used as they are.  With a ``tracker`` the controller sees the base pose as a
+    ceiling tracker delivers it (rate, latency, noise; the arm joints stay exact), compensated
+    by ``predictor`` if given; the trajectory records the true configuration.
     """
     if isinstance(goal, np.ndarray) or (len(goal) == 8 and not isinstance(goal[0], Phase)):
         phases: Sequence[Phase] = [Phase(dq.check_unit_dual_quaternion(goal, "goal"), stop,
@@ -190,20 +189,33 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
         for _ in range(int(round(phase.max_time / T))):
             t = k * T
             q = plant.q.copy()
+            q_seen = q
+            if tracker is not None:
+                seen = tracker.observe(q[:3], t)
+                q_seen = q.copy()
+                if seen is not None:
+                    base, stamp = seen
+                    q_seen[:3] = base if predictor is None else predictor.predict(base, stamp, t)
             if callable(phase.goal):
                 ref = phase.goal(t)
             else:
                 generator.set_goal(phase.goal, t)
                 plans = generator.plans
-                ref = generator.reference(q, t)
+                ref = generator.reference(q_seen, t)
                 if generator.plans != plans and generator.plan is not None:
                     traj.planned_base_paths.append(generator.plan.base_path())
                     traj.planned_paths.append(np.array(
                         [dq.translation(x) for x in generator.plan.end_effector_path()]))
-            res = controller.step(q, ref, t)
+            res = controller.step(q_seen, ref, t)
+            if predictor is not None:
+                v, w = plant.model.base.body_speeds(res.u_f[:2])
+                predictor.command(t, float(v), float(w))
+            if tracker is not None:
+                res.x = plant.model.fkm(q)  # the trajectory records the truth
+                res.error_norm = dq.error_norm(dq.pose_error(res.x, ref.x_ref))
             traj.append(q, ref.x_ref, res)
-            traj.goal_error.append(res.error_norm if ref.final else dq.error_norm_t(
-                dq.shortest_t(dq.mult_t(dq.conj_t(tuple(phase.goal.tolist())), res.x.tolist()))))
+            traj.goal_error.append(res.error_norm if ref.final else dq.error_norm(
+                dq.pose_error(res.x, phase.goal)))
             traj.phase.append(index)
             plant.step(res.u_f, T)
             k += 1

@@ -64,6 +64,8 @@ from whole_body_control.nodes.params import (
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
+from whole_body_control.planning import warm_up as warm_up_planner
+from whole_body_control.sensing import BasePosePredictor
 from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.timing import LoopStats
 
@@ -101,8 +103,12 @@ class ControllerNode(Node):
                                             p["goal_twist.min_speed"], p["goal_twist.min_rate"])
         self._estimate_twist: bool = p["goal_twist.estimate"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, Time] | None = None  # lin, ang, recv
-        self._plans_published = 0
+        # In lockstep the inputs carry the tick's own stamp: nothing to predict.
+        self.predictor = (BasePosePredictor(p["latency_compensation.horizon"])
+                          if p["latency_compensation"] and not self.lockstep else None)
         warm_up(self.model, self.config)  # compiled kernels ready before the first tick
+        if not self.model.config.base.fixed:
+            warm_up_planner(self.model, self.config)  # and the planner's libraries
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -176,6 +182,9 @@ class ControllerNode(Node):
             "goal_twist.time_constant": (0.2, "s, smoothing of the estimated goal twist"),
             "goal_twist.min_speed": (0.01, "m/s: a slower estimated goal counts as fixed"),
             "goal_twist.min_rate": (0.02, "rad/s: ... and a slower-turning one"),
+            "latency_compensation": (True, "carry base_pose from its stamp (capture time) to "
+                                           "the tick with the commands sent since (real time)"),
+            "latency_compensation.horizon": (0.25, "s: the longest such prediction"),
         }
         out = {}
         for name, (default, text) in specs.items():
@@ -344,7 +353,11 @@ class ControllerNode(Node):
     def tick(self, t: float) -> StepResult | None:
         """One control step at time ``t`` (s) with the latest inputs; publishes the command."""
         assert self._q_base is not None and self._q_arm is not None and self._goal is not None
-        q = np.concatenate((self._q_base, self._q_arm))
+        base = self._q_base
+        if self.predictor is not None and self._base_stamp is not None:
+            # The tracker's pose is from its capture time: carry it to now with what was sent.
+            base = self.predictor.predict(base, self._base_stamp, t)
+        q = np.concatenate((base, self._q_arm))
         try:
             plans = self.generator.plans
             self._reference = self.generator.reference(q, t)
@@ -374,6 +387,8 @@ class ControllerNode(Node):
         self.pub_wheels.publish(array_msg(res.wheel_speeds))
         self.pub_arm.publish(array_msg(res.arm_rates))
         self.loop.tick_done(time.perf_counter())
+        if self.predictor is not None:
+            self.predictor.command(t, float(res.base_twist[0]), float(res.base_twist[1]))
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(res.base_twist, stamp)
         self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
@@ -414,6 +429,8 @@ class ControllerNode(Node):
 
     def _publish_zero(self, t: float) -> None:
         self.publish_zero()
+        if self.predictor is not None:
+            self.predictor.command(t, 0.0, 0.0)
         self._publish_status(t, None)
 
     def _publish_plan(self, stamp) -> None:

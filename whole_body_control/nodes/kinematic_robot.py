@@ -6,8 +6,9 @@ KinematicPlant` (hard joint and speed limits) and publishes ``base_pose`` (PoseS
 frame, as the ceiling tracker would) and ``joint_states`` (arm and wheel joints).
 
 * Real time (default): a timer at ``1 / period`` on the wall clock; commands older than
-  ``command_timeout`` count as zero (the robot stops); optional measurement noise, delay and
-  dropouts on ``base_pose`` stand in for the tracker.
+  ``command_timeout`` count as zero (the robot stops); optional measurement noise, delay,
+  dropouts and a frame rate (``base_pose_rate``) on ``base_pose`` stand in for the tracker
+  (stamped at capture time, as a tracker stamps its frames).
 * ``lockstep``: this node owns ``/clock``.  It publishes the state of tick k at t = k T and
   waits for the controller's commands for that tick before integrating and advancing, so the loop
   runs as fast as the processes allow and is repeatable.  It starts once ``base_pose`` and
@@ -59,6 +60,8 @@ class KinematicRobotNode(Node):
             ("noise.position_std", 0.0, "m, Gaussian noise on base_pose position (real time)"),
             ("noise.heading_std", 0.0, "rad, Gaussian noise on base_pose heading (real time)"),
             ("delay", 0.0, "s, base_pose measurement delay (real time)"),
+            ("base_pose_rate", 0.0, "Hz: publish base_pose at this rate, as a ceiling tracker "
+                                    "(about 30 Hz) does (real time; 0: every step)"),
             ("dropout", 0.0, "probability that a base_pose message is not sent (real time)"),
             ("seed", 0, "seed of the noise and dropouts"),
             ("reliable_commands", False, "reliable command readers in real time too (default "
@@ -83,6 +86,7 @@ class KinematicRobotNode(Node):
         self._last_command = self._wall.now()
         self._last_publish = self._wall.now()
         self._started = False
+        self._next_frame: float | None = None
 
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", RELIABLE_DEEP)
         self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE_DEEP)
@@ -182,10 +186,16 @@ class KinematicRobotNode(Node):
             # so that the controller starts computing before it is sent.
             self.pub_clock.publish(ClockMsg(clock=stamp))
             return
-        if self.rng.random() < float(self.p["dropout"]):
-            return
-        delay = float(self.p["delay"])
-        self._delayed.append((self._wall.now().nanoseconds + int(delay * 1e9), pose_msg))
+        measure = True
+        rate = float(self.p["base_pose_rate"])
+        if rate > 0.0:  # a tracker's frame rate: measure on its frames only
+            now = self._wall.now().nanoseconds * 1e-9
+            measure = self._next_frame is None or now >= self._next_frame
+            if measure:
+                self._next_frame = max(now, self._next_frame or now) + 1.0 / rate
+        if measure and self.rng.random() >= float(self.p["dropout"]):
+            delay = float(self.p["delay"])
+            self._delayed.append((self._wall.now().nanoseconds + int(delay * 1e9), pose_msg))
         while self._delayed and self._delayed[0][0] <= self._wall.now().nanoseconds:
             self.pub_pose.publish(self._delayed.popleft()[1])
 

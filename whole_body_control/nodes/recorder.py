@@ -30,6 +30,7 @@ from pathlib import Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
 from whole_body_control.bag_io import BagWriter
@@ -47,7 +48,15 @@ DEFAULT_TOPICS = {
     "end_effector_pose": "geometry_msgs/msg/PoseStamped",
     "status": "diagnostic_msgs/msg/DiagnosticArray",
     "controller_state": "std_msgs/msg/Float64MultiArray",
+    "goal_twist": "geometry_msgs/msg/TwistStamped",
+    "planned_path": "nav_msgs/msg/Path",
+    "planned_base_path": "nav_msgs/msg/Path",
 }
+#: Published once per change and latched (transient local): read the same way, so that a
+#: recorder that matched after the publication still gets the last one.
+LATCHED_TOPICS = ("planned_path", "planned_base_path")
+_LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 # Messages taken per callback beyond the one the executor handed over, so that one busy topic
 # cannot starve the others, the timers or a shutdown request.
@@ -138,7 +147,8 @@ class RecorderNode(Node):
         msg_class = get_message(msgtype)
         sub = [self.create_subscription(
             msg_class, topic,
-            on_message_checked if self.sequence_check else on_message, RELIABLE_DEEP, raw=True,
+            on_message_checked if self.sequence_check else on_message,
+            _LATCHED_QOS if topic in LATCHED_TOPICS else RELIABLE_DEEP, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))]
 
     def _sequence(self, topic: str, seq: int) -> None:

@@ -4,8 +4,11 @@ Runs every variant on the same seeded goal sets (:func:`~whole_body_control.scen
 ``ahead``, ``any-heading``, ``behind``) from the default start and prints a Markdown table:
 goals converged (||vec8(1 - x~)|| < 1e-3 to the goal, held for 50 ticks, within 60 s), median and
 worst ticks, the largest wheel speed, the median effort, the worst joint-limit excess and
-whether any command was not finite.  docs/reaching_and_tracking.md quotes its output.  Runs go
-over all cores (a process pool).
+whether any command was not finite.  ``--tracking`` prints the tracking table instead: moving
+goals (line, circle) from the start's end-effector pose carried 0.3 m ahead, the largest error
+from 15 s on, with exact sensing and with the base pose of a ceiling tracker (30 Hz, 50 ms
+late, 5 mm / 0.01 rad noise), without and with the latency compensation.
+docs/reaching_and_tracking.md quotes both.  Runs go over all cores (a process pool).
 """
 
 from __future__ import annotations
@@ -22,7 +25,16 @@ from whole_body_control.config import load_controller_config
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.scenarios import GOAL_SETS, goal_set
-from whole_body_control.simulation import KinematicPlant, StopCriterion, metrics, run_closed_loop
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.planning import GoalMotion
+from whole_body_control.sensing import BasePosePredictor, TrackerModel
+from whole_body_control.simulation import (
+    KinematicPlant,
+    Phase,
+    StopCriterion,
+    metrics,
+    run_closed_loop,
+)
 
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
 
@@ -50,6 +62,48 @@ def run_one(args: tuple[dict, np.ndarray]) -> dict[str, float]:
     m["converged_tick"] = math.nan if traj.converged_tick is None else traj.converged_tick
     m["finite"] = float(np.isfinite(np.asarray(traj.u_f)).all())
     return m
+
+
+#: The ceiling tracker of the thesis's robot: rate (Hz), latency (s), position / heading noise.
+TRACKER = (30.0, 0.05, 0.005, 0.01)
+
+MOTIONS = {
+    "line 0.05 m/s": ("line", 0.05, 0.5),
+    "line 0.15 m/s": ("line", 0.15, 0.5),
+    "circle r 1 m, 0.05 m/s": ("circle", 0.05, 1.0),
+    "circle r 0.5 m, 0.15 m/s (0.3 rad/s)": ("circle", 0.15, 0.5),
+}
+SENSING = ("exact", "tracker", "tracker + compensation")
+
+
+def track_one(args: tuple[str, str, tuple[str, float, float], int]) -> float:
+    """Largest error to a moving goal from 15 s on (30 s run)."""
+    law, sensing, (kind, speed, radius), seed = args
+    model = WholeBody.from_yaml()
+    x0 = model.fkm(Q_START)
+    start = dq.mult(dq.dual_quaternion_from_translation_rotation(np.array([0.3, 0.0, 0.0]),
+                                                                 np.array([1.0, 0, 0, 0])), x0)
+    motion = GoalMotion(kind, start, speed, 0.0, radius)
+    tracker = None if sensing == "exact" else TrackerModel(*TRACKER, seed=seed)
+    predictor = BasePosePredictor() if sensing.endswith("compensation") else None
+    cfg = load_controller_config().replace(law=law)
+    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
+                           [Phase(motion.reference, stop=None, max_time=30.0)],
+                           tracker=tracker, predictor=predictor)
+    return metrics(traj)["max_error_after_15s"]
+
+
+def tracking_study(seed: int, workers: int | None = None) -> str:
+    cols = [f"{law}, {sensing}" for law in ("nonlinear", "linear") for sensing in SENSING]
+    lines = ["| goal | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    with ProcessPoolExecutor(workers) as pool:
+        for name, motion in MOTIONS.items():
+            jobs = [(law, sensing, motion, seed) for law in ("nonlinear", "linear")
+                    for sensing in SENSING]
+            cells = [f"{e:.1e}" for e in pool.map(track_one, jobs)]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+            print(lines[-1], file=sys.stderr, flush=True)
+    return "\n".join(lines)
 
 
 def cell(results: Sequence[dict[str, float]]) -> str:
@@ -89,7 +143,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS),
                         metavar="VARIANT", help="; ".join(VARIANTS))
     parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    parser.add_argument("--tracking", action="store_true",
+                        help="the tracking table (moving goals, exact and tracker sensing)")
     args = parser.parse_args(argv)
+    if args.tracking:
+        print(tracking_study(args.seed, args.workers))
+        return 0
     print(study(args.goals, args.seed, args.variants, args.sets, args.workers))
     return 0
 
