@@ -94,9 +94,12 @@ def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_p
     processes.node("goal_publisher", "-p", f"goals_file:={goals}")
     processes.node("controller", "-p", "stop.threshold:=[0.04]")
     # The listener's reader can match the controller's writer a second or two after the first
-    # commands (discovery is not symmetric; they are volatile), so wait for enough of them too.
-    wait_for(lambda: listener.moved_since(0) > 0.2 and len(listener.wheels) > 100, 60,
-             "most of the way and 100 commands", poll=listener.spin)
+    # commands (discovery is not symmetric; they are volatile), so wait for enough of them too;
+    # the plan gets the robot there in about 3 s, so the way is measured from the known start,
+    # not from the first pose the listener happened to see.
+    wait_for(lambda: listener.poses and math.dist((0.0, 0.0), listener.poses[-1][1:]) > 0.2
+             and len(listener.wheels) > 100, 60, "most of the way and 100 commands",
+             poll=listener.spin)
     assert len(listener.wheels) > 100
     assert all(np.all(np.isfinite(w)) and max(abs(v) for v in w) <= 13.9 + 1e-9
                for w in listener.wheels)

@@ -316,9 +316,12 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
              "a moving goal", poll=feed)
     ref = controller._reference
     assert ref.moving and ref.final and controller.generator.plans == 0
-    linear, angular = dq.velocity_from_body_twist(ref.x_ref, ref.twist)
+    # The twist is the one sent, at the goal sample it came with ...
+    linear, angular = dq.velocity_from_body_twist(controller.generator.goal, ref.twist)
     assert np.allclose(linear, [0.1, 0.0, 0.0], atol=1e-9)
     assert np.allclose(angular, [0.0, 0.0, 0.2], atol=1e-9)
+    # ... and the reference is that sample carried along it to the tick.
+    assert dq.error_norm(dq.pose_error(ref.x_ref, controller.generator.goal)) > 0.0
 
 
 def test_goal_twist_is_estimated_from_goal_stamps(graph):

@@ -53,6 +53,9 @@ MIN_TURN = 1e-3
 #: A fixed goal that moves less than this (||vec8(1 - x~)||, about 1 cm or 1 degree) keeps the
 #: current plan: a ceiling tracker's noise does not make the controller replan every frame.
 REPLAN_TOLERANCE = 0.01
+#: Gauss-Newton steps that finish the inverse kinematics (the pull halves the distance to the
+#: posture's solution each step: 40 steps leave 1e-12 of it).
+_IK_ITERATIONS = 44
 #: Step (s) of the central difference that gives the plan's twist rate.
 _RATE_STEP = 1e-4
 
@@ -93,8 +96,8 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
     Bounded least squares (scipy's trust-region reflective method) on the pose error plus
     ``posture_weight`` times the arm's distance from ``posture``, which picks among the
     2-dimensional family of solutions one near the posture; solved again with a weight ten and a
-    hundred times lighter and finally none, each from the last solution, so the pose error goes
-    to zero without leaving that branch.  The base starts where the posture puts the end
+    hundred times lighter, each from the last solution, then finished by least-norm Newton
+    steps on the pose error alone, so the pose error goes to zero without leaving that branch.  The base starts where the posture puts the end
     effector on the goal (:func:`_base_for_arm`).
     """
     from scipy.optimize import least_squares
@@ -109,24 +112,32 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
     q = q0
     # Continuation: each solve starts from the last, with a lighter pull towards the posture,
     # so the pose error vanishes while the arm stays on the branch nearest the posture.
-    for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight, 0.0):
+    for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight):
         def residual(q: np.ndarray, weight: float = weight) -> np.ndarray:
-            pose = _pose_residual(model, q, x_goal_conj)
-            return np.concatenate((pose, weight * (q[3:] - arm0))) if weight else pose
+            return np.concatenate((_pose_residual(model, q, x_goal_conj),
+                                   weight * (q[3:] - arm0)))
 
         # Only the gradient ends a solve (relative steps and costs stall near a zero cost).
         q = least_squares(residual, q, bounds=(lo, hi), method="trf", xtol=None, ftol=None,
                           gtol=1e-15, max_nfev=100).x
-    # Near a bound the trust region crawls; Newton steps of least norm (the residual is half the
-    # body twist of the error to first order) finish the job, joints at a bound held there.
-    for _ in range(5):
+    # Then Gauss-Newton steps of least norm on the pose error (the residual is half the body
+    # twist of the error to first order), the posture pulled in the null space, joints at a
+    # bound held there: a contraction onto the solution nearest the posture, so the result
+    # depends continuously on the goal.  (The trust-region solves stop where rounding leaves
+    # them, up to 1e-3 apart for the same pose written with the other sign; a solve on the pose
+    # error alone would wander along the 2-dimensional family of solutions.)
+    for i in range(_IK_ITERATIONS):
         r = _pose_residual(model, q, x_goal_conj)
-        if float(np.abs(r).max()) < 1e-15:
-            break
         free = (q > lo + 1e-12) & (q < hi - 1e-12)
         J = body_twist_jacobian(model, q)[:, free]
+        J_pinv = np.linalg.pinv(J)
+        pull = np.zeros(int(free.sum()))
+        if i < _IK_ITERATIONS - 4:  # the last steps on the pose error alone
+            pull = -0.5 * np.where(np.arange(len(q))[free] >= 3,
+                                   q[free] - np.concatenate((np.zeros(3), arm0))[free], 0.0)
+        step = -2.0 * J_pinv @ r + pull - J_pinv @ (J @ pull)
         q = q.copy()
-        q[free] -= 2.0 * np.linalg.lstsq(J, r, rcond=None)[0]
+        q[free] += step
         q = np.clip(q, lo, hi)
     return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)))
 
@@ -542,8 +553,10 @@ class SampledMotion:
         h = _RATE_STEP
 
         def twist(t: float) -> np.ndarray:
-            return 2.0 * dq.mult(dq.conj(self.pose(t)),
-                                 (self.pose(t + h) - self.pose(t - h)) / (2.0 * h))
+            a, b = max(t - h, float(self.t[0])), min(t + h, float(self.t[-1]))
+            if b <= a:
+                return np.zeros(8)
+            return 2.0 * dq.mult(dq.conj(self.pose(t)), (self.pose(b) - self.pose(a)) / (b - a))
 
         return Reference(self.pose(t), twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
 
@@ -555,17 +568,20 @@ class GoalTwistEstimator:
     """The body twist of a goal from its successive stamped poses, for goals that come without
     one (a tracked object, a person's hand).
 
-    Finite differences ``2 log(x_prev* x) / dt`` (first order in the displacement), smoothed by
-    an exponential filter of ``time_constant`` s (a ceiling tracker at 30 Hz is noisy).  The goal
-    counts as moving only while the filtered speed exceeds ``min_speed`` m/s or its rotation
-    ``min_rate`` rad/s; below, :meth:`update` returns None (a fixed goal: plan and regulate).  A
-    step faster than ``max_speed`` m/s or ``max_rate`` rad/s is a new goal, not a motion (the next
-    goal of a sequence): the estimate starts again from it.
+    A least-squares line through the goal's displacements over the last ``window`` s (body
+    log of each sample relative to the newest, which is first order in the displacement): for
+    ``k`` samples of noise ``s`` over a window ``W`` its slope has a spread of about
+    ``s sqrt(12 / k) / W``, against ``s sqrt(2) / dt`` for a difference of two samples (5 mm of
+    tracker noise at 30 Hz: 0.01 m/s instead of 0.2).  The goal counts as moving only while the
+    estimate exceeds ``min_speed`` m/s or ``min_rate`` rad/s; below, :meth:`update` returns None
+    (a fixed goal: plan and regulate).  A step faster than ``max_speed`` m/s or ``max_rate``
+    rad/s is a new goal, not a motion (the next goal of a sequence): the estimate starts again
+    from it.
     """
 
-    def __init__(self, time_constant: float = 0.2, min_speed: float = 0.01,
-                 min_rate: float = 0.02, max_speed: float = 1.0, max_rate: float = 3.0) -> None:
-        self.time_constant = time_constant
+    def __init__(self, window: float = 0.5, min_speed: float = 0.02, min_rate: float = 0.05,
+                 max_speed: float = 1.0, max_rate: float = 3.0) -> None:
+        self.window = window
         self.min_speed = min_speed
         self.min_rate = min_rate
         self.max_speed = max_speed
@@ -573,25 +589,30 @@ class GoalTwistEstimator:
         self.reset()
 
     def reset(self) -> None:
-        self._last: tuple[np.ndarray, float] | None = None
+        self._samples: list[tuple[np.ndarray, float]] = []
         self.twist = np.zeros(8)
 
     def update(self, x: np.ndarray, t: float) -> np.ndarray | None:
-        """Feed the pose ``x`` (8,) stamped ``t`` (s); the filtered body twist, or None."""
-        if self._last is not None:
-            x_prev, t_prev = self._last
+        """Feed the pose ``x`` (8,) stamped ``t`` (s); the estimated body twist, or None."""
+        x = np.asarray(x, dtype=float)
+        if self._samples:
+            x_prev, t_prev = self._samples[-1]
             dt = t - t_prev
             if dt <= 0.0:
                 return self._moving()
-            raw = 2.0 * dq.dq_log_body(dq.pose_error(x, x_prev)) / dt
-            if (np.linalg.norm(raw[5:8]) > self.max_speed
-                    or np.linalg.norm(raw[1:4]) > self.max_rate):
+            step = 2.0 * dq.dq_log_body(dq.pose_error(x, x_prev)) / dt
+            if (np.linalg.norm(step[5:8]) > self.max_speed
+                    or np.linalg.norm(step[1:4]) > self.max_rate):
                 self.reset()
-                self._last = (np.asarray(x, dtype=float), t)
-                return None
-            alpha = dt / (self.time_constant + dt) if self.time_constant > 0.0 else 1.0
-            self.twist = self.twist + alpha * (raw - self.twist)
-        self._last = (np.asarray(x, dtype=float), t)
+        self._samples.append((x, t))
+        self._samples = [(xs, ts) for xs, ts in self._samples if ts >= t - self.window]
+        if len(self._samples) < 3:
+            self.twist = np.zeros(8)
+            return None
+        times = np.array([ts - t for _, ts in self._samples])
+        disp = np.array([2.0 * dq.dq_log_body(dq.pose_error(xs, x)) for xs, _ in self._samples])
+        tc = times - times.mean()
+        self.twist = (tc @ (disp - disp.mean(axis=0))) / float(tc @ tc)
         return self._moving()
 
     def _moving(self) -> np.ndarray | None:

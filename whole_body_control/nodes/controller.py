@@ -99,8 +99,8 @@ class ControllerNode(Node):
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
         self.goal_twist_timeout: float = p["goal_twist.timeout"]
-        self.estimator = GoalTwistEstimator(p["goal_twist.time_constant"],
-                                            p["goal_twist.min_speed"], p["goal_twist.min_rate"])
+        self.estimator = GoalTwistEstimator(p["goal_twist.window"], p["goal_twist.min_speed"],
+                                            p["goal_twist.min_rate"])
         self._estimate_twist: bool = p["goal_twist.estimate"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, Time] | None = None  # lin, ang, recv
         # In lockstep the inputs carry the tick's own stamp: nothing to predict.
@@ -179,9 +179,9 @@ class ControllerNode(Node):
             "goal_twist.timeout": (0.5, "s: a goal_twist this old no longer applies"),
             "goal_twist.estimate": (True, "estimate a goal's twist from successive goal_pose "
                                           "stamps when no goal_twist comes"),
-            "goal_twist.time_constant": (0.2, "s, smoothing of the estimated goal twist"),
-            "goal_twist.min_speed": (0.01, "m/s: a slower estimated goal counts as fixed"),
-            "goal_twist.min_rate": (0.02, "rad/s: ... and a slower-turning one"),
+            "goal_twist.window": (0.5, "s of goal_pose samples the estimate fits a line to"),
+            "goal_twist.min_speed": (0.02, "m/s: a slower estimated goal counts as fixed"),
+            "goal_twist.min_rate": (0.05, "rad/s: ... and a slower-turning one"),
             "latency_compensation": (True, "carry base_pose from its stamp (capture time) to "
                                            "the tick with the commands sent since (real time)"),
             "latency_compensation.horizon": (0.25, "s: the longest such prediction"),

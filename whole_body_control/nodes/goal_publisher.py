@@ -34,6 +34,7 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -125,7 +126,11 @@ class GoalPublisherNode(Node):
         self.pub = self.create_publisher(PoseStamped, "goal_pose", qos)
         self.pub_twist = self.create_publisher(TwistStamped, "goal_twist", qos)
         self.create_subscription(DiagnosticArray, "status", self._on_status, qos)
-        self.create_timer(1.0 / float(p["rate"]), self.publish_goal)
+        # Republished on the wall clock: under sim time the clock stands still until the
+        # controller has a goal, so a sim-time timer would never send the first one.  The goal's
+        # stamp and a moving goal's time come from the node's clock.
+        self.create_timer(1.0 / float(p["rate"]), self.publish_goal,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def current(self, t: float) -> np.ndarray:
         """The goal at time ``t`` (s since the first publication)."""
