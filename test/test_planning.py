@@ -115,7 +115,7 @@ def test_twist_motion_integrates_a_constant_body_twist(rng):
         # Integrate dx/dt = 1/2 x xi with small RK4 steps: the reference.
         x, n, t = x0.copy(), 2000, 0.7
         h = t / n
-        f = lambda x: 0.5 * dq.mult(x, xi)  # noqa: E731
+        f = lambda x, xi=xi: 0.5 * dq.mult(x, xi)  # noqa: E731
         for _ in range(n):
             k1 = f(x)
             k2 = f(x + 0.5 * h * k1)
@@ -271,3 +271,30 @@ def test_sampled_motion_interpolates_its_samples(model):
     np.testing.assert_allclose(sampled.pose(20.0), sampled.pose(10.0))
     with pytest.raises(ValueError, match="increase"):
         SampledMotion(times[::-1], np.array([circle.pose(t) for t in times]))
+
+
+def test_goal_publisher_reads_its_motions(model, tmp_path):
+    from whole_body_control.config import ConfigError
+    from whole_body_control.nodes.goal_publisher import load_goals, motion_of
+
+    x0 = model.fkm(Q_START)
+    p, r = dq.pose_from_dual_quaternion(x0)
+    rows = [f"{t},{p[0] + 0.1 * t},{p[1]},{p[2]},{r[0]},{r[1]},{r[2]},{r[3]}"
+            for t in (0.0, 1.0, 2.0)]
+    (tmp_path / "path.csv").write_text("# t, x, y, z, qw, qx, qy, qz\n" + "\n".join(rows))
+    goals = tmp_path / "goals.yaml"
+    goals.write_text("goals:\n  - {configuration: [0, 0, 0, 0, 0.1, -1.5, -1.3, 1.3]}\n"
+                     "moving: {kind: file, file: path.csv}\n")
+    found, moving, _ = load_goals(goals, model)
+    motion = motion_of(moving, found[-1], goals.parent)
+    np.testing.assert_allclose(dq.translation(motion.pose(1.5)) - p, [0.15, 0.0, 0.0],
+                               atol=1e-12)
+    for kind in ("line", "circle", "figure_eight"):
+        goals.write_text("goals:\n  - {position: [1, 0, 0.3], orientation: [1, 0, 0, 0]}\n"
+                         f"moving: {{kind: {kind}, speed: 0.1, radius: 0.4}}\n")
+        found, moving, _ = load_goals(goals, model)
+        assert isinstance(motion_of(moving, found[-1]), GoalMotion)
+    goals.write_text("goals:\n  - {position: [1, 0, 0.3], orientation: [1, 0, 0, 0]}\n"
+                     "moving: {kind: spiral}\n")
+    with pytest.raises(ConfigError, match="moving.kind must be one of line, circle"):
+        load_goals(goals, model)

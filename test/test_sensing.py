@@ -71,3 +71,13 @@ def test_moving_goal_with_the_thesis_tracker_stays_below_1e2(model, law):
     assert errors[True] < 1e-2
     # The compensation is what gets it there: without it the lag is several times larger.
     assert errors[False] > 3 * errors[True]
+
+
+def test_tracker_sensing_scenario_tracks_to_1e2():
+    """The shipped scenario of issue 11 item 4 (pure simulation): every run below 1e-2."""
+    from whole_body_control.scenarios import load_scenario, run_scenario
+
+    scenario = load_scenario("tracker_sensing.yaml")
+    assert scenario.sensing["rate"] == 30.0
+    for run in run_scenario(scenario):
+        assert run.metrics["max_error_after_15s"] < 1e-2, run.name

@@ -47,12 +47,18 @@ def plot_error_coefficients(runs: Mapping[str, Trajectory], path: Path, title: s
 
 
 def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
-    """||vec8(1 - x~)|| (Fig. 5.6, log scale), wheel speeds and arm rates (Fig. 5.7)."""
+    """||vec8(1 - x~)|| (Fig. 5.6, log scale; to the goal, and dotted to the plan's reference
+    where a plan leads there), wheel speeds and arm rates (Fig. 5.7)."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for name, traj in runs.items():
         k = _ticks(traj)
         u = np.asarray(traj.u_f)
-        axes[0].semilogy(k, traj.error_norm, label=name)
+        a = traj.arrays()
+        (line,) = axes[0].semilogy(k, a["goal_error"], label=name)
+        if not np.array_equal(a["goal_error"], a["error_norm"]):
+            # A planned run: the error to the plan's reference beside the error to the goal.
+            axes[0].semilogy(k, a["error_norm"], ":", color=line.get_color(),
+                             label=f"{name}, to the plan")
         axes[1].plot(k, u[:, 0], label=f"{name} right")
         axes[1].plot(k, u[:, 1], "--", label=f"{name} left")
         axes[2].plot(k, np.linalg.norm(u[:, 2:], axis=1), label=name)
@@ -106,7 +112,8 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
 
 
 def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) -> Path:
-    """Base and end-effector paths seen from above, the goal marked."""
+    """Base and end-effector paths seen from above, the goal marked; planned paths (reference:
+    planned) beside the driven ones."""
     from whole_body_control import dual_quaternion as dq
 
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -115,12 +122,21 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
         ee = np.array([dq.translation(model.fkm(qq)) for qq in q[:: max(1, len(q) // 400)]])
         (line,) = ax.plot(q[:, 0], q[:, 1], "--", label=f"{name} base")
         ax.plot(ee[:, 0], ee[:, 1], color=line.get_color(), label=f"{name} end effector")
-        if traj.x_ref:
-            x_goal = np.asarray(traj.x_ref[-1])
-        else:  # a recorded run: x~ = x_d* x, so x_d = x x~*
-            x_goal = dq.mult(model.fkm(q[-1]), dq.conj(np.asarray(traj.x_err[-1])))
-        goal = dq.translation(x_goal)
-        ax.plot(goal[0], goal[1], "k*", ms=12)
+        for i, planned in enumerate(traj.planned_base_paths):
+            ax.plot(planned[:, 0], planned[:, 1], ":", color=line.get_color(), lw=2.5,
+                    alpha=0.5, label=f"{name} planned base" if i == 0 else None)
+        for i, planned in enumerate(traj.planned_paths):
+            ax.plot(planned[:, 0], planned[:, 1], "-", color=line.get_color(), lw=4,
+                    alpha=0.2, label=f"{name} planned end effector" if i == 0 else None)
+        # Each goal of a sequence: the reference at the last tick of its phase.
+        phases = np.asarray(traj.phase) if len(traj.phase) == len(q) else np.zeros(len(q))
+        for k in [int(np.nonzero(phases == p)[0][-1]) for p in np.unique(phases)]:
+            if len(traj.x_ref) == len(q):
+                x_goal = np.asarray(traj.x_ref[k])
+            else:  # a recorded run: x~ = x_d* x, so x_d = x x~*
+                x_goal = dq.mult(model.fkm(q[k]), dq.conj(np.asarray(traj.x_err[k])))
+            goal = dq.translation(x_goal)
+            ax.plot(goal[0], goal[1], "k*", ms=12)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

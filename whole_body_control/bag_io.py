@@ -228,6 +228,20 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         traj.q.append(s[q_cols])
         traj.u_f.append(s[u_cols])
         traj.phase.append(int(s[col["goal"]]) - 1 if "goal" in col else 0)
+        if "goal_error" in col:
+            traj.goal_error.append(s[col["goal_error"]])
+        if "x_ref_0" in col:
+            traj.x_ref.append(s[col["x_ref_0"]:col["x_ref_0"] + 8])
+    for topic, _t, m in read_messages(path, ["planned_base_path", "planned_path"]):
+        points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z,
+                            2.0 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)]
+                           for p in m.poses])
+        if not len(points):
+            continue
+        if topic.endswith("planned_base_path"):
+            traj.planned_base_paths.append(points[:, [0, 1, 3]])
+        else:
+            traj.planned_paths.append(points[:, :3])
     # The run converged if its last tick met the (last goal's) stop criterion; an earlier goal
     # of a sequence converging does not count.
     if np.asarray(msgs[-1].data)[col["converged"]] > 0.5:

@@ -96,8 +96,9 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
     Bounded least squares (scipy's trust-region reflective method) on the pose error plus
     ``posture_weight`` times the arm's distance from ``posture``, which picks among the
     2-dimensional family of solutions one near the posture; solved again with a weight ten and a
-    hundred times lighter, each from the last solution, then finished by least-norm Newton
-    steps on the pose error alone, so the pose error goes to zero without leaving that branch.  The base starts where the posture puts the end
+    hundred times lighter, each from the last solution, then finished by least-norm
+    Gauss-Newton steps with the posture pulled in the null space (below), so the pose error goes
+    to zero without leaving that branch.  The base starts where the posture puts the end
     effector on the goal (:func:`_base_for_arm`).
     """
     from scipy.optimize import least_squares

@@ -33,6 +33,7 @@ from whole_body_control.config import (
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import MOTIONS, GoalMotion
+from whole_body_control.sensing import BasePosePredictor, TrackerModel
 from whole_body_control.simulation import (
     KinematicPlant,
     Phase,
@@ -105,9 +106,23 @@ class Scenario:
     runs: tuple[RunSpec, ...]
     thesis: Mapping[str, Any] = field(default_factory=dict)
     path: Path | None = None
+    #: ``sensing:`` of the file: the base pose as a ceiling tracker delivers it (``rate`` Hz,
+    #: ``latency`` s, ``position_std`` m, ``heading_std`` rad, ``seed``), and whether the
+    #: controller compensates the latency (``compensation``); None: exact sensing.
+    sensing: Mapping[str, Any] | None = None
 
     def model(self) -> WholeBody:
         return WholeBody(self.robot)
+
+    def tracker(self) -> tuple[TrackerModel | None, BasePosePredictor | None]:
+        """A fresh tracker model and predictor for one run (None, None: exact sensing)."""
+        if not self.sensing:
+            return None, None
+        s = self.sensing
+        tracker = TrackerModel(float(s.get("rate", 30.0)), float(s.get("latency", 0.05)),
+                               float(s.get("position_std", 0.0)),
+                               float(s.get("heading_std", 0.0)), int(s.get("seed", 0)))
+        return tracker, BasePosePredictor() if s.get("compensation", True) else None
 
 
 @dataclass
@@ -206,8 +221,13 @@ def load_scenario(path: str | Path) -> Scenario:
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
     thesis = tree.get("thesis") if isinstance(tree.get("thesis"), dict) else {}
+    sensing = tree.get("sensing")
+    allowed = {"rate", "latency", "position_std", "heading_std", "seed", "compensation"}
+    if sensing is not None and (not isinstance(sensing, dict) or set(sensing) - allowed):
+        raise ConfigError(f"{path.name}: sensing must be a mapping of {', '.join(sorted(allowed))}"
+                          f"; got {sensing!r}")
     return Scenario(name, str(raw.get("description", "")), robot, start, tuple(phases),
-                    tuple(runs), thesis, path)
+                    tuple(runs), thesis, path, sensing)
 
 
 def _read_tree(path: Path) -> dict[str, Any]:
@@ -246,7 +266,8 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
             motion = p.moving_goal()
             phases.append(Phase(p.goal if motion is None else motion.reference, p.stop,
                                 p.max_time))
-        traj = run_closed_loop(controller, plant, phases)
+        tracker, predictor = scenario.tracker()
+        traj = run_closed_loop(controller, plant, phases, tracker=tracker, predictor=predictor)
         m = metrics(traj, scenario.phases[-1].stop)
         for i, tick in enumerate(traj.phase_converged):
             m[f"phase{i}_converged_tick"] = float("nan") if tick is None else float(tick)

@@ -60,8 +60,8 @@ def linear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref: tuple[float, ...]
 
     ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian; ``K``:
     the scalar gain; ``twist``: the reference's body twist ``xi_d`` (8-tuple), used with
-    ``feedforward`` (module doc).  Returns ``(M (6, 3 + n), c (6,), x_err)``; ``x_err`` is the short-way
-    ``x_ref* x`` the status reports (the law itself runs on ``x~' = x* x_ref``).
+    ``feedforward`` (module doc).  Returns ``(M (6, 3 + n), c (6,), x_err)``; ``x_err`` is the
+    short-way ``x_ref* x`` the status reports (the law itself runs on ``x~' = x* x_ref``).
     """
     err = dq.shortest_t(dq.mult_t(dq.conj_t(x), x_ref))
     # Short way: if the sign flipped, this is the representative -x_ref, the same pose.

@@ -192,7 +192,8 @@ class NonlinearController:
             else self._prev
         M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
             state.x_t, state.Xi, x_prev, Xi_prev, reference.x_ref_conj_t, self._q_dot_prev,
-            reference.twist_t, reference.twist_rate_t, cfg.tracking_feedforward and reference.moving,
+            reference.twist_t, reference.twist_rate_t,
+            cfg.tracking_feedforward and reference.moving,
             cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar, cfg.kp_min_ratio,
             cfg.kp_max_ratio, cfg.kv, cfg.period)
         u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state, reference)

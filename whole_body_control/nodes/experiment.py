@@ -117,6 +117,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             listeners[topic] = n
     return {
         "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
+                       "latency_compensation": bool((scenario.sensing or {}).get(
+                           "compensation", True)),
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
                        "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
                        if lockstep else [""],
@@ -125,7 +127,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                        "stop.measure": [s.measure if s else "error" for s in stops]},
         "kinematic_robot": {**robot, "initial_configuration": [float(v) for v in scenario.start],
                             "period": run.controller.period, "lockstep": lockstep,
-                            "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks},
+                            "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks,
+                            **_tracker_params(scenario)},
         # A moving goal moves on the experiment's clock (sim time in lockstep).
         "goal_publisher": {**robot, "goals_file": str(goals_file), "use_sim_time": lockstep},
         # In lockstep the bag is verified tick by tick, a stricter check than the recorder's
@@ -140,6 +143,17 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             f"clock={'lockstep' if lockstep else 'realtime'}",
             f"package_version={__version__}"]},
     }
+
+
+def _tracker_params(scenario: Scenario) -> dict[str, Any]:
+    """The kinematic robot's stand-in for a scenario's ``sensing:`` (real time only: in
+    lockstep the robot publishes exact poses)."""
+    s = scenario.sensing or {}
+    if not s:
+        return {}
+    return {"base_pose_rate": float(s.get("rate", 30.0)), "delay": float(s.get("latency", 0.05)),
+            "noise.position_std": float(s.get("position_std", 0.0)),
+            "noise.heading_std": float(s.get("heading_std", 0.0)), "seed": int(s.get("seed", 0))}
 
 
 def _goals_yaml(scenario: Scenario, run: RunSpec) -> str:

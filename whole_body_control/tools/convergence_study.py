@@ -21,12 +21,12 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.scenarios import GOAL_SETS, goal_set
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.planning import GoalMotion
+from whole_body_control.scenarios import GOAL_SETS, goal_set
 from whole_body_control.sensing import BasePosePredictor, TrackerModel
 from whole_body_control.simulation import (
     KinematicPlant,

@@ -1,6 +1,8 @@
-"""``python -m whole_body_control.tools.plot_results [DIR]``: the PNGs of docs/results.md.
+"""``python -m whole_body_control.tools.plot_results [DIR]``: the PNGs of docs/results.md and
+docs/reaching_and_tracking.md.
 
-Runs the thesis scenarios in pure simulation and writes the figures into DIR (default docs/).
+Runs the thesis scenarios, ``reach_anywhere`` and ``moving_goal`` in pure simulation and writes
+the figures into DIR (default docs/).
 """
 
 from __future__ import annotations
@@ -12,7 +14,9 @@ from whole_body_control.analysis import (
     plot_error_and_commands,
     plot_error_coefficients,
     plot_joints,
+    plot_paths,
 )
+from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.scenarios import load_scenario, run_scenario
 
 
@@ -35,6 +39,17 @@ def main(argv: list[str] | None = None) -> int:
                 "thesis_clamping: joint angles and ±π/2 limits (cf. Fig. 5.10)")
     plot_error_and_commands(clamping, out / "clamping_error.png",
                             "thesis_clamping: infeasible goal, then back to the start")
+    model = WholeBody.from_yaml()
+    reach = runs("reach_anywhere.yaml")
+    plot_paths(reach, model, out / "reach_paths.png",
+               "reach_anywhere: behind, beside, heading reversed (planned vs direct)")
+    plot_error_and_commands(reach, out / "reach_error.png",
+                            "reach_anywhere: error to each goal, and to the plan")
+    moving = runs("moving_goal.yaml")
+    plot_paths({k: v for k, v in moving.items() if k.endswith("circle")}, model,
+               out / "moving_paths.png", "moving_goal: circle, 0.15 m/s, 0.3 rad/s")
+    plot_error_and_commands(moving, out / "moving_error.png",
+                            "moving_goal: tracking a line and a circle")
     for p in sorted(out.glob("*.png")):
         print(p)
     return 0
