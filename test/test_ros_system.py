@@ -106,8 +106,8 @@ def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  
         for key in ("effort", "final_error", "peak_wheel_speed"):
             assert got[key] == pytest.approx(want[key], rel=1e-9), (name, key)
         # The plans were published for a viewer: one per goal, the last ending at the goal.
-        paths = [m for _t, _s, m in ((t, s, m) for s, t, m in read_messages(
-            out / "reach_anywhere" / name, ["planned_base_path"]))]
+        paths = [m for _topic, _t, m in read_messages(out / "reach_anywhere" / name,
+                                                      ["planned_base_path"])]
         assert len(paths) == 3
         last = paths[-1].poses[-1].pose.position
         q_end = pure[name].trajectory.q[-1]
@@ -123,3 +123,21 @@ def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: 
     for name in ("nonlinear_circle", "linear_line"):
         assert report[name]["ticks"] >= 3000  # no stop criterion: the whole 30 s
         assert report[name]["max_error_after_15s"] < 1e-3, (name, report[name])
+
+
+def test_tracker_sensing_in_real_time_across_processes(processes, tmp_path):  # noqa: F811
+    """Issue 11 item 4 across processes, in real time: the kinematic robot publishes its base
+    pose at 30 Hz, 50 ms late, with 5 mm / 0.01 rad noise; the controller, at 100 Hz,
+    compensates the latency; the moving goal stays within 1e-2 from 15 s on."""
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "tracker_sensing.yaml", "--clock", "realtime",
+                                "--runs", "nonlinear_circle", "--no-report",
+                                timeout=240)["tracker_sensing"]
+    m = report["nonlinear_circle"]
+    assert m["ticks"] >= 2900
+    assert m["max_error_after_15s"] < 1e-2, m
+    # The robot really sent a tracker's stream: about 30 base poses a second, not 100.
+    stamps = [t for _topic, t, _m in read_messages(out / "tracker_sensing" / "nonlinear_circle",
+                                                   ["base_pose"])]
+    seconds = (stamps[-1] - stamps[0]) * 1e-9
+    assert 25 <= len(stamps) / seconds <= 35
