@@ -125,17 +125,29 @@ def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: 
         assert report[name]["max_error_after_15s"] < 1e-3, (name, report[name])
 
 
-def test_tracker_sensing_in_real_time_across_processes(processes, tmp_path):  # noqa: F811
+def test_tracker_rate_and_latency_in_real_time_across_processes(processes,  # noqa: F811
+                                                                tmp_path):
     """Issue 11 item 4 across processes, in real time: the kinematic robot publishes its base
-    pose at 30 Hz, 50 ms late, with 5 mm / 0.01 rad noise; the controller, at 100 Hz,
-    compensates the latency; the moving goal stays within 1e-2 from 15 s on."""
+    pose at 30 Hz and 50 ms late; the controller, at 100 Hz, compensates the latency and holds
+    the moving goal (the circle) within 2e-3 from 15 s on (measured 7e-4; 3.5e-3 without the
+    compensation).  Without noise: the bag records the pose the controller saw, so with noise
+    its error would be the tracker's noise, not the robot's (the pure test measures that)."""
+    import yaml
+
+    from whole_body_control.config import default_config_dir
+
+    tree = yaml.safe_load((default_config_dir() / "scenarios" / "tracker_sensing.yaml")
+                          .read_text())
+    tree["sensing"] = {"rate": 30.0, "latency": 0.05, "seed": 3}
+    scenario = tmp_path / "tracker_rate.yaml"
+    scenario.write_text(yaml.safe_dump(tree))
     out = tmp_path / "exp"
-    report = run_experiment_cli(processes, out, "tracker_sensing.yaml", "--clock", "realtime",
+    report = run_experiment_cli(processes, out, str(scenario), "--clock", "realtime",
                                 "--runs", "nonlinear_circle", "--no-report",
                                 timeout=240)["tracker_sensing"]
     m = report["nonlinear_circle"]
     assert m["ticks"] >= 2900
-    assert m["max_error_after_15s"] < 1e-2, m
+    assert m["max_error_after_15s"] < 2e-3, m
     # The robot really sent a tracker's stream: about 30 base poses a second, not 100.
     stamps = [t for _topic, t, _m in read_messages(out / "tracker_sensing" / "nonlinear_circle",
                                                    ["base_pose"])]
