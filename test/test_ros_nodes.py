@@ -315,7 +315,9 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
     wait_for(lambda: controller.generator.moving and controller.ticks > 5, 10,
              "a moving goal", poll=feed)
     ref = controller._reference
-    assert ref.moving and ref.final and controller.generator.plans == 0
+    # (A goal_pose that came before its first goal_twist was a fixed goal, perhaps planned
+    # for; now the reference is the moving goal itself, not a plan's.)
+    assert ref.moving and ref.final and ref.u_ref is None
     # The twist is the one sent, at the goal sample it came with ...
     linear, angular = dq.velocity_from_body_twist(controller.generator.goal, ref.twist)
     assert np.allclose(linear, [0.1, 0.0, 0.0], atol=1e-9)
