@@ -129,8 +129,11 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                             "period": run.controller.period, "lockstep": lockstep,
                             "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks,
                             **_tracker_params(scenario)},
-        # A moving goal moves on the experiment's clock (sim time in lockstep).
-        "goal_publisher": {**robot, "goals_file": str(goals_file), "use_sim_time": lockstep},
+        # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
+        # stays off /clock, whose thousand messages a second would cost the loop half its rate.
+        "goal_publisher": {**robot, "goals_file": str(goals_file),
+                           "use_sim_time": lockstep and run.phases(scenario)[-1].motion
+                           is not None},
         # In lockstep the bag is verified tick by tick, a stricter check than the recorder's
         # sequence numbers, whose single-threaded executor would cost 17 % of the tick rate
         # (877 instead of 1061 ticks/s): the events executor records there.
