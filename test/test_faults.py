@@ -17,6 +17,7 @@ from std_msgs.msg import Float64MultiArray
 
 pytestmark = pytest.mark.ros
 GOAL = "goals:\n  - {configuration: [0.4, 0.1, 0.2, 0.0, 0.1, -1.5, -1.3, 1.3]}\n"
+FAR_GOAL = "goals:\n  - {configuration: [1.6, 0.3, 0.2, 0.0, 0.1, -1.5, -1.3, 1.3]}\n"
 
 
 class Listener:
@@ -66,7 +67,9 @@ def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, list
     import time
 
     goals = tmp_path / "goals.yaml"
-    goals.write_text(GOAL)
+    # Far enough (1.6 m) that the planned drive (0.35 m/s) is still under way when the listener,
+    # which may match a few seconds late, has seen it start and the controller is killed.
+    goals.write_text(FAR_GOAL)
     processes.node("kinematic_robot")
     processes.node("goal_publisher", "-p", f"goals_file:={goals}")
     controller = processes.node("controller", name="controller1", ok_codes=(-9,))
