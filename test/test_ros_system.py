@@ -131,8 +131,9 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,  # no
     pose at 30 Hz and 50 ms late; the controller, at 100 Hz, compensates the latency and holds
     the moving goal (the circle) within 2e-3 from 15 s on (measured 7e-4 alone, 6e-3 once in a
     full suite run; 3.5e-3 without the compensation): 90 % of the ticks from 15 s on below
-    3e-3, none above 2e-2.  Without noise: the bag records the pose the controller saw, so with noise
-    its error would be the tracker's noise, not the robot's (the pure test measures that)."""
+    3e-3, none above 2e-2.  Without noise: the bag records the pose the controller saw, so
+    with noise its error would be the tracker's noise, not the robot's (the pure test measures
+    that)."""
     import yaml
 
     from whole_body_control.config import default_config_dir

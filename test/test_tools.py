@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import pytest
 from conftest import Q_START
 
 from whole_body_control.analysis import (
@@ -44,8 +46,6 @@ def test_plots_are_written(model, tmp_path):
 
 
 def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(capsys):
-    import pytest
-
     from whole_body_control.nodes import experiment
 
     with pytest.raises(SystemExit) as exc:
@@ -57,3 +57,34 @@ def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(caps
         experiment.main(["thesis_comparison.yaml", "--topics", *experiment.NEEDED_TOPICS,
                          "no_such_topic"])
     assert "unknown no_such_topic" in capsys.readouterr().err
+
+
+def test_an_unknown_run_name_is_an_error_that_lists_the_runs(capsys, tmp_path):
+    """Issue 12 item 7: `--runs nope` ran nothing and exited 0 with an empty table."""
+    from whole_body_control.config import ConfigError
+    from whole_body_control.nodes import experiment
+    from whole_body_control.scenarios import load_scenario, run_scenario
+
+    out = tmp_path / "exp"
+    code = experiment.main(["thesis_gains.yaml", "--runs", "nope", "--output", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err == ["experiment: thesis_gains: no run named nope; its runs are kv1_kp0.6, "
+                   "kv2_kp0.6, kv3_kp0.6, kv2_kp1.4, kv2_kp2"]
+    assert not out.exists()  # nothing was started or written
+    with pytest.raises(ConfigError, match="no run named nope"):
+        run_scenario(load_scenario("thesis_gains.yaml"), runs=["kv1_kp0.6", "nope"])
+
+
+def test_report_refuses_an_output_that_is_a_file(capsys, tmp_path):
+    """Issue 12 item 12: a FileExistsError traceback before."""
+    from whole_body_control.tools import report
+
+    existing = tmp_path / "taken.txt"
+    existing.write_text("keep me")
+    bag = Path(__file__).resolve().parents[1] / "bags" / "thesis_comparison" / "linear"
+    code = report.main([str(bag), "--output", str(existing)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert f"report: --output {existing} is a file" in err
+    assert existing.read_text() == "keep me"

@@ -114,6 +114,18 @@ class Scenario:
     def model(self) -> WholeBody:
         return WholeBody(self.robot)
 
+    def select(self, names: Sequence[str] | None) -> tuple[RunSpec, ...]:
+        """The runs named in ``names`` (all for None or empty), in the scenario's order;
+        ConfigError listing the scenario's runs if a name is not one of them."""
+        if not names:
+            return self.runs
+        known = [r.name for r in self.runs]
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise ConfigError(f"{self.name}: no run named {', '.join(unknown)}; its runs are "
+                              f"{', '.join(known)}")
+        return tuple(r for r in self.runs if r.name in names)
+
     def tracker(self) -> tuple[TrackerModel | None, BasePosePredictor | None]:
         """A fresh tracker model and predictor for one run (None, None: exact sensing)."""
         if not self.sensing:
@@ -256,9 +268,7 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
     """Run every run (or those named in ``runs``) of ``scenario`` in pure simulation."""
     model = scenario.model()
     out = []
-    for spec in scenario.runs:
-        if runs is not None and spec.name not in runs:
-            continue
+    for spec in scenario.select(runs):
         controller = make_controller(model, spec.controller)
         plant = KinematicPlant(model, scenario.start)
         phases = []

@@ -326,9 +326,7 @@ def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
                    ) -> list[dict[str, Any]]:
     results = []
     trajectories = {}
-    for run in scenario.runs:
-        if runs and run.name not in runs:
-            continue
+    for run in scenario.select(runs):
         print(f"[{scenario.name}] {run.name} ...", file=sys.stderr, flush=True)
         t0 = time.monotonic()
         m, trajectories[run.name] = run_once(scenario, run, out_dir, lockstep=lockstep,
@@ -387,7 +385,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             out.mkdir(parents=True, exist_ok=True)
             (out / "metrics.json").write_text(json.dumps(report, indent=2, sort_keys=True,
                                                          default=float))
-    except (ConfigError, BagError, RuntimeError) as exc:
+    except ConfigError as exc:  # bad input: a scenario, a run name, an option
+        print(f"experiment: {exc}", file=sys.stderr)
+        return 2
+    except (BagError, RuntimeError) as exc:  # a run or its check failed
         print(f"experiment: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -38,6 +38,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--output", required=True)
     parser.add_argument("--title", default="report")
     args = parser.parse_args(argv)
+    if Path(args.output).exists() and not Path(args.output).is_dir():
+        print(f"report: --output {args.output} is a file; give a folder (created if missing)",
+              file=sys.stderr)
+        return 2
     runs, model = {}, None
     scenarios: set[str] = set()
     try:
