@@ -188,6 +188,12 @@ def test_moving_goal_twist_matches_finite_differences():
             p = dq.translation(ref.x_ref)
             speed = np.linalg.norm((dq.translation(motion.reference(t + h).x_ref) - p) / h)
             assert speed == pytest.approx(0.1, rel=1e-4)
+    # The figure eight differentiates its own pose: the twist agrees with a finer difference.
+    eight = GoalMotion("figure_eight", x0, 0.1, direction=0.7, radius=0.6)
+    for t in (0.0, 3.0, 11.0):
+        ref = eight.reference(t)
+        x_dot = (eight.pose(t + 1e-6) - eight.pose(t - 1e-6)) / 2e-6
+        np.testing.assert_allclose(2 * dq.mult(dq.conj(ref.x_ref), x_dot), ref.twist, atol=1e-8)
     circle = GoalMotion("circle", x0, 0.1, direction=0.7, radius=0.6)
     # A full turn comes back to the start.
     period = 2 * math.pi * 0.6 / 0.1

@@ -30,7 +30,7 @@ directly: its pose extrapolated along its twist.  No rclpy: the node, the pure r
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -501,13 +501,23 @@ class GoalMotion:
         x = self.pose(t)
         if self.kind != "figure_eight":
             return Reference(x, dq.ad(dq.conj(x), self.spatial_twist()))
-        h = _RATE_STEP
+        return differentiated_reference(self.pose, t)
 
-        def twist(t: float) -> np.ndarray:
-            return 2.0 * dq.mult(dq.conj(self.pose(t)),
-                                 (self.pose(t + h) - self.pose(t - h)) / (2.0 * h))
 
-        return Reference(x, twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
+def differentiated_reference(pose: Callable[[float], np.ndarray], t: float,
+                             start: float = -math.inf, end: float = math.inf) -> Reference:
+    """The reference of a goal moving along ``pose(t)`` (8,), defined on ``[start, end]``:
+    the pose at ``t``, its body twist ``2 x* x_dot`` and the twist's rate by central differences
+    (one-sided at the ends, zero twist where the interval is empty)."""
+    h = _RATE_STEP
+
+    def twist(s: float) -> np.ndarray:
+        a, b = max(s - h, start), min(s + h, end)
+        if b <= a:
+            return np.zeros(8)
+        return 2.0 * dq.mult(dq.conj(pose(s)), (pose(b) - pose(a)) / (b - a))
+
+    return Reference(pose(t), twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
 
 
 class SampledMotion:
@@ -551,15 +561,7 @@ class SampledMotion:
         return dq.dual_quaternion_from_translation_rotation(p, r)
 
     def reference(self, t: float) -> Reference:
-        h = _RATE_STEP
-
-        def twist(t: float) -> np.ndarray:
-            a, b = max(t - h, float(self.t[0])), min(t + h, float(self.t[-1]))
-            if b <= a:
-                return np.zeros(8)
-            return 2.0 * dq.mult(dq.conj(self.pose(t)), (self.pose(b) - self.pose(a)) / (b - a))
-
-        return Reference(self.pose(t), twist(t), (twist(t + h) - twist(t - h)) / (2.0 * h))
+        return differentiated_reference(self.pose, t, float(self.t[0]), float(self.t[-1]))
 
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
