@@ -77,7 +77,11 @@ def private_node(name: str):
 class Processes:
     """Children of one test; see the module docs."""
 
-    def __init__(self, log_dir: Path, grace: float = 5.0) -> None:
+    # A node's exit waits up to FLUSH_TIMEOUT (4 s) for its reliable subscribers' acks; when
+    # they all stop at once, the ones that left are given up only then (measured: the
+    # controller of test_faults exits 2.8-2.9 s after SIGINT on a quiet machine).  The grace
+    # leaves that wait room on a loaded 2-core machine (5 s was exceeded once in CI).
+    def __init__(self, log_dir: Path, grace: float = 10.0) -> None:
         self.log_dir = log_dir
         self.grace = grace
         self.children: list[tuple[str, subprocess.Popen, Path, Sequence[int]]] = []
