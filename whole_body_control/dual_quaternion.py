@@ -102,7 +102,6 @@ IDENTITY_T = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 # Below this rotation angle (rad) the exp/log series replace sin(a)/a, which loses precision.
 _SMALL_ANGLE = 1e-6
-_CONJ4 = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 class DualQuaternionError(ValueError):
@@ -501,7 +500,7 @@ def velocity_from_body_twist(x: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray,
     x_dot = 0.5 * mult(x, xi)
     r, d = np.asarray(x[:4], dtype=float), np.asarray(x[4:], dtype=float)
     r_dot, d_dot = x_dot[:4], x_dot[4:]
-    r_c, r_dot_c = r * _CONJ4, r_dot * _CONJ4
+    r_c, r_dot_c = qconj(r), qconj(r_dot)
     angular = 2.0 * qmult(r_dot, r_c)
     linear = 2.0 * (qmult(d_dot, r_c) + qmult(d, r_dot_c))  # p = 2 d r*
     return linear[1:], angular[1:]

@@ -38,7 +38,7 @@ import numpy as np
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
 __all__ = ["MOTIONS", "BasePiece", "GoalMotion", "GoalTwistEstimator", "IKResult",
            "ReferenceGenerator", "SampledMotion", "WholeBodyPlan", "base_pieces",
@@ -287,14 +287,14 @@ class WholeBodyPlan:
     def reference(self, s: float) -> Reference:
         """The reference at ``s`` seconds: pose, body twist and its rate, ``q_ref``, ``u_ref``."""
         q, q_dot, u = self.sample(s)
+        state = self.model.state(q)
         if s >= self.duration:
-            return Reference(self.model.fkm(q), q_ref=q, u_ref=np.zeros_like(u), final=False)
+            return Reference(state.x, q_ref=q, u_ref=np.zeros_like(u), final=False)
         h = _RATE_STEP
         rate = (body_twist(self.model, *self.sample(s + h)[:2])
                 - body_twist(self.model, *self.sample(max(s - h, 0.0))[:2])) / (
                     h + min(h, s))
-        return Reference(self.model.fkm(q), body_twist(self.model, q, q_dot), rate, q_ref=q,
-                         u_ref=u, final=False)
+        return Reference(state.x, _twist_at(state, q_dot), rate, q_ref=q, u_ref=u, final=False)
 
     def base_path(self, step: float = 0.05) -> np.ndarray:
         """Base poses ``[x, y, phi]`` (k, 3) every ``step`` seconds, for display."""
@@ -309,14 +309,21 @@ class WholeBodyPlan:
 
 def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
     """``J_b`` (6, 3 + n): the end effector's body twist ``[w; v] = J_b q_dot`` at ``q``."""
-    state = model.state(q)
+    return _jacobian_at(model.state(q))
+
+
+def _jacobian_at(state: WholeBodyState) -> np.ndarray:
     return dq.twist_adjoint_apply(dq.conj_t(state.x_t), state.Xi)
+
+
+def _twist_at(state: WholeBodyState, q_dot: np.ndarray) -> np.ndarray:
+    w = _jacobian_at(state) @ q_dot
+    return np.array([0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5]])
 
 
 def body_twist(model: WholeBody, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
     """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at ``q`` under rates ``q_dot``."""
-    w = body_twist_jacobian(model, q) @ q_dot
-    return np.array([0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5]])
+    return _twist_at(model.state(q), q_dot)
 
 
 def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
@@ -553,7 +560,7 @@ class SampledMotion:
         s = (t - self.t[i]) / (self.t[i + 1] - self.t[i])
         a, b = self.poses[i], self.poses[i + 1]
         ra, rb = a[:4], b[:4] if float(a[:4] @ b[:4]) >= 0.0 else -b[:4]
-        rel = dq.qmult(ra * _CONJ, rb)  # the rotation from a to b
+        rel = dq.qmult(dq.qconj(ra), rb)  # the rotation from a to b
         angle = 2.0 * math.atan2(float(np.linalg.norm(rel[1:])), float(rel[0]))
         axis = rel[1:] / np.linalg.norm(rel[1:]) if angle > 1e-12 else np.array([0.0, 0.0, 1.0])
         r = dq.qmult(ra, dq.rotation_quaternion(s * angle, axis))
@@ -563,8 +570,6 @@ class SampledMotion:
     def reference(self, t: float) -> Reference:
         return differentiated_reference(self.pose, t, float(self.t[0]), float(self.t[-1]))
 
-
-_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 class GoalTwistEstimator:

@@ -152,11 +152,6 @@ class Phase:
     stop: StopCriterion | None = StopCriterion()
     max_time: float = 60.0
 
-    def reference(self, t: float) -> Reference:
-        if callable(self.goal):
-            return self.goal(t)
-        return Reference(self.goal)
-
 
 def run_closed_loop(controller: Controller, plant: KinematicPlant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
@@ -186,6 +181,8 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     for index, phase in enumerate(phases):
         below = 0
         converged = None
+        if not callable(phase.goal):
+            generator.set_goal(phase.goal, k * T)
         for _ in range(int(round(phase.max_time / T))):
             t = k * T
             q = plant.q.copy()
@@ -199,7 +196,6 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
             if callable(phase.goal):
                 ref = phase.goal(t)
             else:
-                generator.set_goal(phase.goal, t)
                 plans = generator.plans
                 ref = generator.reference(q_seen, t)
                 if generator.plans != plans and generator.plan is not None:
