@@ -12,7 +12,7 @@ controller:
   kp_bar: 4.0                 # stiffness k̄p of the Lyapunov function (4.29)
   kp_adaptive: true           # kp = k̄p A1/A2 (4.39), k̄p where A2 = 0 (4.44); false: kp = k̄p
   kp_min_ratio: 0.05          # bounds of kp / k̄p: A1/A2 changes sign with the spatial log
-  kp_max_ratio: 5.0
+  kp_max_ratio: 5.0           # upper bound of kp / k̄p
   error_log: body             # body (3.8, default) | spatial (3.13, the thesis's literal log)
   tracking_feedforward: true  # use the goal's twist and its rate when the goal moves (4.14),
                               # and the linear law's vec8(x_d_dot) term
@@ -21,7 +21,7 @@ controller:
   # place and straight drives (forwards or backwards), timed by Ruckig within the limits below,
   # tracked with feed-forward, then plain regulation at the goal.  direct: regulate straight to
   # the goal, as the thesis does (its chapter-5 scenarios use it).
-  reference: planned
+  reference: planned          # planned | direct (see above)
   plan_linear_speed: 0.35         # m/s   (the wheel limit allows 0.5: 30 % left for feedback)
   plan_angular_speed: 1.5         # rad/s (the wheel limit allows 3.8)
   plan_linear_acceleration: 0.6   # m/s^2
@@ -34,7 +34,7 @@ controller:
                                   # round: reversing, the base's heading is unstable under an
                                   # end-effector task, docs/reaching_and_tracking.md)
   # Linear law (4.46): K = linear_gain * I, the thesis's K = 0.5 I.
-  linear_gain: 0.5            # 1/s
+  linear_gain: 0.5            # 1/s, K = linear_gain * I of the linear law (4.46)
   # Whole-body solve (4.19): singularity-robust damped pseudoinverse (Chiaverini 1997).
   damping: 0.02               # largest damping factor, reached at a singularity
   singular_region: 0.02       # damping starts when the smallest task singular value drops below
@@ -43,13 +43,13 @@ controller:
   #   nonholonomic_jacobian: (J Γ)† directly in [v, w, theta_dot]
   #   auto: thesis_remap for direct regulation of a fixed goal, nonholonomic_jacobian while a
   #         plan or a moving goal is tracked (its feed-forward is then realised exactly)
-  base_mapping: auto
+  base_mapping: auto          # auto | nonholonomic_jacobian | thesis_remap (see above)
   # q_dot_wb of (4.17) for thesis_remap: commanded (the holonomic command u of 4.19, default) |
   # executed (the feasible rates F u actually sent; diverges for lateral goals, kept to measure).
-  twist_source: commanded
+  twist_source: commanded     # commanded | executed (see above)
   base_weight: 1.0            # nonholonomic_jacobian: > 1 makes base motion cheaper than the arm
   lookahead_weighting: false  # nonholonomic_jacobian: weight w by the look-ahead distance d
   joint_centering_gain: 0.0   # rad/s, null-space pull towards mid-range (0: off, as the thesis)
   # Joint limits: modified Jacobian clamping (4.47) | original (2.3, Colomé & Torras) | none.
-  clamping: modified
+  clamping: modified          # modified (4.47) | original (2.3) | none
   limit_tolerance: 1.0e-6     # rad: a joint this close to a limit counts as at the limit

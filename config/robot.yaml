@@ -1,4 +1,7 @@
-# Default robot: the thesis's mobile manipulator (REFERENCE.md).  SI units, radians.
+# Default robot: the thesis's mobile manipulator (thesis section 4.1, Fig. 4.1: an AX-18 arm on
+# an iRobot Create base).  The thesis prints no dimensions: the arm's DH table is DQ Robotics'
+# Ax18ManipulatorRobot (dqrobotics.robots), the base's numbers are an iRobot Create's.  SI units,
+# radians.
 # Dotted names match the controller node's ROS parameters (robot.arm.dh_a, ...).  ROS parameters
 # cannot nest arrays, so the DH table is one array per column, one entry per joint.
 robot:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -98,9 +98,12 @@ def test_invalid_inputs_are_rejected_with_a_reason(graph):
                "joint_states=2" in last_values(received)["rejected"], 10, "counts in status")
     assert "joint_states" in last_values(received)["last_rejection"] or \
         "goal_pose" in last_values(received)["last_rejection"]
-    # Nothing usable arrived: the controller halts with zero velocities, never NaN.
-    spin_until(executor, lambda: any(s.message.startswith("halted: stale")
-                                     for s in received["status"]), 10, "halted: stale")
+    # Nothing usable arrived: the controller is still waiting (WARN, not a halt: nothing has
+    # gone stale) and sends zero velocities, never NaN.
+    spin_until(executor, lambda: any(
+        s.message == "waiting: no base_pose or joint_states yet" for s in received["status"]),
+        10, "waiting for inputs")
+    assert {s.level for s in received["status"]} == {DiagnosticStatus.WARN}
     assert received["wheel_velocities"] and all(v == [0.0, 0.0]
                                                 for v in received["wheel_velocities"])
 

@@ -145,14 +145,8 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
     """Topics with types and counts, duration, and ``custom_data`` of a bag."""
     reader = _open(path)
     try:
-        custom: dict[str, str] = {}
-        meta_file = Path(path) / "metadata.yaml"
-        if meta_file.is_file():
-            import yaml
-
-            info = (yaml.safe_load(meta_file.read_text()) or {}).get(
-                "rosbag2_bagfile_information", {})
-            custom = {str(k): str(v) for k, v in (info.get("custom_data") or {}).items()}
+        info = _bag_information(Path(path))
+        custom = {str(k): str(v) for k, v in (info.get("custom_data") or {}).items()}
         return {
             "topics": {c.topic: {"type": c.msgtype, "count": c.msgcount}
                        for c in reader.connections},
@@ -162,6 +156,31 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
         }
     finally:
         reader.close()
+
+
+def _bag_information(path: Path) -> dict[str, Any]:
+    """``rosbag2_bagfile_information`` of a bag: its ``metadata.yaml``, or for a lone ``.mcap``
+    file the copy rosbag2 keeps in the file itself (metadata record ``rosbag2``,
+    ``serialized_metadata``); empty when neither is there (a bag cut off before closing)."""
+    import yaml
+
+    meta_file = path / "metadata.yaml"
+    if meta_file.is_file():
+        return (yaml.safe_load(meta_file.read_text()) or {}).get(
+            "rosbag2_bagfile_information", {})
+    files = [path] if path.is_file() else sorted(path.glob("*.mcap"))
+    for file in files:
+        try:
+            from mcap.reader import make_reader
+
+            with file.open("rb") as stream:
+                for record in make_reader(stream).iter_metadata():
+                    if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
+                        tree = yaml.safe_load(record.metadata["serialized_metadata"]) or {}
+                        return tree.get("rosbag2_bagfile_information", tree)
+        except Exception:  # noqa: BLE001 - a truncated file has no summary: no metadata
+            continue
+    return {}
 
 
 def stamp_ns(msg: Any) -> int:

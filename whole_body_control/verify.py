@@ -68,13 +68,16 @@ class VerifyResult:
         return "\n".join(lines)
 
 
-def controller_config_from_bag(custom: dict[str, str]) -> ControllerConfig:
-    """The controller settings a bag's ``custom_data`` records (the defaults if it has none).
+def controller_config_from_bag(custom: dict[str, str], path: str | Path = "bag"
+                               ) -> ControllerConfig:
+    """The controller settings a bag's ``custom_data`` records (BagError if it has none: a
+    default would recompute another controller and report a difference that is not there).
 
     Bags recorded before ``reference`` existed regulated straight to the goal: ``direct``.
     """
     if "gains" not in custom:
-        return ControllerConfig()
+        raise BagError(f"{path}: records no controller settings (custom_data 'gains'), so its "
+                       "ticks cannot be recomputed; bags that experiment writes have them")
     gains = json.loads(custom["gains"])
     gains.setdefault("reference", "direct")
     return ControllerConfig(**gains)
@@ -100,9 +103,13 @@ def verify_bag(path: str | Path) -> VerifyResult:
     """Recompute every tick of a recorded controller run; see the module docs."""
     meta = read_metadata(path)
     custom = meta["custom_data"]
+    if custom.get("clock") == "realtime":
+        raise BagError(f"{path}: a real-time bag (custom_data clock: realtime); --verify "
+                       "recomputes lockstep bags only, where every tick's inputs carry the "
+                       "tick's stamp (a real-time controller ticks on its timer between them)")
     robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
              else load_robot_config())
-    config = controller_config_from_bag(custom)
+    config = controller_config_from_bag(custom, path)
     model = WholeBody(robot)
     law = make_controller(model, config)
     generator = ReferenceGenerator(model, config)
@@ -147,6 +154,10 @@ def verify_bag(path: str | Path) -> VerifyResult:
                                          ("joint_states", stamp in arms),
                                          ("goal_pose", bool(goals))) if not ok]
         if missing:
+            if not computed and "goal_pose" not in missing:
+                raise BagError(f"{path}: its first tick (t = {t:.3f} s) has no recorded "
+                               f"{' or '.join(missing)} at its stamp: not a lockstep bag; "
+                               "--verify recomputes lockstep bags only")
             problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
         if goal_index is not None and 1 <= goal_index <= len(distinct):

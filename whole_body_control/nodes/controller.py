@@ -27,13 +27,13 @@ from __future__ import annotations
 import sys
 import time
 from collections import Counter
+from collections.abc import Callable
 
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -44,6 +44,7 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
     array_msg,
@@ -58,6 +59,8 @@ from whole_body_control.nodes.conversions import (
 )
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import (
+    check_sets,
+    declare,
     declare_controller_parameters,
     declare_robot_parameters,
     validate_controller_change,
@@ -69,7 +72,100 @@ from whole_body_control.sensing import BasePosePredictor
 from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.timing import LoopStats
 
-__all__ = ["ControllerNode", "main"]
+__all__ = ["PARAMETERS", "SPEC", "ControllerNode", "main"]
+
+def _entries(check: Callable[[str], str | None]) -> Callable[[list], str | None]:
+    return lambda values: next((p for p in map(check, values) if p), None)
+
+
+def _non_empty(values: list) -> str | None:
+    return None if values else "needs at least one entry"
+
+
+def _wait_entry(entry: str) -> str | None:
+    if not entry:
+        return None
+    topic, sep, count = entry.partition("=")
+    return None if sep and topic.strip() and count.strip().isdigit() else (
+        f"entries are TOPIC=COUNT (e.g. wheel_velocities=1), got {entry!r}")
+
+
+#: s (wall) after a rejected input during which ``status`` is WARN even while moving.
+REJECTION_WARN_TIME = 1.0
+
+PARAMETERS = (
+    Param("frame_id", "world", "frame of base_pose, goal_pose and end_effector_pose",
+          read_only=True),
+    Param("lockstep", False, "tick on each new (base_pose, joint_states) stamp, for sim time",
+          read_only=True),
+    Param("hold_when_converged", False, "stop publishing commands once converged (lockstep "
+                                        "experiments: the robot's clock then stops)"),
+    Param("timeouts.base_pose", 0.5, "s without base_pose before halting (0: never)", low=0.0),
+    Param("timeouts.joint_states", 0.5, "s without joint_states before halting (0: never)",
+          low=0.0),
+    Param("stop.threshold", [1e-4], "converged when ||vec8(1 - x~)|| (or ||u_f||) is below; "
+                                    "one entry per goal of a sequence, the last repeats",
+          low=0.0, check=_non_empty),
+    Param("stop.hold_ticks", [50], "... for this many consecutive ticks (per goal)", low=1,
+          check=_non_empty),
+    Param("stop.measure", ["error"], "error | command (per goal)",
+          check=lambda v: _non_empty(v) or _entries(
+              lambda m: None if m in ("error", "command") else "entries are error or command")(
+              v)),
+    Param("lockstep.wait_subscribers", [""], "topic=count entries: in lockstep, compute no "
+                                             "tick before these publishers have that many "
+                                             "matched subscribers (a recorder that joined)",
+          read_only=True, check=_entries(_wait_entry)),
+    Param("max_goal_distance", 20.0, "m: goals farther from the base are rejected", low=0.0),
+    Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
+          read_only=True),
+    Param("reliable_inputs", False, "reliable base_pose/joint_states readers in real time too "
+                                    "(default best effort: a lost sample then does not hold the "
+                                    "newer ones back; lockstep is always reliable)",
+          read_only=True),
+    Param("status_period", 0.1, "s between status messages (node clock); a change of mode or a "
+                                "rejected input is published at once; 0: every tick", low=0.0),
+    Param("goal_twist.timeout", 0.5, "s: a goal_twist this old no longer applies", low=0.0),
+    Param("goal_twist.estimate", True, "estimate a goal's twist from successive goal_pose "
+                                       "stamps when no goal_twist comes"),
+    Param("goal_twist.window", 0.5, "s of goal_pose samples the estimate fits a line to",
+          low=1e-3),
+    Param("goal_twist.min_speed", 0.02, "m/s: a slower estimated goal counts as fixed", low=0.0),
+    Param("goal_twist.min_rate", 0.05, "rad/s: ... and a slower-turning one", low=0.0),
+    Param("latency_compensation", True, "carry base_pose from its stamp (capture time) to the "
+                                        "tick with the commands sent since (real time)"),
+    Param("latency_compensation.horizon", 0.25, "s: the longest such prediction", low=0.0),
+)
+
+SPEC = NodeSpec(
+    name="controller",
+    summary="The whole-body controller: drives the end effector to goal_pose (or along a "
+            "moving goal) with wheel and arm joint velocities.",
+    subscribes=(
+        ("base_pose", "geometry_msgs/PoseStamped", "base pose in frame_id (x, y, yaw used)"),
+        ("joint_states", "sensor_msgs/JointState", "arm joint positions, by name"),
+        ("goal_pose", "geometry_msgs/PoseStamped", "end-effector goal in frame_id"),
+        ("goal_twist", "geometry_msgs/TwistStamped", "optional: the goal's velocity (world)"),
+    ),
+    publishes=(
+        ("wheel_velocities", "std_msgs/Float64MultiArray", "rad/s, [right, left]"),
+        ("arm_joint_velocities", "std_msgs/Float64MultiArray", "rad/s, joint order"),
+        ("end_effector_pose", "geometry_msgs/PoseStamped", "forward kinematics"),
+        ("status", "diagnostic_msgs/DiagnosticArray", "mode: waiting|moving|converged|halted"),
+        ("controller_state", "std_msgs/Float64MultiArray", "every tick, labelled entries"),
+        ("planned_path", "nav_msgs/Path", "end-effector plan (latched)"),
+        ("planned_base_path", "nav_msgs/Path", "base plan (latched)"),
+        ("cmd_vel", "geometry_msgs/TwistStamped", "with publish_cmd_vel only"),
+    ),
+    parameters=PARAMETERS,
+    config_groups=("controller", "robot"),
+    examples=(
+        "controller --ros-args -p controller.law:=linear",
+        "controller --ros-args --params-file my_robot.yaml -r __ns:=/robot1",
+        "ros2 param set /controller controller.kv 1.5   # at runtime, validated",
+    ),
+)
+
 
 class ControllerNode(Node):
     """Whole-body controller; all math in :mod:`whole_body_control.control`."""
@@ -78,17 +174,9 @@ class ControllerNode(Node):
         super().__init__("controller", **kwargs)
         self.model = WholeBody(declare_robot_parameters(self))
         self.config: ControllerConfig = declare_controller_parameters(self)
-        p = self._declare_node_parameters()
+        p = declare(self, PARAMETERS)
         self.frame_id: str = p["frame_id"]
         self.lockstep: bool = p["lockstep"]
-        self.hold_when_converged: bool = p["hold_when_converged"]
-        self.timeouts = {"base_pose": p["timeouts.base_pose"],
-                         "joint_states": p["timeouts.joint_states"]}
-        self.stop_threshold = [float(v) for v in p["stop.threshold"]]
-        self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
-        self.stop_measure = [str(v) for v in p["stop.measure"]]
-        self.max_goal_distance: float = p["max_goal_distance"]
-        self.status_period: float = p["status_period"]
         self._status_sent: tuple[float, str, str, int] | None = None  # t, mode, reason, rejected
         self._wait_subscribers = {}
         for entry in p["lockstep.wait_subscribers"]:
@@ -96,16 +184,11 @@ class ControllerNode(Node):
                 topic, _, count = entry.partition("=")
                 self._wait_subscribers[topic.strip()] = int(count)
         self._subscribers_ready = not self._wait_subscribers
+        self.p: dict = {}
+        self._apply(p)
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
-        self.goal_twist_timeout: float = p["goal_twist.timeout"]
-        self.estimator = GoalTwistEstimator(p["goal_twist.window"], p["goal_twist.min_speed"],
-                                            p["goal_twist.min_rate"])
-        self._estimate_twist: bool = p["goal_twist.estimate"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, Time] | None = None  # lin, ang, recv
-        # In lockstep the inputs carry the tick's own stamp: nothing to predict.
-        self.predictor = (BasePosePredictor(p["latency_compensation.horizon"])
-                          if p["latency_compensation"] and not self.lockstep else None)
         warm_up(self.model, self.config)  # compiled kernels ready before the first tick
         if not self.model.config.base.fixed:
             warm_up_planner(self.model, self.config)  # and the planner's libraries
@@ -129,6 +212,7 @@ class ControllerNode(Node):
         self._converged_goal = -1
         self.rejected: Counter[str] = Counter()
         self._last_rejection = ""
+        self._rejected_at: float | None = None  # monotonic time of the last rejection
         self.mode, self.reason = "waiting", "no goal yet"
         self.ticks = 0
 
@@ -154,47 +238,18 @@ class ControllerNode(Node):
                                                                  self._on_timer)
 
     # ----------------------------------------------------------------------------- parameters
-    def _declare_node_parameters(self) -> dict:
-        specs = {
-            "frame_id": ("world", "frame of base_pose, goal_pose and end_effector_pose"),
-            "lockstep": (False, "tick on each new (base_pose, joint_states) stamp, for sim time"),
-            "hold_when_converged": (False, "stop publishing commands once converged (lockstep "
-                                           "experiments: the robot's clock then stops)"),
-            "timeouts.base_pose": (0.5, "s without base_pose before halting (0: never)"),
-            "timeouts.joint_states": (0.5, "s without joint_states before halting (0: never)"),
-            "stop.threshold": ([1e-4], "converged when ||vec8(1 - x~)|| (or ||u_f||) is below; "
-                                       "one entry per goal of a sequence, the last repeats"),
-            "stop.hold_ticks": ([50], "... for this many consecutive ticks (per goal)"),
-            "stop.measure": (["error"], "error | command (per goal)"),
-            "lockstep.wait_subscribers": ([""], "topic=count entries: in lockstep, compute no "
-                                                "tick before these publishers have that many "
-                                                "matched subscribers (a recorder that joined)"),
-            "max_goal_distance": (20.0, "m: goals farther from the base are rejected"),
-            "publish_cmd_vel": (False, "also publish the base command as TwistStamped cmd_vel"),
-            "reliable_inputs": (False, "reliable base_pose/joint_states readers in real time "
-                                       "too (default best effort: a lost sample then does not "
-                                       "hold the newer ones back; lockstep is always reliable)"),
-            "status_period": (0.1, "s between status messages (node clock); a change of mode "
-                                   "or a rejected input is published at once; 0: every tick"),
-            "goal_twist.timeout": (0.5, "s: a goal_twist this old no longer applies"),
-            "goal_twist.estimate": (True, "estimate a goal's twist from successive goal_pose "
-                                          "stamps when no goal_twist comes"),
-            "goal_twist.window": (0.5, "s of goal_pose samples the estimate fits a line to"),
-            "goal_twist.min_speed": (0.02, "m/s: a slower estimated goal counts as fixed"),
-            "goal_twist.min_rate": (0.05, "rad/s: ... and a slower-turning one"),
-            "latency_compensation": (True, "carry base_pose from its stamp (capture time) to "
-                                           "the tick with the commands sent since (real time)"),
-            "latency_compensation.horizon": (0.25, "s: the longest such prediction"),
-        }
-        out = {}
-        for name, (default, text) in specs.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-            out[name] = self.get_parameter(name).value
-        return out
-
     def _on_set_parameters(self, params):
+        result = check_sets(self, params)
+        if not result.successful:
+            return result
         new, result = validate_controller_change(self.config, params)
-        if new is not None and new != self.config:
+        if new is None:
+            return result
+        own = {p.name: p.value for p in params if not p.name.startswith(("controller.",
+                                                                          "robot."))}
+        if own:
+            self._apply({k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in own.items()})
+        if new != self.config:
             if new.law != self.config.law or new.period != self.config.period:
                 self.law = make_controller(self.model, new)
                 if self.timer is not None and new.period != self.config.period:
@@ -206,10 +261,46 @@ class ControllerNode(Node):
             self.config = new
         return result
 
+    def _apply(self, changes: dict) -> None:
+        """Take the node's own parameters (at start and on every accepted runtime change)."""
+        self.p.update(changes)
+        p = self.p
+        self.hold_when_converged = p["hold_when_converged"]
+        self.timeouts = {"base_pose": p["timeouts.base_pose"],
+                         "joint_states": p["timeouts.joint_states"]}
+        self.stop_threshold = [float(v) for v in p["stop.threshold"]]
+        self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
+        self.stop_measure = [str(v) for v in p["stop.measure"]]
+        self.max_goal_distance = p["max_goal_distance"]
+        self.status_period = p["status_period"]
+        self.goal_twist_timeout = p["goal_twist.timeout"]
+        if any(k.startswith("goal_twist.") for k in changes) or not hasattr(self, "estimator"):
+            self.estimator = GoalTwistEstimator(p["goal_twist.window"],
+                                                p["goal_twist.min_speed"],
+                                                p["goal_twist.min_rate"])
+        self._estimate_twist = p["goal_twist.estimate"]
+        # In lockstep the inputs carry the tick's own stamp: nothing to predict.
+        if p["latency_compensation"] and not self.lockstep:
+            if getattr(self, "predictor", None) is None:
+                self.predictor = BasePosePredictor(p["latency_compensation.horizon"])
+            self.predictor.horizon = p["latency_compensation.horizon"]
+        else:
+            self.predictor = None
+
+    def describe(self) -> list[str]:
+        """The effective configuration, logged at start."""
+        c = self.config
+        gains = (f"kv {c.kv:g}, kp_bar {c.kp_bar:g}" if c.law == "nonlinear"
+                 else f"linear_gain {c.linear_gain:g}")
+        return [f"law {c.law} ({gains}), reference {c.reference}, clamping {c.clamping}, "
+                f"period {c.period:g} s, {'lockstep' if self.lockstep else 'real time'}, "
+                f"frame {self.frame_id!r}; waiting for base_pose, joint_states and a goal"]
+
     # ----------------------------------------------------------------------------- inputs
     def _reject(self, topic: str, reason: str) -> None:
         self.rejected[topic] += 1
         self._last_rejection = f"{topic}: {reason}"
+        self._rejected_at = time.monotonic()
         self.get_logger().warn(f"rejected {topic}: {reason}", throttle_duration_sec=1.0)
 
     def _parse(self, topic: str, msg, last_stamp: float | None, parse):
@@ -327,6 +418,12 @@ class ControllerNode(Node):
     def _on_timer(self) -> None:
         self.loop.tick_started(time.perf_counter())
         now = self.get_clock().now()
+        missing = [t for t, r in (("base_pose", self._base_received),
+                                  ("joint_states", self._joints_received)) if r is None]
+        if missing:  # nothing to halt from: the inputs have not started yet
+            self._set_mode("waiting", "no " + " or ".join(missing) + " yet")
+            self._publish_zero(now.nanoseconds * 1e-9)
+            return
         stale = self._stale_input(now)
         if stale:
             self._halt(f"stale {stale}")
@@ -460,6 +557,9 @@ class ControllerNode(Node):
         self._status_sent = (t, *key)
         level = {"moving": DiagnosticStatus.OK, "converged": DiagnosticStatus.OK,
                  "waiting": DiagnosticStatus.WARN, "halted": DiagnosticStatus.ERROR}[self.mode]
+        if (self._rejected_at is not None and level == DiagnosticStatus.OK
+                and time.monotonic() - self._rejected_at < REJECTION_WARN_TIME):
+            level = DiagnosticStatus.WARN  # inputs are being rejected: someone should look
         status = DiagnosticStatus(level=level, name="whole_body_controller",
                                   hardware_id=self.get_fully_qualified_name(),
                                   message=self.mode + (f": {self.reason}" if self.reason else ""))
@@ -487,7 +587,7 @@ _stamp = seconds_to_stamp
 
 def main(args: list[str] | None = None) -> int:
     """Console script; ``controller --ros-args --params-file FILE`` and remapping work."""
-    return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot)
+    return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot, spec=SPEC)
 
 
 if __name__ == "__main__":

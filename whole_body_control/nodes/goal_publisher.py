@@ -17,10 +17,11 @@ The goals file is YAML::
 With one goal it is held; with several, the next is sent once the controller's ``status``
 reports ``converged`` for the current one (pick the cube, then the basket).  Goals are
 republished at ``rate`` Hz so a controller that starts later gets them; with no file the
-``goal.position`` / ``goal.orientation`` parameters give one fixed goal.  A moving goal is
-published with its exact velocity on ``goal_twist`` (TwistStamped, the goal frame's origin in
-the world frame, same stamp), so the controller needs no estimate; its time runs on the node's
-clock (sim time in lockstep experiments) from the first publication.
+``goal.position`` / ``goal.orientation`` parameters give one fixed goal (settable at runtime);
+with neither, nothing is published and the node says so (it never invents a goal).  A moving
+goal is published with its exact velocity on ``goal_twist`` (TwistStamped, the goal frame's
+origin in the world frame, same stamp), so the controller needs no estimate; its time runs on
+the node's clock (sim time in lockstep experiments) from the first publication.
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -41,12 +41,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ConfigError
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import pose_msg, twist_msg
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import declare_robot_parameters
+from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.planning import MOTIONS, GoalMotion, SampledMotion
 
-__all__ = ["GoalPublisherNode", "load_goals", "main", "motion_of"]
+__all__ = ["PARAMETERS", "SPEC", "GoalPublisherNode", "load_goals", "main", "motion_of"]
 
 
 def load_goals(path: str | Path, model: WholeBody) -> tuple[list[np.ndarray], dict, str]:
@@ -96,32 +97,76 @@ def motion_of(moving: dict, x0: np.ndarray, base: Path | None = None
         raise ConfigError(f"moving: {exc}") from exc
 
 
+def _position(value: list) -> str | None:
+    return None if len(value) in (0, 3) else "needs 3 entries [x, y, z] in m (or none)"
+
+
+def _orientation(value: list) -> str | None:
+    if len(value) != 4:
+        return "needs 4 entries [w, x, y, z]"
+    norm = math.sqrt(sum(v * v for v in value))
+    return None if abs(norm - 1.0) <= 1e-3 else (
+        f"must be a unit quaternion [w, x, y, z] (its norm is {norm:.4g})")
+
+
+PARAMETERS = (
+    Param("goals_file", "", "YAML file of goals (see below); read at start", read_only=True),
+    Param("goal.position", [], "m: one fixed goal when no goals_file is given; settable at "
+          "runtime (the goal moves there)", type_name="double_array", check=_position),
+    Param("goal.orientation", [1.0, 0.0, 0.0, 0.0], "w, x, y, z of that goal",
+          check=_orientation),
+    Param("frame_id", "world", "frame of goal_pose when no goals_file is given",
+          read_only=True),
+    Param("rate", 10.0, "Hz, republication rate", read_only=True, low=1e-3, high=1000.0),
+)
+
+SPEC = NodeSpec(
+    name="goal_publisher",
+    summary="Publishes end-effector goals on goal_pose: a goals file (one goal, a sequence "
+            "advanced on the controller's 'converged', or a moving goal) or one goal from "
+            "parameters.  With neither it publishes nothing and waits.",
+    subscribes=(("status", "diagnostic_msgs/DiagnosticArray", "the controller's mode"),),
+    publishes=(
+        ("goal_pose", "geometry_msgs/PoseStamped", "the current goal, at `rate` Hz"),
+        ("goal_twist", "geometry_msgs/TwistStamped", "a moving goal's velocity (world frame)"),
+    ),
+    parameters=PARAMETERS,
+    config_groups=("robot",),
+    notes=("goals file (YAML):", "  frame_id: world",
+           "  goals:   # each a pose (w, x, y, z) or a configuration (its forward kinematics)",
+           "    - {position: [1.0, 0.5, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}",
+           "    - {configuration: [0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]}",
+           "  moving: {kind: circle, speed: 0.1, direction: 0.0, radius: 0.5}  # optional: "
+           "line | circle | figure_eight | file"),
+    examples=(
+        "goal_publisher --ros-args -p goals_file:=goals.yaml",
+        "goal_publisher --ros-args -p \"goal.position:=[1.0, 0.5, 0.3]\"",
+        "ros2 param set /goal_publisher goal.position \"[0.8, -0.4, 0.3]\"   # a new goal",
+    ),
+)
+
+
 class GoalPublisherNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("goal_publisher", **kwargs)
         self.model = WholeBody(declare_robot_parameters(self))
-        p = {}
-        for name, default, text in (
-            ("goals_file", "", "YAML file of goals (see the module docs)"),
-            ("goal.position", [1.0, 0.5, 0.3], "m, used when no goals_file is given"),
-            ("goal.orientation", [1.0, 0.0, 0.0, 0.0], "w, x, y, z"),
-            ("frame_id", "world", "frame of goal_pose when no goals_file is given"),
-            ("rate", 10.0, "Hz, republication rate"),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-            p[name] = self.get_parameter(name).value
+        p = declare(self, PARAMETERS)
+        self.p = p
+        self.source = "none"
         if p["goals_file"]:
             self.goals, self.moving, self.frame_id = load_goals(p["goals_file"], self.model)
-        else:
-            self.goals = [dq.dual_quaternion_from_pose(np.asarray(p["goal.position"], float),
-                                                       np.asarray(p["goal.orientation"], float),
-                                                       tol=1e-3)]
+            self.source = f"goals_file {p['goals_file']}"
+        elif p["goal.position"]:
+            self.goals = [self._parameter_goal(p["goal.position"], p["goal.orientation"])]
             self.moving, self.frame_id = {}, p["frame_id"]
+            self.source = "parameters goal.position and goal.orientation"
+        else:  # never invent a goal: wait for one
+            self.goals, self.moving, self.frame_id = [], {}, p["frame_id"]
         self.index = 0
         self._armed = False
         self._t0 = None
         base = Path(p["goals_file"]).parent if p["goals_file"] else None
-        self.motion = motion_of(self.moving, self.goals[-1], base)
+        self.motion = motion_of(self.moving, self.goals[-1], base) if self.goals else None
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(PoseStamped, "goal_pose", qos)
         self.pub_twist = self.create_publisher(TwistStamped, "goal_twist", qos)
@@ -131,6 +176,48 @@ class GoalPublisherNode(Node):
         # stamp and a moving goal's time come from the node's clock.
         self.create_timer(1.0 / float(p["rate"]), self.publish_goal,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    @staticmethod
+    def _parameter_goal(position: list, orientation: list) -> np.ndarray:
+        return dq.dual_quaternion_from_pose(np.asarray(position, float),
+                                            np.asarray(orientation, float), tol=1e-3)
+
+    def _on_set_parameters(self, params):
+        """``goal.position`` / ``goal.orientation`` set at runtime replace the goal."""
+        result = check_sets(self, params)
+        changes = {q.name: list(q.value) for q in params if q.name.startswith("goal.")}
+        if not result.successful or not changes:
+            return result
+        if self.p["goals_file"]:
+            result.successful = False
+            result.reason = "goals come from goals_file; goal.* applies without one"
+            return result
+        self.p.update(changes)
+        if self.p["goal.position"]:
+            self.goals, self.index, self.motion, self._t0 = [
+                self._parameter_goal(self.p["goal.position"], self.p["goal.orientation"])], 0, \
+                None, None
+            self.source = "parameters goal.position and goal.orientation"
+            self.get_logger().info("new goal: " + self._describe_goal(self.goals[0]))
+        return result
+
+    def _describe_goal(self, x: np.ndarray) -> str:
+        p = ", ".join(f"{v:.3f}" for v in dq.translation(x))
+        r = ", ".join(f"{v:.3f}" for v in x[:4])
+        return f"position [{p}] m, orientation [{r}] (w, x, y, z) in frame {self.frame_id!r}"
+
+    def describe(self) -> list[str]:
+        if not self.goals:
+            return ["no goal configured: publishing nothing until goal.position is set "
+                    "(ros2 param set /goal_publisher goal.position \"[x, y, z]\") or the node "
+                    "is started with goals_file"]
+        lines = [f"{len(self.goals)} goal(s) from {self.source}"
+                 + (f", the last moving ({self.moving.get('kind', 'velocity')})"
+                    if self.moving else "")]
+        lines += [f"goal {i + 1}: {self._describe_goal(x)}" for i, x in enumerate(self.goals)]
+        return lines
 
     def current(self, t: float) -> np.ndarray:
         """The goal at time ``t`` (s since the first publication)."""
@@ -146,6 +233,8 @@ class GoalPublisherNode(Node):
         return x
 
     def publish_goal(self) -> None:
+        if not self.goals:
+            return
         now = self.get_clock().now()
         if self._t0 is None:
             self._t0 = now
@@ -173,11 +262,7 @@ class GoalPublisherNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    try:
-        return run_node(GoalPublisherNode, args)
-    except ConfigError as exc:
-        print(f"goal_publisher: {exc}", file=sys.stderr)
-        return 2
+    return run_node(GoalPublisherNode, args, spec=SPEC)
 
 
 if __name__ == "__main__":

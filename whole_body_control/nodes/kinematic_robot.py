@@ -19,25 +19,84 @@ frame, as the ceiling tracker would) and ``joint_states`` (arm and wheel joints)
 from __future__ import annotations
 
 import collections
+import dataclasses
 import sys
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from whole_body_control.config import ConfigError
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, seconds_to_stamp
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import declare_robot_parameters
+from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.simulation import KinematicPlant
 
-__all__ = ["KinematicRobotNode", "main"]
+__all__ = ["DEFAULT_Q", "PARAMETERS", "SPEC", "KinematicRobotNode", "main"]
+
+#: [x, y, phi, theta_1..theta_5] at start for the default 5-joint arm (the thesis's start).
+DEFAULT_Q = [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3]
+
+PARAMETERS = (
+    Param("initial_configuration", [], "[x, y, phi, theta_1..n] at start (m, rad); default "
+          f"{DEFAULT_Q} for a 5-joint arm, zeros otherwise", read_only=True,
+          type_name="double_array"),
+    Param("period", 0.01, "s, integration step (and tick of lockstep time)", read_only=True,
+          low=1e-4, high=1.0),
+    Param("frame_id", "world", "frame of base_pose"),
+    Param("command_timeout", 0.5, "s: older commands count as zero (real time)", low=0.0),
+    Param("lockstep", False, "own /clock and advance only when commands arrive",
+          read_only=True),
+    Param("lockstep.subscribers", 1, "start once base_pose and joint_states have this many",
+          read_only=True, low=0),
+    Param("lockstep.max_ticks", 0, "stop advancing after this many ticks (0: never)", low=0),
+    Param("lockstep.resend", 0.2, "s (wall): republish the tick if no command came", low=0.0),
+    Param("noise.position_std", 0.0, "m, Gaussian noise on base_pose position (real time)",
+          low=0.0),
+    Param("noise.heading_std", 0.0, "rad, Gaussian noise on base_pose heading (real time)",
+          low=0.0),
+    Param("delay", 0.0, "s, base_pose measurement delay (real time)", low=0.0),
+    Param("base_pose_rate", 0.0, "Hz: publish base_pose at this rate, as a ceiling tracker "
+                                 "(about 30 Hz) does (real time; 0: every step)", low=0.0),
+    Param("dropout", 0.0, "probability that a base_pose message is not sent (real time)",
+          low=0.0, high=1.0),
+    Param("seed", 0, "seed of the noise and dropouts", read_only=True),
+    Param("reliable_commands", False, "reliable command readers in real time too (default "
+                                      "best effort; lockstep is always reliable)",
+          read_only=True),
+)
+
+SPEC = NodeSpec(
+    name="kinematic_robot",
+    summary="A kinematic stand-in for the robot: integrates the controller's wheel and joint "
+            "velocities (with joint and speed limits) and publishes the base pose and joint "
+            "states.",
+    subscribes=(
+        ("wheel_velocities", "std_msgs/Float64MultiArray", "rad/s, [right, left]"),
+        ("arm_joint_velocities", "std_msgs/Float64MultiArray", "rad/s, joint order"),
+    ),
+    publishes=(
+        ("base_pose", "geometry_msgs/PoseStamped", "as a ceiling tracker would (frame_id)"),
+        ("joint_states", "sensor_msgs/JointState", "arm and wheel joints"),
+        ("/clock", "rosgraph_msgs/Clock", "lockstep only: the simulated time"),
+    ),
+    parameters=PARAMETERS,
+    config_groups=("robot",),
+    examples=(
+        "kinematic_robot",
+        "kinematic_robot --ros-args -p base_pose_rate:=30.0 -p delay:=0.05",
+        "kinematic_robot --ros-args -p initial_configuration:=\"[0.0, 0.0, 1.57, 0.0, 0.1, "
+        "-1.5, -1.3, 1.3]\"",
+    ),
+)
+
 
 class KinematicRobotNode(Node):
     """A kinematic mobile manipulator that executes velocity commands."""
@@ -46,32 +105,21 @@ class KinematicRobotNode(Node):
         super().__init__("kinematic_robot", **kwargs)
         self.model = WholeBody(declare_robot_parameters(self))
         n = self.model.n_arm
-        default_q = [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3] if n == 5 else [0.0] * (3 + n)
-        p = {}
-        for name, default, text in (
-            ("initial_configuration", default_q, "[x, y, phi, theta_1..n] at start (m, rad)"),
-            ("period", 0.01, "s, integration step (and tick of lockstep time)"),
-            ("frame_id", "world", "frame of base_pose"),
-            ("command_timeout", 0.5, "s: older commands count as zero (real time)"),
-            ("lockstep", False, "own /clock and advance only when commands arrive"),
-            ("lockstep.subscribers", 1, "start once base_pose and joint_states have this many"),
-            ("lockstep.max_ticks", 0, "stop advancing after this many ticks (0: never)"),
-            ("lockstep.resend", 0.2, "s (wall): republish the tick if no command came"),
-            ("noise.position_std", 0.0, "m, Gaussian noise on base_pose position (real time)"),
-            ("noise.heading_std", 0.0, "rad, Gaussian noise on base_pose heading (real time)"),
-            ("delay", 0.0, "s, base_pose measurement delay (real time)"),
-            ("base_pose_rate", 0.0, "Hz: publish base_pose at this rate, as a ceiling tracker "
-                                    "(about 30 Hz) does (real time; 0: every step)"),
-            ("dropout", 0.0, "probability that a base_pose message is not sent (real time)"),
-            ("seed", 0, "seed of the noise and dropouts"),
-            ("reliable_commands", False, "reliable command readers in real time too (default "
-                                         "best effort; lockstep is always reliable)"),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-            p[name] = self.get_parameter(name).value
+        default_q = DEFAULT_Q if n == 5 else [0.0] * (3 + n)
+        p = declare(self, [dataclasses.replace(s, default=default_q)
+                           if s.name == "initial_configuration" else s for s in PARAMETERS])
+        q0 = p["initial_configuration"]
+        if len(q0) != 3 + n:
+            raise ConfigError(f"initial_configuration: {q0!r} is not allowed: needs {3 + n} "
+                              f"entries [x, y, phi, theta_1..theta_{n}] (m, rad)")
+        try:
+            self.model.check_q(q0)
+        except ValueError as exc:
+            raise ConfigError(f"initial_configuration: {q0!r} is not allowed: {exc}") from None
+        p["initial_configuration"] = q0
         self.p = p
         self.period = float(p["period"])
-        self.plant = KinematicPlant(self.model, p["initial_configuration"])
+        self.plant = KinematicPlant(self.model, q0)
         self.lockstep = bool(p["lockstep"])
         self.rng = np.random.default_rng(int(p["seed"]))
         self._delayed: collections.deque = collections.deque()
@@ -101,6 +149,21 @@ class KinematicRobotNode(Node):
             self.create_timer(0.02, self._lockstep_watchdog, clock=self._wall)
         else:
             self.create_timer(self.period, self._realtime_step, clock=self._wall)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _on_set_parameters(self, params):
+        """Runtime changes of the noise, delay, rate, timeouts and frame take effect at once;
+        the others are read-only (rclpy refuses them with that reason)."""
+        result = check_sets(self, params)
+        if result.successful:
+            self.p.update({q.name: q.value for q in params if q.name in self.p})
+        return result
+
+    def describe(self) -> list[str]:
+        q = ", ".join(f"{v:.3g}" for v in self.plant.q)
+        return [f"{'lockstep (owns /clock)' if self.lockstep else 'real time'}, period "
+                f"{self.period:g} s, starting at q = [{q}], base_pose in frame "
+                f"{self.p['frame_id']!r}"]
 
     # ----------------------------------------------------------------------------- commands
     def _valid(self, msg: Float64MultiArray, size: int, topic: str) -> np.ndarray | None:
@@ -201,7 +264,7 @@ class KinematicRobotNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(KinematicRobotNode, args)
+    return run_node(KinematicRobotNode, args, spec=SPEC)
 
 
 if __name__ == "__main__":

@@ -14,12 +14,25 @@ import signal
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import rclpy
 import rclpy.duration
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+from whole_body_control.config import ConfigError
+from whole_body_control.nodes.cli import (
+    NodeSpec,
+    fail,
+    params_file_sections,
+    ros_arguments,
+    split_arguments,
+    warnings_for,
+)
 
 __all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
 
@@ -64,7 +77,31 @@ def flush(node: Node, timeout: float = FLUSH_TIMEOUT) -> bool:
 
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
              on_exit: Callable[[Node], None] | None = None,
-             executor_kind: str | Callable[[Node], str] = "events") -> int:
+             executor_kind: str | Callable[[Node], str] = "events",
+             spec: NodeSpec | None = None) -> int:
+    """Run one node until SIGINT or SIGTERM; see the module docs.
+
+    ``args`` is the whole command line (``sys.argv`` when None).  With a ``spec``: ``-h`` /
+    ``--help`` prints its usage and returns 0 without starting ROS; params files are checked
+    before rcl reads them; a bad parameter or config value prints one line and returns 2; the
+    node's topics after remapping and its warnings (unknown parameter names, params-file sections
+    that miss a namespaced node) are logged once it is up.
+    """
+    argv = list(sys.argv if args is None else args)
+    prog = spec.name if spec is not None else Path(argv[0] if argv else "node").name
+    own, ros = split_arguments(argv)
+    if spec is not None and ("-h" in own or "--help" in own):
+        sys.stdout.write(spec.usage())
+        return 0
+    if own:
+        return fail(prog, f"unexpected argument {own[0]!r}: ROS arguments go after --ros-args "
+                          f"(see {prog} --help)")
+    try:
+        sections: dict[str, dict] = {}
+        for path in ros_arguments(ros, "--params-file"):
+            sections.update(params_file_sections(path))
+    except ConfigError as exc:
+        return fail(prog, str(exc))
     stop: list[int] = []
 
     def request_stop(signum, frame):  # noqa: ARG001 - signal handler signature
@@ -73,12 +110,20 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
     # Before rclpy.init, which takes a while: a signal then still ends the process cleanly.
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
-    rclpy.init(args=args if args is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:  # a malformed ROS argument (rcl prints its own error too)
+        return fail(prog, f"bad ROS arguments: {str(exc).split(', at ')[0]}")
     node = None
+    code = 0
     try:
         if not stop:
-            node = factory()
+            try:
+                node = factory()
+            except (ConfigError, ParameterException) as exc:
+                code = fail(prog, str(exc))
+                return code
+            _log_start(node, sections)
             executor = _executor(executor_kind(node) if callable(executor_kind)
                                  else executor_kind)
             executor.add_node(node)
@@ -93,4 +138,23 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
             flush(node)
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
+
+
+def _log_start(node: Node, sections: dict[str, dict]) -> None:
+    """Log what the node listens and talks on (names after remapping) and what looks wrong."""
+    log = node.get_logger()
+    for line in warnings_for(node.get_fully_qualified_name(), node.get_name(), sections,
+                             node._parameters, _overridden(node)):  # noqa: SLF001
+        log.warn(line)
+    subs = sorted({s.topic_name for s in node.subscriptions})
+    pubs = sorted({p.topic_name for p in node.publishers} - {"/rosout", "/parameter_events"})
+    log.info(f"subscribes {', '.join(subs) or 'nothing'}; publishes {', '.join(pubs)}")
+    describe = getattr(node, "describe", None)
+    if describe is not None:
+        for line in describe():
+            log.info(line)
+
+
+def _overridden(node: Node) -> list[str]:
+    return list(node._parameter_overrides)  # noqa: SLF001 - rclpy has no public accessor

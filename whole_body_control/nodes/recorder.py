@@ -27,17 +27,19 @@ import sys
 import time
 from pathlib import Path
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
-from whole_body_control.bag_io import BagWriter
+from whole_body_control.bag_io import BagError, BagWriter
+from whole_body_control.config import ConfigError
+from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.params import declare
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 
-__all__ = ["DEFAULT_TOPICS", "RecorderNode", "main"]
+__all__ = ["DEFAULT_TOPICS", "PARAMETERS", "SPEC", "RecorderNode", "main"]
 
 DEFAULT_TOPICS = {
     "base_pose": "geometry_msgs/msg/PoseStamped",
@@ -58,6 +60,36 @@ LATCHED_TOPICS = ("planned_path", "planned_base_path")
 _LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+
+def _custom_entry(entry: str) -> str | None:
+    return None if not entry or "=" in entry else f"entries are KEY=VALUE, got {entry!r}"
+
+
+PARAMETERS = (
+    Param("output", "", "bag directory to create (default: bags/run_<UTC time> in the "
+                        "current directory); an existing one is refused", read_only=True),
+    Param("topics", list(DEFAULT_TOPICS), "topics to record (relative names resolve in the "
+                                          "node's namespace)", read_only=True),
+    Param("custom_data", [""], "key=value entries for metadata.yaml custom_data",
+          read_only=True, check=lambda v: next(filter(None, map(_custom_entry, v)), None)),
+    Param("sequence_check", True, "count drops from the publishers' sequence numbers (false: "
+                                  "from DDS message-lost events only)", read_only=True),
+)
+
+SPEC = NodeSpec(
+    name="recorder",
+    summary="Records topics to a rosbag2 bag with MCAP storage (like ros2 bag record); closes "
+            "the bag with its metadata on SIGINT or SIGTERM.",
+    subscribes=tuple((t, ty.replace("/msg/", "/"), "recorded") for t, ty in
+                     DEFAULT_TOPICS.items()),
+    parameters=PARAMETERS,
+    examples=(
+        "recorder --ros-args -p output:=bags/my_run",
+        "recorder --ros-args -p output:=bags/my_run -p \"topics:=[base_pose, joint_states]\"",
+        "recorder --ros-args -p output:=bags/my_run -p use_sim_time:=true   # lockstep runs",
+    ),
+)
+
 # Messages taken per callback beyond the one the executor handed over, so that one busy topic
 # cannot starve the others, the timers or a shutdown request.
 _DRAIN_MAX = 100
@@ -72,17 +104,7 @@ def get_message(msgtype: str) -> type:
 class RecorderNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("recorder", **kwargs)
-        p = {}
-        for name, default, text in (
-            ("output", "", "bag directory to create (default: bags/run_<UTC time>)"),
-            ("topics", list(DEFAULT_TOPICS), "topics to record (relative names resolve in "
-                                             "the node's namespace)"),
-            ("custom_data", [""], "key=value entries for metadata.yaml custom_data"),
-            ("sequence_check", True, "count drops from the publishers' sequence numbers "
-                                     "(false: from DDS message-lost events only)"),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-            p[name] = self.get_parameter(name).value
+        p = declare(self, PARAMETERS)
         self.sequence_check: bool = p["sequence_check"]
         output = p["output"] or f"bags/run_{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
         custom = {"package_version": __version__}
@@ -91,7 +113,10 @@ class RecorderNode(Node):
                 key, _, value = entry.partition("=")
                 custom[key] = value
         Path(output).parent.mkdir(parents=True, exist_ok=True)
-        self.bag = BagWriter(output, custom_data=custom).__enter__()
+        try:
+            self.bag = BagWriter(output, custom_data=custom).__enter__()
+        except BagError as exc:
+            raise ConfigError(f"output: {exc}") from None
         self.output = output
         self._pending = {}
         self.dropped: dict[str, int] = {}
@@ -211,7 +236,7 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     # The sequence check needs MessageInfo, which only the single-threaded executor passes.
-    return run_node(RecorderNode, args, on_exit=RecorderNode.close,
+    return run_node(RecorderNode, args, on_exit=RecorderNode.close, spec=SPEC,
                     executor_kind=lambda node: "single" if node.sequence_check else "events")
 
 

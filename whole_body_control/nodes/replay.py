@@ -32,7 +32,19 @@ from whole_body_control.nodes.conversions import seconds_to_stamp
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.verify import verify_bag
 
-__all__ = ["main"]
+__all__ = ["main", "published_name"]
+
+_EPILOG = """\
+--verify takes bags of lockstep runs (experiment's default clock): each tick's inputs carry
+the tick's stamp, so the run can be recomputed exactly.  A real-time bag is refused with the
+reason (its controller ticked on a timer between the recorded messages).
+
+examples:
+  replay out/experiments/thesis_comparison/nonlinear --verify
+  replay bags/thesis_comparison/nonlinear/nonlinear.mcap --verify
+  replay my_run --clock --rate 2 --remap base_pose:=/robot1/base_pose
+  replay my_run --ros-args -r __ns:=/robot1
+"""
 
 def _message_class(msgtype: str) -> type:
     package, _, name = msgtype.split("/")
@@ -45,7 +57,9 @@ def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     if "--ros-args" in argv:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i:]
-    parser = argparse.ArgumentParser(prog="replay", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="replay", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_EPILOG)
     parser.add_argument("bag", help="bag directory (or .mcap file)")
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", help="start again at the end")
@@ -65,7 +79,26 @@ def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     args = parser.parse_args(argv)
     if not args.rate > 0:
         parser.error("--rate must be > 0")
+    bad = [r for r in args.remap if ":=" not in r or not all(r.split(":=", 1))]
+    if bad:
+        parser.error(f"--remap takes FROM:=TO, got {bad[0]!r}")
     return args, ros_args
+
+
+def published_name(recorded: str, remaps: dict[str, str]) -> str:
+    """The name a recorded topic is published under.
+
+    ``--remap FROM:=TO`` matches FROM as given (``/base_pose``) or relative (``base_pose`` is
+    the recorded ``/base_pose`` or ``/ns/base_pose``).  Every name goes to rclpy relative (the
+    recorded ``/base_pose`` as ``base_pose``, an absolute TO as it is), so the node's namespace
+    (``--ros-args -r __ns:=/rp``) and ROS remapping rules (``-r base_pose:=/zz/base_pose``)
+    apply as in any ROS tool; in the default namespace the names are the recorded ones.
+    """
+    for source, target in remaps.items():
+        if recorded == source or (not source.startswith("/") and (
+                recorded == "/" + source or recorded.endswith("/" + source))):
+            return target
+    return recorded.lstrip("/")
 
 
 def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
@@ -86,7 +119,8 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
             except (ImportError, AttributeError) as exc:
                 raise BagError(f"{bag}: message type {c.msgtype} of {c.topic} is not "
                                f"installed") from exc
-            pubs[c.id] = node.create_publisher(cls, remap.get(c.topic, c.topic), RELIABLE_DEEP)
+            pubs[c.id] = node.create_publisher(cls, published_name(c.topic, remap),
+                                               RELIABLE_DEEP)
         everyone = [*pubs.values(), *([clock_pub] if clock_pub is not None else [])]
         deadline = time.monotonic() + 30.0
         while args.wait_for_subscribers and time.monotonic() < deadline and any(
