@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -26,6 +25,7 @@ from dqrobotics import DQ, haminus8, hamiplus8, log
 from dqrobotics.robot_modeling import DQ_HolonomicBase
 from dqrobotics.robots import Ax18ManipulatorRobot
 
+from whole_body_control import children
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import Reference, make_controller
@@ -109,9 +109,9 @@ def lockstep_rate(repeats: int = 3) -> float:
         out = Path(tempfile.mkdtemp(prefix="wbc_bench_")) / f"r{i}"
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
-        subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
-                        "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
-                       check=True, env=env, capture_output=True, timeout=600)
+        children.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+                      "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
+                     env=env, timeout=600)
         report = json.loads((out / "metrics.json").read_text())
         rates.append(report["thesis_comparison"]["linear"]["ticks_per_wall_second"])
     return float(np.median(rates))
@@ -172,9 +172,8 @@ def main() -> int:
     print(f"control_step_us nonlinear={ours['nonlinear']:.1f} linear={ours['linear']:.1f}")
     print(f"control_step_kernels={'numba ' + numba_version() if JIT_ENABLED else 'python'}")
     # The same source without numba (WBC_JIT=0), in a child process of this run.
-    plain = subprocess.run([sys.executable, __file__, "--step-only"], check=True, text=True,
-                           capture_output=True, env=dict(os.environ, WBC_JIT="0"),
-                           timeout=600).stdout.split()
+    plain = children.run([sys.executable, __file__, "--step-only"],
+                         env=dict(os.environ, WBC_JIT="0"), timeout=600).split()
     print(f"control_step_us_plain_python nonlinear={plain[0]} linear={plain[1]}")
     print(f"dqrobotics_step_us nonlinear={theirs['nonlinear']:.1f} "
           f"linear={theirs['linear']:.1f}")

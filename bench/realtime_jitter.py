@@ -24,6 +24,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
+from whole_body_control.children import popen
+
 
 def main() -> int:
     parser = argparse.ArgumentParser()
@@ -38,9 +40,9 @@ def main() -> int:
     cmds = [["kinematic_robot", "-p", f"period:={period}"],
             ["goal_publisher", "-p", f"goals_file:={goals}"],
             ["controller", "-p", f"controller.period:={period}"]]
-    procs = [subprocess.Popen([sys.executable, "-m", f"whole_body_control.nodes.{c[0]}",
-                               "--ros-args", *c[1:]], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL, start_new_session=True) for c in cmds]
+    procs = [popen([sys.executable, "-m", f"whole_body_control.nodes.{c[0]}", "--ros-args",
+                    *c[1:]], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for c in cmds]
     rclpy.init()
     node = rclpy.create_node("jitter_listener")
     stamps: list[float] = []

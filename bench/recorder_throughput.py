@@ -23,15 +23,16 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from whole_body_control.bag_io import read_messages, read_metadata
+from whole_body_control.children import popen
 
 
 def run(rate: float, seconds: float, work: Path, sequence_check: bool) -> str:
     bag = work / f"rate_{int(rate)}_{int(sequence_check)}"
-    rec = subprocess.Popen(
+    rec = popen(
         [sys.executable, "-m", "whole_body_control.nodes.recorder", "--ros-args",
          "-p", f"output:={bag}", "-p", "topics:=[blast]",
          "-p", f"sequence_check:={str(sequence_check).lower()}"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     node = rclpy.create_node("blaster")
     pub = node.create_publisher(Float64MultiArray, "blast",
                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))

@@ -30,6 +30,8 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from whole_body_control.children import popen
+
 _DOMAINS = itertools.count((os.getpid() % 40) + 20)
 
 
@@ -90,8 +92,9 @@ class Processes:
               cwd: Path | None = None) -> subprocess.Popen:
         log = self.log_dir / f"{name}.log"
         with log.open("w") as out:  # the child keeps its own copy of the descriptor
-            proc = subprocess.Popen(list(command), stdout=out, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, start_new_session=True, cwd=cwd)
+            # In a session of its own, and SIGTERM'd by the kernel if pytest dies.
+            proc = popen(command, stdout=out, stderr=subprocess.STDOUT,
+                         stdin=subprocess.DEVNULL, cwd=cwd)
         self.children.append((name, proc, log, ok_codes))
         return proc
 

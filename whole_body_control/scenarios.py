@@ -10,6 +10,7 @@ them, are printed beside the measured ones.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import MOTIONS, GoalMotion
 from whole_body_control.sensing import BasePosePredictor, TrackerModel
 from whole_body_control.simulation import (
+    DEFAULT_STOP,
     KinematicPlant,
     Phase,
     StopCriterion,
@@ -152,7 +154,7 @@ def _goal(spec: Any, model: WholeBody, where: str) -> np.ndarray:
         raise ConfigError(f"{where} must be a mapping with configuration, or position and "
                           f"orientation; got {spec!r}")
     if "configuration" in spec:
-        return model.fkm(model.check_q(spec["configuration"]))
+        return model.fkm(_configuration(spec["configuration"], model, f"{where}.configuration"))
     if "position" in spec and "orientation" in spec:
         try:
             return dq.dual_quaternion_from_pose(np.asarray(spec["position"], dtype=float),
@@ -162,15 +164,74 @@ def _goal(spec: Any, model: WholeBody, where: str) -> np.ndarray:
             raise ConfigError(f"{where}: {exc}") from exc
     if "translation" in spec and "rotation_axis" in spec:
         # The thesis prints poses as r = cos(a) + n sin(a), x = r + eps 1/2 p r (5.2.3.1).
-        r = dq.rotation_quaternion(2.0 * float(spec["rotation_half_angle"]),
-                                   np.asarray(spec["rotation_axis"], dtype=float))
-        return dq.dual_quaternion_from_translation_rotation(
-            np.asarray(spec["translation"], dtype=float), r)
+        try:
+            r = dq.rotation_quaternion(2.0 * float(spec["rotation_half_angle"]),
+                                       np.asarray(spec["rotation_axis"], dtype=float))
+            return dq.dual_quaternion_from_translation_rotation(
+                np.asarray(spec["translation"], dtype=float), r)
+        except KeyError as exc:
+            raise ConfigError(f"{where}: {exc.args[0]} is missing (translation, rotation_axis "
+                              "and rotation_half_angle go together)") from None
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"{where}: {exc}") from exc
     raise ConfigError(f"{where}: give configuration, or position and orientation")
 
 
+def _configuration(value: Any, model: WholeBody, where: str) -> np.ndarray:
+    try:
+        return model.check_q(value)
+    except (ValueError, TypeError):
+        raise ConfigError(f"{where}: {value!r} is not allowed: needs {model.dof} numbers "
+                          f"[x, y, phi, theta_1..theta_{model.n_arm}] (m, rad)") from None
+
+
+_STOP_KEYS = {"threshold": float, "hold_ticks": int, "measure": str}
+
+
+def _stop_criterion(spec: Any, where: str) -> StopCriterion | None:
+    """A phase's ``stop:`` mapping (None: no criterion, the phase runs its max_time)."""
+    if spec is None:
+        return None
+    if not isinstance(spec, Mapping):
+        raise ConfigError(f"{where} must be a mapping of {', '.join(_STOP_KEYS)}; got {spec!r}")
+    for key in spec:
+        if key not in _STOP_KEYS:
+            close = difflib.get_close_matches(str(key), list(_STOP_KEYS), n=1)
+            raise ConfigError(f"{where}: unknown key {key!r}"
+                              + (f" (did you mean {close[0]!r}?)" if close else "")
+                              + f"; allowed: {', '.join(_STOP_KEYS)}")
+    try:
+        threshold = float(spec.get("threshold", DEFAULT_STOP.threshold))
+        hold = spec.get("hold_ticks", DEFAULT_STOP.hold_ticks)
+        if isinstance(hold, bool) or not float(hold).is_integer() or hold < 1:
+            raise ValueError(f"hold_ticks must be a whole number >= 1, got {hold!r}")
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    measure = str(spec.get("measure", "error"))
+    if measure not in ("error", "command"):
+        raise ConfigError(f"{where}.measure must be error or command; got {measure!r}")
+    if not threshold > 0:
+        raise ConfigError(f"{where}.threshold must be > 0; got {threshold}")
+    return StopCriterion(threshold, int(hold), measure)
+
+
+def _robot_path(robot_file: Any, scenario: Path) -> Path:
+    """A scenario's ``robot:`` file: absolute, else next to the scenario, else in ``config/``."""
+    robot_path = Path(str(robot_file))
+    if robot_path.is_absolute():
+        return robot_path
+    for folder in (scenario.resolve().parent, default_config_dir()):
+        if (folder / robot_path).is_file():
+            return folder / robot_path
+    raise ConfigError(f"{scenario.name}: robot: {robot_file} is neither next to the scenario "
+                      f"({scenario.resolve().parent}) nor in the package's config/")
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Load and validate a scenario file; relative robot paths are taken from ``config/``."""
+    """Load and validate a scenario file (ConfigError naming the key and what is allowed).
+
+    A relative ``robot:`` path is looked up next to the scenario first, then in ``config/``.
+    """
     path = Path(path)
     if not path.is_file() and not path.is_absolute():
         candidate = default_config_dir() / "scenarios" / path
@@ -179,15 +240,11 @@ def load_scenario(path: str | Path) -> Scenario:
     tree = _read_tree(path)
     raw = flatten(tree)
     name = str(raw.get("name", path.stem))
-    robot_file = raw.get("robot", "robot.yaml")
-    robot_path = Path(robot_file)
-    if not robot_path.is_absolute():
-        robot_path = default_config_dir() / robot_path
-    robot_flat = load_yaml(robot_path)
+    robot_flat = load_yaml(_robot_path(raw.get("robot", "robot.yaml"), path))
     robot_flat.update({k: v for k, v in raw.items() if k.startswith("robot.")})
     robot = robot_config_from_flat(robot_flat)
     model = WholeBody(robot)
-    start = model.check_q(raw.get("start", [0.0] * model.dof))
+    start = _configuration(raw.get("start", [0.0] * model.dof), model, f"{path.name}: start")
     # A top-level ``controller:`` mapping applies to every run (each run's own keys win).
     try:
         base_ctrl = controller_config_from_flat(
@@ -198,7 +255,9 @@ def load_scenario(path: str | Path) -> Scenario:
     phases_raw = _list(tree, path, "phases")
     phases = []
     for i, ph in enumerate(phases_raw):
-        stop = ph.get("stop", {"threshold": 1e-4, "hold_ticks": 50})
+        if not isinstance(ph, Mapping):
+            raise ConfigError(f"{path.name}: phases[{i}] must be a mapping; got {ph!r}")
+        stop = _stop_criterion(ph.get("stop", {}), f"{path.name}: phases[{i}].stop")
         motion = ph.get("motion")
         if motion is not None:
             if not isinstance(motion, Mapping) or motion.get("kind") not in MOTIONS:
@@ -209,10 +268,8 @@ def load_scenario(path: str | Path) -> Scenario:
                                   f"can move")
         phases.append(PhaseSpec(
             goal=_goal(ph.get("goal"), model, f"{path.name}: phases[{i}].goal"),
-            stop=None if stop is None else StopCriterion(float(stop["threshold"]),
-                                                          int(stop["hold_ticks"]),
-                                                          str(stop.get("measure", "error"))),
-            max_time=float(ph.get("max_time", 60.0)),
+            stop=stop,
+            max_time=_positive(ph.get("max_time", 60.0), f"{path.name}: phases[{i}].max_time"),
             label=str(ph.get("label", f"phase {i}")),
             motion=dict(motion) if motion is not None else None,
         ))
@@ -240,6 +297,12 @@ def load_scenario(path: str | Path) -> Scenario:
                           f"; got {sensing!r}")
     return Scenario(name, str(raw.get("description", "")), robot, start, tuple(phases),
                     tuple(runs), thesis, path, sensing)
+
+
+def _positive(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise ConfigError(f"{where} must be a number of seconds > 0; got {value!r}")
+    return float(value)
 
 
 def _read_tree(path: Path) -> dict[str, Any]:

@@ -39,12 +39,16 @@ from typing import Any
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from tqdm import tqdm
 
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import write_report
 from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
+from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
@@ -177,6 +181,7 @@ class _Watcher(Node):
         self.phases = phases
         self.converged = 0
         self.ticks = 0
+        self.error = math.nan
         self._was_converged = False
         self.first_tick_wall: float | None = None
         self.first_tick = 0
@@ -190,6 +195,8 @@ class _Watcher(Node):
             return
         values = {kv.key: kv.value for kv in msg.status[0].values}
         ticks = int(values.get("ticks", "0"))
+        if "error_norm" in values:
+            self.error = float(values["error_norm"])
         if ticks > self.ticks:
             now = time.monotonic()
             if self.first_tick_wall is None:
@@ -206,13 +213,33 @@ class _Watcher(Node):
         return self.converged >= self.phases
 
 
+class _progress:
+    """A progress bar of one run on a terminal (ticks, rate, error), nothing otherwise."""
+
+    def __init__(self, what: str, total: int) -> None:
+        self._bar = tqdm(total=total, desc=what, unit="tick", leave=False, file=sys.stderr,
+                         disable=not sys.stderr.isatty(), mininterval=0.5, dynamic_ncols=True)
+        self._shown = 0
+
+    def __enter__(self) -> _progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._bar.close()
+
+    def show(self, ticks: int, error: float) -> None:
+        if ticks > self._shown:
+            self._bar.set_postfix_str(f"error {error:.2e}", refresh=False)
+            self._bar.update(ticks - self._shown)
+            self._shown = ticks
+
+
 def _start(module: str, params_file: Path, log: Path) -> subprocess.Popen:
     with log.open("w") as out:
-        return subprocess.Popen(
+        return popen(
             [sys.executable, "-m", f"whole_body_control.nodes.{module}", "--ros-args",
              "--params-file", str(params_file)],
-            stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True)
+            stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
 
 
 def _stop(procs: Sequence[subprocess.Popen]) -> None:
@@ -272,12 +299,14 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
                 and time.monotonic() - watcher.last_status_wall > IDLE)
 
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not over():
-            rclpy.spin_once(watcher, timeout_sec=0.05)
-            dead = [p for p in procs if p.poll() is not None]
-            if dead:
-                raise RuntimeError(f"a node exited early (code {dead[0].returncode}); see "
-                                   f"{work}")
+        with _progress(f"{scenario.name}/{run.name}", max_ticks) as bar:
+            while time.monotonic() < deadline and not over():
+                rclpy.spin_once(watcher, timeout_sec=0.05)
+                bar.show(watcher.ticks, watcher.error)
+                dead = [p for p in procs if p.poll() is not None]
+                if dead:
+                    raise RuntimeError(f"a node exited early (code {dead[0].returncode}); "
+                                       f"see {work}")
         if not over():
             raise RuntimeError(f"run {run.name} did not finish within {timeout:.0f} s (wall); "
                                f"logs in {work}")
@@ -344,6 +373,30 @@ def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
     return results
 
 
+class _StopOnSignals:
+    """SIGINT and SIGTERM end the experiment the same way: KeyboardInterrupt, which stops every
+    node of the current run (rclpy's own handlers would turn SIGTERM into a traceback).  The
+    previous handlers come back on exit (``main`` is also a library call)."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        self._previous = {s: signal.signal(s, self._handle)
+                          for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def _handle(self, signum: int, frame: Any) -> None:  # noqa: ARG002 - handler signature
+        self.received.append(signum)
+        if len(self.received) == 1:  # a second signal while stopping: let the stopping finish
+            raise KeyboardInterrupt
+
+    @property
+    def signum(self) -> int:
+        return self.received[0] if self.received else signal.SIGINT
+
+    def restore(self) -> None:
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = []
@@ -371,7 +424,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                                          f"{', '.join(missing)} needed (report and --verify "
                                          f"use them)"))
     out = Path(args.output)
-    rclpy.init(args=["experiment", *ros_args])
+    signals = _StopOnSignals()
+    try:
+        rclpy.init(args=["experiment", *ros_args],
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:
+        signals.restore()
+        print(f"experiment: bad ROS arguments: {str(exc).split(', at ')[0]}", file=sys.stderr)
+        return 2
     report: dict[str, Any] = {}
     try:
         for name in args.scenarios:
@@ -392,10 +452,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"experiment: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("experiment: interrupted; every node was stopped", file=sys.stderr)
-        return 130
+        print(f"experiment: interrupted ({signal.Signals(signals.signum).name}); every node "
+              "was stopped", file=sys.stderr)
+        return 128 + signals.signum
     finally:
         rclpy.try_shutdown()
+        signals.restore()
     return 0
 
 
