@@ -26,32 +26,51 @@ def _save(fig, path: Path, title: str) -> Path:
     return path
 
 
-def _ticks(traj: Trajectory) -> np.ndarray:
-    return np.arange(len(traj.t))
+def _time(traj: Trajectory) -> np.ndarray:
+    """Seconds since the run's first tick."""
+    return np.arange(len(traj.t)) * traj.period
+
+
+#: x̃ = x̃₁ + îx̃₂ + ĵx̃₃ + k̂x̃₄ + ε(x̃₅ + îx̃₆ + ĵx̃₇ + k̂x̃₈), vec8 of (3.14).
+COEFFICIENT_LABELS = ("x̃₁ (1)", "x̃₂ (î)", "x̃₃ (ĵ)", "x̃₄ (k̂)",
+                      "x̃₅ (ε)", "x̃₆ (εî)", "x̃₇ (εĵ)", "x̃₈ (εk̂)")
+#: A limit is drawn when the commands come this close to it.
+LIMIT_SHOWN_AT = 0.8
 
 
 def plot_error_coefficients(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
-    """The eight coefficients of x~ against ticks (as Fig. 5.5), one line per run."""
+    """The eight coefficients of x~ against time (as Fig. 5.5), one line per run."""
     fig, axes = plt.subplots(2, 4, figsize=(13, 5.5), sharex=True)
     for name, traj in runs.items():
         x = np.asarray(traj.x_err)
         for i, ax in enumerate(axes.flat):
-            ax.plot(_ticks(traj), x[:, i], label=name)
+            ax.plot(_time(traj), x[:, i], label=name)
     for i, ax in enumerate(axes.flat):
-        ax.set_title(f"x̃ coefficient {i + 1}")
+        ax.set_title(COEFFICIENT_LABELS[i])
         ax.grid(alpha=0.3)
     for ax in axes[1]:
-        ax.set_xlabel("tick")
+        ax.set_xlabel("time [s]")
     axes[0, 0].legend()
     return _save(fig, path, title)
 
 
-def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
+def _limit_lines(ax, peak: float, limit: float | None, what: str) -> None:
+    """Dashed lines at ±limit when the commands reached LIMIT_SHOWN_AT of it."""
+    if limit is not None and peak >= LIMIT_SHOWN_AT * limit:
+        ax.axhline(limit, color="r", lw=0.8, ls="--", label=f"{what} limit ±{limit:g}")
+        if ax.get_ylim()[0] < 0:
+            ax.axhline(-limit, color="r", lw=0.8, ls="--")
+
+
+def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: str,
+                            model=None) -> Path:
     """||vec8(1 - x~)|| (Fig. 5.6, log scale; to the goal, and dotted to the plan's reference
-    where a plan leads there), wheel speeds and arm rates (Fig. 5.7)."""
+    where a plan leads there), wheel speeds and the largest arm joint rate (Fig. 5.7), with the
+    robot's speed limits (``model``) drawn where the commands reach them."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    peaks = [0.0, 0.0]
     for name, traj in runs.items():
-        k = _ticks(traj)
+        k = _time(traj)
         u = np.asarray(traj.u_f)
         a = traj.arrays()
         (line,) = axes[0].semilogy(k, a["goal_error"], label=name)
@@ -59,15 +78,21 @@ def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: s
             # A planned run: the error to the plan's reference beside the error to the goal.
             axes[0].semilogy(k, a["error_norm"], ":", color=line.get_color(),
                              label=f"{name}, to the plan")
-        axes[1].plot(k, u[:, 0], label=f"{name} right")
-        axes[1].plot(k, u[:, 1], "--", label=f"{name} left")
-        axes[2].plot(k, np.linalg.norm(u[:, 2:], axis=1), label=name)
+        axes[1].plot(k, u[:, 0], color=line.get_color(), label=f"{name} right")
+        axes[1].plot(k, u[:, 1], "--", color=line.get_color(), label=f"{name} left")
+        axes[2].plot(k, np.abs(u[:, 2:]).max(axis=1), color=line.get_color(), label=name)
+        if len(u):
+            peaks = [max(peaks[0], float(np.abs(u[:, :2]).max())),
+                     max(peaks[1], float(np.abs(u[:, 2:]).max()))]
+    if model is not None:
+        _limit_lines(axes[1], peaks[0], model.config.base.wheel_speed_max, "wheel")
+        _limit_lines(axes[2], peaks[1], min(model.config.arm.joint_velocity_max), "joint")
     axes[0].axhline(0.04, color="k", lw=0.8, ls=":", label="real-robot criterion 0.04")
     axes[0].set_title("‖vec8(1 − x̃)‖")
-    axes[1].set_title("wheel speeds [rad/s]")
-    axes[2].set_title("‖arm joint rates‖ [rad/s]")
+    axes[1].set_title("wheel speeds ω_r, ω_l [rad/s]")
+    axes[2].set_title("largest arm joint rate |θ̇ᵢ| [rad/s]")
     for ax in axes:
-        ax.set_xlabel("tick")
+        ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     return _save(fig, path, title)
@@ -81,12 +106,12 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
     for name, traj in runs.items():
         q = np.asarray(traj.q)
         for j, ax in enumerate(axes):
-            ax.plot(_ticks(traj), q[:, 3 + j], label=name)
+            ax.plot(_time(traj), q[:, 3 + j], label=name)
     for j, ax in enumerate(axes):
-        ax.axhline(first.q_max[j], color="k", lw=1)
+        ax.axhline(first.q_max[j], color="k", lw=1, label="limits" if j == 0 else None)
         ax.axhline(first.q_min[j], color="k", lw=1)
         ax.set_title(f"θ{j + 1} [rad]")
-        ax.set_xlabel("tick")
+        ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     return _save(fig, path, title)
@@ -96,15 +121,15 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
     """V (4.30) and kp (4.39) over time; the linear law has neither (NaN, not drawn)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for name, traj in runs.items():
-        k = _ticks(traj)
+        k = _time(traj)
         V = np.asarray(traj.V, dtype=float)
         if np.isfinite(V).any():
             axes[0].semilogy(k, np.where(V > 0, V, np.nan), label=name)
         axes[1].plot(k, traj.kp, label=name)
-    axes[0].set_title("V = Vξ + Vlog")
-    axes[1].set_title("kp")
+    axes[0].set_title("V = Vξ + Vlog (4.30)")
+    axes[1].set_title("kp (4.39)")
     for ax in axes:
-        ax.set_xlabel("tick")
+        ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
@@ -116,10 +141,13 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
     planned) beside the driven ones."""
     from whole_body_control import dual_quaternion as dq
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots()
+    points = []
+    goal_labelled = False
     for name, traj in runs.items():
         q = np.asarray(traj.q)
         ee = np.array([dq.translation(model.fkm(qq)) for qq in q[:: max(1, len(q) // 400)]])
+        points += [q[:, :2], ee[:, :2]]
         (line,) = ax.plot(q[:, 0], q[:, 1], "--", label=f"{name} base")
         ax.plot(ee[:, 0], ee[:, 1], color=line.get_color(), label=f"{name} end effector")
         for i, planned in enumerate(traj.planned_base_paths):
@@ -136,12 +164,24 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
             else:  # a recorded run: x~ = x_d* x, so x_d = x x~*
                 x_goal = dq.mult(model.fkm(q[k]), dq.conj(np.asarray(traj.x_err[k])))
             goal = dq.translation(x_goal)
-            ax.plot(goal[0], goal[1], "k*", ms=12)
+            points.append(goal[None, :2])
+            ax.plot(goal[0], goal[1], "k*", ms=12, label=None if goal_labelled else "goal")
+            goal_labelled = True
+    # The figure takes the paths' own proportions (equal axes), the legend beside them.
+    xy = np.concatenate(points) if points else np.zeros((1, 2))
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    pad = 0.05 * max(float((hi - lo).max()), 0.2)
+    lo, hi = lo - pad, hi + pad
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
+    width = 6.0
+    height = float(np.clip(width * (hi[1] - lo[1]) / (hi[0] - lo[0]), 2.5, 9.0))
+    fig.set_size_inches(width + 3.2, height + 0.9)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     return _save(fig, path, title)
 
 
@@ -182,7 +222,7 @@ def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
     figures = [
         plot_error_coefficients(runs, out / "error_coefficients.png", f"{title}: x̃"),
         plot_error_and_commands(runs, out / "error_and_commands.png",
-                                f"{title}: error and commands"),
+                                f"{title}: error and commands", model),
         plot_joints(runs, out / "joints.png", f"{title}: joint angles and limits"),
         plot_lyapunov_and_gain(runs, out / "lyapunov_and_gain.png", f"{title}: V and kp"),
         plot_paths(runs, model, out / "paths.png", f"{title}: paths from above"),

@@ -37,6 +37,7 @@ from whole_body_control.planning import MOTIONS, GoalMotion
 from whole_body_control.sensing import BasePosePredictor, TrackerModel
 from whole_body_control.simulation import (
     DEFAULT_STOP,
+    REAL_ROBOT_CRITERION,
     KinematicPlant,
     Phase,
     StopCriterion,
@@ -348,33 +349,63 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
     return out
 
 
-def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]]) -> str:
-    """A Markdown table of the runs' metrics, with the thesis's figures where it has them.
+#: What each column of :func:`format_table` means (printed under the table).
+TABLE_LEGEND = (
+    "ticks to 0.04: first tick from which ‖vec8(1 − x̃)‖ stays below 0.04, the thesis's "
+    "real-robot criterion; the figure to compare with the thesis's iterations (thesis ticks).",
+    "ticks to stop: first tick from which the error stays below the scenario's stop threshold; "
+    "ticks run: until that held for its hold ticks (or the time limit), the run's length.",
+    "effort: √∫‖u_f‖² dt over the run, u_f = [ω_r, ω_l, θ̇₁..θ̇ₙ] in rad/s (Table 5.1); "
+    "peak wheel: largest |ω| (rad/s); peak 1st s: largest ‖u_f‖ in the first second.",
+    "overshoot: furthest an error coefficient swings past its final value, as a fraction of "
+    "where it started (0: monotone); final: ‖vec8(1 − x̃)‖ at the last tick.",
+)
+
+
+def _not_reached(key: str, m: Mapping[str, Any]) -> str:
+    """``> N`` for a threshold the run never stayed below (N: the ticks it ran)."""
+    threshold = {"ticks_to_threshold": None, "ticks_to_real_criterion": REAL_ROBOT_CRITERION}
+    if key not in threshold or key not in m:
+        return ""
+    below = (m.get("converged", 1.0) == 1.0 if threshold[key] is None
+             else m.get("final_error", 0.0) < threshold[key])
+    return "" if below else f"> {m['ticks']:.0f}"
+
+
+def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]],
+                 legend: bool = True) -> str:
+    """A Markdown table of the runs' metrics, the thesis's figures beside the comparable ones.
 
     ``results`` are mappings with ``name`` and ``metrics``.
     """
     thesis = scenario.thesis or {}
-    cols = [("ticks", "ticks", "{:.0f}"), ("time", "time [s]", "{:.2f}"),
-            ("effort", "effort √∫‖u_f‖²dt", "{:.4f}"),
+    stop = scenario.phases[-1].stop
+    stop_label = f"ticks to stop ({stop.threshold:g})" if stop else "ticks to stop"
+    cols = [("ticks_to_real_criterion", "ticks to 0.04", "{:.0f}"), ("@ticks", "thesis ticks"),
+            (("ticks_to_threshold", stop_label, "{:.0f}")), ("ticks", "ticks run", "{:.0f}"),
+            ("effort", "effort", "{:.4f}"), ("@effort", "thesis effort"),
             ("peak_wheel_speed", "peak wheel [rad/s]", "{:.3f}"),
             ("peak_command_first_second", "peak ‖u_f‖ 1st s", "{:.3f}"),
+            ("overshoot", "overshoot", "{:.2f}"),
             ("limit_excess", "limit excess [rad]", "{:.1e}"),
             ("final_error", "final ‖1−x̃‖", "{:.2e}")]
-    head = "| run | " + " | ".join(c[1] for c in cols) + " | thesis effort | thesis ticks |"
-    lines = [f"### {scenario.name}", "", head, "|" + "---|" * (len(cols) + 3)]
+    head = "| run | " + " | ".join(c[1] for c in cols) + " |"
+    lines = [f"### {scenario.name}", "", head, "|" + "---|" * (len(cols) + 1)]
     for r in results:
         m = r["metrics"]
         th = thesis.get(r["name"], {}) if isinstance(thesis.get(r["name"], {}), Mapping) else {}
-        cells = [f.format(m.get(k, math.nan)) for k, _, f in cols]
-        te = th.get("effort", "")
-        tt = th.get("ticks", "")
-        lines.append(f"| {r['name']} | " + " | ".join(cells) + f" | {te} | {tt} |")
+        cells = [str(th.get(c[0][1:], "")) if c[0].startswith("@")
+                 else _not_reached(c[0], m) or c[2].format(m.get(c[0], math.nan))
+                 for c in cols]
+        lines.append(f"| {r['name']} | " + " | ".join(cells) + " |")
     if "nonlinear" in {r["name"] for r in results} and "linear" in {r["name"] for r in results}:
         by = {r["name"]: r["metrics"] for r in results}
         ratio = by["nonlinear"]["effort"] / by["linear"]["effort"]
         lines += ["", f"effort ratio nonlinear / linear: {ratio:.3f}"
                   + (f" (thesis Table 5.1: {thesis['effort_ratio']:.3f})"
                      if "effort_ratio" in thesis else "")]
+    if legend:
+        lines += ["", *TABLE_LEGEND]
     return "\n".join(lines)
 
 

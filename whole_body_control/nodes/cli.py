@@ -114,7 +114,7 @@ def coerce(name: str, value: Any, kind: str) -> Any:
             return [coerce(name, v, element) for v in items]
         except ConfigError:
             raise ConfigError(f"{name}: {value!r} is not allowed: expected a list of "
-                              f"{_TYPE_WORDS[element]}s") from None
+                              f"{_LIST_WORDS[element]}") from None
     ok = {"bool": lambda v: isinstance(v, bool),
           "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
           "double": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
@@ -126,6 +126,8 @@ def coerce(name: str, value: Any, kind: str) -> Any:
 
 _TYPE_WORDS = {"bool": "true or false", "int": "an integer", "double": "a number",
                "string": "a string"}
+_LIST_WORDS = {"bool": "true/false values", "int": "integers", "double": "numbers",
+               "string": "strings"}
 
 
 @dataclass(frozen=True)

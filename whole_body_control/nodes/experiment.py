@@ -42,7 +42,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from tqdm import tqdm
 
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
@@ -52,7 +51,14 @@ from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, flatten
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
-from whole_body_control.scenarios import RunSpec, Scenario, format_table, load_scenario
+from whole_body_control.progress import bar
+from whole_body_control.scenarios import (
+    TABLE_LEGEND,
+    RunSpec,
+    Scenario,
+    format_table,
+    load_scenario,
+)
 from whole_body_control.simulation import (
     REAL_ROBOT_CRITERION,
     StopCriterion,
@@ -217,8 +223,7 @@ class _progress:
     """A progress bar of one run on a terminal (ticks, rate, error), nothing otherwise."""
 
     def __init__(self, what: str, total: int) -> None:
-        self._bar = tqdm(total=total, desc=what, unit="tick", leave=False, file=sys.stderr,
-                         disable=not sys.stderr.isatty(), mininterval=0.5, dynamic_ncols=True)
+        self._bar = bar(total=total, what=what, unit="tick")
         self._shown = 0
 
     def __enter__(self) -> _progress:
@@ -403,7 +408,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "--ros-args" in argv:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i:]
-    parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n\n")[1])
+    parser = argparse.ArgumentParser(
+        prog="experiment", description=__doc__.split("\n\n")[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
+            "Scenario names are looked up in the package's config/scenarios/ when not a "
+            "path.\nExit codes: 0 done, 1 a run or its check failed, 2 bad input, 128+N "
+            "stopped by signal N.\n\nexamples:\n"
+            "  experiment thesis_comparison.yaml\n"
+            "  experiment thesis_gains.yaml --runs kv1_kp0.6 kv2_kp0.6 --output out/gains\n"
+            "  experiment reach_anywhere.yaml --clock realtime --no-report"))
     parser.add_argument("scenarios", nargs="*", default=["thesis_comparison.yaml"])
     parser.add_argument("--output", default="out/experiments", help="folder for bags and "
                         "metrics.json (default: out/experiments)")
@@ -439,12 +452,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
                                      runs=args.runs, topics=args.topics,
                                      max_time=args.max_time, report=not args.no_report)
-            print(format_table(scenario, results))
+            print(format_table(scenario, results, legend=False))
             print()
             report[scenario.name] = {r["name"]: r["metrics"] for r in results}
             out.mkdir(parents=True, exist_ok=True)
             (out / "metrics.json").write_text(json.dumps(report, indent=2, sort_keys=True,
                                                          default=float))
+        print("\n".join(TABLE_LEGEND))
     except ConfigError as exc:  # bad input: a scenario, a run name, an option
         print(f"experiment: {exc}", file=sys.stderr)
         return 2

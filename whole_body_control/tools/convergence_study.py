@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -26,6 +26,7 @@ from whole_body_control.config import load_controller_config
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import GoalMotion
+from whole_body_control.progress import bar
 from whole_body_control.scenarios import GOAL_SETS, goal_set
 from whole_body_control.sensing import BasePosePredictor, TrackerModel
 from whole_body_control.simulation import (
@@ -100,10 +101,15 @@ def tracking_study(seed: int, workers: int | None = None) -> str:
         for name, motion in MOTIONS.items():
             jobs = [(law, sensing, motion, seed) for law in ("nonlinear", "linear")
                     for sensing in SENSING]
-            cells = [f"{e:.1e}" for e in pool.map(track_one, jobs)]
+            cells = [f"{e:.1e}" for e in _progress(pool.map(track_one, jobs), len(jobs), name)]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
             print(lines[-1], file=sys.stderr, flush=True)
     return "\n".join(lines)
+
+
+def _progress(items: Iterable, total: int, what: str) -> Iterable:
+    """``items`` with a progress bar on a terminal (runs done, rate, time left)."""
+    return bar(items, total=total, what=what, unit="run")
 
 
 def cell(results: Sequence[dict[str, float]]) -> str:
@@ -128,7 +134,9 @@ def study(count: int, seed: int, variants: Sequence[str], sets: Sequence[str],
         for name in variants:
             cells = []
             for s in sets:
-                results = list(pool.map(run_one, [(VARIANTS[name], q) for q in goals[s]]))
+                results = list(_progress(pool.map(run_one, [(VARIANTS[name], q)
+                                                            for q in goals[s]]),
+                                             len(goals[s]), f"{name} / {s}"))
                 cells.append(cell(results))
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
             print(lines[-1], file=sys.stderr, flush=True)

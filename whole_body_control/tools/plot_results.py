@@ -27,29 +27,30 @@ def main(argv: list[str] | None = None) -> int:
     def runs(name: str):
         return {r.name: r.trajectory for r in run_scenario(load_scenario(name))}
 
+    model = WholeBody.from_yaml()
     comparison, gains, clamping = (runs(f"thesis_{n}.yaml")
                                    for n in ("comparison", "gains", "clamping"))
     plot_error_coefficients(comparison, out / "comparison_error.png",
                             "thesis_comparison: coefficients of x̃ (cf. Fig. 5.5)")
     plot_error_and_commands(comparison, out / "comparison_commands.png",
-                            "thesis_comparison: error norm and commands (cf. Figs. 5.6, 5.7)")
+                            "thesis_comparison: error norm and commands (cf. Figs. 5.6, 5.7)",
+                            model)
     plot_error_and_commands(gains, out / "gains.png",
-                            "thesis_gains: kv and k̄p sweeps (cf. Figs. 5.2, 5.3)")
+                            "thesis_gains: kv and k̄p sweeps (cf. Figs. 5.2, 5.3)", model)
     plot_joints(clamping, out / "clamping_joints.png",
                 "thesis_clamping: joint angles and ±π/2 limits (cf. Fig. 5.10)")
     plot_error_and_commands(clamping, out / "clamping_error.png",
-                            "thesis_clamping: infeasible goal, then back to the start")
-    model = WholeBody.from_yaml()
+                            "thesis_clamping: infeasible goal, then back to the start", model)
     reach = runs("reach_anywhere.yaml")
     plot_paths(reach, model, out / "reach_paths.png",
                "reach_anywhere: behind, beside, heading reversed (planned vs direct)")
     plot_error_and_commands(reach, out / "reach_error.png",
-                            "reach_anywhere: error to each goal, and to the plan")
+                            "reach_anywhere: error to each goal, and to the plan", model)
     moving = runs("moving_goal.yaml")
     plot_paths({k: v for k, v in moving.items() if k.endswith("circle")}, model,
                out / "moving_paths.png", "moving_goal: circle, 0.15 m/s, 0.3 rad/s")
     plot_error_and_commands(moving, out / "moving_error.png",
-                            "moving_goal: tracking a line and a circle")
+                            "moving_goal: tracking a line and a circle", model)
     for p in sorted(out.glob("*.png")):
         print(p)
     return 0

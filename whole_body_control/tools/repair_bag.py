@@ -16,9 +16,13 @@ from whole_body_control.bag_io import BagError, repair_bag
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="repair_bag", description=__doc__.split("\n\n")[0])
-    parser.add_argument("bag")
-    parser.add_argument("--output")
+    parser = argparse.ArgumentParser(
+        prog="repair_bag", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
+            "Exit codes: 0 repaired, 2 bad input.\n\nexamples:\n"
+            "  repair_bag bags/run_20261215T101500Z --output bags/run_repaired"))
+    parser.add_argument("bag", help="the bag folder a killed recorder left")
+    parser.add_argument("--output", help="the repaired bag (default: BAG_repaired)")
     args = parser.parse_args(argv)
     out = Path(args.output or f"{args.bag.rstrip('/')}_repaired")
     try:

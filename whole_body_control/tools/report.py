@@ -33,10 +33,18 @@ def _thesis_figures(scenarios: set[str]) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="report", description=__doc__.split("\n\n")[0])
-    parser.add_argument("bags", nargs="+")
-    parser.add_argument("--output", required=True)
-    parser.add_argument("--title", default="report")
+    parser = argparse.ArgumentParser(
+        prog="report", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
+            "BAG is a bag folder or its .mcap file.  Exit codes: 0 done, 2 bad input.\n\n"
+            "examples:\n"
+            "  report out/demo/thesis_comparison/nonlinear out/demo/thesis_comparison/linear "
+            "--output out/report\n"
+            "  report bags/thesis_comparison/*/*.mcap --output out/report --title comparison"))
+    parser.add_argument("bags", nargs="+", metavar="BAG", help="bags to report on")
+    parser.add_argument("--output", required=True, help="folder for report.md, report.csv and "
+                                                        "the PNGs (created if missing)")
+    parser.add_argument("--title", default="report", help="title of the report")
     args = parser.parse_args(argv)
     if Path(args.output).exists() and not Path(args.output).is_dir():
         print(f"report: --output {args.output} is a file; give a folder (created if missing)",
@@ -51,6 +59,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
                      else load_robot_config())
             period = json.loads(custom["gains"])["period"] if "gains" in custom else 0.01
+            for key, assumed in (("robot", "the default robot (config/robot.yaml)"),
+                                 ("gains", "a control period of 0.01 s"),
+                                 ("run", f"the run name {Path(bag).name!r}")):
+                if key not in custom:
+                    print(f"report: {bag} records no {key} (custom_data {key!r}); assuming "
+                          f"{assumed}", file=sys.stderr)
             model = WholeBody(robot)
             name = custom.get("run", Path(bag).name)
             scenarios.add(custom.get("scenario", ""))

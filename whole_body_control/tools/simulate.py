@@ -14,11 +14,16 @@ import sys
 from collections.abc import Sequence
 
 from whole_body_control.config import ConfigError
-from whole_body_control.scenarios import format_table, load_scenario, run_scenario
+from whole_body_control.scenarios import TABLE_LEGEND, format_table, load_scenario, run_scenario
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="simulate", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="simulate", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
+            "Exit codes: 0 done, 2 bad input.\n\nexamples:\n"
+            "  simulate thesis_comparison.yaml thesis_gains.yaml thesis_clamping.yaml\n"
+            "  simulate my_scenario.yaml --json metrics.json"))
     parser.add_argument("scenarios", nargs="*", default=["thesis_comparison.yaml"],
                         help="scenario files or names in config/scenarios/")
     parser.add_argument("--json", help="also write the metrics to this JSON file")
@@ -32,9 +37,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         results = run_scenario(scenario)
         rows = [{"name": r.name, "metrics": r.metrics} for r in results]
-        print(format_table(scenario, rows))
+        print(format_table(scenario, rows, legend=False))
         print()
         report[scenario.name] = {r["name"]: r["metrics"] for r in rows}
+    print("\n".join(TABLE_LEGEND))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2, sort_keys=True)

@@ -1,0 +1,620 @@
+"""Every executable as a new user meets it: --help, careless input, parameters (issue 12).
+
+Each test drives the installed executable (or the library call behind it) with the input a user
+gets wrong and asserts the one line it answers with, the exit code, and that nothing else
+happened: no bag folder, no file in the working directory, no goal published, no parameter
+changed where the change was refused.
+"""
+
+from __future__ import annotations
+
+import os
+import pty
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from sensor_msgs.msg import JointState
+
+from whole_body_control.bag_io import read_metadata
+from whole_body_control.nodes.cli import Param, section_applies, warnings_for
+
+REPO = Path(__file__).resolve().parents[1]
+BAGS = REPO / "bags" / "thesis_comparison"
+BIN = Path(sys.executable).parent
+EXECUTABLES = ("controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
+               "experiment", "simulate", "report", "repair_bag")
+NODE_MODULES = {"controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
+                "experiment"}
+
+
+def command(name: str) -> list[str]:
+    """The installed console script, else the module it runs."""
+    script = BIN / name
+    if script.exists():
+        return [str(script)]
+    package = "nodes" if name in NODE_MODULES else "tools"
+    return [sys.executable, "-m", f"whole_body_control.{package}.{name}"]
+
+
+def run(name: str, *args: str, cwd: Path, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    return subprocess.run([*command(name), *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, stdin=subprocess.DEVNULL)
+
+
+def one_line(proc: subprocess.CompletedProcess) -> str:
+    """The process's whole output, which must be a single line."""
+    out = (proc.stdout + proc.stderr).strip()
+    assert "Traceback" not in out, out
+    assert len(out.splitlines()) == 1, out
+    return out
+
+
+def params_file(tmp: Path, node: str, body: str, name: str = "params.yaml") -> Path:
+    path = tmp / name
+    path.write_text(f"{node}:\n  ros__parameters:\n" + "".join(
+        f"    {line}\n" for line in body.splitlines()))
+    return path
+
+
+# ----------------------------------------------------------------------------- --help (item 3)
+@pytest.mark.parametrize("name", EXECUTABLES)
+def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):  # noqa: F811
+    t0 = time.monotonic()
+    proc = run(name, "--help", cwd=tmp_path, timeout=30)
+    took = time.monotonic() - t0
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert text.startswith("usage:"), text[:200]
+    assert "example" in text.lower()
+    if name in ("controller", "kinematic_robot", "goal_publisher", "recorder"):
+        assert "parameters" in text and ("publishes" in text or "subscribes" in text)
+        assert "read-only" in text
+    else:
+        assert "--" in text  # its options
+    assert list(tmp_path.iterdir()) == []  # no bag folder, nothing written
+    assert took < 30  # the issue's 5 s is measured by the note's command, not asserted here
+    assert run(name, "-h", cwd=tmp_path, timeout=30).stdout == text
+
+
+def test_node_help_lists_every_declared_parameter_with_its_description():
+    from whole_body_control.nodes import controller
+
+    text = controller.SPEC.usage()
+    for p in controller.PARAMETERS:
+        assert f"  {p.name} = " in text
+    assert "controller.kv = 2" in text and "damping of the twist generator" in text
+    assert "robot.base.wheel_radius = 0.036 [read-only]" in text
+    assert "/**/controller:" in text  # the namespaced params-file form
+
+
+def test_unexpected_argument_is_refused_before_ros_starts(tmp_path):
+    proc = run("controller", "params.yaml", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "unexpected argument 'params.yaml'" in one_line(proc)
+
+
+# ----------------------------------------------------------------------------- bad params (5)
+@pytest.mark.parametrize(("node", "body", "expected"), [
+    ("controller", "controller.kp_bar: 500.0",
+     "controller.kp_bar: 500.0 is not allowed: must be between 1e-06 and 100"),
+    ("controller", "controller.law: banana",
+     "controller.law must be one of nonlinear, linear; got 'banana'"),
+    ("controller", "stop.hold_ticks: [0]", "stop.hold_ticks: [0] is not allowed: must be >= 1"),
+    ("controller", "stop.measure: [speed]", "entries are error or command"),
+    ("controller", "controller.kv: fast", "controller.kv: 'fast' is not allowed: expected a "
+                                          "number"),
+    ("kinematic_robot", "initial_configuration: [0.0, 0.0]",
+     "initial_configuration: [0.0, 0.0] is not allowed: needs 8 entries"),
+    ("kinematic_robot", "dropout: 1.5", "dropout: 1.5 is not allowed: must be between 0 and 1"),
+    ("recorder", "custom_data: [novalue]", "entries are KEY=VALUE"),
+])
+def test_a_bad_value_in_a_params_file_is_one_line_and_exit_2(node, body, expected, tmp_path,
+                                                             ros_domain):  # noqa: F811
+    f = params_file(tmp_path, node, body)
+    proc = run(node, "--ros-args", "--params-file", str(f), cwd=tmp_path)
+    assert proc.returncode == 2
+    line = one_line(proc)
+    assert line.startswith(f"{node}: ") and expected in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]  # no bag, nothing
+
+
+def test_an_unreadable_params_file_is_one_line_and_exit_2(tmp_path, ros_domain):  # noqa: F811
+    proc = run("controller", "--ros-args", "--params-file", "missing.yaml", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert one_line(proc) == ("controller: params file missing.yaml: cannot be read (No such "
+                              "file or directory)")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller:\n  ros__parameters:\n    controller.kv: [1\n")
+    proc = run("controller", "--ros-args", "--params-file", str(bad), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "not valid YAML at line 4" in one_line(proc)
+    flat = tmp_path / "flat.yaml"
+    flat.write_text("controller.kv: 1.0\n")  # a config file, not a params file
+    proc = run("controller", "--ros-args", "--params-file", str(flat), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "has no 'ros__parameters:'" in one_line(proc)
+
+
+def test_a_bad_command_line_parameter_is_one_line_and_exit_2(tmp_path, ros_domain):  # noqa: F811
+    proc = run("goal_publisher", "--ros-args", "-p", "goal.position:=[1.0,0.5,0.3]",
+               "-p", "goal.orientation:=[1.0,0.0,0.0,1.0]", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert one_line(proc) == ("goal_publisher: goal.orientation: [1.0, 0.0, 0.0, 1.0] is not "
+                              "allowed: must be a unit quaternion [w, x, y, z] (its norm is "
+                              "1.414)")
+
+
+def _controller(context_args: list[str]):
+    """A controller in a private context started with ``context_args`` (ROS arguments)."""
+    from whole_body_control.nodes.controller import ControllerNode
+
+    context = rclpy.Context()
+    rclpy.init(args=["controller", "--ros-args", *context_args], context=context)
+    return ControllerNode(context=context), context
+
+
+def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_domain):  # noqa: F811
+    f = params_file(tmp_path, "controller", "controller.kv: 1\nstop.threshold: 0.04\n"
+                                            "timeouts.base_pose: 2")
+    node, context = _controller(["--params-file", str(f)])
+    try:
+        assert node.config.kv == 1.0 and isinstance(node.config.kv, float)
+        assert node.stop_threshold == [0.04]
+        assert node.timeouts["base_pose"] == 2.0
+        assert node.get_parameter("stop.threshold").type_ == Parameter.Type.DOUBLE_ARRAY
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_misspelt_names_and_sections_that_miss_a_namespaced_node_are_named():
+    declared = ["controller.kv", "controller.kp_bar", "stop.threshold"]
+    sections = {"controller": {"controller.kvv": 1.0}}
+    warnings = warnings_for("/robot1/controller", "controller", sections, declared,
+                            ["controller.kvv", "use_sim_time"])
+    assert warnings == [
+        "params-file section 'controller' does not apply to /robot1/controller (namespace "
+        "/robot1): key it '/**/controller' or '/robot1/controller'",
+        "unknown parameter 'controller.kvv' ignored; did you mean 'controller.kv'?"]
+    # rcl's matching rules: a bare name is the root namespace's node; ** any namespace.
+    assert section_applies("controller", "/controller")
+    assert not section_applies("controller", "/robot1/controller")
+    assert section_applies("/**/controller", "/robot1/controller")
+    assert section_applies("/**", "/a/b/controller")
+    assert section_applies("/robot1/*", "/robot1/controller")
+    assert not section_applies("/robot2/controller", "/robot1/controller")
+
+
+# ----------------------------------------------------------------------------- namespaces (4)
+def test_a_namespaced_goal_publisher_says_why_it_has_no_goal_and_publishes_none(
+        processes, tmp_path):  # noqa: F811
+    bare = params_file(tmp_path, "goal_publisher", "goal.position: [1.0, 0.5, 0.3]",
+                       "bare.yaml")
+    proc = processes.node("goal_publisher", "--params-file", str(bare), "-r", "__ns:=/robot1",
+                          name="bare")
+    seen: list[PoseStamped] = []
+    with private_node("listener") as (node, executor):
+        node.create_subscription(PoseStamped, "/robot1/goal_pose", seen.append, 10)
+        wait_for(lambda: "no goal configured" in processes.log("bare"), 20, "the waiting line")
+        log = processes.log("bare")
+        assert ("params-file section 'goal_publisher' does not apply to /robot1/goal_publisher"
+                in log and "'/**/goal_publisher'" in log)
+        deadline = time.monotonic() + 1.5  # it republishes at 10 Hz when it has a goal
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert seen == []  # no invented goal: nothing for a robot to drive to
+    assert processes.stop(proc) == 0
+
+    keyed = tmp_path / "keyed.yaml"
+    keyed.write_text(bare.read_text().replace("goal_publisher:", "/**/goal_publisher:"))
+    processes.node("goal_publisher", "--params-file", str(keyed), "-r", "__ns:=/robot1",
+                   name="keyed")
+    with private_node("listener") as (node, executor):
+        node.create_subscription(PoseStamped, "/robot1/goal_pose", seen.append, 10)
+        wait_for(lambda: bool(seen), 20, "the goal on /robot1/goal_pose",
+                 poll=lambda: executor.spin_once(timeout_sec=0.05))
+    log = processes.log("keyed")
+    assert "goal 1: position [1.000, 0.500, 0.300] m" in log
+    assert "does not apply" not in log
+
+
+def test_a_node_logs_its_effective_configuration_and_remapped_topics(processes, tmp_path):  # noqa: F811
+    f = params_file(tmp_path, "/**/controller", "controller.law: linear\ncontroller.kvv: 1.0")
+    processes.node("controller", "--params-file", str(f), "-r", "goal_pose:=/target",
+                   "-r", "__ns:=/r1")
+    wait_for(lambda: "law linear" in processes.log("controller"), 30, "the start lines")
+    log = processes.log("controller")
+    assert "subscribes /r1/base_pose, /r1/goal_twist, /r1/joint_states, /target" in log
+    assert "unknown parameter 'controller.kvv' ignored; did you mean 'controller.kv'?" in log
+    assert "law linear (linear_gain 0.5), reference planned" in log
+
+
+# ----------------------------------------------------------------------------- runtime sets (2)
+def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_domain):  # noqa: F811
+    node, context = _controller([])
+    try:
+        def set_(name, value):
+            return node.set_parameters([Parameter(name, value=value)])[0]
+
+        assert set_("stop.threshold", 0.04).successful  # a scalar for the list
+        assert node.stop_threshold == [0.04]
+        assert set_("stop.hold_ticks", [7]).successful and node.stop_hold == [7]
+        assert set_("timeouts.base_pose", 2).successful  # an integer for the double
+        assert node.timeouts["base_pose"] == 2.0
+        assert set_("goal_twist.window", 1.5).successful
+        assert node.estimator.window == 1.5
+        assert set_("latency_compensation", False).successful and node.predictor is None
+        refused = set_("stop.hold_ticks", [0])
+        assert not refused.successful and "must be >= 1" in refused.reason
+        assert node.stop_hold == [7]
+        for name, value in (("frame_id", "map"), ("lockstep", True),
+                            ("publish_cmd_vel", True), ("robot.base.wheel_radius", 0.05)):
+            result = set_(name, value)
+            assert not result.successful and "read-only" in result.reason, name
+        assert node.frame_id == "world" and node.lockstep is False
+        assert node.get_parameter("frame_id").value == "world"
+        bad = set_("controller.kp_bar", 500.0)
+        assert not bad.successful and node.config.kp_bar == 4.0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):  # noqa: F811
+    from whole_body_control.dual_quaternion import translation
+    from whole_body_control.nodes.goal_publisher import GoalPublisherNode
+    from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    robot = KinematicRobotNode(context=context)
+    goals = GoalPublisherNode(context=context)
+    try:
+        ok = robot.set_parameters([Parameter("noise.position_std", value=0.01),
+                                   Parameter("frame_id", value="map")])
+        assert all(r.successful for r in ok)
+        assert robot.p["noise.position_std"] == 0.01 and robot.p["frame_id"] == "map"
+        for name, value in (("period", 0.02), ("lockstep", True), ("seed", 3)):
+            result = robot.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and "read-only" in result.reason
+        assert robot.period == 0.01
+        assert not robot.set_parameters([Parameter("dropout", value=2.0)])[0].successful
+        assert robot.p["dropout"] == 0.0
+
+        assert goals.goals == []  # none configured: it waits
+        assert goals.set_parameters([Parameter("goal.position", value=[0.8, -0.4, 0.3])]
+                                    )[0].successful
+        assert list(translation(goals.goals[0])) == pytest.approx([0.8, -0.4, 0.3])
+        result = goals.set_parameters([Parameter("goal.orientation", value=[1.0, 1.0, 0.0,
+                                                                           0.0])])[0]
+        assert not result.successful and "unit quaternion" in result.reason
+    finally:
+        robot.destroy_node()
+        goals.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+# ----------------------------------------------------------------------------- status (11)
+def test_status_warns_while_inputs_are_rejected_during_a_run(ros_domain):  # noqa: F811
+    node, context = _controller([])
+    helper = rclpy.create_node("helper", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(helper)
+    levels: list[tuple[str, int]] = []
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    helper.create_subscription(DiagnosticArray, "status", lambda m: levels.append(
+        (m.status[0].message, m.status[0].level)), 10)
+    base = helper.create_publisher(PoseStamped, "base_pose", 10)
+    joints = helper.create_publisher(JointState, "joint_states", 10)
+    goal = helper.create_publisher(PoseStamped, "goal_pose", 10)
+    try:
+        def feed(bad: bool = False) -> None:
+            executor.spin_once(timeout_sec=0.01)
+            now = helper.get_clock().now().to_msg()
+            p = PoseStamped()
+            p.header.stamp = now
+            p.pose.orientation.w = 1.0
+            base.publish(p)
+            j = JointState()
+            j.header.stamp = now
+            j.name = [f"arm_joint_{i}" for i in range(1, 6)]
+            j.position = [0.0, 0.1, -1.5, -1.3, 1.3]
+            joints.publish(j)
+            g = PoseStamped()
+            g.header.stamp = now
+            g.pose.position.x, g.pose.position.z = (float("nan") if bad else 0.6), 0.3
+            g.pose.orientation.w = 1.0
+            goal.publish(g)
+
+        wait_for(lambda: node.mode == "moving", 20, "moving", poll=feed)
+        levels.clear()
+        wait_for(lambda: any(lv == DiagnosticStatus.WARN and m == "moving" for m, lv in levels),
+                 10, "a WARN status while moving", poll=lambda: feed(bad=True))
+        assert node.rejected["goal_pose"] >= 1
+    finally:
+        executor.shutdown()
+        helper.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+# ----------------------------------------------------------------------------- bags (1, 8, 9)
+def _copy_bag(src: Path, dst: Path, custom: dict[str, str]) -> Path:
+    """``src`` (a .mcap) re-written to the bag folder ``dst`` with ``custom`` as custom_data."""
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    from rosbags.rosbag2 import Reader
+
+    with Reader(src) as reader, Writer(dst, version=9,
+                                       storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=ts)
+                 for c in reader.connections}
+        for conn, t, raw in reader.messages():
+            writer.write(conns[conn.id], t, raw)
+        for key, value in custom.items():
+            writer.set_custom_data(key, value)
+    return dst
+
+
+def test_a_lone_mcap_file_verifies_and_reports_with_what_it_holds(tmp_path, capsys):
+    from whole_body_control.nodes import replay
+    from whole_body_control.tools import report
+
+    mcap = BAGS / "nonlinear" / "nonlinear.mcap"
+    assert read_metadata(mcap)["custom_data"]["run"] == "nonlinear"  # from the file itself
+    assert replay.main([str(mcap), "--verify"]) == 0
+    assert "ok" in capsys.readouterr().out
+    files = [str(mcap), str(BAGS / "linear" / "linear.mcap")]
+    assert report.main([*files, "--output", str(tmp_path / "r")]) == 0
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "| nonlinear |" in text and "| linear |" in text  # run names, not file names
+    assert "thesis effort" in text and "(thesis Table 5.1: 0.5293)" in text
+    assert "assuming" not in capsys.readouterr().err  # nothing was missing
+
+
+def test_verify_refuses_bags_it_cannot_recompute_with_the_reason(tmp_path, capsys):
+    from whole_body_control.nodes import replay
+
+    mcap = BAGS / "nonlinear" / "nonlinear.mcap"
+    custom = read_metadata(mcap)["custom_data"]
+    realtime = _copy_bag(mcap, tmp_path / "realtime", {**custom, "clock": "realtime"})
+    assert replay.main([str(realtime), "--verify"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "a real-time bag" in err and "lockstep" in err
+    bare = _copy_bag(mcap, tmp_path / "bare", {k: v for k, v in custom.items() if k != "gains"})
+    assert replay.main([str(bare), "--verify"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "records no controller settings" in err
+
+
+def test_replay_remaps_relative_names_and_follows_ros_remapping(processes, tmp_path):  # noqa: F811
+    from whole_body_control.nodes.replay import published_name
+
+    assert published_name("/base_pose", {"base_pose": "/zz/base_pose"}) == "/zz/base_pose"
+    assert published_name("/r1/base_pose", {"base_pose": "/zz/p"}) == "/zz/p"
+    assert published_name("/base_pose", {"/base_pose": "moved"}) == "moved"
+    assert published_name("/joint_states", {"base_pose": "/zz/p"}) == "joint_states"
+    bag = BAGS / "nonlinear"
+    got: dict[str, int] = {"/zz/base_pose": 0, "/rp/joint_states": 0}
+    with private_node("listener") as (node, executor):
+        for topic, msgtype in (("/zz/base_pose", PoseStamped), ("/rp/joint_states", JointState)):
+            node.create_subscription(msgtype, topic,
+                                     lambda _m, t=topic: got.__setitem__(t, got[t] + 1), 100)
+        processes.start("replay", [*command("replay"), str(bag), "--topics", "base_pose",
+                                   "joint_states", "--rate", "20", "--wait-for-subscribers",
+                                   "1", "--remap", "base_pose:=/zz/base_pose", "--ros-args",
+                                   "-r", "__ns:=/rp"])
+        wait_for(lambda: got["/zz/base_pose"] > 10 and got["/rp/joint_states"] > 10, 30,
+                 "the remapped and the namespaced topic",
+                 poll=lambda: executor.spin_once(timeout_sec=0.05))
+
+
+# ----------------------------------------------------------------------------- scenarios (6)
+SCENARIO = """\
+name: careless
+start: [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3]
+phases:
+  - goal: {configuration: GOAL}
+    stop: STOP
+    max_time: 1.0
+runs:
+  - name: a
+"""
+GOAL = "[0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]"
+
+
+@pytest.mark.parametrize(("goal", "stop", "expected"), [
+    (GOAL, "{treshold: 0.01}", "phases[0].stop: unknown key 'treshold' (did you mean "
+                               "'threshold'?); allowed: threshold, hold_ticks, measure"),
+    ("[0.9, 0.6, 0.5]", "{threshold: 0.01}", "phases[0].goal.configuration: [0.9, 0.6, 0.5] "
+                                             "is not allowed: needs 8 numbers"),
+    (GOAL, "{threshold: 0.01, hold_ticks: 0.5}", "hold_ticks must be a whole number >= 1"),
+])
+@pytest.mark.parametrize("tool", ["simulate", "experiment"])
+def test_scenario_errors_are_one_line_and_exit_2_in_every_tool(tool, goal, stop, expected,
+                                                               tmp_path, capsys):
+    from whole_body_control.nodes import experiment
+    from whole_body_control.tools import simulate
+
+    path = tmp_path / "careless.yaml"
+    path.write_text(SCENARIO.replace("GOAL", goal).replace("STOP", stop))
+    main = simulate.main if tool == "simulate" else experiment.main
+    args = [str(path)] + (["--output", str(tmp_path / "out")] if tool == "experiment" else [])
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"{tool}: careless.yaml: {expected}" or (
+        err.startswith(f"{tool}: careless.yaml: ") and expected in err), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_scenarios_robot_file_is_found_next_to_it_first(tmp_path):
+    from whole_body_control.scenarios import load_scenario
+
+    robot = (REPO / "config" / "robot.yaml").read_text().replace(
+        "wheel_radius: 0.036", "wheel_radius: 0.05")
+    (tmp_path / "robot.yaml").write_text(robot)  # the package has a robot.yaml too
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO.replace("GOAL", GOAL).replace("STOP", "{threshold: 0.01}")
+                    .replace("name: careless", "name: s\nrobot: robot.yaml"))
+    assert load_scenario(path).robot.base.wheel_radius == 0.05
+    (tmp_path / "robot.yaml").unlink()
+    assert load_scenario(path).robot.base.wheel_radius == 0.036  # then the package's
+
+
+# ----------------------------------------------------------------------------- signals (10)
+def test_sigterm_stops_an_experiment_as_cleanly_as_sigint(tmp_path, ros_domain):  # noqa: F811
+    proc = subprocess.Popen([*command("experiment"), "thesis_comparison.yaml", "--output",
+                             str(tmp_path / "out")], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        bag = tmp_path / "out" / "thesis_comparison" / "nonlinear"
+        wait_for(lambda: (bag / "nonlinear.mcap").exists() or proc.poll() is not None, 60,
+                 "the first run's recording")
+        time.sleep(1.0)
+        nodes = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                               text=True).stdout.split()
+        assert len(nodes) == 4  # recorder, controller, goal_publisher, kinematic_robot
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert "Traceback" not in err and "ExternalShutdownException" not in err
+    assert err.strip().splitlines()[-1] == ("experiment: interrupted (SIGTERM); every node was "
+                                            "stopped")
+    assert (bag / "metadata.yaml").exists()  # the recorder closed its bag
+    assert [n for n in nodes if Path(f"/proc/{n}").exists()] == []  # no node outlived it
+
+
+def test_nodes_of_a_killed_parent_are_stopped(tmp_path, ros_domain):  # noqa: F811
+    """SIGKILL cannot be handled: the kernel's parent-death signal stops the children."""
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import subprocess, sys, time\n"
+        "from whole_body_control.children import popen\n"
+        "p = popen([sys.executable, '-m', 'whole_body_control.nodes.kinematic_robot'],"
+        " stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+        "print(p.pid, flush=True)\n"
+        "time.sleep(600)\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    time.sleep(2.0)
+    parent.kill()
+    parent.wait()
+    parent.stdout.close()
+    wait_for(lambda: not Path(f"/proc/{child}").exists() or
+             Path(f"/proc/{child}/stat").read_text().split()[2] == "Z", 20,
+             "the child to stop after its parent was killed")
+
+
+# ----------------------------------------------------------------------------- progress (15)
+def test_experiment_shows_progress_on_a_terminal(tmp_path, ros_domain):  # noqa: F811
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([*command("experiment"), "thesis_comparison.yaml", "--runs",
+                             "linear", "--max-time", "4", "--no-report", "--output",
+                             str(tmp_path / "out")], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=follower, stdin=subprocess.DEVNULL)
+    os.close(follower)
+    seen = b""
+    try:
+        while True:
+            ready, _, _ = select.select([leader], [], [], 120)
+            if not ready:
+                break
+            try:
+                chunk = os.read(leader, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        proc.wait(timeout=120)
+        os.close(leader)
+    text = seen.decode(errors="replace")
+    assert proc.returncode == 0, text
+    assert "thesis_comparison/linear" in text and "tick" in text and "error" in text
+    assert "it/s" in text or "tick/s" in text  # the rate
+
+
+# ----------------------------------------------------------------------------- tables (13)
+def test_the_console_table_puts_comparable_figures_side_by_side(capsys):
+    from whole_body_control.tools import simulate
+
+    assert simulate.main(["thesis_comparison.yaml"]) == 0
+    out = capsys.readouterr().out
+    head = next(line for line in out.splitlines() if line.startswith("| run |"))
+    cols = [c.strip() for c in head.strip("|").split("|")]
+    assert cols[1:5] == ["ticks to 0.04", "thesis ticks", "ticks to stop (0.0001)",
+                         "ticks run"]
+    assert cols[cols.index("effort") + 1] == "thesis effort"
+    row = next(line for line in out.splitlines() if line.startswith("| nonlinear |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[2] == "650"  # the thesis's figure beside ticks to 0.04
+    assert int(cells[3]) + 50 == int(cells[4])  # to the threshold, then held 50 ticks
+    assert "ticks to 0.04: first tick from which" in out and "overshoot:" in out
+
+
+def test_every_metric_is_documented():
+    from whole_body_control.scenarios import load_scenario, run_scenario
+
+    result = run_scenario(load_scenario("pick_and_place.yaml"))[0]
+    doc = (REPO / "docs" / "results.md").read_text()
+    metrics_section = doc[doc.index("## Metrics"):]
+    for key in result.metrics:
+        key = "phase<i>_converged_tick" if key.startswith("phase") else key
+        assert f"`{key}`" in metrics_section, key
+
+
+# ----------------------------------------------------------------------------- docs (16)
+def test_files_the_config_and_docs_cite_exist():
+    """Every relative link of the README and docs/ opens; config/ cites nothing missing."""
+    import re
+
+    for md in [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", md.read_text()):
+            if "://" not in target:
+                assert (md.parent / target).exists(), f"{md.name} links to missing {target}"
+    for cfg in (REPO / "config").rglob("*.yaml"):
+        for name in re.findall(r"\b([\w/]+\.(?:md|yaml|csv))\b", cfg.read_text()):
+            if "/" in name or name.endswith(".md"):
+                assert (REPO / name).exists() or (REPO / "config" / name).exists() or \
+                    (REPO / "docs" / name).exists(), f"{cfg.name} cites missing {name}"
+
+
+def test_param_validation_messages_name_value_and_allowed():
+    p = Param("rate", 10.0, "Hz", low=0.001, high=1000.0)
+    with pytest.raises(ValueError, match=r"^rate: 0\.0 is not allowed: must be between "
+                                         r"0\.001 and 1000$"):
+        p.validate(0)
+    assert p.validate(5) == 5.0
+    lst = Param("stop.threshold", [1e-4], "")
+    assert lst.validate(0.04) == [0.04]
+    with pytest.raises(ValueError, match="expected a list of numbers"):
+        lst.validate(["a"])
+
+
+def test_the_suite_keeps_the_working_tree_clean_after_help(tmp_path):
+    """--help writes nothing (item 3: git status clean after every --help)."""
+    before = subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True,
+                            text=True).stdout
+    for name in ("recorder", "controller"):
+        assert run(name, "--help", cwd=REPO).returncode == 0
+    after = subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True,
+                           text=True).stdout
+    assert after == before
