@@ -23,6 +23,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <!-- ruckig (planned references) has no rosdep key for its Python bindings: pip install ruckig
        (setup.py's install_requires names it). -->
 

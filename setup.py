@@ -16,7 +16,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy>=1.26", "pyyaml", "scipy", "ruckig"],
+    install_requires=["setuptools", "numpy>=1.26", "pyyaml", "scipy", "ruckig", "tqdm"],
     zip_safe=False,  # numba caches compiled kernels next to the source
     maintainer="whole_body_control maintainers",
     maintainer_email="maintainers@whole-body-control.invalid",
