@@ -78,10 +78,10 @@ def test_bad_robot_values_are_refused_with_the_field_name():
 
 
 def test_missing_or_broken_files_give_clear_errors(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read"):
+    with pytest.raises(ConfigError, match="nope.yaml: cannot be read"):
         load_yaml(tmp_path / "nope.yaml")
     (tmp_path / "bad.yaml").write_text("a: [1, 2\n")
-    with pytest.raises(ConfigError, match="not valid YAML"):
+    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML at line 2"):
         load_yaml(tmp_path / "bad.yaml")
 
 

@@ -40,6 +40,7 @@ __all__ = [
     "load_controller_config",
     "load_robot_config",
     "load_yaml",
+    "read_yaml",
     "robot_config_from_flat",
 ]
 
@@ -334,17 +335,27 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def read_yaml(path: str | Path, what: str = "") -> Any:
+    """The YAML document in ``path``; ConfigError in one line if the file cannot be read or is
+    not YAML (with the line and column of the problem).  ``what`` names the file's role."""
+    label = f"{what} {path}".strip()
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{label}: cannot be read ({exc.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{label}: not valid YAML{where}: {problem}") from None
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping, unwrapping a ROS params file (``node: ros__parameters: ...``)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror}") from exc
-    try:
-        tree = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
+    tree = read_yaml(path) or {}
     if not isinstance(tree, dict):
         raise ConfigError(f"{path} must hold a mapping at the top level")
     if len(tree) == 1:

@@ -29,6 +29,7 @@ from whole_body_control.config import (
     flatten,
     load_controller_config,
     load_yaml,
+    read_yaml,
     robot_config_from_flat,
 )
 from whole_body_control.control import make_controller
@@ -308,14 +309,7 @@ def _positive(value: Any, where: str) -> float:
 
 def _read_tree(path: Path) -> dict[str, Any]:
     """The scenario file as nested YAML (phases and runs are lists of mappings), read once."""
-    import yaml
-
-    try:
-        tree = yaml.safe_load(path.read_text()) or {}
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
+    tree = read_yaml(path, "scenario") or {}
     if not isinstance(tree, dict):
         raise ConfigError(f"{path} must hold a mapping at the top level")
     return tree

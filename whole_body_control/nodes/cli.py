@@ -23,10 +23,7 @@ import re
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
-
-import yaml
 
 from whole_body_control.config import ConfigError
 
@@ -204,20 +201,9 @@ def ros_arguments(ros: Sequence[str], flag: str) -> list[str]:
 
 def params_file_sections(path: str) -> dict[str, dict[str, Any]]:
     """``{node key: flat parameters}`` of a ROS params file; ConfigError if it is unusable."""
-    from whole_body_control.config import flatten
+    from whole_body_control.config import flatten, read_yaml
 
-    file = Path(path)
-    try:
-        text = file.read_text()
-    except OSError as exc:
-        raise ConfigError(f"params file {path}: cannot be read ({exc.strerror})") from None
-    try:
-        tree = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"params file {path}: not valid YAML{where}: {problem}") from None
+    tree = read_yaml(path, "params file")
     if not isinstance(tree, dict) or not tree:
         raise ConfigError(f"params file {path}: must map node names to "
                           "'ros__parameters:' sections")
