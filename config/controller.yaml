@@ -16,6 +16,8 @@ controller:
   error_log: body             # body (3.8, default) | spatial (3.13, the thesis's literal log)
   tracking_feedforward: true  # use the goal's twist and its rate when the goal moves (4.14),
                               # and the linear law's vec8(x_d_dot) term
+  limit_acceleration: true    # every command within robot.*.acceleration_max of the last one
+                              # (docs/acceleration_limits.md); halts still send zero at once
   # Reference (docs/reaching_and_tracking.md): planned | direct.  planned: whole-body inverse
   # kinematics for a final configuration near the start's arm posture, a base path of turns in
   # place and straight drives (forwards or backwards), timed by Ruckig within the limits below,

@@ -19,10 +19,18 @@ robot:
     joint_position_max: [2.6179938779914944, 2.6179938779914944, 2.6179938779914944,
                          2.6179938779914944, 2.6179938779914944]
     joint_velocity_max: [3.0, 3.0, 3.0, 3.0, 3.0]          # rad/s
+    # rad/s^2, enforced on every command (controller.limit_acceleration).  The AX-18 has no
+    # acceleration profile of its own; 10 rad/s^2 reaches the 3 rad/s limit in 0.3 s and is
+    # five times the planned references' 2 rad/s^2 (docs/acceleration_limits.md).
+    joint_acceleration_max: [10.0, 10.0, 10.0, 10.0, 10.0]
   base:
     wheel_radius: 0.036                                    # m (iRobot Create class)
     half_wheel_separation: 0.13                            # m, b of (4.25)
     wheel_speed_max: 13.9                                  # rad/s, 0.5 m/s at the rim
+    # rad/s^2 of each wheel (0.9 m/s^2 at the rim, the top speed in 0.56 s).  Planned references
+    # use at most 80 % of it (0.6 m/s^2 needs 16.7 rad/s^2, 3 rad/s^2 of turning 10.8); far
+    # below the grip of rubber wheels (mu g, about 5 m/s^2).  docs/acceleration_limits.md.
+    wheel_acceleration_max: 25.0
     # Look-ahead distance d of (4.22), used only by base_mapping: thesis_remap.
     # docs/nonholonomic_mapping.md gives the measured choice.
     lookahead_distance: 0.1                                # m

@@ -17,10 +17,12 @@ robot:
     joint_position_min: [-3.141592653589793, -2.356194490192345, 0.7853981633974483, -1.5707963267948966, -1.5707963267948966]
     joint_position_max: [3.141592653589793, -1.1780972450961724, 1.5707963267948966, 1.5707963267948966, 2.356194490192345]
     joint_velocity_max: [3.0, 3.0, 3.0, 3.0, 3.0]          # rad/s
+    joint_acceleration_max: [10.0, 10.0, 10.0, 10.0, 10.0] # rad/s^2, as robot.yaml
   base:
     wheel_radius: 0.036                                    # m (iRobot Create class)
     half_wheel_separation: 0.13                            # m, b of (4.25)
     wheel_speed_max: 13.9                                  # rad/s, 0.5 m/s at the rim
+    wheel_acceleration_max: 25.0                           # rad/s^2, as robot.yaml
     # Look-ahead distance d of (4.22), used only by base_mapping: thesis_remap.
     # docs/nonholonomic_mapping.md gives the measured choice.
     lookahead_distance: 0.1                                # m

@@ -171,7 +171,8 @@ def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
                                     {"joint_centering_gain": 1.0}])
 def test_redundancy_options_change_the_split_but_not_the_task(model, rng, option):
     """Weights and the null-space pull choose among solutions with the same end-effector twist."""
-    base = ControllerConfig(law="linear", base_mapping="nonholonomic_jacobian", damping=0.0)
+    base = ControllerConfig(law="linear", base_mapping="nonholonomic_jacobian", damping=0.0,
+                            limit_acceleration=False)
     q = Q_START + np.array([0, 0, 0, 0.3, 0.2, 0.1, -0.2, 0.1])
     goal = Reference(random_pose(rng, 0.3))
     a = LinearController(model, base).step(q, goal)
@@ -209,7 +210,9 @@ def test_gram_solver_matches_the_svd_oracle(rng, shape):
 def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law):
     """The laws solve (4.19) / (4.46) in tangent coordinates; the 8-row vec8 system solved by SVD
     must give the same command (the rows span the same space, with the same metric)."""
-    cfg = load_controller_config().replace(law=law, clamping="none", damping=0.0)
+    # One tick's solve, not the acceleration limit (tested on its own below).
+    cfg = load_controller_config().replace(law=law, clamping="none", damping=0.0,
+                                           limit_acceleration=False)
     for _ in range(10):
         q = Q_START + rng.normal(scale=0.3, size=Q_START.shape)
         x_d = model.fkm(q + rng.normal(scale=0.3, size=q.shape))

@@ -79,7 +79,7 @@ def test_any_dh_arm_works(rng):
         cfg.arm, joint_names=("a", "b", "c"), dh_theta=(0.1, -0.2, 0.3), dh_d=(0.2, 0.0, 0.05),
         dh_a=(0.1, 0.3, 0.2), dh_alpha=(np.pi / 2, 0.0, -np.pi / 3),
         joint_position_min=(-2.0,) * 3, joint_position_max=(2.0,) * 3,
-        joint_velocity_max=(1.0,) * 3)
+        joint_velocity_max=(1.0,) * 3, joint_acceleration_max=(5.0,) * 3)
     cfg = dataclasses.replace(cfg, arm=arm, effector_translation=(0.0, 0.0, 0.05))
     model = WholeBody(cfg)
     ref = DQ_SerialManipulatorDH(np.array([arm.dh_theta, arm.dh_d, arm.dh_a, arm.dh_alpha,

@@ -186,7 +186,8 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
 
 
 REPORT_COLUMNS = ("ticks", "time", "ticks_to_real_criterion", "effort", "smoothness",
-                  "peak_wheel_speed", "peak_joint_speed", "limit_excess", "final_error")
+                  "peak_wheel_speed", "peak_joint_speed", "peak_acceleration", "peak_jerk",
+                  "limit_excess", "final_error")
 
 
 def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,

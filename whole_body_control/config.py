@@ -79,11 +79,11 @@ def default_config_dir() -> Path:
 
 # ----------------------------------------------------------------------------------- primitives
 def _float(name: str, value: Any, *, low: float | None = None, high: float | None = None,
-           low_open: bool = False) -> float:
+           low_open: bool = False, allow_inf: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ConfigError(f"{name} must be a number, got {value!r}")
     v = float(value)
-    if not math.isfinite(v):
+    if not math.isfinite(v) and not (allow_inf and v == math.inf):
         raise ConfigError(f"{name} must be finite, got {v}")
     if low is not None and (v <= low if low_open else v < low):
         raise ConfigError(f"{name} must be {'>' if low_open else '>='} {low}, got {v}")
@@ -92,10 +92,11 @@ def _float(name: str, value: Any, *, low: float | None = None, high: float | Non
     return v
 
 
-def _vector(name: str, value: Any, n: int | None = None) -> tuple[float, ...]:
+def _vector(name: str, value: Any, n: int | None = None, *,
+            allow_inf: bool = False) -> tuple[float, ...]:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
         raise ConfigError(f"{name} must be a list of numbers, got {value!r}")
-    out = tuple(_float(f"{name}[{i}]", v) for i, v in enumerate(value))
+    out = tuple(_float(f"{name}[{i}]", v, allow_inf=allow_inf) for i, v in enumerate(value))
     if n is not None and len(out) != n:
         raise ConfigError(f"{name} must have {n} entries, got {len(out)}")
     return out
@@ -131,6 +132,8 @@ class ArmConfig:
     joint_position_min: tuple[float, ...]
     joint_position_max: tuple[float, ...]
     joint_velocity_max: tuple[float, ...]
+    #: rad/s^2 per joint; inf: no limit (a robot file that names none).
+    joint_acceleration_max: tuple[float, ...] = ()
 
     @property
     def dof(self) -> int:
@@ -153,6 +156,14 @@ class ArmConfig:
         for i, v in enumerate(self.joint_velocity_max):
             if not v > 0:
                 raise ConfigError(f"robot.arm.joint_velocity_max[{i}] must be > 0, got {v}")
+        if not self.joint_acceleration_max:
+            object.__setattr__(self, "joint_acceleration_max", (math.inf,) * n)
+        if len(self.joint_acceleration_max) != n:
+            raise ConfigError(f"robot.arm.joint_acceleration_max must have {n} entries (one per "
+                              f"joint), got {len(self.joint_acceleration_max)}")
+        for i, v in enumerate(self.joint_acceleration_max):
+            if not v > 0:
+                raise ConfigError(f"robot.arm.joint_acceleration_max[{i}] must be > 0, got {v}")
 
 
 @dataclass(frozen=True)
@@ -167,6 +178,8 @@ class BaseConfig:
     mount_translation: tuple[float, float, float]
     mount_rotation: tuple[float, float, float, float]
     fixed: bool = False
+    #: rad/s^2 of each wheel; inf: no limit (a robot file that names none).
+    wheel_acceleration_max: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -206,6 +219,9 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
             for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha", "joint_position_min",
                       "joint_position_max", "joint_velocity_max")
         },
+        joint_acceleration_max=_vector(
+            "robot.arm.joint_acceleration_max",
+            flat.get("robot.arm.joint_acceleration_max", (math.inf,) * n), n, allow_inf=True),
     )
     fixed = flat.get("robot.base.fixed", False)
     if not isinstance(fixed, bool):
@@ -226,6 +242,10 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
                                   get("robot.base.mount_translation"), 3),
         mount_rotation=_unit_quat("robot.base.mount_rotation", get("robot.base.mount_rotation")),
         fixed=fixed,
+        wheel_acceleration_max=_float(
+            "robot.base.wheel_acceleration_max",
+            flat.get("robot.base.wheel_acceleration_max", math.inf), low=0.0, low_open=True,
+            allow_inf=True),
     )
     return RobotConfig(
         arm=arm,
@@ -261,6 +281,7 @@ class ControllerConfig:
     lookahead_weighting: bool = False
     error_log: str = "body"
     tracking_feedforward: bool = True
+    limit_acceleration: bool = True
     reference: str = "planned"
     plan_linear_speed: float = 0.35
     plan_angular_speed: float = 1.5
@@ -296,7 +317,8 @@ class ControllerConfig:
         _float("controller.limit_tolerance", self.limit_tolerance, low=0.0)
         _float("controller.base_weight", self.base_weight, low=0.0, low_open=True)
         _float("controller.joint_centering_gain", self.joint_centering_gain, low=0.0)
-        for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting"):
+        for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting",
+                  "limit_acceleration"):
             if not isinstance(getattr(self, f), bool):
                 raise ConfigError(f"controller.{f} must be true or false, "
                                   f"got {getattr(self, f)!r}")

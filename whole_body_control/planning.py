@@ -42,7 +42,7 @@ from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
 __all__ = ["MOTIONS", "BasePiece", "GoalMotion", "GoalTwistEstimator", "IKResult",
            "ReferenceGenerator", "SampledMotion", "WholeBodyPlan", "base_pieces",
-           "body_twist", "plan_whole_body", "solve_ik", "warm_up"]
+           "body_twist", "plan_accelerations", "plan_whole_body", "solve_ik", "warm_up"]
 
 #: Fraction of each joint's range kept free at both ends by the inverse kinematics.
 LIMIT_MARGIN = 0.05
@@ -209,6 +209,27 @@ def _profile(distance: float, speed: float, acceleration: float, jerk: float,
     return traj
 
 
+#: Share of the robot's acceleration limits a plan may use; the rest is for the feedback.
+PLAN_ACCELERATION_SHARE = 0.8
+
+
+def plan_accelerations(model: WholeBody, config: ControllerConfig
+                       ) -> tuple[float, float, float]:
+    """``(linear m/s^2, angular rad/s^2, joint rad/s^2)`` a plan uses: the ``plan_*`` settings,
+    capped (with ``limit_acceleration``) at :data:`PLAN_ACCELERATION_SHARE` of what the wheel
+    and joint acceleration limits allow (a drive needs ``a / r`` of each wheel, a turn in place
+    ``alpha b / r``)."""
+    lin, ang, joint = (config.plan_linear_acceleration, config.plan_angular_acceleration,
+                       config.plan_joint_acceleration)
+    if config.limit_acceleration:
+        base, share = model.config.base, PLAN_ACCELERATION_SHARE
+        lin = min(lin, share * base.wheel_acceleration_max * base.wheel_radius)
+        ang = min(ang, share * base.wheel_acceleration_max * base.wheel_radius
+                  / base.half_wheel_separation)
+        joint = min(joint, share * min(model.config.arm.joint_acceleration_max))
+    return lin, ang, joint
+
+
 class WholeBodyPlan:
     """A timed whole-body reference from rest at ``q_start`` to rest at ``q_goal``.
 
@@ -223,8 +244,9 @@ class WholeBodyPlan:
         self.q_start = np.array(q_start, dtype=float)
         self.q_goal = np.array(q_goal, dtype=float)
         c = config
-        lin_jerk = c.plan_linear_acceleration / c.plan_jerk_time
-        ang_jerk = c.plan_angular_acceleration / c.plan_jerk_time
+        lin_acc, ang_acc, joint_acc = plan_accelerations(model, c)
+        lin_jerk = lin_acc / c.plan_jerk_time
+        ang_jerk = ang_acc / c.plan_jerk_time
         self.pieces = base_pieces(self.q_start[:3], self.q_goal[:3],
                                   max_reverse=c.plan_max_reverse)
         # The heading the pieces end at (the goal's, up to whole turns): continuous in time.
@@ -236,16 +258,14 @@ class WholeBodyPlan:
         t = 0.0
         for piece in self.pieces:
             if piece.kind == "turn":
-                traj = _profile(abs(piece.amount), c.plan_angular_speed,
-                                c.plan_angular_acceleration, ang_jerk)
+                traj = _profile(abs(piece.amount), c.plan_angular_speed, ang_acc, ang_jerk)
             else:
-                traj = _profile(abs(piece.amount), c.plan_linear_speed,
-                                c.plan_linear_acceleration, lin_jerk)
+                traj = _profile(abs(piece.amount), c.plan_linear_speed, lin_acc, lin_jerk)
             self._timed.append((t, piece, traj))
             t += traj.duration
         n = model.n_arm
-        arm_jerk = c.plan_joint_acceleration / c.plan_jerk_time
-        self._arm = _profile(0.0, c.plan_joint_speed, c.plan_joint_acceleration, arm_jerk,
+        arm_jerk = joint_acc / c.plan_jerk_time
+        self._arm = _profile(0.0, c.plan_joint_speed, joint_acc, arm_jerk,
                              minimum_duration=t, n=n, start=self.q_start[3:],
                              goal=self.q_goal[3:])
         #: Seconds from the plan's start to rest at ``q_goal``.

@@ -351,6 +351,8 @@ TABLE_LEGEND = (
     "ticks run: until that held for its hold ticks (or the time limit), the run's length.",
     "effort: √∫‖u_f‖² dt over the run, u_f = [ω_r, ω_l, θ̇₁..θ̇ₙ] in rad/s (Table 5.1); "
     "peak wheel: largest |ω| (rad/s); peak 1st s: largest ‖u_f‖ in the first second.",
+    "peak accel, peak jerk: largest |du_f/dt|, |d²u_f/dt²| of any wheel or joint, from rest "
+    "(the first command's jump counts).",
     "overshoot: furthest an error coefficient swings past its final value, as a fraction of "
     "where it started (0: monotone); final: ‖vec8(1 − x̃)‖ at the last tick.",
 )
@@ -380,6 +382,8 @@ def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]],
             ("effort", "effort", "{:.4f}"), ("@effort", "thesis effort"),
             ("peak_wheel_speed", "peak wheel [rad/s]", "{:.3f}"),
             ("peak_command_first_second", "peak ‖u_f‖ 1st s", "{:.3f}"),
+            ("peak_acceleration", "peak accel [rad/s²]", "{:.1f}"),
+            ("peak_jerk", "peak jerk [rad/s³]", "{:.3g}"),
             ("overshoot", "overshoot", "{:.2f}"),
             ("limit_excess", "limit excess [rad]", "{:.1e}"),
             ("final_error", "final ‖1−x̃‖", "{:.2e}")]

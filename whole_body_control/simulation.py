@@ -252,6 +252,9 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     * ``smoothness``: ``sqrt(sum ||du_f/dt||^2 T)``, finite differences;
     * ``peak_wheel_speed``, ``peak_joint_speed``: max abs (rad/s);
     * ``peak_command_first_second``: max ``||u_f||`` in the first second (the initial jump);
+    * ``peak_wheel_acceleration``, ``peak_joint_acceleration``: max ``|du_f/dt|`` of a wheel, a
+      joint (rad/s^2, from rest: the first command's jump counts); ``peak_acceleration`` the
+      larger; ``peak_jerk``: max ``|d^2u_f/dt^2|`` of any entry (rad/s^3, finite differences);
     * ``limit_excess``: worst joint excursion beyond its limits (rad, 0 if none);
     * ``final_error``: ``||vec8(1 - x~)||`` at the last tick;
     * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``;
@@ -283,6 +286,15 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
         "final_error": float(a["goal_error"][-1]) if len(u) else float("nan"),
         "converged": float(traj.converged_tick is not None),
     }
+    # From rest: the command before the first is zero.
+    rest = np.vstack((np.zeros((1, u.shape[1])), u)) if len(u) else np.zeros((1, 0))
+    acc = np.diff(rest, axis=0) / T
+    jerk = np.diff(acc, axis=0) / T
+    out["peak_wheel_acceleration"] = float(np.abs(acc[:, :2]).max()) if len(u) else 0.0
+    out["peak_joint_acceleration"] = float(np.abs(acc[:, 2:]).max()) if len(u) else 0.0
+    out["peak_acceleration"] = max(out["peak_wheel_acceleration"],
+                                   out["peak_joint_acceleration"])
+    out["peak_jerk"] = float(np.abs(jerk).max()) if len(jerk) else 0.0
     out["overshoot"] = overshoot(a["x_err"])
     # Tracking a moving goal (issue 11's measure): the largest error from 15 s on.
     late = a["goal_error"][int(round(15.0 / T)):] if len(u) else []

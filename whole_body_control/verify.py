@@ -73,13 +73,15 @@ def controller_config_from_bag(custom: dict[str, str], path: str | Path = "bag"
     """The controller settings a bag's ``custom_data`` records (BagError if it has none: a
     default would recompute another controller and report a difference that is not there).
 
-    Bags recorded before ``reference`` existed regulated straight to the goal: ``direct``.
+    Bags recorded before ``reference`` existed regulated straight to the goal: ``direct``;
+    bags recorded before ``limit_acceleration`` existed did not limit acceleration.
     """
     if "gains" not in custom:
         raise BagError(f"{path}: records no controller settings (custom_data 'gains'), so its "
                        "ticks cannot be recomputed; bags that experiment writes have them")
     gains = json.loads(custom["gains"])
     gains.setdefault("reference", "direct")
+    gains.setdefault("limit_acceleration", False)  # nor did they limit acceleration
     return ControllerConfig(**gains)
 
 

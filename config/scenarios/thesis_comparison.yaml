@@ -11,7 +11,8 @@ phases:
     stop: {threshold: 1.0e-4, hold_ticks: 50}     # the thesis's simulation criterion
     max_time: 60.0
 # The thesis regulates straight to the goal (no planned reference): chapter 5.2.2 as printed.
-controller: {reference: direct}
+# As the thesis: straight to the goal, no acceleration limit (chapter 5 as printed).
+controller: {reference: direct, limit_acceleration: false}
 runs:
   - name: nonlinear
     controller: {law: nonlinear, kv: 0.5, kp_bar: 0.6, kp_adaptive: true}

@@ -10,7 +10,8 @@ phases:
     stop: {threshold: 1.0e-4, hold_ticks: 50}
     max_time: 120.0
 # The thesis regulates straight to the goal (no planned reference): chapter 5.2.1 as printed.
-controller: {reference: direct}
+# As the thesis: straight to the goal, no acceleration limit (chapter 5 as printed).
+controller: {reference: direct, limit_acceleration: false}
 runs:
   - {name: kv1_kp0.6, controller: {law: nonlinear, kv: 1.0, kp_bar: 0.6}}
   - {name: kv2_kp0.6, controller: {law: nonlinear, kv: 2.0, kp_bar: 0.6}}

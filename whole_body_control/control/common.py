@@ -37,7 +37,11 @@ import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.limits import blocked_joints, saturation_scale
+from whole_body_control.control.limits import (
+    blocked_joints,
+    limit_acceleration,
+    saturation_scale,
+)
 from whole_body_control.control.solver import clamped_damped_solve, damped_pinv_solve
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
@@ -121,12 +125,27 @@ class WholeBodySolver:
         self._n = n
         self._base_fixed = model.config.base.fixed
         self._u_max_t = self.u_max.tolist()
+        #: rad/s^2 of each entry of u_f; the last command sent (zero: at rest).
+        self.a_max = np.concatenate((np.full(2, model.config.base.wheel_acceleration_max),
+                                     np.asarray(model.config.arm.joint_acceleration_max)))
+        self._u_prev = [0.0] * (2 + n)
+        #: The last tick's acceleration limit: the fraction kept, and whether the command's
+        #: direction was (limits.limit_acceleration).
+        self.acceleration_scale, self.acceleration_kept = 1.0, True
         self._none_clamped = [False] * n
         self._none_clamped_arr = np.zeros(n, dtype=bool)
         self._none_clamped_arr.setflags(write=False)
         self._q_min, self._q_max = model.q_min.tolist(), model.q_max.tolist()
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
+
+    def reset(self) -> None:
+        """The robot is at rest: the next command's change is counted from zero."""
+        self._u_prev = [0.0] * (2 + self._n)
+
+    def continue_from(self, other: WholeBodySolver) -> None:
+        """Count the next command's change from ``other``'s last one (a law swapped at runtime)."""
+        self._u_prev = list(other._u_prev)
 
     # ------------------------------------------------------------------ mappings
     def feasible_to_holonomic(self, u_f: np.ndarray, phi: float) -> np.ndarray:
@@ -239,6 +258,16 @@ class WholeBodySolver:
             u_f = [scale * v for v in u_f]
             if q_dot_cmd is not None:
                 q_dot_cmd = [scale * v for v in q_dot_cmd]
+        self.acceleration_scale, self.acceleration_kept = 1.0, True
+        if cfg.limit_acceleration:
+            u_f, s, kept = limit_acceleration(u_f, self._u_prev,
+                                              (self.a_max * cfg.period).tolist())
+            self.acceleration_scale, self.acceleration_kept = s, kept
+            if q_dot_cmd is not None and s < 1.0:
+                # The generator's state is what was sent (no wind-up): the scaled command, or
+                # where the direction could not be kept, the rates the sent command produces.
+                q_dot_cmd = [s * v for v in q_dot_cmd] if kept else None
+        self._u_prev = u_f
         u_f_arr = np.array(u_f)
         clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
             np.array(clamped)

@@ -39,7 +39,8 @@ class LinearController:
         self.solver.config = config
 
     def reset(self) -> None:
-        """Stateless law: nothing to forget."""
+        """The robot is at rest (the law itself is stateless; the acceleration limit is not)."""
+        self.solver.reset()
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""

@@ -182,6 +182,7 @@ class NonlinearController:
         """Forget the generator's state (the last command): the robot is at rest."""
         self._q_dot_prev[:] = 0.0
         self._prev = None
+        self.solver.reset()
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""

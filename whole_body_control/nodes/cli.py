@@ -61,8 +61,8 @@ class Param:
         value = coerce(self.name, value, self.kind())
         values = value if isinstance(value, list) else [value]
         for v in values:
-            if isinstance(v, float) and not math.isfinite(v):
-                raise ConfigError(f"{self.name}: {v} is not allowed: must be finite")
+            if isinstance(v, float) and math.isnan(v):
+                raise ConfigError(f"{self.name}: {v} is not allowed: must be a number")
             low_bad = self.low is not None and isinstance(v, (int, float)) and v < self.low
             high_bad = self.high is not None and isinstance(v, (int, float)) and v > self.high
             if low_bad or high_bad:

@@ -251,7 +251,9 @@ class ControllerNode(Node):
             self._apply({k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in own.items()})
         if new != self.config:
             if new.law != self.config.law or new.period != self.config.period:
-                self.law = make_controller(self.model, new)
+                law = make_controller(self.model, new)
+                law.solver.continue_from(self.law.solver)  # the last command, not rest
+                self.law = law
                 if self.timer is not None and new.period != self.config.period:
                     self.timer.timer_period_ns = int(round(new.period * 1e9))
                     self.loop.reset(new.period)
@@ -526,6 +528,7 @@ class ControllerNode(Node):
 
     def _publish_zero(self, t: float) -> None:
         self.publish_zero()
+        self.law.reset()  # zero was sent: the law's state and the acceleration limit agree
         if self.predictor is not None:
             self.predictor.command(t, 0.0, 0.0)
         self._publish_status(t, None)
