@@ -50,6 +50,8 @@ class KinematicPlant:
         cfg = model.config
         self._wheel_max = cfg.base.wheel_speed_max
         self._fixed = cfg.base.fixed
+        #: ``(v, w)`` of the last step (m/s, rad/s): what wheel odometry measures.
+        self.body_speeds = (0.0, 0.0)
 
     def step(self, u_f: np.ndarray, dt: float) -> None:
         """Apply ``u_f = [w_right, w_left, theta_dot...]`` (rad/s) for ``dt`` seconds."""
@@ -59,6 +61,7 @@ class KinematicPlant:
             wheels = np.zeros(2)
         rates = np.clip(u_f[2:], -m.joint_velocity_max, m.joint_velocity_max)
         v, w = m.base.body_speeds(wheels)
+        self.body_speeds = (float(v), float(w))
         # Exact integration on the arc of radius v / w.
         self.q[0], self.q[1], self.q[2] = unicycle_step(
             (float(self.q[0]), float(self.q[1]), float(self.q[2])), float(v), float(w), dt)

@@ -33,7 +33,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -49,6 +49,7 @@ from whole_body_control.nodes.conversions import (
     InputError,
     array_msg,
     base_pose_from_msg,
+    base_pose_from_odometry,
     joint_positions_from_msg,
     path_msg,
     pose_from_msg,
@@ -98,6 +99,10 @@ PARAMETERS = (
           read_only=True),
     Param("lockstep", False, "tick on each new (base_pose, joint_states) stamp, for sim time",
           read_only=True),
+    Param("base_pose_source", "base_pose", "base_pose (PoseStamped: a ceiling tracker) | odom "
+          "(nav_msgs/Odometry: wheel odometry; goals then in its frame, set frame_id)",
+          read_only=True, check=lambda v: None if v in ("base_pose", "odom")
+          else "one of base_pose, odom"),
     Param("hold_when_converged", False, "stop publishing commands once converged (lockstep "
                                         "experiments: the robot's clock then stops)"),
     Param("timeouts.base_pose", 0.5, "s without base_pose before halting (0: never)", low=0.0),
@@ -143,6 +148,7 @@ SPEC = NodeSpec(
             "moving goal) with wheel and arm joint velocities.",
     subscribes=(
         ("base_pose", "geometry_msgs/PoseStamped", "base pose in frame_id (x, y, yaw used)"),
+        ("odom", "nav_msgs/Odometry", "instead, with base_pose_source: odom"),
         ("joint_states", "sensor_msgs/JointState", "arm joint positions, by name"),
         ("goal_pose", "geometry_msgs/PoseStamped", "end-effector goal in frame_id"),
         ("goal_twist", "geometry_msgs/TwistStamped", "optional: the goal's velocity (world)"),
@@ -217,7 +223,11 @@ class ControllerNode(Node):
         self.ticks = 0
 
         qos = stream_qos(lockstep=self.lockstep, reliable=p["reliable_inputs"])
-        self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
+        self.base_pose_source: str = p["base_pose_source"]
+        if self.base_pose_source == "odom":
+            self.create_subscription(Odometry, "odom", self._on_odom, qos)
+        else:
+            self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, RELIABLE_DEEP)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
         self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, RELIABLE_DEEP)
@@ -318,6 +328,14 @@ class ControllerNode(Node):
 
     def _on_base_pose(self, msg: PoseStamped) -> None:
         parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_msg)
+        if parsed is not None:
+            (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
+            self._buffer(self._lock_base, self._base_stamp, self._q_base)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        """The base pose from wheel odometry (``base_pose_source: odom``), checked and buffered
+        like ``base_pose`` (reported under that name: it is the same input)."""
+        parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_odometry)
         if parsed is not None:
             (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
             self._buffer(self._lock_base, self._base_stamp, self._q_base)

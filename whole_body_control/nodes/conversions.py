@@ -10,7 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -20,9 +20,11 @@ __all__ = [
     "InputError",
     "array_msg",
     "base_pose_from_msg",
+    "base_pose_from_odometry",
     "base_pose_msg",
     "joint_positions_from_msg",
     "joint_state_msg",
+    "odometry_msg",
     "path_msg",
     "twist_msg",
     "velocity_from_twist_msg",
@@ -95,6 +97,37 @@ def base_pose_msg(q_base: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped
     msg.pose.orientation.w = math.cos(0.5 * q_base[2])
     msg.pose.orientation.z = math.sin(0.5 * q_base[2])
     return msg
+
+
+#: Odometry covariances (6x6, row-major, x y z roll pitch yaw): the kinematic robot's pose and
+#: twist are exact, but a consumer (robot_localization, Nav2) needs them set, not zero; these
+#: are a wheel-odometry-like 1 mm / 1 mrad, with the planar base's z, roll and pitch fixed.
+ODOM_POSE_COVARIANCE = tuple(float(v) for v in np.diag([1e-6, 1e-6, 1e-9, 1e-9, 1e-9, 1e-6]
+                                                       ).ravel())
+ODOM_TWIST_COVARIANCE = ODOM_POSE_COVARIANCE
+
+
+def odometry_msg(q_base: np.ndarray, v: float, w: float, stamp: Time, frame_id: str = "odom",
+                 child_frame_id: str = "base_link") -> Odometry:
+    """nav_msgs/Odometry of a planar base: pose in ``frame_id``, twist in the body frame
+    (``child_frame_id``, REP 105), covariances set."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.pose.pose = base_pose_msg(q_base, stamp, frame_id).pose
+    msg.pose.covariance = ODOM_POSE_COVARIANCE
+    msg.twist.twist.linear.x, msg.twist.twist.angular.z = float(v), float(w)
+    msg.twist.covariance = ODOM_TWIST_COVARIANCE
+    return msg
+
+
+def base_pose_from_odometry(msg: Odometry) -> np.ndarray:
+    """``[x, y, phi]`` of an Odometry message's pose (checked like :func:`base_pose_from_msg`)."""
+    pose = PoseStamped()
+    pose.header = msg.header
+    pose.pose = msg.pose.pose
+    return base_pose_from_msg(pose)
 
 
 def joint_positions_from_msg(msg: JointState, names: Sequence[str]) -> np.ndarray:

@@ -3,7 +3,9 @@
 Subscribes ``wheel_velocities`` ([right, left], rad/s) and ``arm_joint_velocities`` (rad/s, in
 the configured joint order), integrates them with :class:`whole_body_control.simulation.
 KinematicPlant` (hard joint and speed limits) and publishes ``base_pose`` (PoseStamped, world
-frame, as the ceiling tracker would) and ``joint_states`` (arm and wheel joints).
+frame, as the ceiling tracker would), ``odom`` (nav_msgs/Odometry: the true pose in ``odom``,
+the last step's twist in the body frame ``base_link``, covariances set, every step, at the same
+stamps) and ``joint_states`` (arm and wheel joints).
 
 * Real time (default): a timer at ``1 / period`` on the wall clock; commands older than
   ``command_timeout`` count as zero (the robot stops); optional measurement noise, delay,
@@ -24,6 +26,7 @@ import sys
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -33,7 +36,12 @@ from std_msgs.msg import Float64MultiArray
 from whole_body_control.config import ConfigError
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.nodes.cli import NodeSpec, Param
-from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, seconds_to_stamp
+from whole_body_control.nodes.conversions import (
+    base_pose_msg,
+    joint_state_msg,
+    odometry_msg,
+    seconds_to_stamp,
+)
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
@@ -51,6 +59,9 @@ PARAMETERS = (
     Param("period", 0.01, "s, integration step (and tick of lockstep time)", read_only=True,
           low=1e-4, high=1.0),
     Param("frame_id", "world", "frame of base_pose"),
+    Param("odom_frame_id", "odom", "frame of odom's pose (REP 105)", read_only=True),
+    Param("base_frame_id", "base_link", "odom's child frame: its twist is in this frame",
+          read_only=True),
     Param("command_timeout", 0.5, "s: older commands count as zero (real time)", low=0.0),
     Param("lockstep", False, "own /clock and advance only when commands arrive",
           read_only=True),
@@ -84,6 +95,7 @@ SPEC = NodeSpec(
     ),
     publishes=(
         ("base_pose", "geometry_msgs/PoseStamped", "as a ceiling tracker would (frame_id)"),
+        ("odom", "nav_msgs/Odometry", "wheel odometry: odom -> base_link, body twist"),
         ("joint_states", "sensor_msgs/JointState", "arm and wheel joints"),
         ("/clock", "rosgraph_msgs/Clock", "lockstep only: the simulated time"),
     ),
@@ -137,6 +149,7 @@ class KinematicRobotNode(Node):
         self._next_frame: float | None = None
 
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", RELIABLE_DEEP)
+        self.pub_odom = self.create_publisher(Odometry, "odom", RELIABLE_DEEP)
         self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE_DEEP)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", RELIABLE_DEEP)
                           if self.lockstep else None)
@@ -242,6 +255,11 @@ class KinematicRobotNode(Node):
             pose[:2] += self.rng.normal(0.0, float(self.p["noise.position_std"]), 2)
             pose[2] += self.rng.normal(0.0, float(self.p["noise.heading_std"]))
         pose_msg = base_pose_msg(pose, stamp, self.p["frame_id"])
+        # Wheel odometry: the true pose (no tracker noise or delay), every step, twist in the
+        # body frame: the last step's.
+        v, w = self.plant.body_speeds
+        self.pub_odom.publish(odometry_msg(q[:3], v, w, stamp, self.p["odom_frame_id"],
+                                           self.p["base_frame_id"]))
         self.pub_joints.publish(joints)
         if self.lockstep:
             self.pub_pose.publish(pose_msg)

@@ -44,6 +44,7 @@ __all__ = ["DEFAULT_TOPICS", "PARAMETERS", "SPEC", "RecorderNode", "main"]
 DEFAULT_TOPICS = {
     "base_pose": "geometry_msgs/msg/PoseStamped",
     "joint_states": "sensor_msgs/msg/JointState",
+    "odom": "nav_msgs/msg/Odometry",
     "goal_pose": "geometry_msgs/msg/PoseStamped",
     "wheel_velocities": "std_msgs/msg/Float64MultiArray",
     "arm_joint_velocities": "std_msgs/msg/Float64MultiArray",
