@@ -15,6 +15,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],
     install_requires=["setuptools", "numpy>=1.26", "pyyaml", "scipy", "ruckig", "tqdm"],
     zip_safe=False,  # numba caches compiled kernels next to the source
@@ -34,6 +35,7 @@ setup(
             "simulate = whole_body_control.tools.simulate:main",
             "repair_bag = whole_body_control.tools.repair_bag:main",
             "report = whole_body_control.tools.report:main",
+            "urdf = whole_body_control.tools.urdf:main",
         ],
     },
 )
