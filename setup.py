@@ -36,6 +36,7 @@ setup(
             "repair_bag = whole_body_control.tools.repair_bag:main",
             "report = whole_body_control.tools.report:main",
             "urdf = whole_body_control.tools.urdf:main",
+            "add_tf = whole_body_control.tools.add_tf:main",
         ],
     },
 )

@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / "bags" / "thesis_comparison"
 BIN = Path(sys.executable).parent
 EXECUTABLES = ("controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
-               "experiment", "simulate", "report", "repair_bag")
+               "experiment", "simulate", "report", "repair_bag", "urdf", "add_tf")
 NODE_MODULES = {"controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
                 "experiment"}
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
+from ros_harness import ros_domain  # noqa: F401
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
@@ -81,3 +82,117 @@ def test_the_transform_tree_composes_to_the_models_poses():
         for link in urdf.link_map:
             np.testing.assert_allclose(base @ urdf.get_transform(link, "base_link"),
                                        matrix(poses[link]), atol=1e-9, err_msg=link)
+
+
+def _read_independently(bag: Path) -> dict[str, list]:
+    """Every message of a bag's .mcap by topic, decoded by mcap_ros2 from the schemas the
+    file carries (not by this package's reader)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list] = {}
+    (mcap,) = sorted(bag.glob("*.mcap"))
+    with mcap.open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _schema, channel, message, decoded in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, decoded))
+    return out
+
+
+def _stamp(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _tf_matrix(t) -> np.ndarray:
+    r, p = t.transform.rotation, t.transform.translation
+    x = dq.dual_quaternion_from_translation_rotation(np.array([p.x, p.y, p.z]),
+                                                     np.array([r.w, r.x, r.y, r.z]))
+    return matrix(x)
+
+
+def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):  # noqa: F811
+    """/tf, /tf_static, /robot_description and odom in a recorded bag, read by mcap_ros2; the
+    end effector through the /tf chain is the recorded end_effector_pose."""
+    import subprocess
+    import sys
+
+    subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+                    "thesis_comparison.yaml", "--runs", "nonlinear", "--max-time", "2",
+                    "--no-report", "--output", str(tmp_path)], check=True, timeout=300,
+                   capture_output=True)
+    bag = tmp_path / "thesis_comparison" / "nonlinear"
+    topics = _read_independently(bag)
+    assert {"/odom", "/tf", "/tf_static", "/robot_description"} <= set(topics)
+    urdf = yourdfpy.URDF.load(io.StringIO(topics["/robot_description"][0][1].data),
+                              load_meshes=False)
+    assert "end_effector" in urdf.link_map
+    static = {t.child_frame_id: (t.header.frame_id, _tf_matrix(t))
+              for t in topics["/tf_static"][0][1].transforms}
+    by_stamp: dict[int, dict] = {}
+    for _t, msg in topics["/tf"]:
+        for t in msg.transforms:
+            by_stamp.setdefault(_stamp(t), {})[t.child_frame_id] = (t.header.frame_id,
+                                                                    _tf_matrix(t))
+    checked = 0
+    for _t, pose in topics["/end_effector_pose"]:
+        frames = {**static, **by_stamp[_stamp(pose)]}
+        T, frame = np.eye(4), "end_effector"
+        while frame != "world":  # walk the chain up to the world
+            parent, M = frames[frame]
+            T, frame = M @ T, parent
+        p, o = pose.pose.position, pose.pose.orientation
+        recorded = matrix(dq.dual_quaternion_from_translation_rotation(
+            np.array([p.x, p.y, p.z]), np.array([o.w, o.x, o.y, o.z])))
+        np.testing.assert_allclose(T, recorded, atol=1e-9)
+        checked += 1
+    assert checked >= 200
+    odom_stamps = {_stamp(m) for _t, m in topics["/odom"]}
+    assert {_stamp(m) for _t, m in topics["/base_pose"]} <= odom_stamps
+
+
+def test_add_tf_adds_the_robot_to_an_existing_bag_in_place(tmp_path, capsys):
+    import shutil
+
+    from whole_body_control.bag_io import read_metadata
+    from whole_body_control.nodes import replay
+    from whole_body_control.tools import add_tf
+
+    bag = tmp_path / "nonlinear"
+    shutil.copytree(REPO / "bags" / "thesis_comparison" / "nonlinear", bag)
+    before = read_metadata(bag)
+    assert add_tf.main([str(bag)]) == 0
+    after = read_metadata(bag)
+    joints = before["topics"]["/joint_states"]["count"]
+    goals = before["topics"]["/goal_pose"]["count"]
+    assert after["topics"]["/tf"]["count"] == joints + goals
+    assert after["topics"]["/tf_static"]["count"] == after["topics"]["/robot_description"][
+        "count"] == 1
+    for topic, entry in before["topics"].items():  # nothing lost
+        assert after["topics"][topic]["count"] == entry["count"]
+    assert after["custom_data"]["gains"] == before["custom_data"]["gains"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nonlinear"]  # no leftovers
+    assert replay.main([str(bag), "--verify"]) == 0  # still the same run
+    capsys.readouterr()
+    assert add_tf.main([str(tmp_path / "nope")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no such bag" in err
+
+
+def test_live_transforms_carry_the_tree():
+    """What kinematic_robot publishes on /tf where tf2_msgs imports (not here): the messages
+    compose to the model's end-effector pose."""
+    from rclpy.time import Time
+
+    from whole_body_control.nodes.conversions import transform_msgs
+
+    model = WholeBody(load_robot_config())
+    q = np.array([0.4, -0.3, 1.1, 0.2, 0.3, -1.2, -1.0, 1.1])
+    msgs = transform_msgs([*static_transforms(model), *dynamic_transforms(model, q)],
+                          Time(seconds=3).to_msg())
+    frames = {m.child_frame_id: (m.header.frame_id, _tf_matrix(m)) for m in msgs}
+    T, frame = np.eye(4), "end_effector"
+    while frame != "world":
+        parent, M = frames[frame]
+        T, frame = M @ T, parent
+    np.testing.assert_allclose(T, matrix(model.fkm(q)), atol=1e-12)
+    assert all(m.header.stamp.sec == 3 for m in msgs)

@@ -77,11 +77,11 @@ class BagWriter:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def add_topic(self, topic: str, msgtype: str) -> None:
-        """Register ``topic`` of ROS type ``msgtype`` (``pkg/msg/Type``)."""
+    def add_topic(self, topic: str, msgtype: str, qos: Qos = RELIABLE_QOS) -> None:
+        """Register ``topic`` of ROS type ``msgtype`` (``pkg/msg/Type``), offered with ``qos``."""
         if topic not in self._connections:
             self._connections[topic] = self._writer.add_connection(
-                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[RELIABLE_QOS])
+                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[qos])
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Add or replace one ``custom_data`` entry of ``metadata.yaml`` (written on close)."""

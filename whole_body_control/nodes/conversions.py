@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -32,6 +32,7 @@ __all__ = [
     "pose_msg",
     "stamp_to_seconds",
     "seconds_to_stamp",
+    "transform_msgs",
 ]
 
 #: A quaternion whose norm is within this of 1 is normalised; beyond it the message is rejected.
@@ -120,6 +121,25 @@ def odometry_msg(q_base: np.ndarray, v: float, w: float, stamp: Time, frame_id: 
     msg.twist.twist.linear.x, msg.twist.twist.angular.z = float(v), float(w)
     msg.twist.covariance = ODOM_TWIST_COVARIANCE
     return msg
+
+
+def transform_msgs(transforms: Sequence[tuple[str, str, np.ndarray]], stamp: Time
+                   ) -> list[TransformStamped]:
+    """geometry_msgs/TransformStamped of ``(parent, child, unit dual quaternion)`` triples
+    (:mod:`whole_body_control.tf_tree`), for a tf2_msgs/TFMessage."""
+    out = []
+    for parent, child, x in transforms:
+        xs = dq.shortest_t(tuple(np.asarray(x, dtype=float).tolist()))
+        msg = TransformStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = parent
+        msg.child_frame_id = child
+        t = msg.transform.translation
+        t.x, t.y, t.z = dq.translation_t(xs)
+        r = msg.transform.rotation
+        r.w, r.x, r.y, r.z = xs[:4]
+        out.append(msg)
+    return out
 
 
 def base_pose_from_odometry(msg: Odometry) -> np.ndarray:

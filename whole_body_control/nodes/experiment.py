@@ -46,6 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import write_report
+from whole_body_control.bag_frames import add_robot_frames
 from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
 from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, flatten
@@ -341,6 +342,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
     elif dropped:
         print(f"[{scenario.name}] {run.name}: the recorder reported {dropped} dropped "
               f"message(s); the bag has holes", file=sys.stderr, flush=True)
+    add_robot_frames(bag)  # /tf, /tf_static, /robot_description: the robot in Foxglove, RViz
     m = metrics(traj, scenario.phases[-1].stop)
     m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
     m["ticks_per_wall_second"] = rate

@@ -29,6 +29,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -41,11 +42,18 @@ from whole_body_control.nodes.conversions import (
     joint_state_msg,
     odometry_msg,
     seconds_to_stamp,
+    transform_msgs,
 )
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.simulation import KinematicPlant
+from whole_body_control.tf_tree import dynamic_transforms, static_transforms
+
+try:  # a full ROS install has it; the PyPI packages do not
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
 
 __all__ = ["DEFAULT_Q", "PARAMETERS", "SPEC", "KinematicRobotNode", "main"]
 
@@ -150,6 +158,16 @@ class KinematicRobotNode(Node):
 
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", RELIABLE_DEEP)
         self.pub_odom = self.create_publisher(Odometry, "odom", RELIABLE_DEEP)
+        # /tf live where tf2_msgs imports (a ROS install; not the PyPI packages this is tested
+        # on, where bags get /tf from bag_frames instead).
+        self.pub_tf = self.pub_tf_static = None
+        if TFMessage is not None:
+            self.pub_tf = self.create_publisher(TFMessage, "/tf", RELIABLE_DEEP)
+            self.pub_tf_static = self.create_publisher(TFMessage, "/tf_static", QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            self.pub_tf_static.publish(TFMessage(transforms=transform_msgs(
+                static_transforms(self.model), self.get_clock().now().to_msg())))
         self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE_DEEP)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", RELIABLE_DEEP)
                           if self.lockstep else None)
@@ -261,6 +279,9 @@ class KinematicRobotNode(Node):
         self.pub_odom.publish(odometry_msg(q[:3], v, w, stamp, self.p["odom_frame_id"],
                                            self.p["base_frame_id"]))
         self.pub_joints.publish(joints)
+        if self.pub_tf is not None:
+            self.pub_tf.publish(TFMessage(transforms=transform_msgs(
+                dynamic_transforms(self.model, q, self.plant.wheel_positions), stamp)))
         if self.lockstep:
             self.pub_pose.publish(pose_msg)
             # The controller ticks on the stamps of the two messages above; /clock follows them

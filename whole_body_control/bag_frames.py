@@ -1,0 +1,176 @@
+"""Bags that show the robot: ``/tf``, ``/tf_static`` and ``/robot_description`` added to a bag.
+
+Written with rosbags (which knows ``tf2_msgs``, which rclpy cannot import here) from what the
+bag already holds: per ``joint_states`` message one ``/tf`` message at its stamp with
+``odom -> base_link`` (from ``odom`` at that stamp, else the latest ``base_pose``), the wheels
+and every arm joint; per ``goal_pose`` one with ``world -> goal``; at the start one
+``/tf_static`` message (``world -> odom``, the mount, the DH links' constant parts, the tool)
+and ``/robot_description`` (std_msgs/String: the URDF of the robot the bag records), both
+offered transient local so a late subscriber of a replay still gets them.  The tree and the URDF
+come from :mod:`whole_body_control.tf_tree` and :mod:`whole_body_control.urdf`, so Foxglove's 3D
+panel and RViz draw the robot the controller modelled.  No rclpy here.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from bisect import bisect_right
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import Reader
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.bag_io import (
+    TYPESTORE,
+    BagError,
+    BagWriter,
+    arm_configuration,
+    base_configuration,
+    read_metadata,
+    stamp_ns,
+)
+from whole_body_control.config import load_robot_config, robot_config_from_flat
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.tf_tree import (
+    GOAL_FRAME,
+    WORLD_FRAME,
+    Transform,
+    dynamic_transforms,
+    static_transforms,
+)
+from whole_body_control.urdf import robot_urdf
+
+__all__ = ["FRAME_TOPICS", "add_robot_frames", "transform_message"]
+
+#: The topics this adds (an existing one is written anew).
+FRAME_TOPICS = ("/tf", "/tf_static", "/robot_description")
+#: Transient local, as robot_state_publisher offers /tf_static and /robot_description.
+LATCHED_QOS = Qos(
+    history=QosHistory.KEEP_LAST, depth=1, reliability=QosReliability.RELIABLE,
+    durability=QosDurability.TRANSIENT_LOCAL, deadline=QosTime(sec=0, nsec=0),
+    lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
+    liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
+_T = TYPESTORE.types
+
+
+def _time(ns: int) -> Any:
+    return _T["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def transform_message(transforms: Iterable[Transform], stamp_ns_: int) -> bytes:
+    """A serialized tf2_msgs/TFMessage of ``(parent, child, dual quaternion)`` at a stamp."""
+    out = []
+    for parent, child, x in transforms:
+        xs = dq.shortest(np.asarray(x, dtype=float))
+        p = dq.translation(xs)
+        out.append(_T["geometry_msgs/msg/TransformStamped"](
+            header=_T["std_msgs/msg/Header"](stamp=_time(stamp_ns_), frame_id=parent),
+            child_frame_id=child,
+            transform=_T["geometry_msgs/msg/Transform"](
+                translation=_T["geometry_msgs/msg/Vector3"](x=float(p[0]), y=float(p[1]),
+                                                           z=float(p[2])),
+                rotation=_T["geometry_msgs/msg/Quaternion"](w=float(xs[0]), x=float(xs[1]),
+                                                           y=float(xs[2]), z=float(xs[3])))))
+    return TYPESTORE.serialize_cdr(_T["tf2_msgs/msg/TFMessage"](transforms=out),
+                                   "tf2_msgs/msg/TFMessage")
+
+
+def _model(custom: dict[str, str]) -> WholeBody:
+    return WholeBody(robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
+                     else load_robot_config())
+
+
+def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[str, int]:
+    """Write ``bag`` with ``/tf``, ``/tf_static`` and ``/robot_description`` added to ``output``
+    (None: in place, through a new bag beside it that then takes its name).  Returns the number
+    of messages written per added topic."""
+    src = Path(bag)
+    meta = read_metadata(src)  # a clear BagError for anything that is not a bag
+    custom = meta["custom_data"]
+    model = _model(custom)
+    names = list(model.config.arm.joint_names)
+    wheel_names = list(model.config.base.wheel_joint_names)
+    # In place: a new bag of the same name in a folder beside it (its .mcap file is named after
+    # the bag), which then takes the old one's place.
+    work = src.parent / f".{src.name}.frames" if output is None else None
+    dst = Path(output) if output is not None else work / src.name
+    if dst.exists():
+        raise BagError(f"{dst} exists already; refusing to overwrite a bag")
+    counts = dict.fromkeys(FRAME_TOPICS, 0)
+    # Base poses by stamp: odometry when the bag has it (every step), else the tracker's pose.
+    odom: dict[int, np.ndarray] = {}
+    tracker: list[tuple[int, np.ndarray]] = []
+    with Reader(src) as reader:
+        for conn, _t, raw in reader.messages():
+            if conn.topic.endswith("/odom") or conn.topic.endswith("/base_pose"):
+                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                if conn.msgtype == "nav_msgs/msg/Odometry":
+                    pose = _T["geometry_msgs/msg/PoseStamped"](header=msg.header,
+                                                                pose=msg.pose.pose)
+                    odom[stamp_ns(msg)] = base_configuration(pose)
+                else:
+                    tracker.append((stamp_ns(msg), base_configuration(msg)))
+    tracker.sort(key=lambda item: item[0])
+    tracker_stamps = [s for s, _ in tracker]
+    try:
+        with Reader(src) as reader, BagWriter(dst, custom_data={**custom,
+                                                                "robot_frames": "1"}) as out:
+            start = reader.start_time
+            out.add_topic("/tf_static", "tf2_msgs/msg/TFMessage", qos=LATCHED_QOS)
+            out.write("/tf_static", start, transform_message(static_transforms(model), start))
+            out.add_topic("/robot_description", "std_msgs/msg/String", qos=LATCHED_QOS)
+            out.write("/robot_description", start, TYPESTORE.serialize_cdr(
+                _T["std_msgs/msg/String"](data=robot_urdf(model.config)),
+                "std_msgs/msg/String"))
+            out.add_topic("/tf", "tf2_msgs/msg/TFMessage")
+            counts["/tf_static"] = counts["/robot_description"] = 1
+            for conn, t, raw in reader.messages():
+                if conn.topic in FRAME_TOPICS:
+                    continue  # written anew
+                out.add_topic(conn.topic, conn.msgtype)
+                out.write(conn.topic, t, raw)
+                if conn.topic.endswith("/joint_states"):
+                    msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                    stamp = stamp_ns(msg)
+                    base = odom.get(stamp)
+                    if base is None:
+                        i = bisect_right(tracker_stamps, stamp)
+                        base = tracker[i - 1][1] if i else None
+                    arm = arm_configuration(msg, names)
+                    if base is None or arm is None:
+                        continue
+                    index = {n: k for k, n in enumerate(msg.name)}
+                    wheels = [float(msg.position[index[n]]) if n in index else 0.0
+                              for n in wheel_names]
+                    out.write("/tf", t, transform_message(
+                        dynamic_transforms(model, np.concatenate((base, arm)), wheels), stamp))
+                    counts["/tf"] += 1
+                elif conn.topic.endswith("/goal_pose"):
+                    msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                    p, o = msg.pose.position, msg.pose.orientation
+                    x = dq.dual_quaternion_from_pose(np.array([p.x, p.y, p.z]),
+                                                     np.array([o.w, o.x, o.y, o.z]), tol=1e-3)
+                    out.write("/tf", t, transform_message([(WORLD_FRAME, GOAL_FRAME, x)],
+                                                          stamp_ns(msg)))
+                    counts["/tf"] += 1
+    except BaseException:
+        shutil.rmtree(work if work is not None else dst, ignore_errors=True)
+        raise
+    if work is not None:  # the new bag takes the old one's place
+        old = work / f"{src.name}.old"
+        src.rename(old)
+        dst.rename(src)
+        shutil.rmtree(work)
+    return counts
