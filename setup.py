@@ -30,6 +30,7 @@ setup(
             "kinematic_robot = whole_body_control.nodes.kinematic_robot:main",
             "goal_publisher = whole_body_control.nodes.goal_publisher:main",
             "recorder = whole_body_control.nodes.recorder:main",
+            "visualizer = whole_body_control.nodes.visualizer:main",
             "replay = whole_body_control.nodes.replay:main",
             "experiment = whole_body_control.nodes.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",

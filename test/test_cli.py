@@ -35,9 +35,9 @@ REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / "bags" / "thesis_comparison"
 BIN = Path(sys.executable).parent
 EXECUTABLES = ("controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
-               "experiment", "simulate", "report", "repair_bag", "urdf", "add_tf")
+               "experiment", "simulate", "report", "repair_bag", "urdf", "add_tf", "visualizer")
 NODE_MODULES = {"controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
-                "experiment"}
+                "experiment", "visualizer"}
 
 
 def command(name: str) -> list[str]:
@@ -79,7 +79,7 @@ def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):  # no
     text = proc.stdout
     assert text.startswith("usage:"), text[:200]
     assert "example" in text.lower()
-    if name in ("controller", "kinematic_robot", "goal_publisher", "recorder"):
+    if name in ("controller", "kinematic_robot", "goal_publisher", "recorder", "visualizer"):
         assert "parameters" in text and ("publishes" in text or "subscribes" in text)
         assert "read-only" in text
     else:

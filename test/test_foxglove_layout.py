@@ -46,7 +46,8 @@ def test_layout_panels_topics_and_indices_match_the_nodes():
             assert index < 2
         assert field == ("position" if topic == "/joint_states" else "data")
     scene = layout["configById"]["3D!scene"]["topics"]
-    assert set(scene) <= topics and {"/base_pose", "/goal_pose"} <= set(scene)
+    # robot_markers comes from the visualizer node (live or beside a replay), not from bags.
+    assert set(scene) <= topics | {"/robot_markers"} and {"/base_pose", "/goal_pose"} <= set(scene)
     # The robot model: Foxglove's URDF layer reads /robot_description, which bag_frames adds to
     # every bag experiment records (with the /tf it needs), from the same robot config.
     from whole_body_control.bag_frames import FRAME_TOPICS
