@@ -182,7 +182,27 @@ def main() -> int:
     print(f"lockstep_ticks_per_s={lockstep_rate():.0f}")
     rate, speedup = replay_rate()
     print(f"replay_msgs_per_s={rate:.0f} replay_speedup={speedup:.0f}")
+    seconds, megabytes, simulated = animation_cost()
+    print(f"animation_s={seconds:.1f} animation_mb={megabytes:.2f} "
+          f"animated_run_s={simulated:.1f}")
     return 0
+
+
+def animation_cost(repeats: int = 3) -> tuple[float, float, float]:
+    """Median seconds to render the GIF of thesis_comparison's nonlinear run (29 s simulated,
+    the 240-frame cap), its size in MB, and the run's simulated seconds."""
+    from whole_body_control.animation import animate_run
+    from whole_body_control.scenarios import load_scenario, run_scenario
+
+    scenario = load_scenario("thesis_comparison.yaml")
+    traj = run_scenario(scenario, runs=["nonlinear"])[0].trajectory
+    out = Path(tempfile.mkdtemp(prefix="wbc_anim_")) / "run.gif"
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        animate_run(traj, scenario.model(), out, "bench")
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out.stat().st_size / 1e6, len(traj.t) * traj.period
 
 
 if __name__ == "__main__":

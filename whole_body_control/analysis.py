@@ -185,14 +185,21 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
     return _save(fig, path, title)
 
 
+def _file_name(run: str) -> str:
+    """A run's name as a file name (runs are named freely in scenarios)."""
+    return "".join(c if c.isalnum() or c in "._-" else "_" for c in run) or "run"
+
+
 REPORT_COLUMNS = ("ticks", "time", "ticks_to_real_criterion", "effort", "smoothness",
                   "peak_wheel_speed", "peak_joint_speed", "peak_acceleration", "peak_jerk",
                   "limit_excess", "final_error")
 
 
 def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
-                 metrics_of, thesis: Mapping[str, Any] | None = None) -> list[Path]:
-    """``report.md``, ``report.csv`` and the PNGs for ``runs`` (name -> trajectory) in ``out``.
+                 metrics_of, thesis: Mapping[str, Any] | None = None,
+                 animations: bool = True) -> list[Path]:
+    """``report.md``, ``report.csv``, the PNGs and (``animations``) one GIF per run
+    (:func:`whole_body_control.animation.animate_run`) for ``runs`` in ``out``.
 
     ``metrics_of(traj)`` gives a run's figures (:func:`whole_body_control.simulation.metrics`).
     ``thesis`` is a scenario's ``thesis:`` block (per-run ``effort``/``ticks`` and
@@ -229,6 +236,14 @@ def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
         plot_paths(runs, model, out / "paths.png", f"{title}: paths from above"),
     ]
     md += [""] + [f"![{p.stem}]({p.name})" for p in figures]
+    if animations:
+        from whole_body_control.animation import animate_run
+
+        movies = [animate_run(traj, model, out / f"{_file_name(name)}.gif", f"{title}: {name}")
+                  for name, traj in runs.items()]
+        md += ["", "Animations (the robot from above and in 3D, the error and the commands):",
+               *(f"![{p.stem}]({p.name})" for p in movies)]
+        figures += movies
     (out / "report.md").write_text("\n".join(md) + "\n")
     (out / "report.csv").write_text("\n".join(csv) + "\n")
     return [out / "report.md", out / "report.csv", *figures]

@@ -1,4 +1,5 @@
-"""``report BAG... --output DIR``: metrics table (Markdown and CSV) and plots of recorded runs.
+"""``report BAG... --output DIR``: metrics table (Markdown and CSV), plots and an animation
+(GIF) of each recorded run.
 
 Several bags overlay in each figure (named by their ``run`` custom data, or their folder). The
 robot and period come from each bag's ``custom_data`` (the package defaults otherwise).  A bag
@@ -45,6 +46,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--output", required=True, help="folder for report.md, report.csv and "
                                                         "the PNGs (created if missing)")
     parser.add_argument("--title", default="report", help="title of the report")
+    parser.add_argument("--no-animation", action="store_true",
+                        help="tables and PNGs only (no GIF per run)")
     args = parser.parse_args(argv)
     if Path(args.output).exists() and not Path(args.output).is_dir():
         print(f"report: --output {args.output} is a file; give a folder (created if missing)",
@@ -76,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("plotting ...", file=sys.stderr, flush=True)
     files = write_report(runs, model, Path(args.output), args.title,
                          lambda t: metrics(t, StopCriterion(REAL_ROBOT_CRITERION, 1)),
-                         thesis=_thesis_figures(scenarios))
+                         thesis=_thesis_figures(scenarios), animations=not args.no_animation)
     for f in files:
         print(f)
     return 0
