@@ -55,3 +55,6 @@ controller:
   # Joint limits: modified Jacobian clamping (4.47) | original (2.3, Colomé & Torras) | none.
   clamping: modified          # modified (4.47) | original (2.3) | none
   limit_tolerance: 1.0e-6     # rad: a joint this close to a limit counts as at the limit
+  limit_lookahead: true       # modified: also once this tick's command would reach the limit
+                              # (it stops short instead of passing it by a tick; the thesis's
+                              # 5.2.3.1 scenario sets false, (4.47) as printed)

@@ -129,3 +129,33 @@ def test_modified_clamping_gets_back_while_the_original_stays_blocked(clamping):
         if len(hits):
             assert np.ptp(q[hits[0]:, 3 + j]) < 1e-9
             assert clamped[hits[0]:, j].all()
+
+
+def test_real_robot_limits_hold_with_the_clamping_and_break_without(tmp_path):
+    """Thesis 5.2.3.2 on the whole body: the controller has the real robot's limits, the robot
+    the servos' wider range.  With the modified clamping (and its look-ahead) no joint leaves
+    the real limits and the goal is reached; without it joints 2 and 3 leave them."""
+    from whole_body_control.config import load_robot_config
+
+    scenario = load_scenario("thesis_real_limits.yaml")
+    real = load_robot_config(scenario.path.parent.parent / "robot_thesis_real_limits.yaml")
+    q_min, q_max = np.array(real.arm.joint_position_min), np.array(real.arm.joint_position_max)
+    # The limits as the thesis prints them.
+    np.testing.assert_allclose(q_max, [np.pi, -3 * np.pi / 8, np.pi / 2, np.pi / 2,
+                                       3 * np.pi / 4])
+    np.testing.assert_allclose(q_min, [-np.pi, -3 * np.pi / 4, np.pi / 4, -np.pi / 2,
+                                       -np.pi / 2])
+    assert np.all(scenario.start[3:] >= q_min) and np.all(scenario.start[3:] <= q_max)
+    assert scenario.robot.arm.joint_position_max[1] > q_max[1]  # the hardware allows more
+    runs = {r.name: r for r in run_scenario(scenario)}
+    for r in runs.values():
+        assert r.metrics["converged"] == 1.0 and r.metrics["final_error"] < 1e-4, r.name
+    beyond = {name: np.maximum(np.asarray(r.trajectory.q)[:, 3:] - q_max,
+                               q_min - np.asarray(r.trajectory.q)[:, 3:]).max(axis=0)
+              for name, r in runs.items()}
+    assert np.all(beyond["with_clamping"] <= 1e-9), beyond["with_clamping"]
+    assert beyond["without_clamping"][1] > 0.5 and beyond["without_clamping"][2] > 0.5
+    # the metric the tables show is measured against the controller's (real) limits
+    assert runs["with_clamping"].metrics["limit_excess"] <= 1e-9
+    assert runs["without_clamping"].metrics["limit_excess"] == pytest.approx(
+        beyond["without_clamping"].max())

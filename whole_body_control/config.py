@@ -274,6 +274,7 @@ class ControllerConfig:
     singular_region: float = 0.02
     clamping: str = "modified"
     limit_tolerance: float = 1e-6
+    limit_lookahead: bool = True
     base_mapping: str = "auto"
     twist_source: str = "commanded"
     base_weight: float = 1.0
@@ -318,7 +319,7 @@ class ControllerConfig:
         _float("controller.base_weight", self.base_weight, low=0.0, low_open=True)
         _float("controller.joint_centering_gain", self.joint_centering_gain, low=0.0)
         for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting",
-                  "limit_acceleration"):
+                  "limit_acceleration", "limit_lookahead"):
             if not isinstance(getattr(self, f), bool):
                 raise ConfigError(f"controller.{f} must be true or false, "
                                   f"got {getattr(self, f)!r}")

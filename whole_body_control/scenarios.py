@@ -68,6 +68,13 @@ class RunSpec:
     name: str
     controller: ControllerConfig
     motion: Mapping[str, Any] | None = None
+    #: The robot as this run's controller models it, when it differs from the scenario's (the
+    #: robot as built): tighter joint limits than the hardware's, as in thesis 5.2.3.2.
+    robot: RobotConfig | None = None
+
+    def controller_robot(self, scenario: Scenario) -> RobotConfig:
+        """The robot the controller of this run is configured with."""
+        return self.robot if self.robot is not None else scenario.robot
 
     def phases(self, scenario: Scenario) -> tuple[PhaseSpec, ...]:
         """The scenario's phases as this run has them (its motion on the last one)."""
@@ -287,8 +294,11 @@ def load_scenario(path: str | Path) -> Scenario:
                                    or motion.get("kind") not in MOTIONS):
             raise ConfigError(f"{path.name}: runs[{i}].motion must be a mapping with kind one of "
                               f"{', '.join(MOTIONS)}; got {motion!r}")
+        run_robot = None
+        if "robot" in run:  # the controller's model of the robot, e.g. tighter limits
+            run_robot = robot_config_from_flat(load_yaml(_robot_path(run["robot"], path)))
         runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl,
-                            dict(motion) if motion is not None else None))
+                            dict(motion) if motion is not None else None, run_robot))
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
     thesis = tree.get("thesis") if isinstance(tree.get("thesis"), dict) else {}
@@ -327,7 +337,7 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
     model = scenario.model()
     out = []
     for spec in scenario.select(runs):
-        controller = make_controller(model, spec.controller)
+        controller = make_controller(WholeBody(spec.controller_robot(scenario)), spec.controller)
         plant = KinematicPlant(model, scenario.start)
         phases = []
         for p in spec.phases(scenario):

@@ -178,8 +178,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     else:
         phases = goal
     T = controller.config.period
-    traj = Trajectory(period=T, q_min=plant.model.q_min, q_max=plant.model.q_max)
-    generator = ReferenceGenerator(plant.model, controller.config)
+    # Limits as the controller has them (a run may give it tighter ones than the hardware).
+    traj = Trajectory(period=T, q_min=controller.model.q_min, q_max=controller.model.q_max)
+    generator = ReferenceGenerator(controller.model, controller.config)
     k = 0
     for index, phase in enumerate(phases):
         below = 0

@@ -82,6 +82,7 @@ def controller_config_from_bag(custom: dict[str, str], path: str | Path = "bag"
     gains = json.loads(custom["gains"])
     gains.setdefault("reference", "direct")
     gains.setdefault("limit_acceleration", False)  # nor did they limit acceleration
+    gains.setdefault("limit_lookahead", False)  # and they clamped joints at their limits
     return ControllerConfig(**gains)
 
 

@@ -27,7 +27,7 @@ phases:
     max_time: 40.0
 # The thesis regulates straight to the goal (no planned reference): chapter 5.2.3.1 as printed.
 # As the thesis: straight to the goal, no acceleration limit (chapter 5 as printed).
-controller: {reference: direct, limit_acceleration: false}
+controller: {reference: direct, limit_acceleration: false, limit_lookahead: false}
 runs:
   - {name: modified, controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, clamping: modified}}
   - {name: original, controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, clamping: original}}

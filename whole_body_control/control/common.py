@@ -136,6 +136,7 @@ class WholeBodySolver:
         self._none_clamped_arr = np.zeros(n, dtype=bool)
         self._none_clamped_arr.setflags(write=False)
         self._q_min, self._q_max = model.q_min.tolist(), model.q_max.tolist()
+        self._step_reach = float(np.max(model.joint_velocity_max)) * config.period
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
 
@@ -237,8 +238,12 @@ class WholeBodySolver:
         if cfg.clamping == "modified" and self._near_limit(q_arm):
             # (4.47) tests the sign of the unclamped command; re-solving can push another joint
             # into its limit, so repeat until the blocked set stops growing (at most n times).
+            # With limit_lookahead a joint counts as at its limit once this tick's command would
+            # take it there: it stops short of the limit instead of passing it by up to a tick.
             for _ in range(n):
-                blocked = blocked_joints(q_arm, u[nb:], self._q_min, self._q_max, "modified",
+                q_test = ([qi + ui * cfg.period for qi, ui in zip(q_arm, u[nb:], strict=True)]
+                          if cfg.limit_lookahead else q_arm)
+                blocked = blocked_joints(q_test, u[nb:], self._q_min, self._q_max, "modified",
                                          cfg.limit_tolerance)
                 newly = [bj and not c for bj, c in zip(blocked, clamped, strict=True)]
                 if not any(newly):
@@ -282,6 +287,8 @@ class WholeBodySolver:
         :func:`blocked_joints` would block; that function decides exactly.
         """
         tol = 2.0 * self.config.limit_tolerance
+        if self.config.limit_lookahead:
+            tol += self._step_reach  # a tick at the fastest joint's limit speed
         return min(map(sub, self._q_max, q_arm)) <= tol or min(map(sub, q_arm, self._q_min)) <= tol
 
     def _clamped_solve(self, Am: np.ndarray, b: np.ndarray, nb: int, clamped: list[bool],

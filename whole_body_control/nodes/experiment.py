@@ -49,7 +49,7 @@ from whole_body_control.analysis import write_report
 from whole_body_control.bag_frames import add_robot_frames
 from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
 from whole_body_control.children import popen
-from whole_body_control.config import ConfigError, flatten
+from whole_body_control.config import ConfigError, RobotConfig, flatten
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.progress import bar
@@ -106,13 +106,18 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
     """ROS parameters of each node for one run (the params files the experiment writes)."""
     import dataclasses
 
-    robot = flatten({"robot": {
-        "arm": {f.name: getattr(scenario.robot.arm, f.name)
-                for f in dataclasses.fields(scenario.robot.arm)},
-        "base": {f.name: getattr(scenario.robot.base, f.name)
-                 for f in dataclasses.fields(scenario.robot.base)},
-        "effector": {"translation": scenario.robot.effector_translation,
-                     "rotation": scenario.robot.effector_rotation}}})
+    def params_of(config: RobotConfig) -> dict[str, Any]:
+        return flatten({"robot": {
+            "arm": {f.name: getattr(config.arm, f.name) for f in dataclasses.fields(config.arm)},
+            "base": {f.name: getattr(config.base, f.name)
+                     for f in dataclasses.fields(config.base)},
+            "effector": {"translation": config.effector_translation,
+                         "rotation": config.effector_rotation}}})
+
+    # The robot as built (the kinematic robot) and as the controller models it (a run may give
+    # the controller tighter joint limits than the hardware's: thesis 5.2.3.2).
+    robot = params_of(scenario.robot)
+    controller_robot = params_of(run.controller_robot(scenario))
     controller = flatten({"controller": dataclasses.asdict(run.controller)})
     total_ticks = _total_ticks(scenario, run, max_time)
     stops = [p.stop for p in scenario.phases]
@@ -127,7 +132,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
         if n:
             listeners[topic] = n
     return {
-        "controller": {**robot, **controller, "use_sim_time": lockstep, "lockstep": lockstep,
+        "controller": {**controller_robot, **controller, "use_sim_time": lockstep,
+                       "lockstep": lockstep,
                        "latency_compensation": bool((scenario.sensing or {}).get(
                            "compensation", True)),
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
@@ -153,7 +159,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                      "custom_data": [
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             f"gains={json.dumps(dataclasses.asdict(run.controller), sort_keys=True)}",
-            f"robot={json.dumps(robot, sort_keys=True)}",
+            f"robot={json.dumps(controller_robot, sort_keys=True)}",
             f"clock={'lockstep' if lockstep else 'realtime'}",
             f"package_version={__version__}"]},
     }

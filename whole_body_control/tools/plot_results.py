@@ -1,7 +1,8 @@
 """``python -m whole_body_control.tools.plot_results [DIR]``: the PNGs of docs/results.md and
 docs/reaching_and_tracking.md.
 
-Runs the thesis scenarios, ``reach_anywhere`` and ``moving_goal`` in pure simulation and writes
+Runs the thesis scenarios (5.2.1-5.2.3.2), ``reach_anywhere`` and ``moving_goal`` in pure
+simulation and writes
 the figures into DIR (default docs/).
 """
 
@@ -41,6 +42,11 @@ def main(argv: list[str] | None = None) -> int:
                 "thesis_clamping: joint angles and ±π/2 limits (cf. Fig. 5.10)")
     plot_error_and_commands(clamping, out / "clamping_error.png",
                             "thesis_clamping: infeasible goal, then back to the start", model)
+    real = runs("thesis_real_limits.yaml")
+    plot_joints(real, out / "real_limits_joints.png",
+                "thesis_real_limits: joint angles and the real robot's limits (cf. Fig. 5.10)")
+    plot_error_and_commands(real, out / "real_limits_error.png",
+                            "thesis_real_limits: whole body, without and with clamping", model)
     reach = runs("reach_anywhere.yaml")
     plot_paths(reach, model, out / "reach_paths.png",
                "reach_anywhere: behind, beside, heading reversed (planned vs direct)")
