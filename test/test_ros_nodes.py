@@ -135,8 +135,15 @@ def test_moves_towards_the_goal_then_halts_when_input_goes_stale(graph):
     received["wheel_velocities"].clear()  # drop what was still queued before the halt
     spin_until(executor, lambda: len(received["wheel_velocities"]) > 3, 5, "commands")
     assert all(v == [0.0, 0.0] for v in received["wheel_velocities"])
-    # Fresh input: it resumes by itself.
+    # Fresh input: it resumes by itself, ramping up from zero within the wheels' acceleration
+    # limit (the halt sent zero at once; the release is rate-limited).
+    received["wheel_velocities"].clear()
     wait_for(lambda: controller.mode == "moving", 10, "moving again", poll=feed)
+    wait_for(lambda: sum(abs(v[0]) > 0 for v in received["wheel_velocities"]) > 20, 10,
+             "commands after the release", poll=feed)
+    wheels = np.array(received["wheel_velocities"])
+    step = model.config.base.wheel_acceleration_max * controller.config.period
+    assert np.abs(np.diff(np.vstack(([0.0, 0.0], wheels)), axis=0)).max() <= step + 1e-9
 
 
 def test_runtime_gain_changes_are_validated(graph):

@@ -50,6 +50,7 @@ from whole_body_control.bag_frames import add_robot_frames
 from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
 from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, RobotConfig, flatten
+from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.progress import bar
@@ -333,7 +334,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         _stop(procs)
         watcher.destroy_node()
     shutil.rmtree(work, ignore_errors=True)  # the logs are kept only when a run fails
-    model = scenario.model()
+    model = WholeBody(run.controller_robot(scenario))  # limits as the controller has them
     traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
                                q_max=model.q_max)
     dropped = recorder_drops(bag)
