@@ -41,9 +41,12 @@ Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
 
 VARIANTS = {
     "nonlinear, planned (default)": {},
+    "nonlinear, planned, no acceleration limit": {"limit_acceleration": False},
     "linear, planned": {"law": "linear"},
     "nonlinear, direct (the thesis's regulation)": {"reference": "direct"},
     "linear, direct": {"law": "linear", "reference": "direct"},
+    "linear, direct, no acceleration limit": {"law": "linear", "reference": "direct",
+                                              "limit_acceleration": False},
     "nonlinear, direct, nonholonomic Jacobian": {"reference": "direct",
                                                  "base_mapping": "nonholonomic_jacobian"},
     "nonlinear, direct, thesis literal: executed twist in (4.17)": {
