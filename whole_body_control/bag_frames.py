@@ -21,18 +21,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.interfaces import (
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
 from rosbags.rosbag2 import Reader
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.bag_io import (
+    LATCHED_QOS,
     TYPESTORE,
     BagError,
     BagWriter,
@@ -56,12 +49,6 @@ __all__ = ["FRAME_TOPICS", "add_robot_frames", "transform_message"]
 
 #: The topics this adds (an existing one is written anew).
 FRAME_TOPICS = ("/tf", "/tf_static", "/robot_description")
-#: Transient local, as robot_state_publisher offers /tf_static and /robot_description.
-LATCHED_QOS = Qos(
-    history=QosHistory.KEEP_LAST, depth=1, reliability=QosReliability.RELIABLE,
-    durability=QosDurability.TRANSIENT_LOCAL, deadline=QosTime(sec=0, nsec=0),
-    lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
-    liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
 _T = TYPESTORE.types
 
 

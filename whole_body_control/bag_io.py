@@ -37,12 +37,19 @@ __all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
+def _reliable_qos(depth: int, durability: QosDurability) -> Qos:
+    return Qos(
+        history=QosHistory.KEEP_LAST, depth=depth, reliability=QosReliability.RELIABLE,
+        durability=durability, deadline=QosTime(sec=0, nsec=0),
+        lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
+
+
 #: The QoS every node of this package offers on the topics it publishes.
-RELIABLE_QOS = Qos(
-    history=QosHistory.KEEP_LAST, depth=1000, reliability=QosReliability.RELIABLE,
-    durability=QosDurability.VOLATILE, deadline=QosTime(sec=0, nsec=0),
-    lifespan=QosTime(sec=0, nsec=0), liveliness=QosLiveliness.AUTOMATIC,
-    liveliness_lease_duration=QosTime(sec=0, nsec=0), avoid_ros_namespace_conventions=False)
+RELIABLE_QOS = _reliable_qos(1000, QosDurability.VOLATILE)
+#: Latched (transient local), as robot_state_publisher offers /tf_static and
+#: /robot_description.
+LATCHED_QOS = _reliable_qos(1, QosDurability.TRANSIENT_LOCAL)
 
 
 class BagError(RuntimeError):

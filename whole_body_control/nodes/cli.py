@@ -27,8 +27,12 @@ from typing import Any
 
 from whole_body_control.config import ConfigError
 
-__all__ = ["NodeSpec", "Param", "coerce", "params_file_sections", "ros_arguments",
-           "section_applies", "split_arguments"]
+__all__ = ["BASE_POSE_SOURCES", "NodeSpec", "Param", "coerce", "fail", "params_file_sections",
+           "ros_arguments", "section_applies", "split_arguments", "warnings_for"]
+
+
+#: Where a node takes the base pose from: a tracker's PoseStamped or wheel odometry.
+BASE_POSE_SOURCES = ("base_pose", "odom")
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,8 @@ class Param:
     low: float | None = None
     high: float | None = None
     check: Callable[[Any], str | None] | None = None
+    #: The values a string parameter may take (None: any).
+    choices: tuple[str, ...] | None = None
     #: ROS type name when the default cannot show it (an empty list): "double_array", ...
     type_name: str | None = None
 
@@ -71,6 +77,9 @@ class Param:
                            else f">= {self.low:g}" if self.low is not None
                            else f"<= {self.high:g}")
                 raise ConfigError(f"{self.name}: {value!r} is not allowed: must be {allowed}")
+        if self.choices is not None and value not in self.choices:
+            raise ConfigError(f"{self.name}: {value!r} is not allowed: one of "
+                              f"{', '.join(self.choices)}")
         if self.check is not None:
             problem = self.check(value)
             if problem:

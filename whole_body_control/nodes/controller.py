@@ -44,7 +44,7 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.nodes.cli import NodeSpec, Param
+from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
     array_msg,
@@ -101,8 +101,7 @@ PARAMETERS = (
           read_only=True),
     Param("base_pose_source", "base_pose", "base_pose (PoseStamped: a ceiling tracker) | odom "
           "(nav_msgs/Odometry: wheel odometry; goals then in its frame, set frame_id)",
-          read_only=True, check=lambda v: None if v in ("base_pose", "odom")
-          else "one of base_pose, odom"),
+          read_only=True, choices=BASE_POSE_SOURCES),
     Param("hold_when_converged", False, "stop publishing commands once converged (lockstep "
                                         "experiments: the robot's clock then stops)"),
     Param("timeouts.base_pose", 0.5, "s without base_pose before halting (0: never)", low=0.0),

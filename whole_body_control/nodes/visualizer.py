@@ -26,7 +26,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.nodes.cli import NodeSpec, Param
+from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
     base_pose_from_msg,
@@ -47,7 +47,7 @@ PARAMETERS = (
     Param("frame_id", "world", "frame of the markers (the frame of base_pose and goal_pose)",
           read_only=True),
     Param("base_pose_source", "base_pose", "base_pose | odom", read_only=True,
-          check=lambda v: None if v in ("base_pose", "odom") else "one of base_pose, odom"),
+          choices=BASE_POSE_SOURCES),
     Param("trail", 2000, "points kept of the driven paths", low=2, high=100000),
 )
 
