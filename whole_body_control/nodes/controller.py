@@ -75,6 +75,7 @@ from whole_body_control.timing import LoopStats
 
 __all__ = ["PARAMETERS", "SPEC", "ControllerNode", "main"]
 
+
 def _entries(check: Callable[[str], str | None]) -> Callable[[list], str | None]:
     return lambda values: next((p for p in map(check, values) if p), None)
 
