@@ -27,7 +27,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check whole_body_control test
+	$(BIN)/ruff check whole_body_control test bench
+	$(BIN)/mypy
 
 clean: clean-jit
 	rm -rf $(VENV) build install log

@@ -108,8 +108,9 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
         for j, ax in enumerate(axes):
             ax.plot(_time(traj), q[:, 3 + j], label=name)
     for j, ax in enumerate(axes):
-        ax.axhline(first.q_max[j], color="k", lw=1, label="limits" if j == 0 else None)
-        ax.axhline(first.q_min[j], color="k", lw=1)
+        if first.q_max is not None and first.q_min is not None:
+            ax.axhline(first.q_max[j], color="k", lw=1, label="limits" if j == 0 else None)
+            ax.axhline(first.q_min[j], color="k", lw=1)
         ax.set_title(f"θ{j + 1} [rad]")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)

@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from whole_body_control import dual_quaternion as dq  # noqa: E402
@@ -182,6 +183,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)  # matplotlib.use("Agg") above
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     images: list[Image.Image] = []

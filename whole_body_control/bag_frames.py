@@ -70,8 +70,8 @@ def transform_message(transforms: Iterable[Transform], stamp_ns_: int) -> bytes:
                                                            z=float(p[2])),
                 rotation=_T["geometry_msgs/msg/Quaternion"](w=float(xs[0]), x=float(xs[1]),
                                                            y=float(xs[2]), z=float(xs[3])))))
-    return TYPESTORE.serialize_cdr(_T["tf2_msgs/msg/TFMessage"](transforms=out),
-                                   "tf2_msgs/msg/TFMessage")
+    return bytes(TYPESTORE.serialize_cdr(_T["tf2_msgs/msg/TFMessage"](transforms=out),
+                                         "tf2_msgs/msg/TFMessage"))
 
 
 def _model(custom: dict[str, str]) -> WholeBody:
@@ -92,7 +92,7 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
     # In place: a new bag of the same name in a folder beside it (its .mcap file is named after
     # the bag), which then takes the old one's place.
     work = src.parent / f".{src.name}.frames" if output is None else None
-    dst = Path(output) if output is not None else work / src.name
+    dst = work / src.name if work is not None else Path(str(output))
     if dst.exists():
         raise BagError(f"{dst} exists already; refusing to overwrite a bag")
     counts = dict.fromkeys(FRAME_TOPICS, 0)
@@ -102,7 +102,7 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
     with Reader(src) as reader:
         for conn, _t, raw in reader.messages():
             if conn.topic.endswith("/odom") or conn.topic.endswith("/base_pose"):
-                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
                 if conn.msgtype == "nav_msgs/msg/Odometry":
                     pose = _T["geometry_msgs/msg/PoseStamped"](header=msg.header,
                                                                 pose=msg.pose.pose)

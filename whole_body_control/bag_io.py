@@ -68,6 +68,7 @@ class BagWriter:
         if self.path.exists():
             raise BagError(f"{self.path} exists already; refusing to overwrite a bag")
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._closed = False
         if compress:
             # zstd inside the MCAP chunks: Foxglove, mcap and rosbag2 read it as it is.
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
@@ -101,9 +102,10 @@ class BagWriter:
         self.count += 1
 
     def close(self) -> None:
-        if self._writer is not None:
+        """Write the bag's summary and metadata (once; later calls do nothing)."""
+        if not self._closed:
             self._writer.close()
-            self._writer = None  # type: ignore[assignment]
+            self._closed = True
 
 
 def _open(path: str | Path) -> Reader:
@@ -136,12 +138,13 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None
                     return w
             return None
 
-        conns = [c for c in reader.connections if name(c.topic) is not None]
+        names = {c.id: n for c in reader.connections if (n := name(c.topic)) is not None}
+        conns = [c for c in reader.connections if c.id in names]
         if not conns:
             return  # rosbags reads every connection when given none
         try:
             for conn, t, raw in reader.messages(connections=conns):
-                yield name(conn.topic), t, TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                yield names[conn.id], t, TYPESTORE.deserialize_cdr(raw, conn.msgtype)
         except Exception as exc:
             raise BagError(f"{path}: broken message data ({exc})") from exc
     finally:
@@ -171,10 +174,14 @@ def _bag_information(path: Path) -> dict[str, Any]:
     ``serialized_metadata``); empty when neither is there (a bag cut off before closing)."""
     import yaml
 
+    def information(tree: Any) -> dict[str, Any]:
+        tree = tree if isinstance(tree, dict) else {}
+        info = tree.get("rosbag2_bagfile_information", tree)
+        return info if isinstance(info, dict) else {}
+
     meta_file = path / "metadata.yaml"
     if meta_file.is_file():
-        return (yaml.safe_load(meta_file.read_text()) or {}).get(
-            "rosbag2_bagfile_information", {})
+        return information(yaml.safe_load(meta_file.read_text()))
     files = [path] if path.is_file() else sorted(path.glob("*.mcap"))
     for file in files:
         try:
@@ -183,8 +190,8 @@ def _bag_information(path: Path) -> dict[str, Any]:
             with file.open("rb") as stream:
                 for record in make_reader(stream).iter_metadata():
                     if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
-                        tree = yaml.safe_load(record.metadata["serialized_metadata"]) or {}
-                        return tree.get("rosbag2_bagfile_information", tree)
+                        return information(
+                            yaml.safe_load(record.metadata["serialized_metadata"]))
         except Exception:  # noqa: BLE001 - a truncated file has no summary: no metadata
             continue
     return {}

@@ -102,6 +102,16 @@ def _vector(name: str, value: Any, n: int | None = None, *,
     return out
 
 
+def _pair(v: tuple[Any, ...]) -> tuple[Any, Any]:
+    """A checked 2-tuple as a fixed-size one (for the type checker)."""
+    return v[0], v[1]
+
+
+def _triple(v: tuple[float, ...]) -> tuple[float, float, float]:
+    """A checked 3-vector as a fixed-size tuple (for the type checker)."""
+    return v[0], v[1], v[2]
+
+
 def _names(name: str, value: Any, n: int) -> tuple[str, ...]:
     if isinstance(value, str) or not hasattr(value, "__iter__"):
         raise ConfigError(f"{name} must be a list of strings, got {value!r}")
@@ -197,7 +207,7 @@ def _unit_quat(name: str, value: Any) -> tuple[float, float, float, float]:
     n = math.sqrt(sum(c * c for c in q))
     if abs(n - 1.0) > 1e-6:
         raise ConfigError(f"{name} must be a unit quaternion [w, x, y, z], norm is {n:.6g}")
-    return tuple(c / n for c in q)  # type: ignore[return-value]
+    return q[0] / n, q[1] / n, q[2] / n, q[3] / n
 
 
 def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
@@ -236,10 +246,10 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
                                low=0.0, low_open=True),
         lookahead_distance=_float("robot.base.lookahead_distance",
                                   get("robot.base.lookahead_distance"), low=0.0, low_open=True),
-        wheel_joint_names=_names("robot.base.wheel_joint_names",  # type: ignore[arg-type]
-                                 get("robot.base.wheel_joint_names"), 2),
-        mount_translation=_vector("robot.base.mount_translation",  # type: ignore[arg-type]
-                                  get("robot.base.mount_translation"), 3),
+        wheel_joint_names=_pair(_names("robot.base.wheel_joint_names",
+                                       get("robot.base.wheel_joint_names"), 2)),
+        mount_translation=_triple(_vector("robot.base.mount_translation",
+                                          get("robot.base.mount_translation"), 3)),
         mount_rotation=_unit_quat("robot.base.mount_rotation", get("robot.base.mount_rotation")),
         fixed=fixed,
         wheel_acceleration_max=_float(
@@ -250,8 +260,8 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
     return RobotConfig(
         arm=arm,
         base=base,
-        effector_translation=_vector(  # type: ignore[arg-type]
-            "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3),
+        effector_translation=_triple(_vector(
+            "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3)),
         effector_rotation=_unit_quat(
             "robot.effector.rotation", flat.get("robot.effector.rotation", (1.0, 0.0, 0.0, 0.0))),
     )

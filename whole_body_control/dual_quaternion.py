@@ -303,7 +303,8 @@ def dual_quaternion_from_pose(
     if abs(n - 1.0) > tol:
         raise DualQuaternionError(
             f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
-    return np.array(_from_translation_rotation_t(*p, w / n, x / n, y / n, z / n))
+    px, py, pz = p
+    return np.array(_from_translation_rotation_t(px, py, pz, w / n, x / n, y / n, z / n))
 
 
 def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

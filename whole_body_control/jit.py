@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 __all__ = ["JIT_ENABLED", "jit"]
 
@@ -34,7 +34,7 @@ def _numba_njit() -> Callable[[F], F] | None:
         import numba
     except ImportError:  # numba is optional: a plain-Python step is correct, only slower
         return None
-    return numba.njit(cache=True, nogil=True)
+    return cast("Callable[[F], F]", numba.njit(cache=True, nogil=True))
 
 
 _NJIT = _numba_njit()

@@ -34,6 +34,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
@@ -88,7 +89,7 @@ def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.n
     return np.array([p[0], p[1], heading])
 
 
-def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: Sequence[float], *,
+def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
              posture_weight: float = 0.05) -> IKResult:
     """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
     ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
@@ -153,7 +154,7 @@ class BasePiece:
     start: tuple[float, float, float]
 
 
-def base_pieces(start: Sequence[float], goal: Sequence[float], *,
+def base_pieces(start: npt.ArrayLike, goal: npt.ArrayLike, *,
                 max_reverse: float = math.inf) -> list[BasePiece]:
     """Turn, drive straight, turn from ``start`` to ``goal`` (base poses ``[x, y, phi]``).
 
@@ -161,8 +162,8 @@ def base_pieces(start: Sequence[float], goal: Sequence[float], *,
     under :data:`MIN_DRIVE` is left to the arm (one turn only), turns under :data:`MIN_TURN` are
     left out.
     """
-    x0, y0, phi0 = (float(v) for v in start[:3])
-    xg, yg, phig = (float(v) for v in goal[:3])
+    x0, y0, phi0 = (float(v) for v in np.asarray(start, dtype=float)[:3])
+    xg, yg, phig = (float(v) for v in np.asarray(goal, dtype=float)[:3])
     dx, dy = xg - x0, yg - y0
     dist = math.hypot(dx, dy)
     wrap = lambda a: math.remainder(a, math.tau)  # noqa: E731
@@ -576,7 +577,7 @@ class SampledMotion:
 
     def pose(self, t: float) -> np.ndarray:
         t = min(max(t, float(self.t[0])), float(self.t[-1]))
-        i = int(min(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2))
+        i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
         s = (t - self.t[i]) / (self.t[i + 1] - self.t[i])
         a, b = self.poses[i], self.poses[i + 1]
         ra, rb = a[:4], b[:4] if float(a[:4] @ b[:4]) >= 0.0 else -b[:4]

@@ -301,7 +301,8 @@ def load_scenario(path: str | Path) -> Scenario:
                             dict(motion) if motion is not None else None, run_robot))
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
-    thesis = tree.get("thesis") if isinstance(tree.get("thesis"), dict) else {}
+    thesis_raw = tree.get("thesis")
+    thesis: dict[str, Any] = dict(thesis_raw) if isinstance(thesis_raw, dict) else {}
     sensing = tree.get("sensing")
     allowed = {"rate", "latency", "position_std", "heading_std", "seed", "compensation"}
     if sensing is not None and (not isinstance(sensing, dict) or set(sensing) - allowed):

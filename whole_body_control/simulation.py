@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
@@ -43,7 +44,7 @@ class KinematicPlant:
     step, so the plant is not the controller's first-order model.
     """
 
-    def __init__(self, model: WholeBody, q0: Sequence[float]) -> None:
+    def __init__(self, model: WholeBody, q0: npt.ArrayLike) -> None:
         self.model = model
         self.q = model.check_q(q0).copy()
         self.wheel_positions = np.zeros(2)
@@ -214,8 +215,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
                 res.x = plant.model.fkm(q)  # the trajectory records the truth
                 res.error_norm = dq.error_norm(dq.pose_error(res.x, ref.x_ref))
             traj.append(q, ref.x_ref, res)
-            traj.goal_error.append(res.error_norm if ref.final else dq.error_norm(
-                dq.pose_error(res.x, phase.goal)))
+            # Not final only while a plan leads to a fixed goal (a moving one is always final).
+            traj.goal_error.append(res.error_norm if ref.final or callable(phase.goal)
+                                   else dq.error_norm(dq.pose_error(res.x, phase.goal)))
             traj.phase.append(index)
             plant.step(res.u_f, T)
             k += 1
@@ -301,7 +303,7 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     out["peak_jerk"] = float(np.abs(jerk).max()) if len(jerk) else 0.0
     out["overshoot"] = overshoot(a["x_err"])
     # Tracking a moving goal (issue 11's measure): the largest error from 15 s on.
-    late = a["goal_error"][int(round(15.0 / T)):] if len(u) else []
+    late = a["goal_error"][int(round(15.0 / T)):] if len(u) else np.zeros(0)
     out["max_error_after_15s"] = float(np.max(late)) if len(late) else float("nan")
     e = a["goal_error"]
     for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.kinematics.whole_body import WholeBody
@@ -52,19 +53,19 @@ def static_transforms(model: WholeBody) -> list[Transform]:
     return out
 
 
-def dynamic_transforms(model: WholeBody, q: Sequence[float],
-                       wheel_positions: Sequence[float] = (0.0, 0.0)) -> list[Transform]:
+def dynamic_transforms(model: WholeBody, q_in: npt.ArrayLike,
+                       wheel_positions: npt.ArrayLike = (0.0, 0.0)) -> list[Transform]:
     """The transforms of configuration ``q = [x, y, phi, theta...]``: odom -> base_link, the
     wheels (rotation about y by their positions, rad) and each arm joint."""
     cfg = model.config
-    q = np.asarray(q, dtype=float)
+    q = np.asarray(q_in, dtype=float)
+    wheels = np.asarray(wheel_positions, dtype=float)
     out: list[Transform] = [(ODOM_FRAME, BASE_FRAME, np.array(
         dq.dual_quaternion_from_translation_rotation(
             np.array([q[0], q[1], 0.0]), dq.rotation_quaternion(float(q[2]),
                                                                 np.array([0.0, 0.0, 1.0])))))]
     b, r = cfg.base.half_wheel_separation, cfg.base.wheel_radius
-    for link, y, angle in ((WHEEL_LINKS[0], -b, wheel_positions[0]),
-                           (WHEEL_LINKS[1], b, wheel_positions[1])):
+    for link, y, angle in ((WHEEL_LINKS[0], -b, wheels[0]), (WHEEL_LINKS[1], b, wheels[1])):
         out.append((BASE_FRAME, link, dq.dual_quaternion_from_translation_rotation(
             np.array([0.0, y, r]), dq.rotation_quaternion(float(angle),
                                                           np.array([0.0, 1.0, 0.0])))))
@@ -74,8 +75,8 @@ def dynamic_transforms(model: WholeBody, q: Sequence[float],
     return out
 
 
-def frame_poses(model: WholeBody, q: Sequence[float],
-                wheel_positions: Sequence[float] = (0.0, 0.0)) -> dict[str, np.ndarray]:
+def frame_poses(model: WholeBody, q: npt.ArrayLike,
+                wheel_positions: npt.ArrayLike = (0.0, 0.0)) -> dict[str, np.ndarray]:
     """Every frame's pose in ``world`` at ``q``, composed along the tree (markers, checks)."""
     poses = {WORLD_FRAME: dq.IDENTITY.copy()}
     pending = [*static_transforms(model), *dynamic_transforms(model, q, wheel_positions)]

@@ -89,8 +89,11 @@ def controller_config_from_bag(custom: dict[str, str], path: str | Path = "bag"
 def _columns(msg) -> tuple[int | None, int | None, int | None]:
     """Where the goal index, the ``final`` flag and ``x_ref_0`` are in controller_state."""
     labels = fields_of(msg)
-    return tuple(labels.index(k) if k in labels else None  # type: ignore[return-value]
-                 for k in ("goal", "final", "x_ref_0"))
+
+    def index(key: str) -> int | None:
+        return labels.index(key) if key in labels else None
+
+    return index("goal"), index("final"), index("x_ref_0")
 
 
 def _recorded_reference(data, final_col: int | None, ref_col: int | None) -> Reference | None:

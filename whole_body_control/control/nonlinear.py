@@ -140,7 +140,8 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
         ff = (f[0] + g[0], f[1] + g[1], f[2] + g[2], f[3] + g[3], f[4] + g[4], f[5] + g[5],
               f[6] + g[6], f[7] + g[7])
     else:
-        twist_err = xi_wb
+        twist_err = (xi_wb[0], xi_wb[1], xi_wb[2], xi_wb[3], xi_wb[4], xi_wb[5], xi_wb[6],
+                     xi_wb[7])
         ff = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     kp = adaptive_gain_t(log_err, twist_err, x_err, body_log, adaptive, kp_bar, min_ratio,
                          max_ratio)

@@ -12,6 +12,8 @@ generated twist loses 6 % per tick along that direction and the last millimetres
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +32,8 @@ _GRAM_EPS = 1e-13
 try:
     from numpy.linalg import _umath_linalg
 
-    _eigvalsh = _umath_linalg.eigvalsh_lo
-    _solve1 = _umath_linalg.solve1
+    _eigvalsh: Callable[..., Any] = _umath_linalg.eigvalsh_lo
+    _solve1: Callable[..., Any] = _umath_linalg.solve1
 except (ImportError, AttributeError):  # pragma: no cover - other numpy builds
     _eigvalsh = np.linalg.eigvalsh
     _solve1 = np.linalg.solve

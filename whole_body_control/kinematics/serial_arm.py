@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.jit import jit
@@ -22,7 +23,8 @@ class SerialArm:
     offset added to them.
     """
 
-    def __init__(self, theta: np.ndarray, d: np.ndarray, a: np.ndarray, alpha: np.ndarray) -> None:
+    def __init__(self, theta: npt.ArrayLike, d: npt.ArrayLike, a: npt.ArrayLike,
+                 alpha: npt.ArrayLike) -> None:
         self.theta = np.array(theta, dtype=float)
         self.d = np.array(d, dtype=float)
         self.a = np.array(a, dtype=float)
@@ -39,9 +41,10 @@ class SerialArm:
         # x_{i-1,i} = Rz(theta) C_i with the constant C_i = Tz(d) Tx(a) Rx(alpha), whose
         # primary part is ca + i sa and dual part 1/2 (a i + d k)(ca + i sa).
         consts = []
-        for _theta, d, a, alpha in self._rows:
-            ca, sa = math.cos(0.5 * alpha), math.sin(0.5 * alpha)
-            consts.append((ca, sa, -0.5 * a * sa, 0.5 * a * ca, 0.5 * d * sa, 0.5 * d * ca))
+        for _theta, d_i, a_i, alpha_i in self._rows:
+            ca, sa = math.cos(0.5 * alpha_i), math.sin(0.5 * alpha_i)
+            consts.append((ca, sa, -0.5 * a_i * sa, 0.5 * a_i * ca, 0.5 * d_i * sa,
+                           0.5 * d_i * ca))
         #: Per link, the constants :func:`dh_chain_t` takes (tuples: the compiled kernels' input).
         self.link_constants = tuple(consts)
         #: The DH ``theta`` offsets as a tuple of floats.
@@ -58,7 +61,7 @@ class SerialArm:
     def frames(self, q: np.ndarray) -> list[np.ndarray]:
         """Poses of frames 0..n in frame 0 (n + 1 entries, the first the identity)."""
         out = [dq.IDENTITY]
-        x = dq.IDENTITY_T
+        x: tuple[float, ...] = dq.IDENTITY_T
         for i, angle in enumerate(np.asarray(q, dtype=float).tolist()):
             x = self.chain_t(x, i, angle)
             out.append(np.array(x))

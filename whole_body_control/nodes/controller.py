@@ -292,12 +292,14 @@ class ControllerNode(Node):
                                                 p["goal_twist.min_rate"])
         self._estimate_twist = p["goal_twist.estimate"]
         # In lockstep the inputs carry the tick's own stamp: nothing to predict.
+        predictor: BasePosePredictor | None = getattr(self, "predictor", None)
         if p["latency_compensation"] and not self.lockstep:
-            if getattr(self, "predictor", None) is None:
-                self.predictor = BasePosePredictor(p["latency_compensation.horizon"])
-            self.predictor.horizon = p["latency_compensation.horizon"]
+            if predictor is None:
+                predictor = BasePosePredictor(p["latency_compensation.horizon"])
+            predictor.horizon = p["latency_compensation.horizon"]
         else:
-            self.predictor = None
+            predictor = None
+        self.predictor = predictor
 
     def describe(self) -> list[str]:
         """The effective configuration, logged at start."""
@@ -509,8 +511,9 @@ class ControllerNode(Node):
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(res.base_twist, stamp)
         self.pub_ee.publish(pose_msg(res.x, stamp, self.frame_id))
-        goal_error = res.error_norm if self._reference.final else dq.error_norm(
-            dq.pose_error(res.x, self.generator.goal))
+        goal = self.generator.goal
+        goal_error = res.error_norm if self._reference.final or goal is None else \
+            dq.error_norm(dq.pose_error(res.x, goal))
         self.pub_state.publish(array_msg(
             state_vector(t, res, converged, q, self._goal_count, goal_error, self._reference),
             self._state_labels))
@@ -567,7 +570,8 @@ class ControllerNode(Node):
         msg.header.stamp = stamp
         msg.header.frame_id = "base_link"
         msg.twist.linear.x, msg.twist.angular.z = float(vw[0]), float(vw[1])
-        self.pub_cmd_vel.publish(msg)
+        if self.pub_cmd_vel is not None:
+            self.pub_cmd_vel.publish(msg)
 
     def _publish_status(self, t: float, res: StepResult | None) -> None:
         # Diagnostics at a few Hz, as ROS's diagnostics do; controller_state has every tick.

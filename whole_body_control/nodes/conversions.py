@@ -214,7 +214,7 @@ def twist_msg(linear: np.ndarray, angular: np.ndarray, stamp: Time,
     return msg
 
 
-def path_msg(poses: Sequence[np.ndarray], stamp: Time, frame_id: str) -> Path:
+def path_msg(poses: Sequence[np.ndarray] | np.ndarray, stamp: Time, frame_id: str) -> Path:
     """nav_msgs/Path through unit dual quaternions (8,) or planar base poses ``[x, y, phi]``."""
     msg = Path()
     msg.header.stamp = stamp

@@ -350,8 +350,8 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         print(f"[{scenario.name}] {run.name}: the recorder reported {dropped} dropped "
               f"message(s); the bag has holes", file=sys.stderr, flush=True)
     add_robot_frames(bag)  # /tf, /tf_static, /robot_description: the robot in Foxglove, RViz
-    m = metrics(traj, scenario.phases[-1].stop)
-    m["clock"] = "lockstep" if lockstep else "realtime"  # type: ignore[assignment]
+    m: dict[str, Any] = dict(metrics(traj, scenario.phases[-1].stop))
+    m["clock"] = "lockstep" if lockstep else "realtime"
     m["ticks_per_wall_second"] = rate
     m["dropped_messages"] = dropped
     return m, traj

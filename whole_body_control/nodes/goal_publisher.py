@@ -37,6 +37,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ConfigError
@@ -164,7 +165,7 @@ class GoalPublisherNode(Node):
             self.goals, self.moving, self.frame_id = [], {}, p["frame_id"]
         self.index = 0
         self._armed = False
-        self._t0 = None
+        self._t0: Time | None = None
         base = Path(p["goals_file"]).parent if p["goals_file"] else None
         self.motion = motion_of(self.moving, self.goals[-1], base) if self.goals else None
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

@@ -282,7 +282,7 @@ class KinematicRobotNode(Node):
         if self.pub_tf is not None:
             self.pub_tf.publish(TFMessage(transforms=transform_msgs(
                 dynamic_transforms(self.model, q, self.plant.wheel_positions), stamp)))
-        if self.lockstep:
+        if self.pub_clock is not None:  # lockstep
             self.pub_pose.publish(pose_msg)
             # The controller ticks on the stamps of the two messages above; /clock follows them
             # so that the controller starts computing before it is sent.

@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import rclpy
 import rclpy.duration
@@ -75,9 +76,12 @@ def flush(node: Node, timeout: float = FLUSH_TIMEOUT) -> bool:
     return ok
 
 
-def run_node(factory: Callable[..., Node], args: list[str] | None = None,
-             on_exit: Callable[[Node], None] | None = None,
-             executor_kind: str | Callable[[Node], str] = "events",
+N = TypeVar("N", bound=Node)
+
+
+def run_node(factory: Callable[..., N], args: list[str] | None = None,
+             on_exit: Callable[[N], None] | None = None,
+             executor_kind: str | Callable[[N], str] = "events",
              spec: NodeSpec | None = None) -> int:
     """Run one node until SIGINT or SIGTERM; see the module docs.
 
@@ -114,7 +118,7 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # a malformed ROS argument (rcl prints its own error too)
         return fail(prog, f"bad ROS arguments: {str(exc).split(', at ')[0]}")
-    node = None
+    node: N | None = None
     code = 0
     try:
         if not stop:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import re
+import weakref
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -48,6 +50,8 @@ _RANGES = {
     "controller.damping": (0.0, 1.0),
     "controller.period": (1e-4, 1.0),
 }
+#: The Param specs each node declared through :func:`declare` (by node, not kept alive here).
+_SPECS: weakref.WeakKeyDictionary[Node, dict[str, Param]] = weakref.WeakKeyDictionary()
 _TYPES = {"bool": Parameter.Type.BOOL, "int": Parameter.Type.INTEGER,
           "double": Parameter.Type.DOUBLE, "string": Parameter.Type.STRING,
           "bool_array": Parameter.Type.BOOL_ARRAY, "int_array": Parameter.Type.INTEGER_ARRAY,
@@ -143,18 +147,17 @@ def declare(node: Node, specs: Iterable[Param]) -> dict[str, Any]:
         if isinstance(default, list) and not default:
             default = _TYPES[spec.kind()]  # declared without a value: "not set"
         node.declare_parameter(spec.name, default, desc)
-    by_name = getattr(node, "_wbc_params", {})
-    by_name.update({s.name: s for s in specs})
-    if not hasattr(node, "_wbc_params"):
-        node._wbc_params = by_name  # noqa: SLF001
+    if node not in _SPECS:
+        _SPECS[node] = {}
         node.add_pre_set_parameters_callback(lambda params: _coerce_sets(node, params))
+    _SPECS[node].update({s.name: s for s in specs})
     return {s.name: _value(node, s.name) for s in specs}
 
 
 def _value(node: Node, name: str) -> Any:
-    param = node.get_parameter_or(name)
-    value = param.value
-    if value is None:
+    try:
+        value = node.get_parameter(name).value
+    except ParameterUninitializedException:  # declared without a value: an empty list
         return []
     return value.tolist() if hasattr(value, "tolist") else list(value) if isinstance(
         value, tuple) else value
@@ -164,7 +167,7 @@ def _coerce_sets(node: Node, params: list[Parameter]) -> list[Parameter]:
     """Runtime sets: ``kv 1`` becomes ``1.0`` and ``threshold 0.04`` ``[0.04]`` before rclpy's
     type check (a value that cannot be coerced goes on and is refused with rclpy's reason)."""
     out = []
-    specs = node._wbc_params  # noqa: SLF001
+    specs = _SPECS[node]
     for p in params:
         spec = specs.get(p.name)
         if spec is not None and p.type_ != Parameter.Type.NOT_SET:
@@ -184,7 +187,7 @@ def coerce_value(spec: Param, value: Any) -> Any:
 
 def check_sets(node: Node, params: list[Parameter]) -> SetParametersResult:
     """Validate runtime sets of a node's own parameters (:meth:`Param.validate`)."""
-    specs = node._wbc_params  # noqa: SLF001
+    specs = _SPECS.get(node, {})
     for p in params:
         spec = specs.get(p.name)
         if spec is None or spec.name.startswith(("robot.", "controller.")):
@@ -199,11 +202,9 @@ def check_sets(node: Node, params: list[Parameter]) -> SetParametersResult:
 def parameter_values(node: Node, prefix: str) -> dict[str, Any]:
     """All declared parameters under ``prefix`` as plain Python values."""
     out = {}
-    for name, param in node.get_parameters_by_prefix(prefix.rstrip(".")).items():
-        value = param.value
-        if hasattr(value, "tolist"):
-            value = value.tolist()
-        out[f"{prefix.rstrip('.')}.{name}"] = value
+    prefix = prefix.rstrip(".")
+    for name in node.get_parameters_by_prefix(prefix):
+        out[f"{prefix}.{name}"] = _value(node, f"{prefix}.{name}")
     return out
 
 

@@ -25,6 +25,7 @@ import importlib
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -171,9 +172,11 @@ class RecorderNode(Node):
                 self._drop(name, count)
 
         msg_class = get_message(msgtype)
+        # With MessageInfo (sequence_check) rclpy calls back with (data, info).
+        callback: Callable[..., None] = (on_message_checked if self.sequence_check
+                                         else on_message)
         sub = [self.create_subscription(
-            msg_class, topic,
-            on_message_checked if self.sequence_check else on_message,
+            msg_class, topic, callback,
             _LATCHED_QOS if topic in LATCHED_TOPICS else RELIABLE_DEEP, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))]
 

@@ -12,6 +12,7 @@ ones (the last ``trail`` points).
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections import deque
 
@@ -110,7 +111,7 @@ class VisualizerNode(Node):
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for topic in self._paths:
-            self.create_subscription(Path, topic, lambda m, t=topic: self._on_path(t, m),
+            self.create_subscription(Path, topic, functools.partial(self._on_path, topic),
                                      latched)
         self.pub = self.create_publisher(MarkerArray, "robot_markers", 10)
         self.timer = self.create_timer(1.0 / float(self.p["rate"]), self.publish)
