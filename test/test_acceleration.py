@@ -51,7 +51,8 @@ def test_limit_acceleration_keeps_the_direction_where_it_can():
         assert np.all(np.abs(out - prev) <= du + TOL)
         assert 0.0 <= s <= 1.0
         if np.all(np.abs(u - prev) <= du):
-            assert s == 1.0 and np.array_equal(out, u)  # within the limits: untouched
+            assert s == 1.0
+            assert np.array_equal(out, u)
         elif kept:
             np.testing.assert_allclose(out, s * u, atol=1e-12)  # direction (and curvature)
             # ... and the largest such s: a little more breaks a limit

@@ -16,7 +16,9 @@ BAGS = REPO / "bags" / "thesis_comparison"
 
 def test_frames_follow_simulated_time_up_to_a_cap():
     ticks = frame_ticks(1000, 0.01)  # 10 s: a frame every 1 / FPS s, the last tick included
-    assert ticks[0] == 0 and ticks[-1] == 999 and len(ticks) == 10 * FPS + 1
+    assert ticks[0] == 0
+    assert ticks[-1] == 999
+    assert len(ticks) == 10 * FPS + 1
     assert len(frame_ticks(30000, 0.01)) == MAX_FRAMES  # 300 s: capped
     assert list(frame_ticks(2, 0.01)) == [0, 1]
 

@@ -80,7 +80,8 @@ def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):  # no
     assert text.startswith("usage:"), text[:200]
     assert "example" in text.lower()
     if name in ("controller", "kinematic_robot", "goal_publisher", "recorder", "visualizer"):
-        assert "parameters" in text and ("publishes" in text or "subscribes" in text)
+        assert "parameters" in text
+        assert ("publishes" in text or "subscribes" in text)
         assert "read-only" in text
     else:
         assert "--" in text  # its options
@@ -95,7 +96,8 @@ def test_node_help_lists_every_declared_parameter_with_its_description():
     text = controller.SPEC.usage()
     for p in controller.PARAMETERS:
         assert f"  {p.name} = " in text
-    assert "controller.kv = 2" in text and "damping of the twist generator" in text
+    assert "controller.kv = 2" in text
+    assert "damping of the twist generator" in text
     assert "robot.base.wheel_radius = 0.036 [read-only]" in text
     assert "/**/controller:" in text  # the namespaced params-file form
 
@@ -127,7 +129,8 @@ def test_a_bad_value_in_a_params_file_is_one_line_and_exit_2(node, body, expecte
     proc = run(node, "--ros-args", "--params-file", str(f), cwd=tmp_path)
     assert proc.returncode == 2
     line = one_line(proc)
-    assert line.startswith(f"{node}: ") and expected in line, line
+    assert line.startswith(f"{node}: "), line
+    assert expected in line, line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]  # no bag, nothing
 
 
@@ -171,7 +174,8 @@ def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_d
                                             "timeouts.base_pose: 2")
     node, context = _controller(["--params-file", str(f)])
     try:
-        assert node.config.kv == 1.0 and isinstance(node.config.kv, float)
+        assert node.config.kv == 1.0
+        assert isinstance(node.config.kv, float)
         assert node.stop_threshold == [0.04]
         assert node.timeouts["base_pose"] == 2.0
         assert node.get_parameter("stop.threshold").type_ == Parameter.Type.DOUBLE_ARRAY
@@ -211,7 +215,8 @@ def test_a_namespaced_goal_publisher_says_why_it_has_no_goal_and_publishes_none(
         wait_for(lambda: "no goal configured" in processes.log("bare"), 20, "the waiting line")
         log = processes.log("bare")
         assert ("params-file section 'goal_publisher' does not apply to /robot1/goal_publisher"
-                in log and "'/**/goal_publisher'" in log)
+                in log)
+        assert ("'/**/goal_publisher'" in log)
         deadline = time.monotonic() + 1.5  # it republishes at 10 Hz when it has a goal
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
@@ -251,23 +256,29 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
 
         assert set_("stop.threshold", 0.04).successful  # a scalar for the list
         assert node.stop_threshold == [0.04]
-        assert set_("stop.hold_ticks", [7]).successful and node.stop_hold == [7]
+        assert set_("stop.hold_ticks", [7]).successful
+        assert node.stop_hold == [7]
         assert set_("timeouts.base_pose", 2).successful  # an integer for the double
         assert node.timeouts["base_pose"] == 2.0
         assert set_("goal_twist.window", 1.5).successful
         assert node.estimator.window == 1.5
-        assert set_("latency_compensation", False).successful and node.predictor is None
+        assert set_("latency_compensation", False).successful
+        assert node.predictor is None
         refused = set_("stop.hold_ticks", [0])
-        assert not refused.successful and "must be >= 1" in refused.reason
+        assert not refused.successful
+        assert "must be >= 1" in refused.reason
         assert node.stop_hold == [7]
         for name, value in (("frame_id", "map"), ("lockstep", True),
                             ("publish_cmd_vel", True), ("robot.base.wheel_radius", 0.05)):
             result = set_(name, value)
-            assert not result.successful and "read-only" in result.reason, name
-        assert node.frame_id == "world" and node.lockstep is False
+            assert not result.successful, name
+            assert "read-only" in result.reason, name
+        assert node.frame_id == "world"
+        assert node.lockstep is False
         assert node.get_parameter("frame_id").value == "world"
         bad = set_("controller.kp_bar", 500.0)
-        assert not bad.successful and node.config.kp_bar == 4.0
+        assert not bad.successful
+        assert node.config.kp_bar == 4.0
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -286,10 +297,12 @@ def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):  # n
         ok = robot.set_parameters([Parameter("noise.position_std", value=0.01),
                                    Parameter("frame_id", value="map")])
         assert all(r.successful for r in ok)
-        assert robot.p["noise.position_std"] == 0.01 and robot.p["frame_id"] == "map"
+        assert robot.p["noise.position_std"] == 0.01
+        assert robot.p["frame_id"] == "map"
         for name, value in (("period", 0.02), ("lockstep", True), ("seed", 3)):
             result = robot.set_parameters([Parameter(name, value=value)])[0]
-            assert not result.successful and "read-only" in result.reason
+            assert not result.successful
+            assert "read-only" in result.reason
         assert robot.period == 0.01
         assert not robot.set_parameters([Parameter("dropout", value=2.0)])[0].successful
         assert robot.p["dropout"] == 0.0
@@ -300,7 +313,8 @@ def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):  # n
         assert list(translation(goals.goals[0])) == pytest.approx([0.8, -0.4, 0.3])
         result = goals.set_parameters([Parameter("goal.orientation", value=[1.0, 1.0, 0.0,
                                                                            0.0])])[0]
-        assert not result.successful and "unit quaternion" in result.reason
+        assert not result.successful
+        assert "unit quaternion" in result.reason
     finally:
         robot.destroy_node()
         goals.destroy_node()
@@ -381,8 +395,10 @@ def test_a_lone_mcap_file_verifies_and_reports_with_what_it_holds(tmp_path, caps
     files = [str(mcap), str(BAGS / "linear" / "linear.mcap")]
     assert report.main([*files, "--output", str(tmp_path / "r")]) == 0
     text = (tmp_path / "r" / "report.md").read_text()
-    assert "| nonlinear |" in text and "| linear |" in text  # run names, not file names
-    assert "thesis effort" in text and "(thesis Table 5.1: 0.5293)" in text
+    assert "| nonlinear |" in text
+    assert "| linear |" in text
+    assert "thesis effort" in text
+    assert "(thesis Table 5.1: 0.5293)" in text
     assert "assuming" not in capsys.readouterr().err  # nothing was missing
 
 
@@ -394,11 +410,14 @@ def test_verify_refuses_bags_it_cannot_recompute_with_the_reason(tmp_path, capsy
     realtime = _copy_bag(mcap, tmp_path / "realtime", {**custom, "clock": "realtime"})
     assert replay.main([str(realtime), "--verify"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "a real-time bag" in err and "lockstep" in err
+    assert len(err.splitlines()) == 1
+    assert "a real-time bag" in err
+    assert "lockstep" in err
     bare = _copy_bag(mcap, tmp_path / "bare", {k: v for k, v in custom.items() if k != "gains"})
     assert replay.main([str(bare), "--verify"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "records no controller settings" in err
+    assert len(err.splitlines()) == 1
+    assert "records no controller settings" in err
 
 
 def test_replay_remaps_relative_names_and_follows_ros_remapping(processes, tmp_path):  # noqa: F811
@@ -489,12 +508,13 @@ def test_sigterm_stops_an_experiment_as_cleanly_as_sigint(tmp_path, ros_domain):
                                text=True).stdout.split()
         assert len(nodes) == 4  # recorder, controller, goal_publisher, kinematic_robot
         proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=60)
+        _out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 128 + signal.SIGTERM
-    assert "Traceback" not in err and "ExternalShutdownException" not in err
+    assert "Traceback" not in err
+    assert "ExternalShutdownException" not in err
     assert err.strip().splitlines()[-1] == ("experiment: interrupted (SIGTERM); every node was "
                                             "stopped")
     assert (bag / "metadata.yaml").exists()  # the recorder closed its bag
@@ -548,7 +568,9 @@ def test_experiment_shows_progress_on_a_terminal(tmp_path, ros_domain):  # noqa:
         os.close(leader)
     text = seen.decode(errors="replace")
     assert proc.returncode == 0, text
-    assert "thesis_comparison/linear" in text and "tick" in text and "error" in text
+    assert "thesis_comparison/linear" in text
+    assert "tick" in text
+    assert "error" in text
     assert "it/s" in text or "tick/s" in text  # the rate
 
 
@@ -567,7 +589,8 @@ def test_the_console_table_puts_comparable_figures_side_by_side(capsys):
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[2] == "650"  # the thesis's figure beside ticks to 0.04
     assert int(cells[3]) + 50 == int(cells[4])  # to the threshold, then held 50 ticks
-    assert "ticks to 0.04: first tick from which" in out and "overshoot:" in out
+    assert "ticks to 0.04: first tick from which" in out
+    assert "overshoot:" in out
 
 
 def test_every_metric_is_documented():

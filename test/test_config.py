@@ -34,10 +34,11 @@ def test_ros_params_file_form_is_accepted(tmp_path):
     path = tmp_path / "params.yaml"
     path.write_text("controller:\n  ros__parameters:\n    controller:\n      kv: 2\n")
     cfg = controller_config_from_flat(load_yaml(path))
-    assert cfg.kv == 2.0 and isinstance(cfg.kv, float)
+    assert cfg.kv == 2.0
+    assert isinstance(cfg.kv, float)
 
 
-@pytest.mark.parametrize("key, value, message", [
+@pytest.mark.parametrize(("key", "value", "message"), [
     ("kv", -1.0, "controller.kv must be > 0"),
     ("kv", float("nan"), "must be finite"),
     ("law", "pid", "controller.law must be one of nonlinear, linear"),
@@ -66,22 +67,23 @@ def test_bad_robot_values_are_refused_with_the_field_name():
     with pytest.raises(ConfigError, match=r"robot.arm.dh_a must have 5 entries"):
         robot_config_from_flat(bad)
     bad = dict(flat, **{"robot.base.wheel_radius": 0.0})
-    with pytest.raises(ConfigError, match="robot.base.wheel_radius must be > 0"):
+    with pytest.raises(ConfigError, match=r"robot\.base\.wheel_radius must be > 0"):
         robot_config_from_flat(bad)
     bad = dict(flat, **{"robot.arm.joint_position_min": [3.0] * 5})
-    with pytest.raises(ConfigError, match="position min 3.0 must be below max"):
+    with pytest.raises(ConfigError, match=r"position min 3\.0 must be below max"):
         robot_config_from_flat(bad)
     bad = dict(flat)
     del bad["robot.base.mount_translation"]
-    with pytest.raises(ConfigError, match="missing robot parameter robot.base.mount_translation"):
+    with pytest.raises(ConfigError,
+                       match=r"missing robot parameter robot\.base\.mount_translation"):
         robot_config_from_flat(bad)
 
 
 def test_missing_or_broken_files_give_clear_errors(tmp_path):
-    with pytest.raises(ConfigError, match="nope.yaml: cannot be read"):
+    with pytest.raises(ConfigError, match=r"nope\.yaml: cannot be read"):
         load_yaml(tmp_path / "nope.yaml")
     (tmp_path / "bad.yaml").write_text("a: [1, 2\n")
-    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML at line 2"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML at line 2"):
         load_yaml(tmp_path / "bad.yaml")
 
 

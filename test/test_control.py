@@ -21,7 +21,7 @@ def flow_rate_of_log(log, x_err, twist, h=1e-6):
     return (log(dq.mult(x_err, step)) - log(dq.mult(x_err, back))) / (2 * h)
 
 
-@pytest.mark.parametrize("error_log, log", [("spatial", dq.dq_log), ("body", dq.dq_log_body)])
+@pytest.mark.parametrize(("error_log", "log"), [("spatial", dq.dq_log), ("body", dq.dq_log_body)])
 def test_adaptive_gain_terms_match_finite_differences(rng, error_log, log):
     for _ in range(100):
         x_err = dq.shortest(random_pose(rng, 0.5))
@@ -62,7 +62,8 @@ def test_damped_solve_is_exact_away_from_singularities_and_bounded_at_them(rng):
     # A rank-deficient task: the damped solution stays bounded (1 / (2 lambda) at worst).
     S = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 1e-9, 0, 0])[:, :7]
     u, sigma = damped_pinv_solve(S, np.ones(8), 0.02, 0.02)
-    assert sigma < 1e-8 and np.abs(u).max() <= 1.0 / (2 * 0.02) + 1e-9
+    assert sigma < 1e-8
+    assert np.abs(u).max() <= 1.0 / (2 * 0.02) + 1e-9
 
 
 def test_null_space_motion_does_not_disturb_the_task(rng):

@@ -48,7 +48,8 @@ def test_goal_sets_are_where_they_say(model, sets):
         spec = GOAL_SETS[kind]
         headings = []
         for q in goals:
-            assert np.all(q[3:] > model.q_min) and np.all(q[3:] < model.q_max)
+            assert np.all(q[3:] > model.q_min)
+            assert np.all(q[3:] < model.q_max)
             d = math.hypot(q[0] - x0, q[1] - y0)
             assert spec["distance"][0] <= d <= spec["distance"][1]
             bearing = math.atan2(q[1] - y0, q[0] - x0)

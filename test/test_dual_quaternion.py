@@ -121,7 +121,7 @@ def test_adjoint_rotates_twists(rng):
     np.testing.assert_allclose(dq.ad(dq.conj(x), dq.ad(x, w)), w, atol=1e-12)
 
 
-@pytest.mark.parametrize("bad, message", [
+@pytest.mark.parametrize(("bad", "message"), [
     (([0, 0, 0], [0, 0, 0, 0]), "norm 0"),
     (([0, 0, 0], [1.0, 0, 0, 0.1]), "not within"),
     (([math.nan, 0, 0], [1.0, 0, 0, 0]), "non-finite"),

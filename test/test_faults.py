@@ -196,7 +196,8 @@ def test_recorder_reports_dropped_messages(processes, tmp_path, stall):  # noqa:
         # some more (900-1400 went missing here).  What is missing was seen in the sequence
         # numbers (all of it but a lost tail, which no later number reveals), never more.
         print(f"stalled recorder: {missing} missing, {reported} reported")
-        assert missing > 100 and 0.9 * missing <= reported <= missing, (missing, reported)
+        assert missing > 100, (missing, reported)
+        assert 0.9 * missing <= reported <= missing, (missing, reported)
         assert "dropped" in processes.log("recorder")
 
 

@@ -47,12 +47,14 @@ def test_layout_panels_topics_and_indices_match_the_nodes():
         assert field == ("position" if topic == "/joint_states" else "data")
     scene = layout["configById"]["3D!scene"]["topics"]
     # robot_markers comes from the visualizer node (live or beside a replay), not from bags.
-    assert set(scene) <= topics | {"/robot_markers"} and {"/base_pose", "/goal_pose"} <= set(scene)
+    assert set(scene) <= topics | {"/robot_markers"}
+    assert {"/base_pose", "/goal_pose"} <= set(scene)
     # The robot model: Foxglove's URDF layer reads /robot_description, which bag_frames adds to
     # every bag experiment records (with the /tf it needs), from the same robot config.
     from whole_body_control.bag_frames import FRAME_TOPICS
 
     (urdf,) = [layer for layer in layout["configById"]["3D!scene"]["layers"].values()
                if layer["layerId"] == "foxglove.Urdf"]
-    assert urdf["sourceType"] == "topic" and urdf["topic"] in FRAME_TOPICS
+    assert urdf["sourceType"] == "topic"
+    assert urdf["topic"] in FRAME_TOPICS
     assert layout["configById"]["3D!scene"]["followTf"] == "world"

@@ -60,7 +60,8 @@ def test_the_suite_runs_the_compiled_kernels():
     from whole_body_control.kinematics.whole_body import whole_body_state_t
 
     assert JIT_ENABLED
-    assert hasattr(dq.mult_t, "signatures") and hasattr(whole_body_state_t, "signatures")
+    assert hasattr(dq.mult_t, "signatures")
+    assert hasattr(whole_body_state_t, "signatures")
 
 
 def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
@@ -71,7 +72,8 @@ def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
     plain = np.load(out)
     compiled = closed_loop_commands()
     for name in CASES:
-        assert compiled[name].shape == plain[name].shape and len(plain[name]) >= 300, name
+        assert compiled[name].shape == plain[name].shape, name
+        assert len(plain[name]) >= 300, name
         # Same source, same IEEE operations in the same order: equal to rounding, in practice
         # bit for bit (the largest difference seen here was 0).
         np.testing.assert_allclose(compiled[name], plain[name], rtol=0, atol=1e-12,

@@ -36,8 +36,9 @@ def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_pa
         processes.start("goal_publisher", link.prefix(1) + py + [
             "whole_body_control.nodes.goal_publisher", "--ros-args",
             "-p", f"goals_file:={goals}"])
-        observer = processes.start("observer", link.prefix(1) + [
-            sys.executable, str(Path(__file__).parent / "netns_observer.py"), str(OBSERVE)])
+        observer = processes.start("observer", [
+            *link.prefix(1), sys.executable, str(Path(__file__).parent / "netns_observer.py"),
+            str(OBSERVE)])
         observer.wait(timeout=OBSERVE + 60)
         lines = [ln for ln in processes.log("observer").splitlines() if ln.startswith("{")]
         assert lines, processes.log("observer")
@@ -52,7 +53,8 @@ def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_pa
         # Safe whatever the outcome: every command finite and within the robot's limits.
         assert out["commands"] > 100, report
         assert out["nonfinite"] == 0, report
-        assert out["max_wheel"] <= 13.9 + 1e-9 and out["max_joint"] <= 3.0 + 1e-9, report
+        assert out["max_wheel"] <= 13.9 + 1e-9, report
+        assert out["max_joint"] <= 3.0 + 1e-9, report
         # Converged, or halted on stale input and commanding zero since: never moving on
         # regardless of what the link does.
         assert out["outcome"] == "converged" or (

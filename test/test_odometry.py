@@ -45,7 +45,8 @@ def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):  # noqa
     moving = [m for m in odom if m.twist.twist.linear.x != 0.0]
     assert moving, "the robot never moved"
     for m in moving[5:]:  # the body twist of the wheels' speeds (REP 105: child frame)
-        assert m.header.frame_id == "odom" and m.child_frame_id == "base_link"
+        assert m.header.frame_id == "odom"
+        assert m.child_frame_id == "base_link"
         assert m.twist.twist.linear.x == pytest.approx(v, rel=1e-12)
         assert m.twist.twist.angular.z == pytest.approx(w, rel=1e-12)
         assert m.twist.twist.linear.y == 0.0
@@ -55,7 +56,8 @@ def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):  # noqa
     first, last = min(by_stamp), max(by_stamp)  # the two readers matched at different times
     during = [p for p in poses if first <= stamp_to_seconds(p.header.stamp) <= last]
     shared = [p for p in during if stamp_to_seconds(p.header.stamp) in by_stamp]
-    assert len(during) > 10 and len(shared) == len(during)  # each base_pose has its odom
+    assert len(during) > 10
+    assert len(shared) == len(during)
     for p in shared:  # no tracker noise configured: the same pose
         o = by_stamp[stamp_to_seconds(p.header.stamp)].pose.pose
         assert (o.position.x, o.position.y) == (p.pose.position.x, p.pose.position.y)

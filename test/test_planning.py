@@ -92,7 +92,8 @@ def test_plan_is_feasible_within_its_limits_and_ends_at_the_goal(model, goals):
         assert np.abs(acc[:, 1]).max() <= cfg.plan_angular_acceleration * 1.01
         assert np.abs(acc[:, 2:]).max() <= cfg.plan_joint_acceleration * 1.01
         # At rest at both ends.
-        assert np.abs(u[0]).max() < 1e-12 and np.abs(u[-1]).max() < 1e-12
+        assert np.abs(u[0]).max() < 1e-12
+        assert np.abs(u[-1]).max() < 1e-12
 
 
 def test_plan_twist_and_rate_match_finite_differences(model, goals):
@@ -131,7 +132,9 @@ def test_generator_direct_mode_is_the_goal_itself(model, goals):
     x_goal = model.fkm(goals[0])
     gen.set_goal(x_goal, 0.0)
     ref = gen.reference(Q_START, 0.0)
-    assert ref.final and not ref.moving and ref.u_ref is None
+    assert ref.final
+    assert not ref.moving
+    assert ref.u_ref is None
     np.testing.assert_array_equal(ref.x_ref, x_goal)
     assert gen.plans == 0
 
@@ -141,7 +144,8 @@ def test_generator_plans_once_per_goal_and_again_after_a_halt(model, goals):
     x_goal = model.fkm(goals[1])
     gen.set_goal(x_goal, 0.0)
     first = gen.reference(Q_START, 0.0)
-    assert not first.final and gen.plans == 1
+    assert not first.final
+    assert gen.plans == 1
     assert not gen.set_goal(-x_goal, 0.5)  # the same pose, other sign: not a new goal
     gen.reference(Q_START, 0.5)
     assert gen.plans == 1
@@ -156,7 +160,7 @@ def test_generator_plans_once_per_goal_and_again_after_a_halt(model, goals):
 
 
 @pytest.mark.parametrize("law", ["nonlinear", "linear"])
-@pytest.mark.parametrize("kind, speed, radius", [("line", 0.15, 0.5), ("circle", 0.05, 1.0),
+@pytest.mark.parametrize(("kind", "speed", "radius"), [("line", 0.15, 0.5), ("circle", 0.05, 1.0),
                                                  ("circle", 0.15, 0.5), ("circle", 0.15, -0.5)])
 def test_moving_goal_is_tracked_to_1e3_from_15_s(model, law, kind, speed, radius):
     """Issue 11: the start pose carried 0.3 m ahead, then a line or a circle (0.3 rad/s)."""
@@ -225,7 +229,8 @@ def test_planned_run_converges_where_direct_regulation_crawls(model):
     direct = run_closed_loop(
         make_controller(model, load_controller_config().replace(reference="direct")),
         KinematicPlant(model, Q_START), x_goal, max_time=20.0, stop=stop)
-    assert planned.converged_tick is not None and planned.converged_tick < 1500
+    assert planned.converged_tick is not None
+    assert planned.converged_tick < 1500
     assert direct.converged_tick is None
     assert len(planned.planned_base_paths) == 1
     np.testing.assert_allclose(planned.planned_base_paths[0][-1][:2], planned.q[-1][:2],
@@ -234,7 +239,10 @@ def test_planned_run_converges_where_direct_regulation_crawls(model):
 
 def test_reference_fields_default_to_a_fixed_goal(model):
     ref = Reference(model.fkm(Q_START))
-    assert ref.final and not ref.moving and ref.q_ref is None and ref.u_ref is None
+    assert ref.final
+    assert not ref.moving
+    assert ref.q_ref is None
+    assert ref.u_ref is None
 
 
 def test_goal_twist_estimator_tells_motion_from_noise_and_jumps(model):
@@ -302,5 +310,5 @@ def test_goal_publisher_reads_its_motions(model, tmp_path):
         assert isinstance(motion_of(moving, found[-1]), GoalMotion)
     goals.write_text("goals:\n  - {position: [1, 0, 0.3], orientation: [1, 0, 0, 0]}\n"
                      "moving: {kind: spiral}\n")
-    with pytest.raises(ConfigError, match="moving.kind must be one of line, circle"):
+    with pytest.raises(ConfigError, match=r"moving\.kind must be one of line, circle"):
         load_goals(goals, model)

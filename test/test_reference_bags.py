@@ -30,7 +30,8 @@ def test_every_scenario_and_run_has_a_reference_bag_and_they_stay_small():
 def test_reference_bag_verifies_against_the_library(bag, capsys):
     meta = read_metadata(bag)
     custom = meta["custom_data"]
-    assert custom["scenario"] == bag.parent.name and custom["run"] == bag.name
+    assert custom["scenario"] == bag.parent.name
+    assert custom["run"] == bag.name
     assert json.loads(custom["dropped_messages"])["total"] == 0
     result = verify_bag(bag)
     assert result.ticks >= 400
@@ -51,7 +52,9 @@ def test_clamping_reference_bags_include_the_switch_of_goals():
                                                  ["controller_state"])]
         col = fields_of(msgs[0]).index("goal")
         goals = [int(m.data[col]) for m in msgs]
-        assert goals[0] == 1 and goals[-1] == 2 and goals == sorted(goals)
+        assert goals[0] == 1
+        assert goals[-1] == 2
+        assert goals == sorted(goals)
 
 
 def test_state_fields_of_a_bag_without_labels_are_the_first_layout():
@@ -63,5 +66,7 @@ def test_state_fields_of_a_bag_without_labels_are_the_first_layout():
     msg = SimpleNamespace(layout=SimpleNamespace(dim=[]),
                           data=[0.0] * (len(STATE_FIELDS) + 8 + n + 3 + n + 2 + n))
     labels = fields_of(msg)
-    assert len(labels) == len(msg.data) and "goal" not in labels
-    assert labels[:9] == list(STATE_FIELDS) and labels[9] == "x_err_0"
+    assert len(labels) == len(msg.data)
+    assert "goal" not in labels
+    assert labels[:9] == list(STATE_FIELDS)
+    assert labels[9] == "x_err_0"

@@ -74,7 +74,9 @@ def test_broken_input_gives_a_clear_error(processes, tmp_path, case):  # noqa: F
     proc = processes.start("replay", args, ok_codes=(2,))
     wait_for(lambda: proc.poll() is not None, 30, "replay to fail")
     out = processes.log("replay")
-    assert proc.returncode == 2 and out.startswith("replay: ") and "Traceback" not in out
+    assert proc.returncode == 2
+    assert out.startswith("replay: ")
+    assert "Traceback" not in out
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +143,8 @@ def test_report_of_recorded_runs(recorded_run, tmp_path):
     md = (out / "report.md").read_text()
     assert "| linear | 1860 |" in md
     csv = (out / "report.csv").read_text().splitlines()
-    assert csv[0].startswith("run,ticks,") and csv[1].startswith("linear,1860.0,")
+    assert csv[0].startswith("run,ticks,")
+    assert csv[1].startswith("linear,1860.0,")
     for png in ("error_coefficients", "error_and_commands", "joints", "lyapunov_and_gain",
                 "paths"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"

@@ -83,7 +83,7 @@ def last_values(received):
 
 
 def test_invalid_inputs_are_rejected_with_a_reason(graph):
-    controller, helper, executor, pubs, received = graph
+    controller, _helper, executor, pubs, received = graph
     wait_for(lambda: pubs["base_pose"].get_subscription_count() > 0, 10, "discovery",
              poll=lambda: executor.spin_once(timeout_sec=0.01))
     pubs["base_pose"].publish(pose(x=math.nan))
@@ -104,7 +104,8 @@ def test_invalid_inputs_are_rejected_with_a_reason(graph):
         s.message == "waiting: no base_pose or joint_states yet" for s in received["status"]),
         10, "waiting for inputs")
     assert {s.level for s in received["status"]} == {DiagnosticStatus.WARN}
-    assert received["wheel_velocities"] and all(v == [0.0, 0.0]
+    assert received["wheel_velocities"]
+    assert all(v == [0.0, 0.0]
                                                 for v in received["wheel_velocities"])
 
 
@@ -154,11 +155,15 @@ def test_runtime_gain_changes_are_validated(graph):
     assert "controller.kv" in result.reason
     assert controller.config.kv == before
     result = controller.set_parameters([Parameter("controller.law", value="pid")])[0]
-    assert not result.successful and "nonlinear, linear" in result.reason
+    assert not result.successful
+    assert "nonlinear, linear" in result.reason
     result = controller.set_parameters([Parameter("controller.kv", value=2.5)])[0]
-    assert result.successful and controller.config.kv == 2.5 and controller.law.config.kv == 2.5
+    assert result.successful
+    assert controller.config.kv == 2.5
+    assert controller.law.config.kv == 2.5
     result = controller.set_parameters([Parameter("controller.period", value=0.02)])[0]
-    assert result.successful and controller.timer.timer_period_ns == 20_000_000
+    assert result.successful
+    assert controller.timer.timer_period_ns == 20_000_000
     result = controller.set_parameters([Parameter("robot.base.wheel_radius", value=1.0)])[0]
     assert not result.successful  # geometry is read-only
 
@@ -195,14 +200,16 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # no
     assert build.returncode == 0, build.stdout + build.stderr
     lib = tmp_path / "install" / "whole_body_control" / "lib" / "whole_body_control"
     for exe in EXECUTABLES:
-        assert (lib / exe).is_file() and os.access(lib / exe, os.X_OK), exe
+        assert (lib / exe).is_file(), exe
+        assert os.access(lib / exe, os.X_OK), exe
     site = next((tmp_path / "install" / "whole_body_control" / "lib").glob(
         "python3*/site-packages"))
     monkeypatch.setenv("PYTHONPATH", f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
     for exe in ("experiment", "simulate", "replay"):
         out = subprocess.run([str(lib / exe), "--help"], capture_output=True, text=True,
                              timeout=60)
-        assert out.returncode == 0 and "usage" in out.stdout, out.stderr
+        assert out.returncode == 0, out.stderr
+        assert "usage" in out.stdout, out.stderr
     started = {exe: processes.start(exe, [str(lib / exe), "--ros-args", "-p",
                                           f"output:={tmp_path / 'bag'}"] if exe == "recorder"
                                     else [str(lib / exe)])
@@ -217,7 +224,7 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # no
     assert str(site) in out.stdout
 
 
-def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale(ros_domain):  # noqa: F811,E501
+def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale(ros_domain):  # noqa: F811
     from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
 
     context = rclpy.Context()
@@ -269,7 +276,7 @@ def test_a_goal_behind_is_planned_and_the_plan_published(graph):
     from nav_msgs.msg import Path as PathMsg
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    controller, helper, executor, pubs, received = graph
+    controller, helper, executor, pubs, _received = graph
     model = WholeBody.from_yaml()
     q_goal = np.array([-0.6, 0.1, 2.8, 0.2, 0.3, -1.6, -1.2, 1.1])
     goal = model.fkm(q_goal)
@@ -290,7 +297,8 @@ def test_a_goal_behind_is_planned_and_the_plan_published(graph):
     goal_p, _ = dq.pose_from_dual_quaternion(goal)
     assert np.allclose([ee.position.x, ee.position.y, ee.position.z], goal_p, atol=1e-9)
     start = got["base"].poses[0].pose.position
-    assert abs(start.x) < 1e-9 and abs(start.y) < 1e-9  # from where the base stood
+    assert abs(start.x) < 1e-9
+    assert abs(start.y) < 1e-9
     assert got["base"].header.frame_id == "world"
     # The goal pose arriving again (the publisher republishes it) plans nothing new.
     plans = controller.generator.plans
@@ -298,7 +306,8 @@ def test_a_goal_behind_is_planned_and_the_plan_published(graph):
         _feed(executor, helper, pubs, goal=goal)
     assert controller.generator.plans == plans
     # While the plan leads there, the controller is moving, not converged.
-    assert controller.mode == "moving" and not controller._reference.final
+    assert controller.mode == "moving"
+    assert not controller._reference.final
 
 
 def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
@@ -306,7 +315,7 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
 
     from whole_body_control.nodes.conversions import twist_msg
 
-    controller, helper, executor, pubs, received = graph
+    controller, helper, executor, pubs, _received = graph
     pub_twist = helper.create_publisher(TwistStamped, "goal_twist", 10)
     model = WholeBody.from_yaml()
     goal = model.fkm(np.array([0.3, 0.0, 0.0, *Q0]))
@@ -327,7 +336,9 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
     ref = controller._reference
     # (A goal_pose that came before its first goal_twist was a fixed goal, perhaps planned
     # for; now the reference is the moving goal itself, not a plan's.)
-    assert ref.moving and ref.final and ref.u_ref is None
+    assert ref.moving
+    assert ref.final
+    assert ref.u_ref is None
     # The twist is the one sent, at the goal sample it came with ...
     linear, angular = dq.velocity_from_body_twist(controller.generator.goal, ref.twist)
     assert np.allclose(linear, [0.1, 0.0, 0.0], atol=1e-9)
@@ -340,7 +351,7 @@ def test_goal_twist_is_estimated_from_goal_stamps(graph):
     """A tracked goal moving at 0.1 m/s, sampled at 30 Hz: the controller estimates its twist."""
     from builtin_interfaces.msg import Time as TimeMsg
 
-    controller, helper, executor, pubs, received = graph
+    controller, helper, executor, pubs, _received = graph
     model = WholeBody.from_yaml()
     x0 = model.fkm(np.array([0.3, 0.0, 0.0, *Q0]))
     wait_for(lambda: pubs["goal_pose"].get_subscription_count() > 0, 10, "discovery",
@@ -350,7 +361,7 @@ def test_goal_twist_is_estimated_from_goal_stamps(graph):
         x = dq.mult(dq.dual_quaternion_from_translation_rotation(
             np.array([0.1 * (t - 100.0), 0.0, 0.0]), np.array([1.0, 0, 0, 0])), x0)
         _feed(executor, helper, pubs, goal=x,
-              goal_stamp=TimeMsg(sec=int(t), nanosec=int(round((t % 1) * 1e9)) % 10**9))
+              goal_stamp=TimeMsg(sec=int(t), nanosec=round((t % 1) * 1e9) % 10**9))
     spin_until(executor, lambda: controller.generator.moving, 10, "a moving goal")
     twist = controller.estimator.twist
     linear, _ = dq.velocity_from_body_twist(controller.generator.goal, twist)

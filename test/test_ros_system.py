@@ -48,7 +48,8 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
     md = (out / "thesis_comparison" / "report" / "report.md").read_text()
     ratio = report["nonlinear"]["effort"] / report["linear"]["effort"]
     assert f"effort ratio nonlinear / linear: {ratio:.4f} (thesis Table 5.1: 0.5293)" in md
-    assert "| nonlinear |" in md and "| 4.8729 | 650 |" in md
+    assert "| nonlinear |" in md
+    assert "| 4.8729 | 650 |" in md
     # Both bags read back with rosbags and with the independent mcap + mcap_ros2 reader.
     for name in ("nonlinear", "linear"):
         bag = out / "thesis_comparison" / name
@@ -99,7 +100,8 @@ def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  
                                 "linear")["reach_anywhere"]
     for name in ("nonlinear", "linear"):
         got, want = report[name], pure[name].metrics
-        assert got["converged"] == 1.0 and got["final_error"] < 1e-3
+        assert got["converged"] == 1.0
+        assert got["final_error"] < 1e-3
         # The goal crosses as a pose message, rounded in its last bits, which the inverse
         # kinematics carries to about 1e-11 rad in the plan: equal to 1e-9, relative.
         assert got["ticks"] == want["ticks"]
@@ -111,7 +113,8 @@ def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  
         assert len(paths) == 3
         last = paths[-1].poses[-1].pose.position
         q_end = pure[name].trajectory.q[-1]
-        assert abs(last.x - q_end[0]) < 0.01 and abs(last.y - q_end[1]) < 0.01
+        assert abs(last.x - q_end[0]) < 0.01
+        assert abs(last.y - q_end[1]) < 0.01
 
 
 def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: F811

@@ -102,7 +102,8 @@ def test_clamping_keeps_limits_and_settles_at_the_constrained_nearest_pose(clamp
     model = scenario.model()
     for name, r in runs.items():
         q = np.asarray(r.trajectory.q)
-        assert q[:, 3:].max() <= model.q_max.max() + 1e-9 and q[:, 3:].min() >= -np.pi / 2 - 1e-9
+        assert q[:, 3:].max() <= model.q_max.max() + 1e-9
+        assert q[:, 3:].min() >= -np.pi / 2 - 1e-9
         np.testing.assert_allclose(q[:, :3], 0.0, atol=0)  # the base stays put
         phase = np.asarray(r.trajectory.phase)
         end_first = int(np.nonzero(phase == 0)[0][-1])
@@ -115,7 +116,7 @@ def test_clamping_keeps_limits_and_settles_at_the_constrained_nearest_pose(clamp
 
 
 def test_modified_clamping_gets_back_while_the_original_stays_blocked(clamping):
-    scenario, runs = clamping
+    _scenario, runs = clamping
     modified, original = runs["modified"], runs["original"]
     assert modified.trajectory.phase_converged[1] is not None
     assert modified.metrics["final_error"] < 1e-4
@@ -145,16 +146,19 @@ def test_real_robot_limits_hold_with_the_clamping_and_break_without(tmp_path):
                                        3 * np.pi / 4])
     np.testing.assert_allclose(q_min, [-np.pi, -3 * np.pi / 4, np.pi / 4, -np.pi / 2,
                                        -np.pi / 2])
-    assert np.all(scenario.start[3:] >= q_min) and np.all(scenario.start[3:] <= q_max)
+    assert np.all(scenario.start[3:] >= q_min)
+    assert np.all(scenario.start[3:] <= q_max)
     assert scenario.robot.arm.joint_position_max[1] > q_max[1]  # the hardware allows more
     runs = {r.name: r for r in run_scenario(scenario)}
     for r in runs.values():
-        assert r.metrics["converged"] == 1.0 and r.metrics["final_error"] < 1e-4, r.name
+        assert r.metrics["converged"] == 1.0, r.name
+        assert r.metrics["final_error"] < 1e-4, r.name
     beyond = {name: np.maximum(np.asarray(r.trajectory.q)[:, 3:] - q_max,
                                q_min - np.asarray(r.trajectory.q)[:, 3:]).max(axis=0)
               for name, r in runs.items()}
     assert np.all(beyond["with_clamping"] <= 1e-9), beyond["with_clamping"]
-    assert beyond["without_clamping"][1] > 0.5 and beyond["without_clamping"][2] > 0.5
+    assert beyond["without_clamping"][1] > 0.5
+    assert beyond["without_clamping"][2] > 0.5
     # the metric the tables show is measured against the controller's (real) limits
     assert runs["with_clamping"].metrics["limit_excess"] <= 1e-9
     assert runs["without_clamping"].metrics["limit_excess"] == pytest.approx(

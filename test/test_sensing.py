@@ -28,7 +28,8 @@ def test_tracker_delivers_frames_at_its_rate_and_latency():
     assert np.all((np.abs(gaps - 0.03) < 1e-9) | (np.abs(gaps - 0.04) < 1e-9))
     assert np.mean(gaps) == pytest.approx(1 / 30, rel=0.02)
     for t, stamp, x in (s for s in seen if s is not None):
-        assert 0.05 - 1e-9 <= t - stamp <= 0.05 + 1 / 30 + 0.01 and x == pytest.approx(stamp)
+        assert 0.05 - 1e-9 <= t - stamp <= 0.05 + 1 / 30 + 0.01
+        assert x == pytest.approx(stamp)
 
 
 def test_predictor_reproduces_the_plant_from_a_late_measurement(model):

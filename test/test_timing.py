@@ -16,7 +16,8 @@ def test_loop_stats_report_period_error_and_latency():
         stats.tick_done(t + 0.0003)
     s = stats.summary()
     assert s["samples"] == 100
-    assert s["period_error_p50_ms"] < 1e-6 and abs(s["period_error_max_ms"] - 2.0) < 1e-6
+    assert s["period_error_p50_ms"] < 1e-6
+    assert abs(s["period_error_max_ms"] - 2.0) < 1e-6
     assert abs(s["latency_p50_ms"] - 0.3) < 1e-6
     lockstep = LoopStats(None)
     lockstep.tick_started(1.0)

@@ -23,7 +23,8 @@ def test_simulate_prints_the_table_and_writes_json(tmp_path, capsys):
     out = tmp_path / "m.json"
     assert simulate.main(["pick_and_place.yaml", "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "### pick_and_place" in text and "effort ratio nonlinear / linear" in text
+    assert "### pick_and_place" in text
+    assert "effort ratio nonlinear / linear" in text
     report = json.loads(out.read_text())
     assert set(report["pick_and_place"]) == {"nonlinear", "linear"}
 
@@ -85,6 +86,7 @@ def test_report_refuses_an_output_that_is_a_file(capsys, tmp_path):
     bag = Path(__file__).resolve().parents[1] / "bags" / "thesis_comparison" / "linear"
     code = report.main([str(bag), "--output", str(existing)])
     err = capsys.readouterr().err
-    assert code == 2 and "Traceback" not in err
+    assert code == 2
+    assert "Traceback" not in err
     assert f"report: --output {existing} is a file" in err
     assert existing.read_text() == "keep me"

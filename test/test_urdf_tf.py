@@ -175,7 +175,8 @@ def test_add_tf_adds_the_robot_to_an_existing_bag_in_place(tmp_path, capsys):
     capsys.readouterr()
     assert add_tf.main([str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "no such bag" in err
+    assert len(err.splitlines()) == 1
+    assert "no such bag" in err
 
 
 def test_live_transforms_carry_the_tree():

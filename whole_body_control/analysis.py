@@ -9,13 +9,19 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from whole_body_control.simulation import Trajectory  # noqa: E402
+from whole_body_control.simulation import Trajectory
 
-__all__ = ["plot_error_coefficients", "plot_error_and_commands", "plot_joints",
-           "plot_lyapunov_and_gain", "plot_paths", "write_report"]
+__all__ = [
+    "plot_error_and_commands",
+    "plot_error_coefficients",
+    "plot_joints",
+    "plot_lyapunov_and_gain",
+    "plot_paths",
+    "write_report",
+]
 
 
 def _save(fig, path: Path, title: str) -> Path:

@@ -18,16 +18,16 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from PIL import Image  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from PIL import Image
 
-from whole_body_control import dual_quaternion as dq  # noqa: E402
-from whole_body_control.kinematics.whole_body import WholeBody  # noqa: E402
-from whole_body_control.simulation import Trajectory  # noqa: E402
-from whole_body_control.tf_tree import frame_poses  # noqa: E402
-from whole_body_control.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames  # noqa: E402
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.simulation import Trajectory
+from whole_body_control.tf_tree import frame_poses
+from whole_body_control.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
 
 __all__ = ["FPS", "MAX_FRAMES", "animate_run", "frame_ticks"]
 
@@ -39,7 +39,7 @@ _AXIS_LENGTH = 0.08  # m, the frames' axes
 def frame_ticks(ticks: int, period: float, max_frames: int = MAX_FRAMES) -> np.ndarray:
     """The ticks drawn: ``FPS`` per simulated second, at most ``max_frames``, the last tick
     always included."""
-    wanted = min(max_frames, max(2, int(math.ceil(ticks * period * FPS)) + 1))
+    wanted = min(max_frames, max(2, math.ceil(ticks * period * FPS) + 1))
     return np.unique(np.linspace(0, ticks - 1, wanted).round().astype(int))
 
 

@@ -192,7 +192,7 @@ def _bag_information(path: Path) -> dict[str, Any]:
                     if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
                         return information(
                             yaml.safe_load(record.metadata["serialized_metadata"]))
-        except Exception:  # noqa: BLE001 - a truncated file has no summary: no metadata
+        except Exception:  # a truncated file has no summary: no metadata
             continue
     return {}
 

@@ -23,17 +23,17 @@ import numpy as np
 import yaml
 
 __all__ = [
+    "BASE_MAPPINGS",
+    "CLAMPING_MODES",
+    "ERROR_LOGS",
+    "LAWS",
+    "REFERENCE_MODES",
+    "TWIST_SOURCES",
     "ArmConfig",
     "BaseConfig",
     "ConfigError",
     "ControllerConfig",
     "RobotConfig",
-    "CLAMPING_MODES",
-    "LAWS",
-    "TWIST_SOURCES",
-    "ERROR_LOGS",
-    "BASE_MAPPINGS",
-    "REFERENCE_MODES",
     "controller_config_from_flat",
     "default_config_dir",
     "flatten",

@@ -48,14 +48,14 @@ from whole_body_control.simulation import (
 )
 
 __all__ = [
+    "GOAL_SETS",
     "RunResult",
     "RunSpec",
     "Scenario",
     "format_table",
+    "goal_set",
     "load_scenario",
     "run_scenario",
-    "GOAL_SETS",
-    "goal_set",
     "sample_reachable_goals",
 ]
 

@@ -188,7 +188,7 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
         converged = None
         if not callable(phase.goal):
             generator.set_goal(phase.goal, k * T)
-        for _ in range(int(round(phase.max_time / T))):
+        for _ in range(round(phase.max_time / T)):
             t = k * T
             q = plant.q.copy()
             q_seen = q
@@ -278,7 +278,7 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     if traj.q_min is not None and len(q):
         arm = q[:, 3:]
         excess = float(max(0.0, (arm - traj.q_max).max(), (traj.q_min - arm).max()))
-    first = max(1, int(round(1.0 / T)))
+    first = max(1, round(1.0 / T))
     out = {
         "ticks": float(len(u)),
         "time": float(len(u) * T),
@@ -303,7 +303,7 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     out["peak_jerk"] = float(np.abs(jerk).max()) if len(jerk) else 0.0
     out["overshoot"] = overshoot(a["x_err"])
     # Tracking a moving goal (issue 11's measure): the largest error from 15 s on.
-    late = a["goal_error"][int(round(15.0 / T)):] if len(u) else np.zeros(0)
+    late = a["goal_error"][round(15.0 / T):] if len(u) else np.zeros(0)
     out["max_error_after_15s"] = float(np.max(late)) if len(late) else float("nan")
     e = a["goal_error"]
     for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),

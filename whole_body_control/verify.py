@@ -143,7 +143,7 @@ def verify_bag(path: str | Path) -> VerifyResult:
             if first_state:
                 (goal_col, final_col, ref_col), first_state = _columns(msg), False
             states.append((t_rec, float(msg.data[0]),
-                           None if goal_col is None else int(round(msg.data[goal_col])),
+                           None if goal_col is None else round(msg.data[goal_col]),
                            _recorded_reference(msg.data, final_col, ref_col)))
         else:
             recorded[topic].append(np.asarray(msg.data, dtype=float))

@@ -45,7 +45,7 @@ from whole_body_control.control.limits import (
 from whole_body_control.control.solver import clamped_damped_solve, damped_pinv_solve
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
-__all__ = ["Reference", "StepResult", "WholeBodySolver", "ZERO_TWIST"]
+__all__ = ["ZERO_TWIST", "Reference", "StepResult", "WholeBodySolver"]
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
@@ -172,7 +172,8 @@ class WholeBodySolver:
         ``plan_tracking_gain``: a unicycle tracking law for the base (Kanayama et al. 1990) and a
         proportional one for the arm.  Only its null-space part acts: the task is untouched.
         """
-        assert reference.u_ref is not None and reference.q_ref is not None
+        assert reference.u_ref is not None
+        assert reference.q_ref is not None
         k = self.config.plan_tracking_gain
         x, y, phi = state.qs[0], state.qs[1], state.qs[2]
         q_ref, u_ref = reference.q_ref, reference.u_ref

@@ -30,7 +30,7 @@ class WholeBodyState:
     the control laws work on ``Xi`` directly.
     """
 
-    __slots__ = ("q", "qs", "x", "x_t", "Xi", "_J", "_x_w_b_t")
+    __slots__ = ("Xi", "_J", "_x_w_b_t", "q", "qs", "x", "x_t")
 
     def __init__(self, q: np.ndarray, x_t: tuple[float, ...], Xi: np.ndarray,
                  x_w_b_t: tuple[float, ...], qs: list[float] | None = None) -> None:

@@ -265,7 +265,7 @@ class ControllerNode(Node):
                 law.solver.continue_from(self.law.solver)  # the last command, not rest
                 self.law = law
                 if self.timer is not None and new.period != self.config.period:
-                    self.timer.timer_period_ns = int(round(new.period * 1e9))
+                    self.timer.timer_period_ns = round(new.period * 1e9)
                     self.loop.reset(new.period)
             else:
                 self.law.reconfigure(new)
@@ -471,7 +471,9 @@ class ControllerNode(Node):
 
     def tick(self, t: float) -> StepResult | None:
         """One control step at time ``t`` (s) with the latest inputs; publishes the command."""
-        assert self._q_base is not None and self._q_arm is not None and self._goal is not None
+        assert self._q_base is not None
+        assert self._q_arm is not None
+        assert self._goal is not None
         base = self._q_base
         if self.predictor is not None and self._base_stamp is not None:
             # The tracker's pose is from its capture time: carry it to now with what was sent.

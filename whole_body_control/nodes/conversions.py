@@ -26,13 +26,13 @@ __all__ = [
     "joint_state_msg",
     "odometry_msg",
     "path_msg",
-    "twist_msg",
-    "velocity_from_twist_msg",
     "pose_from_msg",
     "pose_msg",
-    "stamp_to_seconds",
     "seconds_to_stamp",
+    "stamp_to_seconds",
     "transform_msgs",
+    "twist_msg",
+    "velocity_from_twist_msg",
 ]
 
 #: A quaternion whose norm is within this of 1 is normalised; beyond it the message is rejected.
@@ -49,7 +49,7 @@ def stamp_to_seconds(stamp: Time) -> float:
 
 def seconds_to_stamp(t: float) -> Time:
     sec = math.floor(t)
-    nanosec = int(round((t - sec) * 1e9))
+    nanosec = round((t - sec) * 1e9)
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
     return Time(sec=int(sec), nanosec=nanosec)

@@ -97,7 +97,7 @@ def _total_ticks(scenario: Scenario, run: RunSpec, max_time: float | None = None
     the watcher's end of a run."""
     ticks = int(sum(round(p.max_time / run.controller.period) for p in scenario.phases))
     if max_time is not None:
-        ticks = min(ticks, int(round(max_time / run.controller.period)))
+        ticks = min(ticks, round(max_time / run.controller.period))
     return ticks
 
 
@@ -304,7 +304,7 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         # The status comes every status_period (sim time), so the last one can show up to that
         # many ticks fewer than the robot's cap; once it is that close and the clock has
         # stopped (no status for IDLE s of wall time), the run is over.
-        slack = int(math.ceil(STATUS_PERIOD / run.controller.period)) + 1
+        slack = math.ceil(STATUS_PERIOD / run.controller.period) + 1
 
         def over() -> bool:
             return watcher.done or watcher.ticks >= max_ticks or (
@@ -397,7 +397,7 @@ class _StopOnSignals:
         self._previous = {s: signal.signal(s, self._handle)
                           for s in (signal.SIGINT, signal.SIGTERM)}
 
-    def _handle(self, signum: int, frame: Any) -> None:  # noqa: ARG002 - handler signature
+    def _handle(self, signum: int, frame: Any) -> None:  # a signal handler's signature
         self.received.append(signum)
         if len(self.received) == 1:  # a second signal while stopping: let the stopping finish
             raise KeyboardInterrupt

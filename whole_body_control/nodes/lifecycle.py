@@ -108,7 +108,7 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
         return fail(prog, str(exc))
     stop: list[int] = []
 
-    def request_stop(signum, frame):  # noqa: ARG001 - signal handler signature
+    def request_stop(signum, frame):  # a signal handler's signature
         stop.append(signum)
 
     # Before rclpy.init, which takes a while: a signal then still ends the process cleanly.
@@ -149,7 +149,7 @@ def _log_start(node: Node, sections: dict[str, dict]) -> None:
     """Log what the node listens and talks on (names after remapping) and what looks wrong."""
     log = node.get_logger()
     for line in warnings_for(node.get_fully_qualified_name(), node.get_name(), sections,
-                             node._parameters, _overridden(node)):  # noqa: SLF001
+                             node._parameters, _overridden(node)):
         log.warn(line)
     subs = sorted({s.topic_name for s in node.subscriptions})
     pubs = sorted({p.topic_name for p in node.publishers} - {"/rosout", "/parameter_events"})
@@ -161,4 +161,4 @@ def _log_start(node: Node, sections: dict[str, dict]) -> None:
 
 
 def _overridden(node: Node) -> list[str]:
-    return list(node._parameter_overrides)  # noqa: SLF001 - rclpy has no public accessor
+    return list(node._parameter_overrides)  # rclpy has no public accessor

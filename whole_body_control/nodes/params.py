@@ -119,7 +119,7 @@ def config_parameters(group: str) -> tuple[Param, ...]:
 def _overrides(node: Node) -> dict[str, Parameter]:
     # rclpy keeps the parameter overrides of the command line and params files here; there is
     # no public accessor before a parameter is declared.
-    return node._parameter_overrides  # noqa: SLF001
+    return node._parameter_overrides
 
 
 def declare(node: Node, specs: Iterable[Param]) -> dict[str, Any]:
