@@ -241,14 +241,9 @@ def load_scenario(path: str | Path) -> Scenario:
 
     A relative ``robot:`` path is looked up next to the scenario first, then in ``config/``.
     """
-    path = Path(path)
-    if not path.is_file() and not path.is_absolute():
-        candidate = default_config_dir() / "scenarios" / path
-        if candidate.is_file():
-            path = candidate
+    path = _scenario_path(Path(path))
     tree = _read_tree(path)
     raw = flatten(tree)
-    name = str(raw.get("name", path.stem))
     robot_flat = load_yaml(_robot_path(raw.get("robot", "robot.yaml"), path))
     robot_flat.update({k: v for k, v in raw.items() if k.startswith("robot.")})
     robot = robot_config_from_flat(robot_flat)
@@ -261,56 +256,81 @@ def load_scenario(path: str | Path) -> Scenario:
             load_controller_config())
     except ConfigError as exc:
         raise ConfigError(f"{path.name}: controller: {exc}") from exc
-    phases_raw = _list(tree, path, "phases")
-    phases = []
-    for i, ph in enumerate(phases_raw):
-        if not isinstance(ph, Mapping):
-            raise ConfigError(f"{path.name}: phases[{i}] must be a mapping; got {ph!r}")
-        stop = _stop_criterion(ph.get("stop", {}), f"{path.name}: phases[{i}].stop")
-        motion = ph.get("motion")
-        if motion is not None:
-            if not isinstance(motion, Mapping) or motion.get("kind") not in MOTIONS:
-                raise ConfigError(f"{path.name}: phases[{i}].motion must be a mapping with kind "
-                                  f"one of {', '.join(MOTIONS)}; got {motion!r}")
-            if i != len(phases_raw) - 1:
-                raise ConfigError(f"{path.name}: phases[{i}].motion: only the last phase's goal "
-                                  f"can move")
-        phases.append(PhaseSpec(
-            goal=_goal(ph.get("goal"), model, f"{path.name}: phases[{i}].goal"),
-            stop=stop,
-            max_time=_positive(ph.get("max_time", 60.0), f"{path.name}: phases[{i}].max_time"),
-            label=str(ph.get("label", f"phase {i}")),
-            motion=dict(motion) if motion is not None else None,
-        ))
-    runs = []
-    for i, run in enumerate(_list(tree, path, "runs")):
-        overrides = flatten({"controller": run.get("controller", {})})
-        try:
-            ctrl = controller_config_from_flat(overrides, base_ctrl)
-        except ConfigError as exc:
-            raise ConfigError(f"{path.name}: runs[{i}]: {exc}") from exc
-        motion = run.get("motion")
-        if motion is not None and (not isinstance(motion, Mapping)
-                                   or motion.get("kind") not in MOTIONS):
-            raise ConfigError(f"{path.name}: runs[{i}].motion must be a mapping with kind one of "
-                              f"{', '.join(MOTIONS)}; got {motion!r}")
-        run_robot = None
-        if "robot" in run:  # the controller's model of the robot, e.g. tighter limits
-            run_robot = robot_config_from_flat(load_yaml(_robot_path(run["robot"], path)))
-        runs.append(RunSpec(str(run.get("name", f"run{i}")), ctrl,
-                            dict(motion) if motion is not None else None, run_robot))
+    phases = _phases(_list(tree, path, "phases"), model, path)
+    runs = [_run(i, run, base_ctrl, path) for i, run in enumerate(_list(tree, path, "runs"))]
     if not phases or not runs:
         raise ConfigError(f"{path}: a scenario needs at least one phase and one run")
     thesis_raw = tree.get("thesis")
     thesis: dict[str, Any] = dict(thesis_raw) if isinstance(thesis_raw, dict) else {}
-    sensing = tree.get("sensing")
-    allowed = {"rate", "latency", "position_std", "heading_std", "seed", "compensation"}
-    if sensing is not None and (not isinstance(sensing, dict) or set(sensing) - allowed):
-        raise ConfigError(f"{path.name}: sensing must be a mapping of {', '.join(sorted(allowed))}"
-                          f"; got {sensing!r}")
-    return Scenario(name, str(raw.get("description", "")), robot, start, tuple(phases),
-                    tuple(runs), thesis, path, sensing)
+    return Scenario(str(raw.get("name", path.stem)), str(raw.get("description", "")), robot,
+                    start, tuple(phases), tuple(runs), thesis, path,
+                    _sensing(tree.get("sensing"), path))
 
+
+def _scenario_path(path: Path) -> Path:
+    """``path``, or a bare name found in the package's ``config/scenarios/``."""
+    if not path.is_file() and not path.is_absolute():
+        candidate = default_config_dir() / "scenarios" / path
+        if candidate.is_file():
+            return candidate
+    return path
+
+
+def _motion(motion: Any, where: str) -> dict[str, Any] | None:
+    """A ``motion:`` mapping checked (None when absent)."""
+    if motion is None:
+        return None
+    if not isinstance(motion, Mapping) or motion.get("kind") not in MOTIONS:
+        raise ConfigError(f"{where} must be a mapping with kind one of {', '.join(MOTIONS)}; "
+                          f"got {motion!r}")
+    return dict(motion)
+
+
+def _phases(phases_raw: list[dict[str, Any]], model: WholeBody, path: Path) -> list[PhaseSpec]:
+    """The ``phases:`` of a scenario, each checked; only the last one's goal may move."""
+    phases = []
+    for i, ph in enumerate(phases_raw):
+        where = f"{path.name}: phases[{i}]"
+        if not isinstance(ph, Mapping):
+            raise ConfigError(f"{where} must be a mapping; got {ph!r}")
+        motion = _motion(ph.get("motion"), f"{where}.motion")
+        if motion is not None and i != len(phases_raw) - 1:
+            raise ConfigError(f"{where}.motion: only the last phase's goal can move")
+        phases.append(PhaseSpec(
+            goal=_goal(ph.get("goal"), model, f"{where}.goal"),
+            stop=_stop_criterion(ph.get("stop", {}), f"{where}.stop"),
+            max_time=_positive(ph.get("max_time", 60.0), f"{where}.max_time"),
+            label=str(ph.get("label", f"phase {i}")),
+            motion=motion,
+        ))
+    return phases
+
+
+def _run(i: int, run: dict[str, Any], base: ControllerConfig, path: Path) -> RunSpec:
+    """``runs[i]``: its controller on top of the scenario's, its motion, its robot model."""
+    try:
+        ctrl = controller_config_from_flat(flatten({"controller": run.get("controller", {})}),
+                                           base)
+    except ConfigError as exc:
+        raise ConfigError(f"{path.name}: runs[{i}]: {exc}") from exc
+    motion = _motion(run.get("motion"), f"{path.name}: runs[{i}].motion")
+    run_robot = None
+    if "robot" in run:  # the controller's model of the robot, e.g. tighter limits
+        run_robot = robot_config_from_flat(load_yaml(_robot_path(run["robot"], path)))
+    return RunSpec(str(run.get("name", f"run{i}")), ctrl, motion, run_robot)
+
+
+_SENSING_KEYS = {"rate", "latency", "position_std", "heading_std", "seed", "compensation"}
+
+
+def _sensing(sensing: Any, path: Path) -> dict[str, Any] | None:
+    """The ``sensing:`` block checked (None: exact sensing)."""
+    if sensing is None:
+        return None
+    if not isinstance(sensing, dict) or set(sensing) - _SENSING_KEYS:
+        raise ConfigError(f"{path.name}: sensing must be a mapping of "
+                          f"{', '.join(sorted(_SENSING_KEYS))}; got {sensing!r}")
+    return sensing
 
 def _positive(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
