@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -107,8 +108,7 @@ def _recorded_reference(data, final_col: int | None, ref_col: int | None) -> Ref
 
 def verify_bag(path: str | Path) -> VerifyResult:
     """Recompute every tick of a recorded controller run; see the module docs."""
-    meta = read_metadata(path)
-    custom = meta["custom_data"]
+    custom = read_metadata(path)["custom_data"]
     if custom.get("clock") == "realtime":
         raise BagError(f"{path}: a real-time bag (custom_data clock: realtime); --verify "
                        "recomputes lockstep bags only, where every tick's inputs carry the "
@@ -117,48 +117,75 @@ def verify_bag(path: str | Path) -> VerifyResult:
              else load_robot_config())
     config = controller_config_from_bag(custom, path)
     model = WholeBody(robot)
-    law = make_controller(model, config)
-    generator = ReferenceGenerator(model, config)
-    names = list(robot.arm.joint_names)
-    bases: dict[int, np.ndarray] = {}
-    arms: dict[int, np.ndarray] = {}
-    goals: list[tuple[int, np.ndarray]] = []
-    # record time, t, goal index, the recorded moving reference
-    states: list[tuple[int, float, int | None, Reference | None]] = []
-    recorded: dict[str, list[np.ndarray]] = {"wheel_velocities": [], "arm_joint_velocities": []}
-    goal_col = final_col = ref_col = None  # where the fields are in controller_state
-    first_state = True
-    # Topics are matched by stamps, not by their order in the bag: under sim time a tick's
-    # state and its commands are recorded with the same timestamp, in no defined order.
+    run = _read_run(path, list(robot.arm.joint_names))
+    computed, problems = _recompute(path, run, make_controller(model, config),
+                                    ReferenceGenerator(model, config))
+    if not computed and not problems:
+        raise BagError(f"{path}: no controller ticks (controller_state) to verify")
+    return _compare(computed, run.commands, problems)
+
+
+@dataclass
+class _RecordedRun:
+    """What a bag holds of a run: inputs by stamp (ns), goals and ticks by record time (ns)."""
+
+    bases: dict[int, np.ndarray] = field(default_factory=dict)
+    arms: dict[int, np.ndarray] = field(default_factory=dict)
+    goals: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    #: per tick: record time, t (s), the goal's index (None: older bags), a recorded moving
+    #: reference (None: a fixed goal)
+    ticks: list[tuple[int, float, int | None, Reference | None]] = field(default_factory=list)
+    commands: dict[str, list[np.ndarray]] = field(default_factory=lambda: {
+        "wheel_velocities": [], "arm_joint_velocities": []})
+
+    def distinct_goals(self) -> list[np.ndarray]:
+        """The goals as the controller counted them: the same pose again is not a new goal."""
+        distinct: list[np.ndarray] = []
+        for _r, g in self.goals:
+            if not distinct or not dq.same_pose(g, distinct[-1]):
+                distinct.append(g)
+        return distinct
+
+
+def _read_run(path: str | Path, names: list[str]) -> _RecordedRun:
+    """The recorded run.  Topics are matched by stamps, not by their order in the bag: under
+    sim time a tick's state and its commands are recorded with the same timestamp, in no
+    defined order."""
+    run = _RecordedRun()
+    columns: tuple[int | None, int | None, int | None] | None = None
     for topic, t_rec, msg in read_messages(path, TOPICS):
         if topic == "base_pose":
-            bases[stamp_ns(msg)] = base_configuration(msg)
+            run.bases[stamp_ns(msg)] = base_configuration(msg)
         elif topic == "joint_states":
             arm = arm_configuration(msg, names)
             if arm is not None:
-                arms[stamp_ns(msg)] = arm
+                run.arms[stamp_ns(msg)] = arm
         elif topic == "goal_pose":
-            goals.append((t_rec, pose_of(msg)))
+            run.goals.append((t_rec, pose_of(msg)))
         elif topic == "controller_state":
-            if first_state:
-                (goal_col, final_col, ref_col), first_state = _columns(msg), False
-            states.append((t_rec, float(msg.data[0]),
-                           None if goal_col is None else round(msg.data[goal_col]),
-                           _recorded_reference(msg.data, final_col, ref_col)))
+            if columns is None:
+                columns = _columns(msg)  # where the fields are in controller_state
+            goal_col, final_col, ref_col = columns
+            run.ticks.append((t_rec, float(msg.data[0]),
+                              None if goal_col is None else round(msg.data[goal_col]),
+                              _recorded_reference(msg.data, final_col, ref_col)))
         else:
-            recorded[topic].append(np.asarray(msg.data, dtype=float))
+            run.commands[topic].append(np.asarray(msg.data, dtype=float))
+    return run
+
+
+def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: ReferenceGenerator
+               ) -> tuple[list[np.ndarray], list[str]]:
+    """Each recorded tick's command recomputed from its inputs; the problems met (a tick
+    without inputs ends the recomputation)."""
     computed: list[np.ndarray] = []
     problems: list[str] = []
-    # The goals as the controller counted them: a message with the same pose is not a new goal.
-    distinct: list[np.ndarray] = []
-    for _r, g in goals:
-        if not distinct or not dq.same_pose(g, distinct[-1]):
-            distinct.append(g)
-    for t_rec, t, goal_index, moving in states:
+    distinct = run.distinct_goals()
+    for t_rec, t, goal_index, moving in run.ticks:
         stamp = round(t * 1e9)
-        missing = [name for name, ok in (("base_pose", stamp in bases),
-                                         ("joint_states", stamp in arms),
-                                         ("goal_pose", bool(goals))) if not ok]
+        missing = [name for name, ok in (("base_pose", stamp in run.bases),
+                                         ("joint_states", stamp in run.arms),
+                                         ("goal_pose", bool(run.goals))) if not ok]
         if missing:
             if not computed and "goal_pose" not in missing:
                 raise BagError(f"{path}: its first tick (t = {t:.3f} s) has no recorded "
@@ -166,28 +193,35 @@ def verify_bag(path: str | Path) -> VerifyResult:
                                "--verify recomputes lockstep bags only")
             problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
-        if goal_index is not None and 1 <= goal_index <= len(distinct):
-            goal = distinct[goal_index - 1]  # the controller says which goal it used
-        else:
-            # Older bags: the latest goal recorded by then.  The controller ticks only once it
-            # has a goal, so a goal recorded a little later than the first tick (clocks of
-            # different nodes) is the one that tick used.
-            goal = ([g for r, g in goals if r <= t_rec] or [goals[0][1]])[-1]
-        q = np.concatenate((bases[stamp], arms[stamp]))
+        q = np.concatenate((run.bases[stamp], run.arms[stamp]))
         if moving is not None:
             reference = moving
         else:
-            generator.set_goal(goal, t)
+            generator.set_goal(_goal_of_tick(run, distinct, goal_index, t_rec), t)
             reference = generator.reference(q, t)
         computed.append(law.step(q, reference, t).u_f)
-    if not computed and not problems:
-        raise BagError(f"{path}: no controller ticks (controller_state) to verify")
+    return computed, problems
+
+
+def _goal_of_tick(run: _RecordedRun, distinct: list[np.ndarray], goal_index: int | None,
+                  t_rec: int) -> np.ndarray:
+    """The goal a tick was computed for: the one the controller names, or (older bags) the
+    latest goal recorded by then.  The controller ticks only once it has a goal, so a goal
+    recorded a little later than the first tick (clocks of different nodes) is that tick's."""
+    if goal_index is not None and 1 <= goal_index <= len(distinct):
+        return distinct[goal_index - 1]
+    return ([g for r, g in run.goals if r <= t_rec] or [run.goals[0][1]])[-1]
+
+
+def _compare(computed: list[np.ndarray], commands: dict[str, list[np.ndarray]],
+             problems: list[str]) -> VerifyResult:
+    """The largest difference per command topic between recomputed and recorded commands."""
     n = len(computed)
     diff: dict[str, float] = {}
     worst: dict[str, int] = {}
     for topic, part in (("wheel_velocities", slice(0, 2)), ("arm_joint_velocities",
                                                             slice(2, None))):
-        rec = recorded[topic]
+        rec = commands[topic]
         # Each tick sends one command; a controller that shuts down adds one zero command.
         if len(rec) < n:
             problems.append(f"{topic}: {len(rec)} recorded commands for {n} ticks")
