@@ -84,33 +84,16 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
     (None: in place, through a new bag beside it that then takes its name).  Returns the number
     of messages written per added topic."""
     src = Path(bag)
-    meta = read_metadata(src)  # a clear BagError for anything that is not a bag
-    custom = meta["custom_data"]
+    custom = read_metadata(src)["custom_data"]  # a clear BagError for what is not a bag
     model = _model(custom)
-    names = list(model.config.arm.joint_names)
-    wheel_names = list(model.config.base.wheel_joint_names)
     # In place: a new bag of the same name in a folder beside it (its .mcap file is named after
     # the bag), which then takes the old one's place.
     work = src.parent / f".{src.name}.frames" if output is None else None
     dst = work / src.name if work is not None else Path(str(output))
     if dst.exists():
         raise BagError(f"{dst} exists already; refusing to overwrite a bag")
+    bases = _BasePoses(src)
     counts = dict.fromkeys(FRAME_TOPICS, 0)
-    # Base poses by stamp: odometry when the bag has it (every step), else the tracker's pose.
-    odom: dict[int, np.ndarray] = {}
-    tracker: list[tuple[int, np.ndarray]] = []
-    with Reader(src) as reader:
-        for conn, _t, raw in reader.messages():
-            if conn.topic.endswith("/odom") or conn.topic.endswith("/base_pose"):
-                msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
-                if conn.msgtype == "nav_msgs/msg/Odometry":
-                    pose = _T["geometry_msgs/msg/PoseStamped"](header=msg.header,
-                                                                pose=msg.pose.pose)
-                    odom[stamp_ns(msg)] = base_configuration(pose)
-                else:
-                    tracker.append((stamp_ns(msg), base_configuration(msg)))
-    tracker.sort(key=lambda item: item[0])
-    tracker_stamps = [s for s, _ in tracker]
     try:
         with Reader(src) as reader, BagWriter(dst, custom_data={**custom,
                                                                 "robot_frames": "1"}) as out:
@@ -128,29 +111,9 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
                     continue  # written anew
                 out.add_topic(conn.topic, conn.msgtype)
                 out.write(conn.topic, t, raw)
-                if conn.topic.endswith("/joint_states"):
-                    msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
-                    stamp = stamp_ns(msg)
-                    base = odom.get(stamp)
-                    if base is None:
-                        i = bisect_right(tracker_stamps, stamp)
-                        base = tracker[i - 1][1] if i else None
-                    arm = arm_configuration(msg, names)
-                    if base is None or arm is None:
-                        continue
-                    index = {n: k for k, n in enumerate(msg.name)}
-                    wheels = [float(msg.position[index[n]]) if n in index else 0.0
-                              for n in wheel_names]
-                    out.write("/tf", t, transform_message(
-                        dynamic_transforms(model, np.concatenate((base, arm)), wheels), stamp))
-                    counts["/tf"] += 1
-                elif conn.topic.endswith("/goal_pose"):
-                    msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
-                    p, o = msg.pose.position, msg.pose.orientation
-                    x = dq.dual_quaternion_from_pose(np.array([p.x, p.y, p.z]),
-                                                     np.array([o.w, o.x, o.y, o.z]), tol=1e-3)
-                    out.write("/tf", t, transform_message([(WORLD_FRAME, GOAL_FRAME, x)],
-                                                          stamp_ns(msg)))
+                frames = _frames_of(model, bases, conn, raw)
+                if frames is not None:
+                    out.write("/tf", t, frames)
                     counts["/tf"] += 1
     except BaseException:
         shutil.rmtree(work if work is not None else dst, ignore_errors=True)
@@ -161,3 +124,56 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
         dst.rename(src)
         shutil.rmtree(work)
     return counts
+
+
+class _BasePoses:
+    """A bag's base poses by stamp: odometry when it has it (every step), else the latest
+    tracker pose at or before the stamp."""
+
+    def __init__(self, bag: Path) -> None:
+        self.odom: dict[int, np.ndarray] = {}
+        tracker: list[tuple[int, np.ndarray]] = []
+        with Reader(bag) as reader:
+            for conn, _t, raw in reader.messages():
+                if conn.topic.endswith("/odom") or conn.topic.endswith("/base_pose"):
+                    msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                    if conn.msgtype == "nav_msgs/msg/Odometry":
+                        pose = _T["geometry_msgs/msg/PoseStamped"](header=msg.header,
+                                                                    pose=msg.pose.pose)
+                        self.odom[stamp_ns(msg)] = base_configuration(pose)
+                    else:
+                        tracker.append((stamp_ns(msg), base_configuration(msg)))
+        tracker.sort(key=lambda item: item[0])
+        self._tracker = tracker
+        self._stamps = [s for s, _ in tracker]
+
+    def at(self, stamp: int) -> np.ndarray | None:
+        base = self.odom.get(stamp)
+        if base is None:
+            i = bisect_right(self._stamps, stamp)
+            base = self._tracker[i - 1][1] if i else None
+        return base
+
+
+def _frames_of(model: WholeBody, bases: _BasePoses, conn: Any, raw: bytes) -> bytes | None:
+    """The /tf message a recorded message gives: the robot's transforms for joint_states, the
+    goal's for goal_pose (None for other topics, or before a base pose is known)."""
+    if conn.topic.endswith("/joint_states"):
+        msg: Any = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+        stamp = stamp_ns(msg)
+        base = bases.at(stamp)
+        arm = arm_configuration(msg, list(model.config.arm.joint_names))
+        if base is None or arm is None:
+            return None
+        index = {n: k for k, n in enumerate(msg.name)}
+        wheels = [float(msg.position[index[n]]) if n in index else 0.0
+                  for n in model.config.base.wheel_joint_names]
+        return transform_message(dynamic_transforms(model, np.concatenate((base, arm)), wheels),
+                                 stamp)
+    if conn.topic.endswith("/goal_pose"):
+        msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+        p, o = msg.pose.position, msg.pose.orientation
+        x = dq.dual_quaternion_from_pose(np.array([p.x, p.y, p.z]),
+                                         np.array([o.w, o.x, o.y, o.z]), tol=1e-3)
+        return transform_message([(WORLD_FRAME, GOAL_FRAME, x)], stamp_ns(msg))
+    return None

@@ -93,19 +93,9 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     """
     argv = list(sys.argv if args is None else args)
     prog = spec.name if spec is not None else Path(argv[0] if argv else "node").name
-    own, ros = split_arguments(argv)
-    if spec is not None and ("-h" in own or "--help" in own):
-        sys.stdout.write(spec.usage())
-        return 0
-    if own:
-        return fail(prog, f"unexpected argument {own[0]!r}: ROS arguments go after --ros-args "
-                          f"(see {prog} --help)")
-    try:
-        sections: dict[str, dict] = {}
-        for path in ros_arguments(ros, "--params-file"):
-            sections.update(params_file_sections(path))
-    except ConfigError as exc:
-        return fail(prog, str(exc))
+    sections = _check_command_line(prog, argv, spec)
+    if isinstance(sections, int):
+        return sections
     stop: list[int] = []
 
     def request_stop(signum, frame):  # a signal handler's signature
@@ -143,6 +133,26 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def _check_command_line(prog: str, argv: list[str], spec: NodeSpec | None
+                        ) -> dict[str, dict] | int:
+    """What is decided before ROS starts: ``--help`` (exit code 0), a stray argument or an
+    unusable params file (one line, exit code 2); else the params files' sections."""
+    own, ros = split_arguments(argv)
+    if spec is not None and ("-h" in own or "--help" in own):
+        sys.stdout.write(spec.usage())
+        return 0
+    if own:
+        return fail(prog, f"unexpected argument {own[0]!r}: ROS arguments go after --ros-args "
+                          f"(see {prog} --help)")
+    sections: dict[str, dict] = {}
+    try:
+        for path in ros_arguments(ros, "--params-file"):
+            sections.update(params_file_sections(path))
+    except ConfigError as exc:
+        return fail(prog, str(exc))
+    return sections
 
 
 def _log_start(node: Node, sections: dict[str, dict]) -> None:
