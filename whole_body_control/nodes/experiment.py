@@ -276,12 +276,26 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
              wall_timeout: float | None = None, topics: Sequence[str] | None = None,
              max_time: float | None = None) -> tuple[dict[str, Any], Trajectory]:
     """One run as four processes; its metrics and record, both from the bag it recorded."""
-    run_dir = out_dir / scenario.name / run.name
-    run_dir.parent.mkdir(parents=True, exist_ok=True)
-    bag = run_dir
+    bag = out_dir / scenario.name / run.name
+    bag.parent.mkdir(parents=True, exist_ok=True)
     if bag.exists():
         raise ConfigError(f"{bag} exists already; choose another --output")
     work = Path(tempfile.mkdtemp(prefix=f"wbc_{run.name}_"))
+    files = _write_params(scenario, run, work, lockstep=lockstep, bag=bag, topics=topics,
+                          max_time=max_time)
+    sim_time = sum(p.max_time for p in scenario.phases)
+    if max_time is not None:
+        sim_time = min(sim_time, max_time)
+    timeout = wall_timeout if wall_timeout is not None else (
+        60.0 + (10.0 * sim_time if lockstep else 2.0 * sim_time))
+    rate = _run_processes(scenario, run, files, work, timeout=timeout, max_time=max_time)
+    shutil.rmtree(work, ignore_errors=True)  # the logs are kept only when a run fails
+    return _results_of_bag(scenario, run, bag, lockstep=lockstep, rate=rate)
+
+
+def _write_params(scenario: Scenario, run: RunSpec, work: Path, *, lockstep: bool, bag: Path,
+                  topics: Sequence[str] | None, max_time: float | None) -> dict[str, Path]:
+    """The goals file and each node's params file of one run, in ``work``."""
     goals_file = work / "goals.yaml"
     goals_file.write_text(_goals_yaml(scenario, run))
     files = {}
@@ -290,11 +304,12 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
                                     max_time=max_time).items():
         files[name] = work / f"{name}.yaml"
         files[name].write_text(yaml.safe_dump({name: {"ros__parameters": _flat_lists(params)}}))
-    sim_time = sum(p.max_time for p in scenario.phases)
-    if max_time is not None:
-        sim_time = min(sim_time, max_time)
-    timeout = wall_timeout if wall_timeout is not None else (
-        60.0 + (10.0 * sim_time if lockstep else 2.0 * sim_time))
+    return files
+
+
+def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], work: Path, *,
+                   timeout: float, max_time: float | None) -> float:
+    """Start the four nodes, follow the run to its end, stop them; the ticks per wall second."""
     watcher = _Watcher(len(scenario.phases))
     procs: list[subprocess.Popen] = []
     try:
@@ -329,18 +344,22 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         while time.monotonic() < drain:
             rclpy.spin_once(watcher, timeout_sec=0.05)
         span = watcher.last_tick_wall - (watcher.first_tick_wall or watcher.last_tick_wall)
-        rate = (watcher.ticks - watcher.first_tick) / span if span > 0 else float("nan")
+        return (watcher.ticks - watcher.first_tick) / span if span > 0 else float("nan")
     finally:
         _stop(procs)
         watcher.destroy_node()
-    shutil.rmtree(work, ignore_errors=True)  # the logs are kept only when a run fails
+
+
+def _results_of_bag(scenario: Scenario, run: RunSpec, bag: Path, *, lockstep: bool,
+                    rate: float) -> tuple[dict[str, Any], Trajectory]:
+    """A finished run's record and metrics from its bag, which a lockstep run must reproduce
+    tick by tick; the bag gains the robot's frames."""
     model = WholeBody(run.controller_robot(scenario))  # limits as the controller has them
     traj = trajectory_from_bag(bag, period=run.controller.period, q_min=model.q_min,
                                q_max=model.q_max)
     dropped = recorder_drops(bag)
     if lockstep:
-        # The bag must reproduce the run tick by tick: a recording with a hole is an error,
-        # not a result.
+        # A recording with a hole is an error, not a result.
         check = verify_bag(bag)
         if not check.ok(VERIFY_TOLERANCE):
             raise RuntimeError(f"run {run.name}: the bag {bag} does not reproduce the run "
