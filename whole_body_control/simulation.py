@@ -157,6 +157,33 @@ class Phase:
     max_time: float = 60.0
 
 
+def _sensed(q: np.ndarray, t: float, tracker: TrackerModel,
+            predictor: BasePosePredictor | None) -> np.ndarray:
+    """The configuration the controller sees: the base as the tracker last delivered it
+    (carried to ``t`` by ``predictor``), the arm exact."""
+    q_seen = q.copy()
+    seen = tracker.observe(q[:3], t)
+    if seen is not None:
+        base, stamp = seen
+        q_seen[:3] = base if predictor is None else predictor.predict(base, stamp, t)
+    return q_seen
+
+
+def _reference(phase: Phase, generator: ReferenceGenerator, q_seen: np.ndarray, t: float,
+               traj: Trajectory) -> Reference:
+    """A phase's reference at ``t``: its moving goal's, or the generator's (a new plan is
+    recorded in ``traj``)."""
+    if callable(phase.goal):
+        return phase.goal(t)
+    plans = generator.plans
+    ref = generator.reference(q_seen, t)
+    if generator.plans != plans and generator.plan is not None:
+        traj.planned_base_paths.append(generator.plan.base_path())
+        traj.planned_paths.append(np.array(
+            [dq.translation(x) for x in generator.plan.end_effector_path()]))
+    return ref
+
+
 def run_closed_loop(controller: Controller, plant: KinematicPlant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
                     stop: StopCriterion | None = DEFAULT_STOP,
@@ -191,22 +218,8 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
         for _ in range(round(phase.max_time / T)):
             t = k * T
             q = plant.q.copy()
-            q_seen = q
-            if tracker is not None:
-                seen = tracker.observe(q[:3], t)
-                q_seen = q.copy()
-                if seen is not None:
-                    base, stamp = seen
-                    q_seen[:3] = base if predictor is None else predictor.predict(base, stamp, t)
-            if callable(phase.goal):
-                ref = phase.goal(t)
-            else:
-                plans = generator.plans
-                ref = generator.reference(q_seen, t)
-                if generator.plans != plans and generator.plan is not None:
-                    traj.planned_base_paths.append(generator.plan.base_path())
-                    traj.planned_paths.append(np.array(
-                        [dq.translation(x) for x in generator.plan.end_effector_path()]))
+            q_seen = q if tracker is None else _sensed(q, t, tracker, predictor)
+            ref = _reference(phase, generator, q_seen, t, traj)
             res = controller.step(q_seen, ref, t)
             if predictor is not None:
                 v, w = plant.model.base.body_speeds(res.u_f[:2])
