@@ -237,20 +237,7 @@ class WholeBodySolver:
             z = plan if z is None else z + plan
         u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
         if cfg.clamping == "modified" and self._near_limit(q_arm):
-            # (4.47) tests the sign of the unclamped command; re-solving can push another joint
-            # into its limit, so repeat until the blocked set stops growing (at most n times).
-            # With limit_lookahead a joint counts as at its limit once this tick's command would
-            # take it there: it stops short of the limit instead of passing it by up to a tick.
-            for _ in range(n):
-                q_test = ([qi + ui * cfg.period for qi, ui in zip(q_arm, u[nb:], strict=True)]
-                          if cfg.limit_lookahead else q_arm)
-                blocked = blocked_joints(q_test, u[nb:], self._q_min, self._q_max, "modified",
-                                         cfg.limit_tolerance)
-                newly = [bj and not c for bj, c in zip(blocked, clamped, strict=True)]
-                if not any(newly):
-                    break
-                clamped = [bj or c for bj, c in zip(blocked, clamped, strict=True)]
-                u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
+            u, sigma, clamped = self._modified_clamping(Am, b, nb, q_arm, u, sigma, clamped, z)
         base = model.base
         if nonholonomic:
             v, w = u[0] * cfg.base_weight, u[1] * cfg.base_weight * w_rot
@@ -258,7 +245,42 @@ class WholeBodySolver:
         else:
             v, w = base.remap_body_speeds(phi, u[0], u[1], u[2])  # (4.26)
             q_dot_cmd = u
-        u_f = list(base.wheel_speeds_t(v, w)) + u[nb:]
+        u_f, q_dot_cmd, scale = self._limited(list(base.wheel_speeds_t(v, w)) + u[nb:],
+                                              q_dot_cmd)
+        u_f_arr = np.array(u_f)
+        clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
+            np.array(clamped)
+        if q_dot_cmd is None:
+            return u_f_arr, self.feasible_to_holonomic(u_f_arr, phi), clamped_arr, scale, sigma
+        return u_f_arr, np.array(q_dot_cmd), clamped_arr, scale, sigma
+
+    def _modified_clamping(self, Am: np.ndarray, b: np.ndarray, nb: int, q_arm: list[float],
+                           u: list[float], sigma: float, clamped: list[bool],
+                           z: np.ndarray | None) -> tuple[list[float], float, list[bool]]:
+        """(4.47): block the joints at a limit that ``u`` pushes further out and solve again.
+
+        (4.47) tests the sign of the unclamped command; re-solving can push another joint into
+        its limit, so this repeats until the blocked set stops growing (at most n times).  With
+        ``limit_lookahead`` a joint counts as at its limit once this tick's command would take it
+        there: it stops short of the limit instead of passing it by up to a tick.
+        """
+        cfg = self.config
+        for _ in range(self._n):
+            q_test = ([qi + ui * cfg.period for qi, ui in zip(q_arm, u[nb:], strict=True)]
+                      if cfg.limit_lookahead else q_arm)
+            blocked = blocked_joints(q_test, u[nb:], self._q_min, self._q_max, "modified",
+                                     cfg.limit_tolerance)
+            if not any(bj and not c for bj, c in zip(blocked, clamped, strict=True)):
+                break
+            clamped = [bj or c for bj, c in zip(blocked, clamped, strict=True)]
+            u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
+        return u, sigma, clamped
+
+    def _limited(self, u_f: list[float], q_dot_cmd: list[float] | None
+                 ) -> tuple[list[float], list[float] | None, float]:
+        """``(u_f, q_dot_cmd, scale)`` within the speed limits (direction kept) and, with
+        ``limit_acceleration``, within the acceleration limits of the last command sent."""
+        cfg = self.config
         scale = saturation_scale(u_f, self._u_max_t)
         if scale < 1.0:
             u_f = [scale * v for v in u_f]
@@ -274,12 +296,7 @@ class WholeBodySolver:
                 # where the direction could not be kept, the rates the sent command produces.
                 q_dot_cmd = [s * v for v in q_dot_cmd] if kept else None
         self._u_prev = u_f
-        u_f_arr = np.array(u_f)
-        clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
-            np.array(clamped)
-        if q_dot_cmd is None:
-            return u_f_arr, self.feasible_to_holonomic(u_f_arr, phi), clamped_arr, scale, sigma
-        return u_f_arr, np.array(q_dot_cmd), clamped_arr, scale, sigma
+        return u_f, q_dot_cmd, scale
 
     def _near_limit(self, q_arm: list[float]) -> bool:
         """Whether any arm joint is near a limit (else nothing can clamp): a cheap pre-check.
