@@ -1,8 +1,13 @@
-"""Dependencies point one way: only whole_body_control/nodes/ may import rclpy or messages."""
+"""Dependencies point one way: only whole_body_control/nodes/ may import rclpy or messages.
+
+The core's imports are checked against an allow-list (the standard library and the libraries
+named here), so a ROS package missing from a deny-list cannot slip in.
+"""
 
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "whole_body_control"
@@ -20,18 +25,25 @@ def imported_roots(path: Path) -> set[str]:
     return roots
 
 
+#: What the core may import besides the standard library: no ROS package, no rclpy.
+CORE_ALLOWED = {"whole_body_control", "numpy", "scipy", "yaml", "numba", "ruckig", "rosbags",
+                "mcap", "matplotlib", "mpl_toolkits", "PIL", "tqdm"}
+
+
 def test_core_never_imports_ros():
     offenders = {}
     files = [p for p in PACKAGE.rglob("*.py") if "nodes" not in p.relative_to(PACKAGE).parts]
     assert len(files) > 10
     for path in files:
-        bad = imported_roots(path) & ROS_MODULES
+        bad = imported_roots(path) - CORE_ALLOWED - set(sys.stdlib_module_names)
         if bad:
             offenders[str(path.relative_to(PACKAGE))] = sorted(bad)
-    assert not offenders, f"ROS imports outside nodes/: {offenders}"
+    assert not offenders, f"imports outside the core's allow-list: {offenders}"
+    assert not CORE_ALLOWED & ROS_MODULES
 
 
 def test_the_scan_would_catch_an_offender(tmp_path):
     path = tmp_path / "x.py"
-    path.write_text("import numpy\nfrom rclpy.node import Node\n")
-    assert imported_roots(path) & ROS_MODULES == {"rclpy"}
+    path.write_text("import numpy\nfrom rclpy.node import Node\nimport visualization_msgs.msg\n")
+    roots = imported_roots(path) - CORE_ALLOWED - set(sys.stdlib_module_names)
+    assert roots == {"rclpy", "visualization_msgs"}
