@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -30,8 +31,11 @@ from sensor_msgs.msg import JointState
 
 from whole_body_control.bag_io import read_metadata
 from whole_body_control.nodes.cli import Param, section_applies, warnings_for
+from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg
 
 REPO = Path(__file__).resolve().parents[1]
+ARM = [f"arm_joint_{i}" for i in range(1, 6)]
+Q_ARM = [0.0, 0.1, -1.5, -1.3, 1.3]
 BAGS = REPO / "bags" / "thesis_comparison"
 BIN = Path(sys.executable).parent
 EXECUTABLES = ("controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
@@ -340,15 +344,8 @@ def test_status_warns_while_inputs_are_rejected_during_a_run(ros_domain):  # noq
         def feed(bad: bool = False) -> None:
             executor.spin_once(timeout_sec=0.01)
             now = helper.get_clock().now().to_msg()
-            p = PoseStamped()
-            p.header.stamp = now
-            p.pose.orientation.w = 1.0
-            base.publish(p)
-            j = JointState()
-            j.header.stamp = now
-            j.name = [f"arm_joint_{i}" for i in range(1, 6)]
-            j.position = [0.0, 0.1, -1.5, -1.3, 1.3]
-            joints.publish(j)
+            base.publish(base_pose_msg(np.zeros(3), now, "world"))
+            joints.publish(joint_state_msg(ARM, np.array(Q_ARM), np.zeros(5), now))
             g = PoseStamped()
             g.header.stamp = now
             g.pose.position.x, g.pose.position.z = (float("nan") if bad else 0.6), 0.3

@@ -17,7 +17,11 @@ from std_msgs.msg import Float64MultiArray
 
 from whole_body_control.config import load_robot_config
 from whole_body_control.kinematics import WholeBody
-from whole_body_control.nodes.conversions import odometry_msg, stamp_to_seconds
+from whole_body_control.nodes.conversions import (
+    joint_state_msg,
+    odometry_msg,
+    stamp_to_seconds,
+)
 
 pytestmark = pytest.mark.ros
 
@@ -88,11 +92,9 @@ def test_the_controller_takes_its_base_pose_from_odometry(ros_domain):  # noqa: 
             executor.spin_once(timeout_sec=0.01)
             now = helper.get_clock().now().to_msg()
             odom.publish(odometry_msg(base, 0.0, 0.0, now))
-            j = JointState()
-            j.header.stamp = now
-            j.name = [f"arm_joint_{i}" for i in range(1, 6)]
-            j.position = [0.0, 0.1, -1.5, -1.3, 1.3]
-            joints.publish(j)
+            joints.publish(joint_state_msg([f"arm_joint_{i}" for i in range(1, 6)],
+                                           np.array([0.0, 0.1, -1.5, -1.3, 1.3]), np.zeros(5),
+                                           now))
             g = PoseStamped()
             g.header.stamp = now
             g.pose.position.x, g.pose.position.z = 1.2, 0.3
