@@ -13,7 +13,6 @@ panel and RViz draw the robot the controller modelled.  No rclpy here.
 
 from __future__ import annotations
 
-import json
 import shutil
 from bisect import bisect_right
 from collections.abc import Iterable
@@ -32,9 +31,9 @@ from whole_body_control.bag_io import (
     arm_configuration,
     base_configuration,
     read_metadata,
+    robot_config_from_bag,
     stamp_ns,
 )
-from whole_body_control.config import load_robot_config, robot_config_from_flat
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.tf_tree import (
     GOAL_FRAME,
@@ -74,10 +73,6 @@ def transform_message(transforms: Iterable[Transform], stamp_ns_: int) -> bytes:
                                          "tf2_msgs/msg/TFMessage"))
 
 
-def _model(custom: dict[str, str]) -> WholeBody:
-    return WholeBody(robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
-                     else load_robot_config())
-
 
 def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[str, int]:
     """Write ``bag`` with ``/tf``, ``/tf_static`` and ``/robot_description`` added to ``output``
@@ -85,7 +80,7 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
     of messages written per added topic."""
     src = Path(bag)
     custom = read_metadata(src)["custom_data"]  # a clear BagError for what is not a bag
-    model = _model(custom)
+    model = WholeBody(robot_config_from_bag(custom))
     # In place: a new bag of the same name in a folder beside it (its .mcap file is named after
     # the bag), which then takes the old one's place.
     work = src.parent / f".{src.name}.frames" if output is None else None

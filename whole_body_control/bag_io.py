@@ -9,6 +9,7 @@ deserializes a bag; :func:`trajectory_from_bag` rebuilds the controller's per-ti
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -28,12 +29,13 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 
 from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import RobotConfig, load_robot_config, robot_config_from_flat
 from whole_body_control.simulation import Trajectory
 from whole_body_control.state_layout import fields_of
 
 __all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "pose_of",
-           "read_messages", "read_metadata", "repair_bag", "stamp_ns", "trajectory_from_bag",
-           "trajectory_from_streams"]
+           "read_messages", "read_metadata", "repair_bag", "robot_config_from_bag", "stamp_ns",
+           "trajectory_from_bag", "trajectory_from_streams"]
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -195,6 +197,14 @@ def _bag_information(path: Path) -> dict[str, Any]:
         except Exception:  # a truncated file has no summary: no metadata
             continue
     return {}
+
+
+def robot_config_from_bag(custom: Mapping[str, str]) -> RobotConfig:
+    """The robot a bag's ``custom_data`` records (``robot``: its flat parameters as JSON), or
+    the package's default robot when it records none."""
+    if "robot" not in custom:
+        return load_robot_config()
+    return robot_config_from_flat(json.loads(custom["robot"]))
 
 
 def stamp_ns(msg: Any) -> int:

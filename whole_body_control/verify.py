@@ -31,12 +31,11 @@ from whole_body_control.bag_io import (
     pose_of,
     read_messages,
     read_metadata,
+    robot_config_from_bag,
     stamp_ns,
 )
 from whole_body_control.config import (
     ControllerConfig,
-    load_robot_config,
-    robot_config_from_flat,
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
@@ -113,8 +112,7 @@ def verify_bag(path: str | Path) -> VerifyResult:
         raise BagError(f"{path}: a real-time bag (custom_data clock: realtime); --verify "
                        "recomputes lockstep bags only, where every tick's inputs carry the "
                        "tick's stamp (a real-time controller ticks on its timer between them)")
-    robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
-             else load_robot_config())
+    robot = robot_config_from_bag(custom)
     config = controller_config_from_bag(custom, path)
     model = WholeBody(robot)
     run = _read_run(path, list(robot.arm.joint_names))

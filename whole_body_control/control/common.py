@@ -136,7 +136,8 @@ class WholeBodySolver:
         self._none_clamped_arr = np.zeros(n, dtype=bool)
         self._none_clamped_arr.setflags(write=False)
         self._q_min, self._q_max = model.q_min.tolist(), model.q_max.tolist()
-        self._step_reach = float(np.max(model.joint_velocity_max)) * config.period
+        self._joint_speed_max = float(np.max(model.joint_velocity_max))
+        self._du_max: tuple[float, list[float]] | None = None  # (period, a_max * period)
         self._q_mid = 0.5 * (model.q_max + model.q_min)
         self._q_half_range = 0.5 * (model.q_max - model.q_min)
 
@@ -288,8 +289,9 @@ class WholeBodySolver:
                 q_dot_cmd = [scale * v for v in q_dot_cmd]
         self.acceleration_scale, self.acceleration_kept = 1.0, True
         if cfg.limit_acceleration:
-            u_f, s, kept = limit_acceleration(u_f, self._u_prev,
-                                              (self.a_max * cfg.period).tolist())
+            if self._du_max is None or self._du_max[0] != cfg.period:
+                self._du_max = (cfg.period, (self.a_max * cfg.period).tolist())
+            u_f, s, kept = limit_acceleration(u_f, self._u_prev, self._du_max[1])
             self.acceleration_scale, self.acceleration_kept = s, kept
             if q_dot_cmd is not None and s < 1.0:
                 # The generator's state is what was sent (no wind-up): the scaled command, or
@@ -306,7 +308,7 @@ class WholeBodySolver:
         """
         tol = 2.0 * self.config.limit_tolerance
         if self.config.limit_lookahead:
-            tol += self._step_reach  # a tick at the fastest joint's limit speed
+            tol += self._joint_speed_max * self.config.period  # a tick at the fastest speed
         return min(map(sub, self._q_max, q_arm)) <= tol or min(map(sub, q_arm, self._q_min)) <= tol
 
     def _clamped_solve(self, Am: np.ndarray, b: np.ndarray, nb: int, clamped: list[bool],

@@ -191,6 +191,7 @@ class ControllerNode(Node):
                 self._wait_subscribers[topic.strip()] = int(count)
         self._subscribers_ready = not self._wait_subscribers
         self.p: dict = {}
+        self.predictor: BasePosePredictor | None = None
         self._apply(p)
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
@@ -286,13 +287,13 @@ class ControllerNode(Node):
         self.max_goal_distance = p["max_goal_distance"]
         self.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
-        if any(k.startswith("goal_twist.") for k in changes) or not hasattr(self, "estimator"):
+        if any(k.startswith("goal_twist.") for k in changes):  # all of them at start
             self.estimator = GoalTwistEstimator(p["goal_twist.window"],
                                                 p["goal_twist.min_speed"],
                                                 p["goal_twist.min_rate"])
         self._estimate_twist = p["goal_twist.estimate"]
         # In lockstep the inputs carry the tick's own stamp: nothing to predict.
-        predictor: BasePosePredictor | None = getattr(self, "predictor", None)
+        predictor = self.predictor
         if p["latency_compensation"] and not self.lockstep:
             if predictor is None:
                 predictor = BasePosePredictor(p["latency_compensation.horizon"])
@@ -329,15 +330,15 @@ class ControllerNode(Node):
             return None
 
     def _on_base_pose(self, msg: PoseStamped) -> None:
-        parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_msg)
-        if parsed is not None:
-            (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
-            self._buffer(self._lock_base, self._base_stamp, self._q_base)
+        self._take_base_pose(msg, base_pose_from_msg)
 
     def _on_odom(self, msg: Odometry) -> None:
         """The base pose from wheel odometry (``base_pose_source: odom``), checked and buffered
         like ``base_pose`` (reported under that name: it is the same input)."""
-        parsed = self._parse("base_pose", msg, self._base_stamp, base_pose_from_odometry)
+        self._take_base_pose(msg, base_pose_from_odometry)
+
+    def _take_base_pose(self, msg, parse) -> None:
+        parsed = self._parse("base_pose", msg, self._base_stamp, parse)
         if parsed is not None:
             (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
             self._buffer(self._lock_base, self._base_stamp, self._q_base)
@@ -460,12 +461,12 @@ class ControllerNode(Node):
         self.tick(now.nanoseconds * 1e-9)
 
     def _stale_input(self, now: Time) -> str | None:
+        """The input older than its timeout, if any (both have arrived once: see _on_timer)."""
         for topic, received in (("base_pose", self._base_received),
                                 ("joint_states", self._joints_received)):
-            if received is None:
-                return topic
             timeout = self.timeouts[topic]
-            if timeout > 0 and (now - received).nanoseconds * 1e-9 > timeout:
+            if received is not None and timeout > 0 and \
+                    (now - received).nanoseconds * 1e-9 > timeout:
                 return topic
         return None
 
@@ -489,8 +490,7 @@ class ControllerNode(Node):
                 raise FloatingPointError(f"non-finite command {res.u_f}")
         except (FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
-            self.law.reset()
-            self._halt(f"control step failed: {exc}", t)
+            self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
         i = max(0, self._goal_count - 1)
         pick = lambda values: values[min(i, len(values) - 1)]  # noqa: E731
@@ -531,8 +531,8 @@ class ControllerNode(Node):
 
     def _halt(self, reason: str, t: float | None = None) -> None:
         if self.mode != "halted":
-            self.law.reset()  # the robot stops: the generator starts again from rest
-            self.generator.reset()  # and a plan starts again from where it stands
+            self.generator.reset()  # a plan starts again from where it stands
+        # _publish_zero resets the law: the robot stops, the generator starts again from rest
         self._set_mode("halted", reason)
         self._publish_zero(self.get_clock().now().nanoseconds * 1e-9 if t is None else t)
 

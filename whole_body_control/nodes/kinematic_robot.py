@@ -129,17 +129,14 @@ class KinematicRobotNode(Node):
         p = declare(self, [dataclasses.replace(s, default=default_q)
                            if s.name == "initial_configuration" else s for s in PARAMETERS])
         q0 = p["initial_configuration"]
-        if len(q0) != 3 + n:
-            raise ConfigError(f"initial_configuration: {q0!r} is not allowed: needs {3 + n} "
-                              f"entries [x, y, phi, theta_1..theta_{n}] (m, rad)")
         try:
-            self.model.check_q(q0)
-        except ValueError as exc:
-            raise ConfigError(f"initial_configuration: {q0!r} is not allowed: {exc}") from None
-        p["initial_configuration"] = q0
+            self.plant = KinematicPlant(self.model, q0)  # checks the configuration
+        except ValueError:
+            raise ConfigError(f"initial_configuration: {q0!r} is not allowed: needs {3 + n} "
+                              f"entries [x, y, phi, theta_1..theta_{n}] (m, rad), all finite"
+                              ) from None
         self.p = p
         self.period = float(p["period"])
-        self.plant = KinematicPlant(self.model, q0)
         self.lockstep = bool(p["lockstep"])
         self.rng = np.random.default_rng(int(p["seed"]))
         self._delayed: collections.deque = collections.deque()

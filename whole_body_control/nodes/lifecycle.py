@@ -34,6 +34,7 @@ from whole_body_control.nodes.cli import (
     split_arguments,
     warnings_for,
 )
+from whole_body_control.nodes.params import parameter_overrides
 
 __all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
 
@@ -158,8 +159,9 @@ def _check_command_line(prog: str, argv: list[str], spec: NodeSpec | None
 def _log_start(node: Node, sections: dict[str, dict]) -> None:
     """Log what the node listens and talks on (names after remapping) and what looks wrong."""
     log = node.get_logger()
+    declared = node.list_parameters([], 0).names
     for line in warnings_for(node.get_fully_qualified_name(), node.get_name(), sections,
-                             node._parameters, _overridden(node)):
+                             declared, parameter_overrides(node)):
         log.warn(line)
     subs = sorted({s.topic_name for s in node.subscriptions})
     pubs = sorted({p.topic_name for p in node.publishers} - {"/rosout", "/parameter_events"})
@@ -169,6 +171,3 @@ def _log_start(node: Node, sections: dict[str, dict]) -> None:
         for line in describe():
             log.info(line)
 
-
-def _overridden(node: Node) -> list[str]:
-    return list(node._parameter_overrides)  # rclpy has no public accessor

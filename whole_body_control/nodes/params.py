@@ -38,10 +38,10 @@ from whole_body_control.config import (
     load_yaml,
     robot_config_from_flat,
 )
-from whole_body_control.nodes.cli import Param
+from whole_body_control.nodes.cli import Param, coerce
 
-__all__ = ["config_parameters", "declare", "declare_controller_parameters",
-           "declare_robot_parameters", "parameter_values", "validate_controller_change"]
+__all__ = ["check_sets", "config_parameters", "declare", "declare_controller_parameters",
+           "declare_robot_parameters", "parameter_overrides", "validate_controller_change"]
 
 _RANGES = {
     "controller.kv": (1e-6, 100.0),
@@ -116,9 +116,9 @@ def config_parameters(group: str) -> tuple[Param, ...]:
     return tuple(out)
 
 
-def _overrides(node: Node) -> dict[str, Parameter]:
-    # rclpy keeps the parameter overrides of the command line and params files here; there is
-    # no public accessor before a parameter is declared.
+def parameter_overrides(node: Node) -> dict[str, Parameter]:
+    """The values the command line and params files give the node, declared or not."""
+    # rclpy keeps them here; there is no public accessor before a parameter is declared.
     return node._parameter_overrides
 
 
@@ -130,7 +130,7 @@ def declare(node: Node, specs: Iterable[Param]) -> dict[str, Any]:
     sets are coerced the same way (a pre-set callback; the node's own callback validates).
     """
     specs = list(specs)
-    overrides = _overrides(node)
+    overrides = parameter_overrides(node)
     for spec in specs:
         if spec.name in overrides:
             value = spec.validate(overrides[spec.name].value)
@@ -172,17 +172,12 @@ def _coerce_sets(node: Node, params: list[Parameter]) -> list[Parameter]:
         spec = specs.get(p.name)
         if spec is not None and p.type_ != Parameter.Type.NOT_SET:
             try:
-                p = Parameter(p.name, _TYPES[spec.kind()], coerce_value(spec, p.value))
+                p = Parameter(p.name, _TYPES[spec.kind()], coerce(spec.name, p.value,
+                                                                   spec.kind()))
             except ConfigError:
                 pass
         out.append(p)
     return out
-
-
-def coerce_value(spec: Param, value: Any) -> Any:
-    from whole_body_control.nodes.cli import coerce
-
-    return coerce(spec.name, value, spec.kind())
 
 
 def check_sets(node: Node, params: list[Parameter]) -> SetParametersResult:
@@ -199,25 +194,14 @@ def check_sets(node: Node, params: list[Parameter]) -> SetParametersResult:
     return SetParametersResult(successful=True)
 
 
-def parameter_values(node: Node, prefix: str) -> dict[str, Any]:
-    """All declared parameters under ``prefix`` as plain Python values."""
-    out = {}
-    prefix = prefix.rstrip(".")
-    for name in node.get_parameters_by_prefix(prefix):
-        out[f"{prefix}.{name}"] = _value(node, f"{prefix}.{name}")
-    return out
-
-
 def declare_robot_parameters(node: Node) -> RobotConfig:
     """Declare ``robot.*`` (read-only) with the package defaults; return the validated config."""
-    declare(node, config_parameters("robot"))
-    return robot_config_from_flat(parameter_values(node, "robot"))
+    return robot_config_from_flat(declare(node, config_parameters("robot")))
 
 
 def declare_controller_parameters(node: Node) -> ControllerConfig:
     """Declare ``controller.*`` with the package defaults; return the validated config."""
-    declare(node, config_parameters("controller"))
-    return controller_config_from_flat(parameter_values(node, "controller"))
+    return controller_config_from_flat(declare(node, config_parameters("controller")))
 
 
 def validate_controller_change(current: ControllerConfig, params: list[Parameter]

@@ -16,8 +16,13 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from whole_body_control.analysis import write_report
-from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
-from whole_body_control.config import default_config_dir, load_robot_config, robot_config_from_flat
+from whole_body_control.bag_io import (
+    BagError,
+    read_metadata,
+    robot_config_from_bag,
+    trajectory_from_bag,
+)
+from whole_body_control.config import default_config_dir
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.scenarios import load_scenario
 from whole_body_control.simulation import REAL_ROBOT_CRITERION, StopCriterion, metrics
@@ -59,8 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for i, bag in enumerate(args.bags, 1):
             print(f"[{i}/{len(args.bags)}] reading {bag}", file=sys.stderr, flush=True)
             custom = read_metadata(bag)["custom_data"]
-            robot = (robot_config_from_flat(json.loads(custom["robot"])) if "robot" in custom
-                     else load_robot_config())
+            robot = robot_config_from_bag(custom)
             period = json.loads(custom["gains"])["period"] if "gains" in custom else 0.01
             for key, assumed in (("robot", "the default robot (config/robot.yaml)"),
                                  ("gains", "a control period of 0.01 s"),
