@@ -32,6 +32,9 @@ from whole_body_control.control import Reference, make_controller
 from whole_body_control.jit import JIT_ENABLED
 from whole_body_control.kinematics import WholeBody
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
+from oracle import remap
+
 Q = np.array([0.1, 0.2, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3])
 
 
@@ -97,7 +100,7 @@ class DqrStep:
                                                                 & (u[3:] < 0))
         if blocked.any():
             u[3:][blocked] = 0.0
-        u_f = np.concatenate((self.model.base.remap(float(q[2])) @ u[:3], u[3:]))
+        u_f = np.concatenate((remap(self.model.base, float(q[2])) @ u[:3], u[3:]))
         scale = min(1.0, 1.0 / max(1e-300, float(np.max(np.abs(u_f) / self.u_max))))
         self.q_dot = u * scale
         return u_f * scale

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracle import remap
 from ros_harness import ros_domain  # noqa: F401
 
 from whole_body_control.bag_io import read_messages
@@ -97,7 +98,7 @@ def test_every_command_is_within_the_limits_from_rest_and_after_a_halt(law, refe
             if law == "nonlinear":
                 # No wind-up: the generator's state (4.17) maps exactly to what was sent.
                 q_dot = ctrl._q_dot_prev
-                np.testing.assert_allclose(model.base.remap(float(plant.q[2])) @ q_dot[:3],
+                np.testing.assert_allclose(remap(model.base, float(plant.q[2])) @ q_dot[:3],
                                            u[:2], atol=1e-9)
                 np.testing.assert_allclose(q_dot[3:], u[2:], atol=1e-12)
         (sent if k < halt_at else after_halt).append(u.copy())

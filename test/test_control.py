@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import Q_START, random_pose, random_pure
+from oracle import gamma, remap
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig, load_controller_config
@@ -135,8 +136,8 @@ def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng):
     goal = random_pose(rng, 1.0)
     for _ in range(3):
         res = law.step(Q_START, Reference(goal))
-    v, w = model.base.body_speeds(res.wheel_speeds)
-    np.testing.assert_allclose(res.q_dot[:3], model.base.gamma(Q_START[2]) @ [v, w], atol=1e-12)
+    v, w = model.base.body_speeds(*res.wheel_speeds)
+    np.testing.assert_allclose(res.q_dot[:3], gamma(Q_START[2]) @ [v, w], atol=1e-12)
 
 
 def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
@@ -235,9 +236,9 @@ def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law):
             err = dq.mult(dq.conj(x), x_d)
             xd = -x_d if err[0] < 0 else x_d
             err = dq.mult(dq.conj(x), xd)
-            A, b = dq.hamiminus8(xd) @ dq.C8 @ J, cfg.linear_gain * (dq.IDENTITY - err)
+            A, b = dq.haminus8(xd) @ dq.C8 @ J, cfg.linear_gain * (dq.IDENTITY - err)
         u_ref, _ = svd_damped_pinv(A, b, 0.0, cfg.singular_region)
-        wheels = model.base.remap(float(q[2])) @ u_ref[:3]
+        wheels = remap(model.base, float(q[2])) @ u_ref[:3]
         u_f_ref = np.concatenate((wheels, u_ref[3:]))
         u_f_ref *= saturation_scale(u_f_ref, ctrl.solver.u_max)
         np.testing.assert_allclose(res.u_f, u_f_ref, atol=1e-9)

@@ -31,9 +31,9 @@ def test_hamilton_operators_reproduce_the_product(rng):
     for _ in range(N):
         a, b = rng.normal(size=8), rng.normal(size=8)
         np.testing.assert_allclose(dq.hamiplus8(a) @ b, dq.mult(a, b), atol=1e-12)
-        np.testing.assert_allclose(dq.hamiminus8(b) @ a, dq.mult(a, b), atol=1e-12)
+        np.testing.assert_allclose(dq.haminus8(b) @ a, dq.mult(a, b), atol=1e-12)
         np.testing.assert_allclose(dq.hamiplus8(a), dqr_hamiplus8(DQ(a)), atol=1e-12)
-        np.testing.assert_allclose(dq.hamiminus8(a), dqr_haminus8(DQ(a)), atol=1e-12)
+        np.testing.assert_allclose(dq.haminus8(a), dqr_haminus8(DQ(a)), atol=1e-12)
 
 
 def test_unit_dual_quaternions_have_unit_norm_and_inverse_conjugate(rng):
@@ -143,7 +143,7 @@ def test_tangent_factor_gives_an_orthonormal_basis_of_the_tangent_space(rng):
     pure = [1, 2, 3, 5, 6, 7]
     for _ in range(50):
         y = random_pose(rng, 2.0)
-        W = dq.hamiminus8(y)[:, pure]  # vec8(xi y) = W xi
+        W = dq.haminus8(y)[:, pure]  # vec8(xi y) = W xi
         R = dq.tangent_factor(y.tolist())
         np.testing.assert_allclose(W.T @ W, R.T @ R, atol=1e-12)
         E = W @ np.linalg.inv(R)

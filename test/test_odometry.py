@@ -45,7 +45,7 @@ def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):  # noqa
 
         wait_for(lambda: len(poses) > 20 and len(odom) > 100, 30, "odom and base_pose",
                  poll=drive)
-    v, w = model.base.body_speeds(np.array(command))
+    v, w = model.base.body_speeds(*command)
     moving = [m for m in odom if m.twist.twist.linear.x != 0.0]
     assert moving, "the robot never moved"
     for m in moving[5:]:  # the body twist of the wheels' speeds (REP 105: child frame)

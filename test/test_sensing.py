@@ -41,7 +41,7 @@ def test_predictor_reproduces_the_plant_from_a_late_measurement(model):
         t = k * 0.01
         u = np.concatenate((rng.uniform(-5, 5, 2), np.zeros(5)))
         history.append(plant.q[:3].copy())
-        v, w = model.base.body_speeds(u[:2])
+        v, w = model.base.body_speeds(*u[:2])
         predictor.command(t, float(v), float(w))
         plant.step(u, 0.01)
     # Measured 60 ms ago: carried forward with the commands sent since, it is where the base is.

@@ -146,10 +146,9 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
 
     def axes_of(x: np.ndarray, lines) -> None:
         p = dq.translation(x)
+        R = dq.rotation_matrix(x)
         for i, line in enumerate(lines):
-            e = np.zeros(4)
-            e[1 + i] = _AXIS_LENGTH
-            tip = p + dq.qmult(dq.qmult(x[:4], e), dq.qconj(x[:4]))[1:]
+            tip = p + _AXIS_LENGTH * R[:, i]
             line.set_data_3d([p[0], tip[0]], [p[1], tip[1]], [p[2], tip[2]])
 
     def draw(i: int):

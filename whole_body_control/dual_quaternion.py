@@ -50,12 +50,14 @@ __all__ = [
     "dual_quaternion_from_translation_rotation",
     "error_norm",
     "error_norm_t",
-    "hamiminus4",
-    "hamiminus8",
+    "from_translation_rotation_t",
+    "haminus4",
+    "haminus8",
     "hamiplus4",
     "hamiplus8",
     "inverse_vec8",
     "is_unit",
+    "log_scale_t",
     "mult",
     "mult_t",
     "norm",
@@ -65,17 +67,19 @@ __all__ = [
     "qconj",
     "qmult",
     "rotation",
+    "rotation_matrix",
+    "rotation_matrix_t",
     "rotation_quaternion",
     "same_pose",
     "shortest",
     "shortest_t",
-    "tangent_apply",
+    "tangent_apply_t",
     "tangent_coordinates_t",
     "tangent_factor",
     "translation",
     "translation_t",
     "twist_adjoint",
-    "twist_adjoint_apply",
+    "twist_adjoint_apply_t",
     "vec8",
 ]
 
@@ -84,7 +88,7 @@ C8 = np.diag([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
 C8.setflags(write=False)
 
 
-def _t(x: np.ndarray) -> tuple[float, ...]:
+def _floats(x: np.ndarray) -> tuple[float, ...]:
     """An array as a tuple of Python floats: what the ``*_t`` kernels take (fast in plain Python,
     one compiled signature under numba)."""
     return tuple(x.tolist())
@@ -110,23 +114,18 @@ class DualQuaternionError(ValueError):
 
 # --------------------------------------------------------------------------- quaternions (3.1-3.3)
 def qmult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of two quaternions, shapes (4,) -> (4,)."""
-    # Python floats: arithmetic on numpy scalars costs ten times as much.
+    """Hamilton product of two quaternions, shapes (4,) -> (4,): the primary part of
+    :func:`mult_t` (3.5) with zero dual parts."""
     a1, a2, a3, a4 = a.tolist()
     b1, b2, b3, b4 = b.tolist()
-    return np.array(
-        [
-            a1 * b1 - a2 * b2 - a3 * b3 - a4 * b4,
-            a1 * b2 + a2 * b1 + a3 * b4 - a4 * b3,
-            a1 * b3 - a2 * b4 + a3 * b1 + a4 * b2,
-            a1 * b4 + a2 * b3 - a3 * b2 + a4 * b1,
-        ]
-    )
+    return np.array(mult_t((a1, a2, a3, a4, 0.0, 0.0, 0.0, 0.0),
+                           (b1, b2, b3, b4, 0.0, 0.0, 0.0, 0.0))[:4])
 
 
 def qconj(q: np.ndarray) -> np.ndarray:
-    """Quaternion conjugate, shape (4,)."""
-    return np.array([q[0], -q[1], -q[2], -q[3]])
+    """Quaternion conjugate, shape (4,): the primary part of :func:`conj_t`."""
+    q1, q2, q3, q4 = q.tolist()
+    return np.array(conj_t((q1, q2, q3, q4, 0.0, 0.0, 0.0, 0.0))[:4])
 
 
 def rotation_quaternion(angle: float, axis: np.ndarray) -> np.ndarray:
@@ -195,14 +194,23 @@ def translation_t(x: Sequence[float]) -> tuple[float, float, float]:
             2.0 * (-b1 * a4 - b2 * a3 + b3 * a2 + b4 * a1))
 
 
+@jit
+def rotation_matrix_t(x: Sequence[float]) -> tuple[float, ...]:
+    """The rotation matrix of ``P(x)`` (unit), row by row: ``(R00, R01, R02, R10, ..., R22)``."""
+    r0, r1, r2, r3 = x[0], x[1], x[2], x[3]
+    return (1.0 - 2.0 * (r2 * r2 + r3 * r3), 2.0 * (r1 * r2 - r0 * r3), 2.0 * (r1 * r3 + r0 * r2),
+            2.0 * (r1 * r2 + r0 * r3), 1.0 - 2.0 * (r1 * r1 + r3 * r3), 2.0 * (r2 * r3 - r0 * r1),
+            2.0 * (r1 * r3 - r0 * r2), 2.0 * (r2 * r3 + r0 * r1), 1.0 - 2.0 * (r1 * r1 + r2 * r2))
+
+
 def mult(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product ``a b``, shapes (8,) -> (8,)."""
-    return np.array(mult_t(_t(a), _t(b)))
+    return np.array(mult_t(_floats(a), _floats(b)))
 
 
 def conj(x: np.ndarray) -> np.ndarray:
     """Conjugate ``x* = P(x)* + eps D(x)*`` (3.6), shape (8,)."""
-    return np.array([x[0], -x[1], -x[2], -x[3], x[4], -x[5], -x[6], -x[7]])
+    return np.array(conj_t(_floats(x)))
 
 
 def norm(x: np.ndarray) -> np.ndarray:
@@ -246,12 +254,12 @@ def is_unit(x: np.ndarray, tol: float = 1e-9) -> bool:
 
 def shortest(x: np.ndarray) -> np.ndarray:
     """The representative of the pose ``x`` whose real part is non-negative (double cover)."""
-    return -x if x[0] < 0.0 else x
+    return np.array(shortest_t(_floats(x)))
 
 
 def translation(x: np.ndarray) -> np.ndarray:
     """Translation ``p = 2 D(x) P(x)*`` of a unit dual quaternion, as a 3-vector (metres)."""
-    return np.array(translation_t(_t(x)))
+    return np.array(translation_t(_floats(x)))
 
 
 def rotation(x: np.ndarray) -> np.ndarray:
@@ -259,15 +267,22 @@ def rotation(x: np.ndarray) -> np.ndarray:
     return np.array(x[:4])
 
 
+def rotation_matrix(x: np.ndarray) -> np.ndarray:
+    """The rotation matrix (3, 3) of ``P(x)``: ``R v`` is the vector ``v`` turned by ``x``."""
+    return np.array(rotation_matrix_t(_floats(x[:4]))).reshape(3, 3)
+
+
 def dual_quaternion_from_translation_rotation(p: np.ndarray, r: np.ndarray) -> np.ndarray:
     """``x = r + eps 1/2 p r`` (3.7) from translation ``p`` (3,) and unit quaternion ``r`` (4,)."""
     px, py, pz = (float(v) for v in p)
     w, x, y, z = (float(v) for v in r)
-    return np.array(_from_translation_rotation_t(px, py, pz, w, x, y, z))
+    return np.array(from_translation_rotation_t(px, py, pz, w, x, y, z))
 
 
-def _from_translation_rotation_t(px: float, py: float, pz: float, w: float, x: float, y: float,
-                                 z: float) -> tuple[float, ...]:
+@jit
+def from_translation_rotation_t(px: float, py: float, pz: float, w: float, x: float, y: float,
+                                z: float) -> tuple[float, ...]:
+    """:func:`dual_quaternion_from_translation_rotation` on plain floats."""
     # 1/2 (i px + j py + k pz)(w + i x + j y + k z)
     return (w, x, y, z,
             0.5 * (-px * x - py * y - pz * z),
@@ -304,7 +319,7 @@ def dual_quaternion_from_pose(
         raise DualQuaternionError(
             f"orientation quaternion norm {n:.6g} is not within {tol:g} of 1")
     px, py, pz = p
-    return np.array(_from_translation_rotation_t(px, py, pz, w / n, x / n, y / n, z / n))
+    return np.array(from_translation_rotation_t(px, py, pz, w / n, x / n, y / n, z / n))
 
 
 def pose_from_dual_quaternion(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -331,7 +346,7 @@ def hamiplus4(h: np.ndarray) -> np.ndarray:
     return np.array([[h1, -h2, -h3, -h4], [h2, h1, -h4, h3], [h3, h4, h1, -h2], [h4, -h3, h2, h1]])
 
 
-def hamiminus4(h: np.ndarray) -> np.ndarray:
+def haminus4(h: np.ndarray) -> np.ndarray:
     """``H-_4(h)`` (3.16): ``vec4(q h) = H-_4(h) vec4(q)``, shape (4, 4)."""
     h1, h2, h3, h4 = h.tolist()
     return np.array([[h1, -h2, -h3, -h4], [h2, h1, h4, -h3], [h3, -h4, h1, h2], [h4, h3, -h2, h1]])
@@ -351,19 +366,19 @@ def hamiplus8(x: np.ndarray) -> np.ndarray:
     return _hamilton8(x, hamiplus4)
 
 
-def hamiminus8(x: np.ndarray) -> np.ndarray:
+def haminus8(x: np.ndarray) -> np.ndarray:
     """``H-(x)`` (3.16): ``vec8(y x) = H-(x) vec8(y)``, shape (8, 8)."""
-    return _hamilton8(x, hamiminus4)
+    return _hamilton8(x, haminus4)
 
 
 def ad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Adjoint ``Ad(x) y = x y x*``: ``y`` (a twist or a pose) expressed through ``x``."""
-    return np.array(ad_t(_t(x), _t(y)))
+    return np.array(ad_t(_floats(x), _floats(y)))
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of pure (dual) quaternions ``(a b - b a) / 2`` (3.10, 4.12)."""
-    return np.array(cross_t(_t(a), _t(b)))
+    return np.array(cross_t(_floats(a), _floats(b)))
 
 
 @jit
@@ -392,7 +407,17 @@ def dq_log(x: np.ndarray) -> np.ndarray:
     representative, so ``log(-x) = log(x)`` and a 350 degree rotation gives 10 degrees.  Finite
     and exact at the identity (no 0/0).
     """
-    return np.array(dq_log_t(_t(x)))
+    return np.array(dq_log_t(_floats(x)))
+
+
+@jit
+def log_scale_t(a1: float, a2: float, a3: float, a4: float) -> float:
+    """``k`` with ``P(log x) = k (a2 i + a3 j + a4 k)`` for ``P(x) = a1 + a2 i + a3 j + a4 k``,
+    ``a1 >= 0`` (3.13): ``theta/2 n = half_angle v / s`` with ``s = |v|``, finite at ``s = 0``.
+    """
+    s = math.sqrt(a2 * a2 + a3 * a3 + a4 * a4)
+    # half_angle = atan2(s, a1) is in [0, pi/2] since a1 >= 0; half_angle / s -> 1 near identity.
+    return math.atan2(s, a1) / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
 
 
 @jit
@@ -400,10 +425,7 @@ def dq_log_t(x: Sequence[float]) -> tuple[float, ...]:
     """:func:`dq_log` on plain floats."""
     y = shortest_t(x)
     a1, a2, a3, a4 = y[0], y[1], y[2], y[3]
-    s = math.sqrt(a2 * a2 + a3 * a3 + a4 * a4)
-    # theta/2 * n = half_angle * v / s, with v/s -> v/|v| and half_angle/s -> 1 near identity;
-    # half_angle = atan2(s, a1) is in [0, pi/2] since a1 >= 0.
-    k = math.atan2(s, a1) / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    k = log_scale_t(a1, a2, a3, a4)
     px, py, pz = translation_t(y)
     return (0.0, k * a2, k * a3, k * a4, 0.0, 0.5 * px, 0.5 * py, 0.5 * pz)
 
@@ -429,15 +451,14 @@ def dq_log_body(x: np.ndarray) -> np.ndarray:
     the frame of ``x`` itself: ``p^b = 2 P(x)* D(x)``.  For the error ``x~`` of (4.8), whose body
     twist drives the closed loop (4.11), this is the log whose gradient points at the goal.
     """
-    return np.array(dq_log_body_t(_t(x)))
+    return np.array(dq_log_body_t(_floats(x)))
 
 
 @jit
 def dq_log_body_t(x: Sequence[float]) -> tuple[float, ...]:
     """:func:`dq_log_body` on plain floats."""
     a1, a2, a3, a4, b1, b2, b3, b4 = shortest_t(x)
-    s = math.sqrt(a2 * a2 + a3 * a3 + a4 * a4)
-    k = math.atan2(s, a1) / s if s > _SMALL_ANGLE else 1.0 + s * s / 6.0
+    k = log_scale_t(a1, a2, a3, a4)
     # p^b / 2 = P(x)* D(x), imaginary part
     return (0.0, k * a2, k * a3, k * a4, 0.0,
             a1 * b2 - a2 * b1 - a3 * b4 + a4 * b3,
@@ -525,7 +546,7 @@ def same_pose(a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> bool:
 
 def error_norm(x_err: np.ndarray) -> float:
     """``||vec8(1 - x~)||`` of an error, taken on the short side (:func:`pose_error`)."""
-    return error_norm_t(_t(x_err))
+    return error_norm_t(_floats(x_err))
 
 
 @jit
@@ -551,11 +572,11 @@ def tangent_factor(y: Sequence[float], scale: float = 1.0) -> np.ndarray:
     A twist ``xi = [w; m]`` (6,) moves ``y`` by ``vec8(xi y) = W xi = E (R xi)``, so ``R xi`` are
     its coordinates in the orthonormal basis ``E``.
     """
-    return tangent_apply(tuple(y), scale, _EYE6)
+    return tangent_apply_t(tuple(y), scale, _EYE6)
 
 
 @jit
-def tangent_apply(y: Sequence[float], scale: float, X: np.ndarray) -> np.ndarray:
+def tangent_apply_t(y: Sequence[float], scale: float, X: np.ndarray) -> np.ndarray:
     """``tangent_factor(y, scale) @ X`` for twists ``X`` (6, m), without forming ``R``.
 
     ``R = scale [[I + a h h^T, 0], [-[h]x, I]]``: the rows of ``X`` are combined directly.
@@ -615,21 +636,15 @@ def twist_adjoint(x: Sequence[float]) -> np.ndarray:
 
     ``twist_adjoint(x) @ xi`` is the pure part of ``x xi x*`` (a line or twist moved by ``x``).
     """
-    return twist_adjoint_apply(tuple(x), _EYE6)
+    return twist_adjoint_apply_t(tuple(x), _EYE6)
 
 
 @jit
-def twist_adjoint_apply(x: Sequence[float], X: np.ndarray) -> np.ndarray:
+def twist_adjoint_apply_t(x: Sequence[float], X: np.ndarray) -> np.ndarray:
     """``twist_adjoint(x) @ X`` for twists ``X`` (6, m): each column rotated, and its moment
     shifted by ``p x (R w)``."""
-    r0, r1, r2, r3 = x[0], x[1], x[2], x[3]
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_matrix_t(x)
     px, py, pz = translation_t(x)
-    R00, R01, R02 = 1.0 - 2.0 * (r2 * r2 + r3 * r3), 2.0 * (r1 * r2 - r0 * r3), \
-        2.0 * (r1 * r3 + r0 * r2)
-    R10, R11, R12 = 2.0 * (r1 * r2 + r0 * r3), 1.0 - 2.0 * (r1 * r1 + r3 * r3), \
-        2.0 * (r2 * r3 - r0 * r1)
-    R20, R21, R22 = 2.0 * (r1 * r3 - r0 * r2), 2.0 * (r2 * r3 + r0 * r1), \
-        1.0 - 2.0 * (r1 * r1 + r2 * r2)
     m = X.shape[1]
     out = np.empty((6, m))
     for k in range(m):

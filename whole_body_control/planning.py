@@ -334,7 +334,7 @@ def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
 
 
 def _jacobian_at(state: WholeBodyState) -> np.ndarray:
-    return dq.twist_adjoint_apply(dq.conj_t(state.x_t), state.Xi)
+    return dq.twist_adjoint_apply_t(dq.conj_t(state.x_t), state.Xi)
 
 
 def _twist_at(state: WholeBodyState, q_dot: np.ndarray) -> np.ndarray:

@@ -61,7 +61,7 @@ class KinematicPlant:
         if self._fixed:
             wheels = np.zeros(2)
         rates = np.clip(u_f[2:], -m.joint_velocity_max, m.joint_velocity_max)
-        v, w = m.base.body_speeds(wheels)
+        v, w = m.base.body_speeds(*wheels)
         self.body_speeds = (float(v), float(w))
         # Exact integration on the arc of radius v / w.
         self.q[0], self.q[1], self.q[2] = unicycle_step(
@@ -222,7 +222,7 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
             ref = _reference(phase, generator, q_seen, t, traj)
             res = controller.step(q_seen, ref, t)
             if predictor is not None:
-                v, w = plant.model.base.body_speeds(res.u_f[:2])
+                v, w = plant.model.base.body_speeds(*res.u_f[:2].tolist())
                 predictor.command(t, float(v), float(w))
             if tracker is not None:
                 res.x = plant.model.fkm(q)  # the trajectory records the truth

@@ -45,7 +45,7 @@ from whole_body_control.control.limits import (
 from whole_body_control.control.solver import clamped_damped_solve, damped_pinv_solve
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
-__all__ = ["ZERO_TWIST", "Reference", "StepResult", "WholeBodySolver"]
+__all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "StepResult", "WholeBodySolver"]
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
@@ -152,7 +152,7 @@ class WholeBodySolver:
     # ------------------------------------------------------------------ mappings
     def feasible_to_holonomic(self, u_f: np.ndarray, phi: float) -> np.ndarray:
         """Holonomic rates ``q_dot`` (3 + n,) that wheel speeds and joint rates ``u_f`` produce."""
-        v, w = self.model.base.body_speeds(u_f[:2])
+        v, w = self.model.base.body_speeds(*u_f[:2].tolist())
         q_dot = np.empty(3 + self._n)
         q_dot[0], q_dot[1], q_dot[2] = v * math.cos(phi), v * math.sin(phi), w
         q_dot[3:] = u_f[2:]
@@ -246,7 +246,7 @@ class WholeBodySolver:
         else:
             v, w = base.remap_body_speeds(phi, u[0], u[1], u[2])  # (4.26)
             q_dot_cmd = u
-        u_f, q_dot_cmd, scale = self._limited(list(base.wheel_speeds_t(v, w)) + u[nb:],
+        u_f, q_dot_cmd, scale = self._limited(list(base.wheel_speeds(v, w)) + u[nb:],
                                               q_dot_cmd)
         u_f_arr = np.array(u_f)
         clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
@@ -331,7 +331,7 @@ class WholeBodySolver:
             u_f=u_f,
             wheel_speeds=u_f[:2],
             arm_rates=u_f[2:],
-            base_twist=self.model.base.body_speeds(u_f[:2]),
+            base_twist=np.array(self.model.base.body_speeds(*u_f[:2].tolist())),
             q_dot=q_dot,
             x=state.x,
             x_err=np.array(x_err),
@@ -341,3 +341,35 @@ class WholeBodySolver:
             sigma=sigma,
             t=t,
         )
+
+
+class ControlLaw:
+    """What both laws share: the model, the settings, the solver, and their life cycle.
+
+    A law builds its task in :meth:`step`; :meth:`reconfigure` swaps settings between ticks and
+    :meth:`reset` tells it the robot is at rest.  Subclasses keep their own state in
+    :meth:`_configured` (called on every new configuration) and :meth:`reset`.
+    """
+
+    def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
+        self.model = model
+        self.config = config
+        self.solver = WholeBodySolver(model, config)
+        self._configured()
+
+    def _configured(self) -> None:
+        """Derive what the kernels take from :attr:`config` (nothing by default)."""
+
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """Use new gains from the next tick on, keeping the law's state (no jump)."""
+        self.config = config
+        self.solver.config = config
+        self._configured()
+
+    def reset(self) -> None:
+        """The robot is at rest: the acceleration limit counts the next change from zero."""
+        self.solver.reset()
+
+    def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
+        """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
+        raise NotImplementedError

@@ -17,30 +17,15 @@ from __future__ import annotations
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
-from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.control.common import ControlLaw, Reference, StepResult
 from whole_body_control.jit import jit
-from whole_body_control.kinematics.whole_body import WholeBody
 
 __all__ = ["LinearController", "linear_task_t"]
 
 
-class LinearController:
-    """Classic kinematic controller (4.46) with scalar gain ``K = linear_gain * I``."""
-
-    def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
-        self.model = model
-        self.config = config
-        self.solver = WholeBodySolver(model, config)
-
-    def reconfigure(self, config: ControllerConfig) -> None:
-        """Use new gains from the next tick on, keeping the law's state (no jump)."""
-        self.config = config
-        self.solver.config = config
-
-    def reset(self) -> None:
-        """The robot is at rest (the law itself is stateless; the acceleration limit is not)."""
-        self.solver.reset()
+class LinearController(ControlLaw):
+    """Classic kinematic controller (4.46) with scalar gain ``K = linear_gain * I``; the law
+    itself is stateless (the acceleration limit in its solver is not)."""
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
@@ -69,7 +54,7 @@ def linear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_ref: tuple[float, ...]
     # N q_dot = vec8(d/dt x* x_d) = -1/2 xi_b x~' with the body twist xi_b = Ad(x*) Xi q_dot,
     # i.e. N = H-(x_d) C8 J_wb = -1/2 H-(x~') P Ad(x*) Xi: in the tangent coordinates at x~',
     # M = -1/2 R Ad(x*) Xi and c = E^T K vec8(1 - x~').
-    M = dq.tangent_apply(err, -0.5, dq.twist_adjoint_apply(dq.conj_t(x), Xi))
+    M = dq.tangent_apply_t(err, -0.5, dq.twist_adjoint_apply_t(dq.conj_t(x), Xi))
     e0, e1, e2, e3, e4, e5, e6, e7 = err
     v = (K * (1.0 - e0), -K * e1, -K * e2, -K * e3, -K * e4, -K * e5, -K * e6, -K * e7)
     if feedforward:

@@ -28,20 +28,42 @@ gains; docs/reaching_and_tracking.md).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.control.common import ControlLaw, Reference, StepResult
 from whole_body_control.jit import jit
 from whole_body_control.kinematics.whole_body import WholeBody
 
-__all__ = ["NonlinearController", "adaptive_gain_t", "adaptive_kp_terms", "kp_terms_t",
-           "lyapunov_terms", "nonlinear_task_t"]
+__all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
+           "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t"]
 
 # |A2| below this is treated as A2 = 0 in (4.44).
 _A2_EPS = 1e-12
+
+
+class NonlinearGains(NamedTuple):
+    """The law's settings as its kernels take them: by name, so two floats cannot be swapped."""
+
+    #: ``error_log == "body"``: the body-frame log (3.8) rather than the spatial one (3.13)
+    body_log: bool
+    #: the adaptive gain (4.39) rather than the constant ``kp_bar``
+    adaptive: bool
+    kp_bar: float
+    kp_min_ratio: float
+    kp_max_ratio: float
+    kv: float
+    #: the control period T (s)
+    period: float
+
+    @classmethod
+    def from_config(cls, config: ControllerConfig) -> NonlinearGains:
+        """The gains of a controller configuration."""
+        return cls(config.error_log == "body", config.kp_adaptive, config.kp_bar,
+                   config.kp_min_ratio, config.kp_max_ratio, config.kv, config.period)
 
 
 def adaptive_kp_terms(log_err: Sequence[float], twist_err: Sequence[float],
@@ -78,19 +100,18 @@ def kp_terms_t(log_err: Sequence[float], twist_err: Sequence[float], x_err: Sequ
 
 @jit
 def adaptive_gain_t(log_err: Sequence[float], twist_err: Sequence[float],
-                    x_err: Sequence[float], body_log: bool, adaptive: bool, kp_bar: float,
-                    min_ratio: float, max_ratio: float) -> float:
-    """``kp`` of (4.39)/(4.44), bounded to ``[min_ratio, max_ratio] * kp_bar``."""
-    if not adaptive:
-        return kp_bar
-    A1, A2 = kp_terms_t(log_err, twist_err, x_err, body_log)
+                    x_err: Sequence[float], gains: NonlinearGains) -> float:
+    """``kp`` of (4.39)/(4.44), bounded to ``[kp_min_ratio, kp_max_ratio] * kp_bar``."""
+    if not gains.adaptive:
+        return gains.kp_bar
+    A1, A2 = kp_terms_t(log_err, twist_err, x_err, gains.body_log)
     if abs(A2) <= _A2_EPS:
-        return kp_bar
-    return kp_bar * min(max(A1 / A2, min_ratio), max_ratio)
+        return gains.kp_bar
+    return gains.kp_bar * min(max(A1 / A2, gains.kp_min_ratio), gains.kp_max_ratio)
 
 
 @jit
-def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
+def lyapunov_terms_t(log_err: Sequence[float], twist_err: Sequence[float],
                    kp_bar: float) -> tuple[float, float, float]:
     """``(V, V_xi, V_log)`` of (4.28)-(4.30)."""
     _, t1, t2, t3, _, t5, t6, t7 = twist_err
@@ -104,15 +125,15 @@ def lyapunov_terms(log_err: Sequence[float], twist_err: Sequence[float],
 def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, ...],
                      Xi_prev: np.ndarray, x_ref_conj: tuple[float, ...],
                      q_dot_prev: np.ndarray, twist: tuple[float, ...],
-                     twist_rate: tuple[float, ...], feedforward: bool, body_log: bool,
-                     adaptive: bool, kp_bar: float, min_ratio: float, max_ratio: float,
-                     kv: float, period: float):
+                     twist_rate: tuple[float, ...], feedforward: bool,
+                     gains: NonlinearGains):
     """One tick of the law up to the whole-body task: ``(M, c, x_err, log_err, twist_err, kp)``.
 
     ``x`` (8-tuple) and ``Xi`` (6, 3 + n): the state's pose and spatial twist Jacobian;
     ``x_prev``, ``Xi_prev``: where the last command's twist is evaluated (module doc);
     ``x_ref_conj``: the goal's conjugate; ``q_dot_prev`` (3 + n,): the last command;
-    ``twist`` / ``twist_rate``: the goal's body twist and its rate (used with ``feedforward``).
+    ``twist`` / ``twist_rate``: the goal's body twist and its rate (used with ``feedforward``);
+    ``gains``: the law's settings.
     ``M`` (6, 3 + n) and ``c`` (6,) are the task ``M q_dot = c`` in tangent coordinates at ``x``.
     """
     x_err = dq.shortest_t(dq.mult_t(x_ref_conj, x))  # (4.8)
@@ -128,7 +149,7 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
         m1 += Xi_prev[4, k] * r
         m2 += Xi_prev[5, k] * r
     xi_wb = dq.ad_t(dq.conj_t(x_prev), (0.0, w0, w1, w2, 0.0, m0, m1, m2))
-    log_err = dq.dq_log_body_t(x_err) if body_log else dq.dq_log_t(x_err)
+    log_err = dq.dq_log_body_t(x_err) if gains.body_log else dq.dq_log_t(x_err)
     if feedforward:
         x_err_c = dq.conj_t(x_err)
         d0, d1, d2, d3, d4, d5, d6, d7 = dq.ad_t(x_err_c, twist)  # Ad(x~*) xi_d
@@ -143,11 +164,11 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
         twist_err = (xi_wb[0], xi_wb[1], xi_wb[2], xi_wb[3], xi_wb[4], xi_wb[5], xi_wb[6],
                      xi_wb[7])
         ff = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    kp = adaptive_gain_t(log_err, twist_err, x_err, body_log, adaptive, kp_bar, min_ratio,
-                         max_ratio)
+    kp = adaptive_gain_t(log_err, twist_err, x_err, gains)
     # (4.14) U = -kp log x~ - kv xi~ (+ feed-forward); (4.18) u_xi = T U + xi_wb.
     # Both pure: the real parts (0 and 4) stay zero.
-    Tkp, Tkv, T = period * kp, period * kv, period
+    T = gains.period
+    Tkp, Tkv = T * kp, T * gains.kv
     u = (0.0,
          T * ff[1] - Tkp * log_err[1] - Tkv * twist_err[1] + xi_wb[1],
          T * ff[2] - Tkp * log_err[2] - Tkv * twist_err[2] + xi_wb[2],
@@ -158,32 +179,28 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
          T * ff[7] - Tkp * log_err[7] - Tkv * twist_err[7] + xi_wb[7])
     # (4.19) J_wb q_dot = vec8(1/2 x_wb u_xi), with J_wb = 1/2 H-(x) P Xi, in the tangent
     # coordinates at x: (1/2 R Xi) q_dot = E^T vec8(1/2 x u_xi).
-    M = dq.tangent_apply(x, 0.5, Xi)
+    M = dq.tangent_apply_t(x, 0.5, Xi)
     c = np.empty(6)
     c[0], c[1], c[2], c[3], c[4], c[5] = dq.tangent_coordinates_t(x, dq.mult_t(x, u), 0.5)
     return M, c, x_err, log_err, twist_err, kp
 
 
-class NonlinearController:
+class NonlinearController(ControlLaw):
     """Nonlinear feedback-linearization law (4.14)-(4.19) with adaptive gain (4.39, 4.44)."""
 
     def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
-        self.model = model
-        self.config = config
-        self.solver = WholeBodySolver(model, config)
         self._q_dot_prev = np.zeros(model.dof)
         self._prev: tuple[tuple[float, ...], np.ndarray] | None = None  # (x, Xi) of last tick
+        super().__init__(model, config)
 
-    def reconfigure(self, config: ControllerConfig) -> None:
-        """Use new gains from the next tick on, keeping the law's state (no jump)."""
-        self.config = config
-        self.solver.config = config
+    def _configured(self) -> None:
+        self._gains = NonlinearGains.from_config(self.config)
 
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
         self._q_dot_prev[:] = 0.0
         self._prev = None
-        self.solver.reset()
+        super().reset()
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
@@ -195,9 +212,7 @@ class NonlinearController:
         M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
             state.x_t, state.Xi, x_prev, Xi_prev, reference.x_ref_conj_t, self._q_dot_prev,
             reference.twist_t, reference.twist_rate_t,
-            cfg.tracking_feedforward and reference.moving,
-            cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar, cfg.kp_min_ratio,
-            cfg.kp_max_ratio, cfg.kv, cfg.period)
+            cfg.tracking_feedforward and reference.moving, self._gains)
         u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state, reference)
         if cfg.twist_source == "executed" and not self.solver.nonholonomic(reference):
             self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
@@ -207,13 +222,10 @@ class NonlinearController:
         res = self.solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t,
                                  x_err)
         res.kp = kp
-        res.V, res.V_xi, res.V_log = lyapunov_terms(log_err, twist_err, cfg.kp_bar)
+        res.V, res.V_xi, res.V_log = lyapunov_terms_t(log_err, twist_err, cfg.kp_bar)
         return res
 
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],
              x_err: Sequence[float]) -> float:
         """``kp`` of (4.39)/(4.44), bounded to ``[kp_min_ratio, kp_max_ratio] * kp_bar``."""
-        cfg = self.config
-        return adaptive_gain_t(tuple(log_err), tuple(twist_err), tuple(x_err),
-                               cfg.error_log == "body", cfg.kp_adaptive, cfg.kp_bar,
-                               cfg.kp_min_ratio, cfg.kp_max_ratio)
+        return adaptive_gain_t(tuple(log_err), tuple(twist_err), tuple(x_err), self._gains)

@@ -13,9 +13,6 @@ from whole_body_control.jit import jit
 
 __all__ = ["SerialArm", "dh_chain_t"]
 
-_K = np.array([0.0, 0, 0, 1.0, 0, 0, 0, 0])  # the z axis of a joint frame, as a line
-
-
 class SerialArm:
     """An n-DOF revolute arm by standard DH: ``x_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha)``.
 
@@ -52,9 +49,9 @@ class SerialArm:
 
     def link(self, i: int, angle: float) -> np.ndarray:
         """Pose of frame i+1 in frame i (0-based link i) at joint angle ``angle``, shape (8,)."""
-        return np.array(self.chain_t(dq.IDENTITY_T, i, float(angle)))
+        return np.array(self.chain(dq.IDENTITY_T, i, float(angle)))
 
-    def chain_t(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
+    def chain(self, frame: Sequence[float], i: int, angle: float) -> tuple[float, ...]:
         """``frame x_{i-1,i}(angle)`` on plain floats: the link and the product in one."""
         return dh_chain_t(frame, self.link_constants[i], self.theta_offsets[i], angle)
 
@@ -63,28 +60,13 @@ class SerialArm:
         out = [dq.IDENTITY]
         x: tuple[float, ...] = dq.IDENTITY_T
         for i, angle in enumerate(np.asarray(q, dtype=float).tolist()):
-            x = self.chain_t(x, i, angle)
+            x = self.chain(x, i, angle)
             out.append(np.array(x))
         return out
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """Pose of the last DH frame in the arm's base frame, shape (8,)."""
         return self.frames(q)[-1]
-
-    def pose_jacobian(self, q: np.ndarray, frames: list[np.ndarray] | None = None) -> np.ndarray:
-        """``J`` with ``vec8(dx/dt) = J q_dot`` (4.3), shape (8, n).
-
-        Joint i turns about the z axis of frame i-1, so ``dx/dtheta_i = 1/2 (x_{0,i-1} k
-        x_{0,i-1}*)
-        x_{0,n}``.
-        """
-        frames = frames if frames is not None else self.frames(q)
-        x = frames[-1]
-        J = np.empty((8, self.dof))
-        for i in range(self.dof):
-            axis = dq.ad(frames[i], _K)
-            J[:, i] = 0.5 * dq.mult(axis, x)
-        return J
 
 
 @jit

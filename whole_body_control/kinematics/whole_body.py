@@ -44,7 +44,7 @@ class WholeBodyState:
     def J(self) -> np.ndarray:
         """Whole-body pose Jacobian ``J_wb`` (8, 3 + n) of (4.7)."""
         if self._J is None:
-            self._J = 0.5 * (dq.hamiminus8(self.x)[:, PURE] @ self.Xi)
+            self._J = 0.5 * (dq.haminus8(self.x)[:, PURE] @ self.Xi)
         return self._J
 
     @property
@@ -140,10 +140,8 @@ def whole_body_state_t(q: tuple[float, ...], x_b_m: tuple[float, ...], x_n_e: tu
     frame = dq.mult_t(x_w_b, x_b_m)
     for i in range(n):
         # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
-        r0, r1, r2, r3 = frame[0], frame[1], frame[2], frame[3]
-        nx = 2.0 * (r1 * r3 + r0 * r2)
-        ny = 2.0 * (r2 * r3 - r0 * r1)
-        nz = 1.0 - 2.0 * (r1 * r1 + r2 * r2)
+        R = dq.rotation_matrix_t(frame)
+        nx, ny, nz = R[2], R[5], R[8]
         ax, ay, az = dq.translation_t(frame)
         k = 3 + i
         Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
