@@ -32,7 +32,7 @@ setup(
             "recorder = whole_body_control.nodes.recorder:main",
             "visualizer = whole_body_control.nodes.visualizer:main",
             "replay = whole_body_control.nodes.replay:main",
-            "experiment = whole_body_control.nodes.experiment:main",
+            "experiment = whole_body_control.tools.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",
             "repair_bag = whole_body_control.tools.repair_bag:main",
             "report = whole_body_control.tools.report:main",

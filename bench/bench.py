@@ -112,7 +112,7 @@ def lockstep_rate(repeats: int = 3) -> float:
         out = Path(tempfile.mkdtemp(prefix="wbc_bench_")) / f"r{i}"
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
-        children.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+        children.run([sys.executable, "-m", "whole_body_control.tools.experiment",
                       "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
                      env=env, timeout=600)
         report = json.loads((out / "metrics.json").read_text())

@@ -179,7 +179,7 @@ def test_commands_across_processes_are_within_the_limits(tmp_path, ros_domain): 
         (Path(load_scenario("thesis_comparison.yaml").path).read_text())
         .replace("limit_acceleration: false", "limit_acceleration: true")
         .replace("name: thesis_comparison", "name: ramp"))
-    subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment", str(scenario),
+    subprocess.run([sys.executable, "-m", "whole_body_control.tools.experiment", str(scenario),
                     "--runs", "linear", "--max-time", "2", "--no-report", "--output",
                     str(tmp_path / "out")], check=True, timeout=300, capture_output=True)
     bag = tmp_path / "out" / "ramp" / "linear"

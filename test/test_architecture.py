@@ -47,3 +47,27 @@ def test_the_scan_would_catch_an_offender(tmp_path):
     path.write_text("import numpy\nfrom rclpy.node import Node\nimport visualization_msgs.msg\n")
     roots = imported_roots(path) - CORE_ALLOWED - set(sys.stdlib_module_names)
     assert roots == {"rclpy", "visualization_msgs"}
+
+
+def imported_modules(path: Path) -> set[str]:
+    mods = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            mods |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            mods |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+    return mods
+
+
+def test_layers_point_down_core_then_nodes_then_applications():
+    """The core imports neither nodes nor applications; nodes import no application; only
+    nodes/ and the applications in tools/ import nodes."""
+    offenders = {}
+    for path in PACKAGE.rglob("*.py"):
+        layer = path.relative_to(PACKAGE).parts[0]
+        above = {"nodes": ("whole_body_control.tools",),
+                 "tools": ()}.get(layer, ("whole_body_control.nodes", "whole_body_control.tools"))
+        bad = sorted(m for m in imported_modules(path) if m.startswith(above))
+        if bad:
+            offenders[str(path.relative_to(PACKAGE))] = bad
+    assert not offenders, f"imports against the layering: {offenders}"

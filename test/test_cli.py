@@ -115,7 +115,7 @@ def test_unexpected_argument_is_refused_before_ros_starts(tmp_path):
 # ----------------------------------------------------------------------------- bad params (5)
 @pytest.mark.parametrize(("node", "body", "expected"), [
     ("controller", "controller.kp_bar: 500.0",
-     "controller.kp_bar: 500.0 is not allowed: must be between 1e-06 and 100"),
+     "controller.kp_bar: 500.0 is not allowed: must be > 0 and <= 100"),
     ("controller", "controller.law: banana",
      "controller.law must be one of nonlinear, linear; got 'banana'"),
     ("controller", "stop.hold_ticks: [0]", "stop.hold_ticks: [0] is not allowed: must be >= 1"),
@@ -180,7 +180,7 @@ def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_d
     try:
         assert node.config.kv == 1.0
         assert isinstance(node.config.kv, float)
-        assert node.stop_threshold == [0.04]
+        assert [c.threshold for c in node.stops] == [0.04]
         assert node.timeouts["base_pose"] == 2.0
         assert node.get_parameter("stop.threshold").type_ == Parameter.Type.DOUBLE_ARRAY
     finally:
@@ -259,9 +259,9 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
             return node.set_parameters([Parameter(name, value=value)])[0]
 
         assert set_("stop.threshold", 0.04).successful  # a scalar for the list
-        assert node.stop_threshold == [0.04]
+        assert [c.threshold for c in node.stops] == [0.04]
         assert set_("stop.hold_ticks", [7]).successful
-        assert node.stop_hold == [7]
+        assert [c.hold_ticks for c in node.stops] == [7]
         assert set_("timeouts.base_pose", 2).successful  # an integer for the double
         assert node.timeouts["base_pose"] == 2.0
         assert set_("goal_twist.window", 1.5).successful
@@ -271,7 +271,7 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
         refused = set_("stop.hold_ticks", [0])
         assert not refused.successful
         assert "must be >= 1" in refused.reason
-        assert node.stop_hold == [7]
+        assert [c.hold_ticks for c in node.stops] == [7]
         for name, value in (("frame_id", "map"), ("lockstep", True),
                             ("publish_cmd_vel", True), ("robot.base.wheel_radius", 0.05)):
             result = set_(name, value)
@@ -463,8 +463,7 @@ GOAL = "[0.9, 0.6, 0.5, 0.2, 0.3, -1.7, -1.1, 1.0]"
 @pytest.mark.parametrize("tool", ["simulate", "experiment"])
 def test_scenario_errors_are_one_line_and_exit_2_in_every_tool(tool, goal, stop, expected,
                                                                tmp_path, capsys):
-    from whole_body_control.nodes import experiment
-    from whole_body_control.tools import simulate
+    from whole_body_control.tools import experiment, simulate
 
     path = tmp_path / "careless.yaml"
     path.write_text(SCENARIO.replace("GOAL", goal).replace("STOP", stop))

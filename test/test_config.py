@@ -91,3 +91,40 @@ def test_configs_are_frozen():
     cfg = ControllerConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.kv = 3.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("wheel_radius", 0.0, r"robot\.base\.wheel_radius must be > 0"),
+    ("lookahead_distance", -0.1, r"robot\.base\.lookahead_distance must be > 0"),
+    ("wheel_acceleration_max", 0.0, r"robot\.base\.wheel_acceleration_max must be > 0"),
+    ("mount_rotation", (2.0, 0.0, 0.0, 0.0), r"robot\.base\.mount_rotation must be a unit"),
+])
+def test_a_base_built_in_code_is_validated_like_one_from_a_file(field, value, message):
+    """A zero wheel radius or a negative look-ahead divides by zero in the step: refused at
+    construction, not only when read from YAML."""
+    base = load_robot_config().base
+    with pytest.raises(ConfigError, match=message):
+        dataclasses.replace(base, **{field: value})
+
+
+@pytest.mark.parametrize(("name", "value"), [
+    ("controller.damping", 0.5), ("controller.damping", 1.5), ("controller.kv", 0.0),
+    ("controller.kv", 150.0), ("controller.period", 1.0), ("controller.period", 0.0),
+    ("controller.kp_min_ratio", 1e-9), ("controller.singular_region", -1e-3),
+])
+def test_a_parameter_and_the_yaml_allow_the_same_values(name, value):
+    """One range per number: what a params file or `-p` may give is what controller.yaml may."""
+    from whole_body_control.nodes.params import config_parameters
+
+    spec = next(p for p in config_parameters("controller") if p.name == name)
+    try:
+        spec.validate(value)
+        ros_ok = True
+    except ConfigError:
+        ros_ok = False
+    try:
+        controller_config_from_flat({name: value})
+        yaml_ok = True
+    except ConfigError:
+        yaml_ok = False
+    assert ros_ok == yaml_ok

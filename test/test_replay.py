@@ -90,7 +90,7 @@ def recorded_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("verify") / "exp"
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+    subprocess.run([sys.executable, "-m", "whole_body_control.tools.experiment",
                     "thesis_comparison.yaml", "--runs", "linear", "--output", str(out)],
                    check=True, env=env, capture_output=True, timeout=300)
     return out / "thesis_comparison" / "linear"

@@ -19,7 +19,7 @@ pytestmark = pytest.mark.ros
 
 def run_experiment_cli(processes, out, *args, timeout=300):  # noqa: F811
     proc = processes.start("experiment", [sys.executable, "-m",
-                                          "whole_body_control.nodes.experiment", *args,
+                                          "whole_body_control.tools.experiment", *args,
                                           "--output", str(out)])
     wait_for(lambda: proc.poll() is not None, timeout, "the experiment to finish")
     assert proc.returncode == 0, processes.log("experiment")

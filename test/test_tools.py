@@ -47,7 +47,7 @@ def test_plots_are_written(model, tmp_path):
 
 
 def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(capsys):
-    from whole_body_control.nodes import experiment
+    from whole_body_control.tools import experiment
 
     with pytest.raises(SystemExit) as exc:
         experiment.main(["thesis_comparison.yaml", "--topics", "base_pose", "joint_states"])
@@ -63,8 +63,8 @@ def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(caps
 def test_an_unknown_run_name_is_an_error_that_lists_the_runs(capsys, tmp_path):
     """Issue 12 item 7: `--runs nope` ran nothing and exited 0 with an empty table."""
     from whole_body_control.config import ConfigError
-    from whole_body_control.nodes import experiment
     from whole_body_control.scenarios import load_scenario, run_scenario
+    from whole_body_control.tools import experiment
 
     out = tmp_path / "exp"
     code = experiment.main(["thesis_gains.yaml", "--runs", "nope", "--output", str(out)])

@@ -116,7 +116,7 @@ def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):  # noqa: F811
     import subprocess
     import sys
 
-    subprocess.run([sys.executable, "-m", "whole_body_control.nodes.experiment",
+    subprocess.run([sys.executable, "-m", "whole_body_control.tools.experiment",
                     "thesis_comparison.yaml", "--runs", "nonlinear", "--max-time", "2",
                     "--no-report", "--output", str(tmp_path)], check=True, timeout=300,
                    capture_output=True)

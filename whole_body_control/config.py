@@ -24,6 +24,7 @@ import yaml
 
 __all__ = [
     "BASE_MAPPINGS",
+    "BOUNDS",
     "CLAMPING_MODES",
     "ERROR_LOGS",
     "LAWS",
@@ -31,6 +32,7 @@ __all__ = [
     "TWIST_SOURCES",
     "ArmConfig",
     "BaseConfig",
+    "Bound",
     "ConfigError",
     "ControllerConfig",
     "RobotConfig",
@@ -129,6 +131,63 @@ def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
+@dataclass(frozen=True)
+class Bound:
+    """The values a number may take: ``low <= v <= high`` (``low < v`` when ``low_open``)."""
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    #: inf allowed (a limit a robot does not have)
+    allow_inf: bool = False
+
+    def check(self, name: str, value: Any) -> float:
+        """``value`` as a float within the bound; ConfigError naming ``name`` otherwise."""
+        return _float(name, value, low=self.low, high=self.high, low_open=self.low_open,
+                      allow_inf=self.allow_inf)
+
+
+_POSITIVE = Bound(0.0, low_open=True)
+_GAIN = Bound(0.0, 100.0, low_open=True)
+_NON_NEGATIVE = Bound(0.0)
+
+#: The range of every number in the robot and controller configurations, by dotted name: the
+#: dataclasses validate with it and the nodes declare it as the parameters' ranges.
+BOUNDS: dict[str, Bound] = {
+    "robot.base.wheel_radius": _POSITIVE,
+    "robot.base.half_wheel_separation": _POSITIVE,
+    "robot.base.wheel_speed_max": _POSITIVE,
+    "robot.base.lookahead_distance": _POSITIVE,
+    "robot.base.wheel_acceleration_max": Bound(0.0, low_open=True, allow_inf=True),
+    "controller.period": Bound(0.0, 1.0, low_open=True),
+    "controller.kv": _GAIN,
+    "controller.kp_bar": _GAIN,
+    "controller.kp_min_ratio": _POSITIVE,
+    "controller.linear_gain": _GAIN,
+    "controller.damping": Bound(0.0, 1.0),
+    "controller.singular_region": _NON_NEGATIVE,
+    "controller.limit_tolerance": _NON_NEGATIVE,
+    "controller.base_weight": _POSITIVE,
+    "controller.joint_centering_gain": _NON_NEGATIVE,
+    "controller.plan_linear_speed": _POSITIVE,
+    "controller.plan_angular_speed": _POSITIVE,
+    "controller.plan_linear_acceleration": _POSITIVE,
+    "controller.plan_angular_acceleration": _POSITIVE,
+    "controller.plan_joint_speed": _POSITIVE,
+    "controller.plan_joint_acceleration": _POSITIVE,
+    "controller.plan_jerk_time": _POSITIVE,
+    "controller.plan_tracking_gain": _NON_NEGATIVE,
+    "controller.plan_max_reverse": _NON_NEGATIVE,
+}
+
+
+def _check_bounds(obj: Any, prefix: str) -> None:
+    """Validate every field of ``obj`` that :data:`BOUNDS` names under ``prefix``."""
+    for name, bound in BOUNDS.items():
+        if name.startswith(prefix) and "." not in name[len(prefix):]:
+            bound.check(name, getattr(obj, name[len(prefix):]))
+
+
 # ----------------------------------------------------------------------------------- robot
 @dataclass(frozen=True)
 class ArmConfig:
@@ -191,6 +250,14 @@ class BaseConfig:
     #: rad/s^2 of each wheel; inf: no limit (a robot file that names none).
     wheel_acceleration_max: float = math.inf
 
+    def __post_init__(self) -> None:
+        _check_bounds(self, "robot.base.")
+        _names("robot.base.wheel_joint_names", self.wheel_joint_names, 2)
+        _vector("robot.base.mount_translation", self.mount_translation, 3)
+        _unit_quat("robot.base.mount_rotation", self.mount_rotation)
+        if not isinstance(self.fixed, bool):
+            raise ConfigError(f"robot.base.fixed must be true or false, got {self.fixed!r}")
+
 
 @dataclass(frozen=True)
 class RobotConfig:
@@ -233,29 +300,19 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
             "robot.arm.joint_acceleration_max",
             flat.get("robot.arm.joint_acceleration_max", (math.inf,) * n), n, allow_inf=True),
     )
-    fixed = flat.get("robot.base.fixed", False)
-    if not isinstance(fixed, bool):
-        raise ConfigError(f"robot.base.fixed must be true or false, got {fixed!r}")
     base = BaseConfig(
-        wheel_radius=_float("robot.base.wheel_radius", get("robot.base.wheel_radius"),
-                            low=0.0, low_open=True),
-        half_wheel_separation=_float("robot.base.half_wheel_separation",
-                                     get("robot.base.half_wheel_separation"), low=0.0,
-                                     low_open=True),
-        wheel_speed_max=_float("robot.base.wheel_speed_max", get("robot.base.wheel_speed_max"),
-                               low=0.0, low_open=True),
-        lookahead_distance=_float("robot.base.lookahead_distance",
-                                  get("robot.base.lookahead_distance"), low=0.0, low_open=True),
+        **{f: BOUNDS[f"robot.base.{f}"].check(f"robot.base.{f}", get(f"robot.base.{f}"))
+           for f in ("wheel_radius", "half_wheel_separation", "wheel_speed_max",
+                     "lookahead_distance")},
         wheel_joint_names=_pair(_names("robot.base.wheel_joint_names",
                                        get("robot.base.wheel_joint_names"), 2)),
         mount_translation=_triple(_vector("robot.base.mount_translation",
                                           get("robot.base.mount_translation"), 3)),
         mount_rotation=_unit_quat("robot.base.mount_rotation", get("robot.base.mount_rotation")),
-        fixed=fixed,
-        wheel_acceleration_max=_float(
+        fixed=flat.get("robot.base.fixed", False),
+        wheel_acceleration_max=BOUNDS["robot.base.wheel_acceleration_max"].check(
             "robot.base.wheel_acceleration_max",
-            flat.get("robot.base.wheel_acceleration_max", math.inf), low=0.0, low_open=True,
-            allow_inf=True),
+            flat.get("robot.base.wheel_acceleration_max", math.inf)),
     )
     return RobotConfig(
         arm=arm,
@@ -311,23 +368,8 @@ class ControllerConfig:
         _choice("controller.twist_source", self.twist_source, TWIST_SOURCES)
         _choice("controller.error_log", self.error_log, ERROR_LOGS)
         _choice("controller.reference", self.reference, REFERENCE_MODES)
-        for f in ("plan_linear_speed", "plan_angular_speed", "plan_linear_acceleration",
-                  "plan_angular_acceleration", "plan_joint_speed", "plan_joint_acceleration",
-                  "plan_jerk_time"):
-            _float(f"controller.{f}", getattr(self, f), low=0.0, low_open=True)
-        _float("controller.plan_tracking_gain", self.plan_tracking_gain, low=0.0)
-        _float("controller.plan_max_reverse", self.plan_max_reverse, low=0.0)
-        _float("controller.period", self.period, low=0.0, low_open=True, high=1.0)
-        _float("controller.kv", self.kv, low=0.0, low_open=True)
-        _float("controller.kp_bar", self.kp_bar, low=0.0, low_open=True)
-        _float("controller.kp_min_ratio", self.kp_min_ratio, low=0.0, low_open=True)
+        _check_bounds(self, "controller.")
         _float("controller.kp_max_ratio", self.kp_max_ratio, low=self.kp_min_ratio)
-        _float("controller.linear_gain", self.linear_gain, low=0.0, low_open=True)
-        _float("controller.damping", self.damping, low=0.0)
-        _float("controller.singular_region", self.singular_region, low=0.0)
-        _float("controller.limit_tolerance", self.limit_tolerance, low=0.0)
-        _float("controller.base_weight", self.base_weight, low=0.0, low_open=True)
-        _float("controller.joint_centering_gain", self.joint_centering_gain, low=0.0)
         for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting",
                   "limit_acceleration", "limit_lookahead"):
             if not isinstance(getattr(self, f), bool):

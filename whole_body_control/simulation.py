@@ -23,6 +23,7 @@ from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.sensing import BasePosePredictor, TrackerModel, unicycle_step
 
 __all__ = [
+    "HoldCounter",
     "KinematicPlant",
     "Phase",
     "StopCriterion",
@@ -83,7 +84,39 @@ class StopCriterion:
     measure: str = "error"
 
     def value(self, res: StepResult) -> float:
+        """What is compared with the threshold: the error, or the command's norm."""
         return res.error_norm if self.measure == "error" else float(np.linalg.norm(res.u_f))
+
+    @staticmethod
+    def per_goal(thresholds: Sequence[float], hold_ticks: Sequence[int],
+                 measures: Sequence[str]) -> list[StopCriterion]:
+        """One criterion per goal from per-goal lists (the controller's ``stop.*`` parameters);
+        a shorter list repeats its last entry."""
+        n = max(len(thresholds), len(hold_ticks), len(measures))
+        return [StopCriterion(float(thresholds[min(i, len(thresholds) - 1)]),
+                              int(hold_ticks[min(i, len(hold_ticks) - 1)]),
+                              str(measures[min(i, len(measures) - 1)])) for i in range(n)]
+
+
+class HoldCounter:
+    """Counts the consecutive ticks that meet a :class:`StopCriterion`."""
+
+    def __init__(self) -> None:
+        self.below = 0
+
+    def reset(self) -> None:
+        """Start counting again (a new goal)."""
+        self.below = 0
+
+    def update(self, stop: StopCriterion, res: StepResult, final: bool = True) -> bool:
+        """Count this tick; True once ``stop.hold_ticks`` in a row have met ``stop``.
+
+        A tick towards a reference that is not ``final`` (a plan leading to the goal) does not
+        count: its error is a tracking error.
+        """
+        met = final and stop.value(res) < stop.threshold
+        self.below = self.below + 1 if met else 0
+        return self.below >= stop.hold_ticks
 
 
 #: The stop criterion of a run that names none (immutable, so safe as a default argument).
@@ -211,7 +244,7 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     generator = ReferenceGenerator(controller.model, controller.config)
     k = 0
     for index, phase in enumerate(phases):
-        below = 0
+        hold = HoldCounter()
         converged = None
         if not callable(phase.goal):
             generator.set_goal(phase.goal, k * T)
@@ -234,12 +267,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
             traj.phase.append(index)
             plant.step(res.u_f, T)
             k += 1
-            if phase.stop is not None:
-                met = ref.final and phase.stop.value(res) < phase.stop.threshold
-                below = below + 1 if met else 0
-                if below >= phase.stop.hold_ticks:
-                    converged = k
-                    break
+            if phase.stop is not None and hold.update(phase.stop, res, ref.final):
+                converged = k
+                break
         traj.phase_converged.append(converged)
     traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None
     return traj

@@ -30,11 +30,11 @@ class WholeBodyState:
     the control laws work on ``Xi`` directly.
     """
 
-    __slots__ = ("Xi", "_J", "_x_w_b_t", "q", "qs", "x", "x_t")
+    __slots__ = ("Xi", "_J", "q", "qs", "x", "x_t")
 
     def __init__(self, q: np.ndarray, x_t: tuple[float, ...], Xi: np.ndarray,
-                 x_w_b_t: tuple[float, ...], qs: list[float] | None = None) -> None:
-        self.q, self.x_t, self.Xi, self._x_w_b_t = q, x_t, Xi, x_w_b_t
+                 qs: list[float] | None = None) -> None:
+        self.q, self.x_t, self.Xi = q, x_t, Xi
         #: ``q`` as a list of floats (the hot paths read it per entry)
         self.qs = q.tolist() if qs is None else qs
         self.x = np.array(x_t)
@@ -47,19 +47,13 @@ class WholeBodyState:
             self._J = 0.5 * (dq.haminus8(self.x)[:, PURE] @ self.Xi)
         return self._J
 
-    @property
-    def x_w_b(self) -> np.ndarray:
-        """Base pose in the world (8,)."""
-        return np.array(self._x_w_b_t)
-
 
 class WholeBody:
     """A differential-drive base carrying a DH arm; API named after DQ Robotics.
 
     ``q = [x, y, phi, theta_1 .. theta_n]`` (m, m, rad, rad...), the holonomic coordinates of
-    (4.5). The arm's base frame sits at the mount offset in the base frame; an optional tool offset
-    follows
-    the last DH frame.
+    (4.5).  The arm's base frame sits at the mount offset in the base frame; an optional tool
+    offset follows the last DH frame.
     """
 
     def __init__(self, config: RobotConfig) -> None:
@@ -96,9 +90,9 @@ class WholeBody:
         per-product numpy arrays would cost more than the products.
         """
         qs = q.tolist()
-        x, x_w_b, Xi = whole_body_state_t(tuple(qs), self._x_b_m_t, self._x_n_e_t,
-                                          self.arm.link_constants, self.arm.theta_offsets)
-        return WholeBodyState(q, x, Xi, x_w_b, qs)
+        x, Xi = whole_body_state_t(tuple(qs), self._x_b_m_t, self._x_n_e_t,
+                                   self.arm.link_constants, self.arm.theta_offsets)
+        return WholeBodyState(q, x, Xi, qs)
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
@@ -121,9 +115,9 @@ class WholeBody:
 @jit
 def whole_body_state_t(q: tuple[float, ...], x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
                        links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
-                       ) -> tuple[tuple[float, ...], tuple[float, ...], np.ndarray]:
-    """``(x, x_w_b, Xi)`` of ``q = (x, y, phi, theta_1..n)``: end-effector pose, base pose (both
-    8-tuples) and the spatial twist Jacobian (6, 3 + n) of :class:`WholeBodyState`.
+                       ) -> tuple[tuple[float, ...], np.ndarray]:
+    """``(x, Xi)`` of ``q = (x, y, phi, theta_1..n)``: the end-effector pose (8-tuple) and the
+    spatial twist Jacobian (6, 3 + n) of :class:`WholeBodyState`.
 
     ``x_b_m``: arm mount in the base frame; ``x_n_e``: tool in the last DH frame; ``links`` and
     ``theta``: :attr:`SerialArm.link_constants` and :attr:`SerialArm.theta_offsets`.
@@ -147,4 +141,4 @@ def whole_body_state_t(q: tuple[float, ...], x_b_m: tuple[float, ...], x_n_e: tu
         Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
         Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
         frame = dh_chain_t(frame, links[i], theta[i], q[3 + i])
-    return dq.mult_t(frame, x_n_e), x_w_b, Xi
+    return dq.mult_t(frame, x_n_e), Xi

@@ -50,6 +50,8 @@ class Param:
     read_only: bool = False
     low: float | None = None
     high: float | None = None
+    #: ``low`` itself is not allowed
+    low_open: bool = False
     check: Callable[[Any], str | None] | None = None
     #: The values a string parameter may take (None: any).
     choices: tuple[str, ...] | None = None
@@ -62,6 +64,18 @@ class Param:
             return self.type_name
         return _kind(self.default)
 
+    def allowed(self) -> str:
+        """The range in words: ``between 0 and 1``, ``> 0 and <= 100``, ``>= 0``."""
+        above = None if self.low is None else (
+            f"> {self.low:g}" if self.low_open else f">= {self.low:g}")
+        if above is None:
+            return f"<= {self.high:g}"
+        if self.high is None:
+            return above
+        if self.low_open:
+            return f"{above} and <= {self.high:g}"
+        return f"between {self.low:g} and {self.high:g}"
+
     def validate(self, value: Any) -> Any:
         """``value`` coerced to this parameter's type; ConfigError naming what is allowed."""
         value = coerce(self.name, value, self.kind())
@@ -69,13 +83,12 @@ class Param:
         for v in values:
             if isinstance(v, float) and math.isnan(v):
                 raise ConfigError(f"{self.name}: {v} is not allowed: must be a number")
-            low_bad = self.low is not None and isinstance(v, (int, float)) and v < self.low
-            high_bad = self.high is not None and isinstance(v, (int, float)) and v > self.high
+            number = isinstance(v, (int, float))
+            low_bad = self.low is not None and number and (
+                v <= self.low if self.low_open else v < self.low)
+            high_bad = self.high is not None and number and v > self.high
             if low_bad or high_bad:
-                allowed = (f"between {self.low:g} and {self.high:g}"
-                           if self.low is not None and self.high is not None
-                           else f">= {self.low:g}" if self.low is not None
-                           else f"<= {self.high:g}")
+                allowed = self.allowed()
                 raise ConfigError(f"{self.name}: {value!r} is not allowed: must be {allowed}")
         if self.choices is not None and value not in self.choices:
             raise ConfigError(f"{self.name}: {value!r} is not allowed: one of "

@@ -44,6 +44,7 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.lockstep import LockstepBuffer
 from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
@@ -70,6 +71,7 @@ from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
 from whole_body_control.sensing import BasePosePredictor
+from whole_body_control.simulation import HoldCounter, StopCriterion
 from whole_body_control.state_layout import state_labels, state_vector
 from whole_body_control.timing import LoopStats
 
@@ -212,10 +214,8 @@ class ControllerNode(Node):
         self._goal: np.ndarray | None = None
         self._reference: Reference | None = None  # of _goal, built when the goal changes
         self._goal_count = 0
-        self._last_tick_stamp: float | None = None
-        self._lock_base: dict[float, np.ndarray] = {}
-        self._lock_joints: dict[float, np.ndarray] = {}
-        self._below = 0
+        self._lockstep_inputs = LockstepBuffer()
+        self._hold = HoldCounter()
         self._converged_goal = -1
         self.rejected: Counter[str] = Counter()
         self._last_rejection = ""
@@ -281,9 +281,8 @@ class ControllerNode(Node):
         self.hold_when_converged = p["hold_when_converged"]
         self.timeouts = {"base_pose": p["timeouts.base_pose"],
                          "joint_states": p["timeouts.joint_states"]}
-        self.stop_threshold = [float(v) for v in p["stop.threshold"]]
-        self.stop_hold = [int(v) for v in p["stop.hold_ticks"]]
-        self.stop_measure = [str(v) for v in p["stop.measure"]]
+        self.stops = StopCriterion.per_goal(p["stop.threshold"], p["stop.hold_ticks"],
+                                            p["stop.measure"])
         self.max_goal_distance = p["max_goal_distance"]
         self.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
@@ -341,7 +340,9 @@ class ControllerNode(Node):
         parsed = self._parse("base_pose", msg, self._base_stamp, parse)
         if parsed is not None:
             (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
-            self._buffer(self._lock_base, self._base_stamp, self._q_base)
+            if self.lockstep:
+                self._lockstep_inputs.add_base(self._base_stamp, self._q_base)
+                self._maybe_lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
         names = self.model.config.arm.joint_names
@@ -350,12 +351,9 @@ class ControllerNode(Node):
         if parsed is not None:
             (self._q_arm, self._joints_stamp), self._joints_received = (
                 parsed, self.get_clock().now())
-            self._buffer(self._lock_joints, self._joints_stamp, self._q_arm)
-
-    def _buffer(self, store: dict[float, np.ndarray], stamp: float, value: np.ndarray) -> None:
-        if self.lockstep and (self._last_tick_stamp is None or stamp > self._last_tick_stamp):
-            store[stamp] = value
-            self._maybe_lockstep_tick()
+            if self.lockstep:
+                self._lockstep_inputs.add_joints(self._joints_stamp, self._q_arm)
+                self._maybe_lockstep_tick()
 
     def _on_goal_twist(self, msg: TwistStamped) -> None:
         try:
@@ -396,7 +394,7 @@ class ControllerNode(Node):
         twist = self._goal_body_twist(goal, stamp)
         if self._goal is None or not dq.same_pose(goal, self._goal):
             self._goal_count += 1
-            self._below = 0
+            self._hold.reset()
         self._goal = goal
         self.generator.set_goal(goal, stamp, twist)
 
@@ -410,10 +408,9 @@ class ControllerNode(Node):
         if not self.lockstep:
             return
         while True:
-            common = sorted(set(self._lock_base) & set(self._lock_joints))
-            if not common:
+            stamp = self._lockstep_inputs.ready()
+            if stamp is None:
                 return
-            stamp = common[0]
             if self._goal is None:
                 self._set_mode("waiting", "no goal yet")
                 self._publish_status(stamp, None)
@@ -429,13 +426,8 @@ class ControllerNode(Node):
                        for t, n in self._wait_subscribers.items()):
                     return  # the robot repeats this tick; nothing is lost
                 self._subscribers_ready = True
-            self._q_base = self._lock_base.pop(stamp)
-            self._q_arm = self._lock_joints.pop(stamp)
-            self._last_tick_stamp = stamp
+            self._q_base, self._q_arm = self._lockstep_inputs.take(stamp)
             self.loop.tick_started(time.perf_counter())
-            for older in [s for s in (*self._lock_base, *self._lock_joints) if s <= stamp]:
-                self._lock_base.pop(older, None)
-                self._lock_joints.pop(older, None)
             self.tick(stamp)
 
     def _on_timer(self) -> None:
@@ -492,14 +484,8 @@ class ControllerNode(Node):
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
             self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
-        i = max(0, self._goal_count - 1)
-        pick = lambda values: values[min(i, len(values) - 1)]  # noqa: E731
-        value = (res.error_norm if pick(self.stop_measure) == "error"
-                 else float(np.linalg.norm(res.u_f)))
-        # While a plan leads to the goal the error is to the plan: it does not count.
-        met = self._reference.final and value < pick(self.stop_threshold)
-        self._below = self._below + 1 if met else 0
-        converged = self._below >= pick(self.stop_hold)
+        stop = self.stops[min(max(0, self._goal_count - 1), len(self.stops) - 1)]
+        converged = self._hold.update(stop, res, self._reference.final)
         if converged:
             self._converged_goal = self._goal_count
         self._set_mode("converged" if converged else "moving", "")

@@ -29,6 +29,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from whole_body_control.config import (
+    BOUNDS,
+    Bound,
     ConfigError,
     ControllerConfig,
     RobotConfig,
@@ -43,13 +45,6 @@ from whole_body_control.nodes.cli import Param, coerce
 __all__ = ["check_sets", "config_parameters", "declare", "declare_controller_parameters",
            "declare_robot_parameters", "parameter_overrides", "validate_controller_change"]
 
-_RANGES = {
-    "controller.kv": (1e-6, 100.0),
-    "controller.kp_bar": (1e-6, 100.0),
-    "controller.linear_gain": (1e-6, 100.0),
-    "controller.damping": (0.0, 1.0),
-    "controller.period": (1e-4, 1.0),
-}
 #: The Param specs each node declared through :func:`declare` (by node, not kept alive here).
 _SPECS: weakref.WeakKeyDictionary[Node, dict[str, Param]] = weakref.WeakKeyDictionary()
 _TYPES = {"bool": Parameter.Type.BOOL, "int": Parameter.Type.INTEGER,
@@ -110,9 +105,9 @@ def config_parameters(group: str) -> tuple[Param, ...]:
         if isinstance(value, list) and value and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
             value = [float(v) for v in value]
-        lo, hi = _RANGES.get(name, (None, None))
+        bound = BOUNDS.get(name, Bound())
         out.append(Param(name, value, text.get(name, ""), read_only=group == "robot",
-                         low=lo, high=hi))
+                         low=bound.low, high=bound.high, low_open=bound.low_open))
     return tuple(out)
 
 

@@ -36,12 +36,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import rclpy
 import yaml
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from whole_body_control import __version__
 from whole_body_control import dual_quaternion as dq
@@ -51,8 +46,8 @@ from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_b
 from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, RobotConfig, flatten
 from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
+from whole_body_control.nodes.run_watcher import RunWatcher, ros_session
 from whole_body_control.progress import bar
 from whole_body_control.scenarios import (
     TABLE_LEGEND,
@@ -187,46 +182,6 @@ def _goals_yaml(scenario: Scenario, run: RunSpec) -> str:
     return yaml.safe_dump({"goals": goals, **({"moving": dict(moving)} if moving else {})})
 
 
-class _Watcher(Node):
-    """Follows ``status`` to know when a run is over."""
-
-    def __init__(self, phases: int) -> None:
-        super().__init__("experiment_watcher")
-        self.phases = phases
-        self.converged = 0
-        self.ticks = 0
-        self.error = math.nan
-        self._was_converged = False
-        self.first_tick_wall: float | None = None
-        self.first_tick = 0
-        self.last_tick_wall = 0.0
-        self.last_status_wall = time.monotonic()
-        self.create_subscription(DiagnosticArray, "status", self._on_status, RELIABLE_DEEP)
-
-    def _on_status(self, msg: DiagnosticArray) -> None:
-        self.last_status_wall = time.monotonic()
-        if not msg.status:
-            return
-        values = {kv.key: kv.value for kv in msg.status[0].values}
-        ticks = int(values.get("ticks", "0"))
-        if "error_norm" in values:
-            self.error = float(values["error_norm"])
-        if ticks > self.ticks:
-            now = time.monotonic()
-            if self.first_tick_wall is None:
-                self.first_tick_wall, self.first_tick = now, ticks
-            self.last_tick_wall = now
-        self.ticks = max(self.ticks, ticks)
-        converged = msg.status[0].message.startswith("converged")
-        if converged and not self._was_converged:
-            self.converged += 1
-        self._was_converged = converged
-
-    @property
-    def done(self) -> bool:
-        return self.converged >= self.phases
-
-
 class _progress:
     """A progress bar of one run on a terminal (ticks, rate, error), nothing otherwise."""
 
@@ -310,7 +265,7 @@ def _write_params(scenario: Scenario, run: RunSpec, work: Path, *, lockstep: boo
 def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], work: Path, *,
                    timeout: float, max_time: float | None) -> float:
     """Start the four nodes, follow the run to its end, stop them; the ticks per wall second."""
-    watcher = _Watcher(len(scenario.phases))
+    watcher = RunWatcher(len(scenario.phases))
     procs: list[subprocess.Popen] = []
     try:
         for module in ("recorder", "controller", "goal_publisher", "kinematic_robot"):
@@ -329,7 +284,7 @@ def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], wor
         deadline = time.monotonic() + timeout
         with _progress(f"{scenario.name}/{run.name}", max_ticks) as bar:
             while time.monotonic() < deadline and not over():
-                rclpy.spin_once(watcher, timeout_sec=0.05)
+                watcher.spin_once(0.05)
                 bar.show(watcher.ticks, watcher.error)
                 dead = [p for p in procs if p.poll() is not None]
                 if dead:
@@ -342,7 +297,7 @@ def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], wor
         # take the last tick's messages off the wire before it is stopped.
         drain = time.monotonic() + DRAIN
         while time.monotonic() < drain:
-            rclpy.spin_once(watcher, timeout_sec=0.05)
+            watcher.spin_once(0.05)
         span = watcher.last_tick_wall - (watcher.first_tick_wall or watcher.last_tick_wall)
         return (watcher.ticks - watcher.first_tick) / span if span > 0 else float("nan")
     finally:
@@ -467,11 +422,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.output)
     signals = _StopOnSignals()
     try:
-        rclpy.init(args=["experiment", *ros_args],
-                   signal_handler_options=SignalHandlerOptions.NO)
-    except RCLError as exc:
+        session = ros_session(["experiment", *ros_args])
+    except ConfigError as exc:
         signals.restore()
-        print(f"experiment: bad ROS arguments: {str(exc).split(', at ')[0]}", file=sys.stderr)
+        print(f"experiment: {exc}", file=sys.stderr)
         return 2
     report: dict[str, Any] = {}
     try:
@@ -498,7 +452,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               "was stopped", file=sys.stderr)
         return 128 + signals.signum
     finally:
-        rclpy.try_shutdown()
+        session.close()
         signals.restore()
     return 0
 
