@@ -1,4 +1,6 @@
 # make demo | make test | make bench.  Each target creates .venv on first use.
+# make test-fast: the core and the pure tools (no ROS, nothing slow), well under a minute.
+# make test-jazzy: the suite again on the versions a ROS 2 Jazzy user has (.venv-jazzy).
 PYTHON ?= $(shell command -v python3.11 || command -v python3.12 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
@@ -9,7 +11,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND ?= Agg
 
-.PHONY: venv demo test bench lint clean clean-jit reference-bags
+.PHONY: venv venv-jazzy demo test test-fast test-jazzy bench lint clean clean-jit reference-bags
 
 venv: $(STAMP)
 
@@ -26,12 +28,36 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not ros and not slow"
+
+# Ubuntu 24.04's Python 3.12 with numpy 1.26, numba 0.59, scipy 1.11, matplotlib 3.8
+# (requirements-jazzy.txt): a change that only works on the newest versions fails here.
+# pyenv's 3.12 when there is one (its shim answers only where 3.12 is selected), else PATH's.
+PYTHON_JAZZY ?= $(firstword $(wildcard $(shell pyenv root 2>/dev/null)/versions/3.12*/bin/python3.12) \
+	$(shell command -v python3.12))
+VENV_JAZZY := .venv-jazzy
+STAMP_JAZZY := $(VENV_JAZZY)/.installed
+
+venv-jazzy: $(STAMP_JAZZY)
+
+$(STAMP_JAZZY): requirements-jazzy.txt setup.py
+	@test -n "$(PYTHON_JAZZY)" || { echo "make test-jazzy: no python3.12 on PATH"; exit 2; }
+	$(PYTHON_JAZZY) -m venv $(VENV_JAZZY)
+	$(VENV_JAZZY)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV_JAZZY)/bin/python -m pip install --quiet -r requirements-jazzy.txt
+	$(VENV_JAZZY)/bin/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	touch $(STAMP_JAZZY)
+
+test-jazzy: $(STAMP_JAZZY)
+	$(VENV_JAZZY)/bin/python -m pytest -q
+
 lint: $(STAMP)
 	$(BIN)/ruff check whole_body_control test bench
 	$(BIN)/mypy
 
 clean: clean-jit
-	rm -rf $(VENV) build install log
+	rm -rf $(VENV) $(VENV_JAZZY) build install log
 
 # numba's cached kernels (whole_body_control/jit.py): stale after editing a kernel another calls.
 clean-jit:

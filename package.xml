@@ -11,21 +11,30 @@
   <maintainer email="maintainers@whole-body-control.invalid">whole_body_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- ROS: rclpy and the message packages the nodes import (tf2_msgs is optional: /tf is
+       published where it imports). -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <!-- Python libraries with rosdep keys. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- ruckig (planned references) has no rosdep key for its Python bindings: pip install ruckig
-       (setup.py's install_requires names it). -->
+  <!-- pip only (no rosdep key): ruckig (planned references), rosbags and mcap (bags).
+       setup.py's install_requires names them, so `pip install .` or rosdep's pip keys
+       bring them. -->
 
   <test_depend>python3-pytest</test_depend>
 

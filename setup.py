@@ -17,7 +17,22 @@ setup(
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],
-    install_requires=["setuptools", "numpy>=1.26", "pyyaml", "scipy", "ruckig", "tqdm"],
+    # Everything but ROS itself, which comes with the ROS install (or requirements.txt's PyPI
+    # wheels), so that colcon on a ROS machine is not disturbed.  The lower bounds are what
+    # Jazzy's Ubuntu 24.04 ships (requirements-jazzy.txt); the upper ones are not set.
+    install_requires=[
+        "setuptools",
+        "numpy>=1.26",
+        "numba>=0.58",
+        "pyyaml>=6.0",
+        "scipy>=1.11",
+        "ruckig>=0.12",
+        "rosbags>=0.10",
+        "mcap>=1.1",
+        "matplotlib>=3.6",
+        "pillow>=10.0",
+        "tqdm>=4.64",
+    ],
     zip_safe=False,  # numba caches compiled kernels next to the source
     maintainer="whole_body_control maintainers",
     maintainer_email="maintainers@whole-body-control.invalid",

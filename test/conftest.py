@@ -1,9 +1,11 @@
-"""Shared fixtures: the default robot and seeded random samples."""
+"""Shared fixtures: the default robot, seeded random samples, and ros_harness's ROS fixtures
+(``ros_domain``, ``processes``) for every test module."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from ros_harness import processes, ros_domain  # noqa: F401  (fixtures for every module)
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.kinematics import WholeBody
@@ -33,3 +35,11 @@ def random_pure(rng: np.random.Generator) -> np.ndarray:
     v = rng.normal(size=8)
     v[0] = v[4] = 0.0
     return v
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that uses a ROS fixture ``ros``, so ``make test-fast`` can leave them
+    out (``-m "not ros and not slow"``); ``make test`` runs everything."""
+    for item in items:
+        if {"ros_domain", "processes"} & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)

@@ -38,5 +38,9 @@ def remap(base, phi: float) -> np.ndarray:
     c, s, d = math.cos(phi), math.sin(phi), base.d
     B = np.array([[1.0, 0.0, -d * s], [0.0, 1.0, d * c]])
     C = np.array([[c, -d * s], [s, d * c]])
-    D = np.array([[1.0, base.b], [1.0, -base.b]]) / base.r  # (4.25)
-    return D @ np.linalg.solve(C, B)
+    return wheel_matrix(base) @ np.linalg.solve(C, B)
+
+
+def wheel_matrix(base) -> np.ndarray:
+    """``D`` of (4.25), shape (2, 2): ``[w_r, w_l] = D [v, w]``."""
+    return np.array([[1.0, base.b], [1.0, -base.b]]) / base.r

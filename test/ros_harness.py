@@ -76,6 +76,27 @@ def private_node(name: str):
         rclpy.try_shutdown(context=context)
 
 
+@contextlib.contextmanager
+def node_with_helper(make_node, args: list[str] | None = None):
+    """``(node, helper, executor)``: the node under test, built by ``make_node(context=...)``
+    from ROS arguments ``args``, and a helper node to talk to it, in a private context with one
+    executor; all of it torn down afterwards."""
+    context = rclpy.Context()
+    rclpy.init(args=args, context=context)
+    node = make_node(context=context)
+    helper = rclpy.create_node("helper", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(helper)
+    try:
+        yield node, helper, executor
+    finally:
+        executor.shutdown()
+        helper.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 class Processes:
     """Children of one test; see the module docs."""
 

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import remap
-from ros_harness import ros_domain  # noqa: F401
 
 from whole_body_control.bag_io import read_messages
 from whole_body_control.config import load_controller_config, load_robot_config
@@ -38,6 +37,7 @@ def steps_within(u: np.ndarray, a_max: np.ndarray, period: float) -> float:
     return float((np.abs(np.diff(rest, axis=0)) / (a_max * period)).max())
 
 
+@pytest.mark.slow
 def test_limit_acceleration_keeps_the_direction_where_it_can():
     rng = np.random.default_rng(7)
     for _ in range(2000):
@@ -158,6 +158,7 @@ def _convergence(args) -> float:
     return math.nan if traj.converged_tick is None else float(traj.converged_tick)
 
 
+@pytest.mark.slow
 def test_the_default_law_converges_as_before_on_the_goal_sets():
     """Median ticks to converge with the limit within 10 % of without, every goal reached."""
     from concurrent.futures import ProcessPoolExecutor
@@ -172,7 +173,7 @@ def test_the_default_law_converges_as_before_on_the_goal_sets():
     assert abs(np.median(on) / np.median(off) - 1.0) <= 0.10
 
 
-def test_commands_across_processes_are_within_the_limits(tmp_path, ros_domain):  # noqa: F811
+def test_commands_across_processes_are_within_the_limits(tmp_path, ros_domain):
     """The linear law from rest across processes: the recorded commands ramp at the limit."""
     scenario = tmp_path / "ramp.yaml"
     scenario.write_text(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import pytest
 from PIL import Image
 
 from whole_body_control.animation import FPS, MAX_FRAMES, frame_ticks
@@ -23,6 +24,7 @@ def test_frames_follow_simulated_time_up_to_a_cap():
     assert list(frame_ticks(2, 0.01)) == [0, 1]
 
 
+@pytest.mark.slow
 def test_report_writes_an_animation_of_each_reference_bag(tmp_path):
     from whole_body_control.tools import report
 

@@ -24,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
+from ros_harness import private_node, wait_for
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
@@ -75,7 +75,7 @@ def params_file(tmp: Path, node: str, body: str, name: str = "params.yaml") -> P
 
 # ----------------------------------------------------------------------------- --help (item 3)
 @pytest.mark.parametrize("name", EXECUTABLES)
-def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):  # noqa: F811
+def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):
     t0 = time.monotonic()
     proc = run(name, "--help", cwd=tmp_path, timeout=30)
     took = time.monotonic() - t0
@@ -128,7 +128,7 @@ def test_unexpected_argument_is_refused_before_ros_starts(tmp_path):
     ("recorder", "custom_data: [novalue]", "entries are KEY=VALUE"),
 ])
 def test_a_bad_value_in_a_params_file_is_one_line_and_exit_2(node, body, expected, tmp_path,
-                                                             ros_domain):  # noqa: F811
+                                                             ros_domain):
     f = params_file(tmp_path, node, body)
     proc = run(node, "--ros-args", "--params-file", str(f), cwd=tmp_path)
     assert proc.returncode == 2
@@ -138,7 +138,7 @@ def test_a_bad_value_in_a_params_file_is_one_line_and_exit_2(node, body, expecte
     assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]  # no bag, nothing
 
 
-def test_an_unreadable_params_file_is_one_line_and_exit_2(tmp_path, ros_domain):  # noqa: F811
+def test_an_unreadable_params_file_is_one_line_and_exit_2(tmp_path, ros_domain):
     proc = run("controller", "--ros-args", "--params-file", "missing.yaml", cwd=tmp_path)
     assert proc.returncode == 2
     assert one_line(proc) == ("controller: params file missing.yaml: cannot be read (No such "
@@ -155,7 +155,7 @@ def test_an_unreadable_params_file_is_one_line_and_exit_2(tmp_path, ros_domain):
     assert "has no 'ros__parameters:'" in one_line(proc)
 
 
-def test_a_bad_command_line_parameter_is_one_line_and_exit_2(tmp_path, ros_domain):  # noqa: F811
+def test_a_bad_command_line_parameter_is_one_line_and_exit_2(tmp_path, ros_domain):
     proc = run("goal_publisher", "--ros-args", "-p", "goal.position:=[1.0,0.5,0.3]",
                "-p", "goal.orientation:=[1.0,0.0,0.0,1.0]", cwd=tmp_path)
     assert proc.returncode == 2
@@ -173,7 +173,7 @@ def _controller(context_args: list[str]):
     return ControllerNode(context=context), context
 
 
-def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_domain):  # noqa: F811
+def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_domain):
     f = params_file(tmp_path, "controller", "controller.kv: 1\nstop.threshold: 0.04\n"
                                             "timeouts.base_pose: 2")
     node, context = _controller(["--params-file", str(f)])
@@ -208,7 +208,7 @@ def test_misspelt_names_and_sections_that_miss_a_namespaced_node_are_named():
 
 # ----------------------------------------------------------------------------- namespaces (4)
 def test_a_namespaced_goal_publisher_says_why_it_has_no_goal_and_publishes_none(
-        processes, tmp_path):  # noqa: F811
+        processes, tmp_path):
     bare = params_file(tmp_path, "goal_publisher", "goal.position: [1.0, 0.5, 0.3]",
                        "bare.yaml")
     proc = processes.node("goal_publisher", "--params-file", str(bare), "-r", "__ns:=/robot1",
@@ -240,7 +240,7 @@ def test_a_namespaced_goal_publisher_says_why_it_has_no_goal_and_publishes_none(
     assert "does not apply" not in log
 
 
-def test_a_node_logs_its_effective_configuration_and_remapped_topics(processes, tmp_path):  # noqa: F811
+def test_a_node_logs_its_effective_configuration_and_remapped_topics(processes, tmp_path):
     f = params_file(tmp_path, "/**/controller", "controller.law: linear\ncontroller.kvv: 1.0")
     processes.node("controller", "--params-file", str(f), "-r", "goal_pose:=/target",
                    "-r", "__ns:=/r1")
@@ -252,7 +252,7 @@ def test_a_node_logs_its_effective_configuration_and_remapped_topics(processes, 
 
 
 # ----------------------------------------------------------------------------- runtime sets (2)
-def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_domain):  # noqa: F811
+def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_domain):
     node, context = _controller([])
     try:
         def set_(name, value):
@@ -288,7 +288,7 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
         rclpy.try_shutdown(context=context)
 
 
-def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):  # noqa: F811
+def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):
     from whole_body_control.dual_quaternion import translation
     from whole_body_control.nodes.goal_publisher import GoalPublisherNode
     from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
@@ -326,7 +326,7 @@ def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):  # n
 
 
 # ----------------------------------------------------------------------------- status (11)
-def test_status_warns_while_inputs_are_rejected_during_a_run(ros_domain):  # noqa: F811
+def test_status_warns_while_inputs_are_rejected_during_a_run(ros_domain):
     node, context = _controller([])
     helper = rclpy.create_node("helper", context=context)
     executor = SingleThreadedExecutor(context=context)
@@ -381,6 +381,7 @@ def _copy_bag(src: Path, dst: Path, custom: dict[str, str]) -> Path:
     return dst
 
 
+@pytest.mark.slow
 def test_a_lone_mcap_file_verifies_and_reports_with_what_it_holds(tmp_path, capsys):
     from whole_body_control.nodes import replay
     from whole_body_control.tools import report
@@ -417,7 +418,7 @@ def test_verify_refuses_bags_it_cannot_recompute_with_the_reason(tmp_path, capsy
     assert "records no controller settings" in err
 
 
-def test_replay_remaps_relative_names_and_follows_ros_remapping(processes, tmp_path):  # noqa: F811
+def test_replay_remaps_relative_names_and_follows_ros_remapping(processes, tmp_path):
     from whole_body_control.nodes.replay import published_name
 
     assert published_name("/base_pose", {"base_pose": "/zz/base_pose"}) == "/zz/base_pose"
@@ -491,7 +492,7 @@ def test_a_scenarios_robot_file_is_found_next_to_it_first(tmp_path):
 
 
 # ----------------------------------------------------------------------------- signals (10)
-def test_sigterm_stops_an_experiment_as_cleanly_as_sigint(tmp_path, ros_domain):  # noqa: F811
+def test_sigterm_stops_an_experiment_as_cleanly_as_sigint(tmp_path, ros_domain):
     proc = subprocess.Popen([*command("experiment"), "thesis_comparison.yaml", "--output",
                              str(tmp_path / "out")], cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -517,7 +518,7 @@ def test_sigterm_stops_an_experiment_as_cleanly_as_sigint(tmp_path, ros_domain):
     assert [n for n in nodes if Path(f"/proc/{n}").exists()] == []  # no node outlived it
 
 
-def test_nodes_of_a_killed_parent_are_stopped(tmp_path, ros_domain):  # noqa: F811
+def test_nodes_of_a_killed_parent_are_stopped(tmp_path, ros_domain):
     """SIGKILL cannot be handled: the kernel's parent-death signal stops the children."""
     script = tmp_path / "parent.py"
     script.write_text(
@@ -539,7 +540,7 @@ def test_nodes_of_a_killed_parent_are_stopped(tmp_path, ros_domain):  # noqa: F8
 
 
 # ----------------------------------------------------------------------------- progress (15)
-def test_experiment_shows_progress_on_a_terminal(tmp_path, ros_domain):  # noqa: F811
+def test_experiment_shows_progress_on_a_terminal(tmp_path, ros_domain):
     leader, follower = pty.openpty()
     proc = subprocess.Popen([*command("experiment"), "thesis_comparison.yaml", "--runs",
                              "linear", "--max-time", "4", "--no-report", "--output",

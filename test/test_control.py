@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import Q_START, random_pose, random_pure
-from oracle import gamma, remap
+from oracle import gamma, remap, wheel_matrix
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig, load_controller_config
@@ -129,15 +129,36 @@ def test_commands_respect_the_speed_limits_and_goal_sign_does_not_matter(model, 
             np.testing.assert_allclose(ra.u_f, rb.u_f, atol=1e-12)
 
 
-def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng):
-    """With the nonholonomic Jacobian the predicted twist is the one the wheels produce."""
-    cfg = ControllerConfig(base_mapping="nonholonomic_jacobian")
+@pytest.mark.parametrize("mapping", ["nonholonomic_jacobian", "thesis_remap"])
+def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng, mapping):
+    """With the nonholonomic Jacobian the holonomic rates the law commands satisfy the rolling
+    constraint (4.20), no sideways motion, and are what the robot does when its wheels turn as
+    sent; the thesis's remap commands holonomic rates the base cannot follow and fixes them
+    afterwards (4.26)."""
+    from whole_body_control.simulation import KinematicPlant
+
+    cfg = ControllerConfig(base_mapping=mapping, limit_acceleration=False)
     law = NonlinearController(model, cfg)
-    goal = random_pose(rng, 1.0)
-    for _ in range(3):
-        res = law.step(Q_START, Reference(goal))
-    v, w = model.base.body_speeds(*res.wheel_speeds)
-    np.testing.assert_allclose(res.q_dot[:3], gamma(Q_START[2]) @ [v, w], atol=1e-12)
+    q = Q_START.copy()
+    q[2] = 0.7
+    sideways, off = [], []
+    for _ in range(20):
+        goal = random_pose(rng, 1.0)
+        law.reset()
+        for _ in range(3):
+            res = law.step(q, Reference(goal))
+        phi = q[2]
+        sideways.append(abs(-np.sin(phi) * res.q_dot[0] + np.cos(phi) * res.q_dot[1]))
+        plant = KinematicPlant(model, q)
+        dt = 1e-7
+        plant.step(res.u_f, dt)
+        off.append(np.max(np.abs((plant.q - q) / dt - res.q_dot)))
+    if mapping == "nonholonomic_jacobian":
+        assert max(sideways) < 1e-12
+        assert max(off) < 1e-5
+    else:
+        assert max(sideways) > 1e-3
+        assert max(off) > 1e-3
 
 
 def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
@@ -208,13 +229,15 @@ def test_gram_solver_matches_the_svd_oracle(rng, shape):
         np.testing.assert_allclose(u, u_ref, atol=1e-8 * max(1.0, np.abs(u_ref).max()))
 
 
+@pytest.mark.parametrize("mapping", ["thesis_remap", "nonholonomic_jacobian"])
 @pytest.mark.parametrize("law", ["nonlinear", "linear"])
-def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law):
+def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law, mapping):
     """The laws solve (4.19) / (4.46) in tangent coordinates; the 8-row vec8 system solved by SVD
-    must give the same command (the rows span the same space, with the same metric)."""
+    must give the same command (the rows span the same space, with the same metric): remapped
+    by (4.26), or solved for the base's body speeds through G = blkdiag(Gamma, I) (4.21)."""
     # One tick's solve, not the acceleration limit (tested on its own below).
     cfg = load_controller_config().replace(law=law, clamping="none", damping=0.0,
-                                           limit_acceleration=False)
+                                           limit_acceleration=False, base_mapping=mapping)
     for _ in range(10):
         q = Q_START + rng.normal(scale=0.3, size=Q_START.shape)
         x_d = model.fkm(q + rng.normal(scale=0.3, size=q.shape))
@@ -230,15 +253,25 @@ def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law):
             # (4.17)-(4.19) in vec8, spelled out from the thesis
             xi = 2 * dq.mult(dq.conj(x), J @ q_dot_prev)
             x_err = dq.pose_error(x, x_d)
-            U = -res.kp * dq.dq_log_body(x_err) - cfg.kv * xi
+            # (4.39) with the body-frame log: A1 = A2 / 2 (checked against finite differences by
+            # test_adaptive_gain_terms_match_finite_differences), so kp = kp_bar / 2.
+            U = -0.5 * cfg.kp_bar * dq.dq_log_body(x_err) - cfg.kv * xi
             A, b = J, 0.5 * dq.mult(x, cfg.period * U + xi)
         else:
             err = dq.mult(dq.conj(x), x_d)
             xd = -x_d if err[0] < 0 else x_d
             err = dq.mult(dq.conj(x), xd)
             A, b = dq.haminus8(xd) @ dq.C8 @ J, cfg.linear_gain * (dq.IDENTITY - err)
-        u_ref, _ = svd_damped_pinv(A, b, 0.0, cfg.singular_region)
-        wheels = remap(model.base, float(q[2])) @ u_ref[:3]
+        if mapping == "thesis_remap":
+            u_ref, _ = svd_damped_pinv(A, b, 0.0, cfg.singular_region)
+            wheels = remap(model.base, float(q[2])) @ u_ref[:3]
+        else:
+            G = np.zeros((q.size, q.size - 1))
+            G[:3, :2] = gamma(float(q[2]))
+            G[3:, 2:] = np.eye(q.size - 3)
+            u_ref, _ = svd_damped_pinv(A @ G, b, 0.0, cfg.singular_region)
+            wheels = wheel_matrix(model.base) @ u_ref[:2]
+            u_ref = np.concatenate(([0.0], u_ref))  # the arm's rates from index 3, as above
         u_f_ref = np.concatenate((wheels, u_ref[3:]))
         u_f_ref *= saturation_scale(u_f_ref, ctrl.solver.u_max)
         np.testing.assert_allclose(res.u_f, u_f_ref, atol=1e-9)

@@ -20,6 +20,8 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.scenarios import GOAL_SETS, goal_set
 from whole_body_control.tools.convergence_study import run_one
 
+pytestmark = pytest.mark.slow
+
 GOALS = 50
 SEEDS = {"ahead": 101, "any-heading": 202, "behind": 303}
 

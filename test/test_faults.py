@@ -12,7 +12,7 @@ import rclpy.duration
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from ros_harness import private_node, wait_for
 from std_msgs.msg import Float64MultiArray
 
 pytestmark = pytest.mark.ros
@@ -56,13 +56,13 @@ class Listener:
 
 
 @pytest.fixture
-def listener(ros_domain):  # noqa: F811
+def listener(ros_domain):
     lis = Listener()
     yield lis
     lis.close()
 
 
-def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, listener,  # noqa: F811
+def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, listener,
                                                                   tmp_path):
     import time
 
@@ -88,7 +88,7 @@ def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, list
     assert all(np.all(np.isfinite(w)) for w in listener.wheels)
 
 
-def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_path):  # noqa: F811
+def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_path):
     """30 % of base poses dropped, 50 ms late, 5 mm / 0.01 rad noise: the loop still closes."""
     goals = tmp_path / "goals.yaml"
     goals.write_text(GOAL)
@@ -108,7 +108,7 @@ def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_p
                for w in listener.wheels)
 
 
-def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp_path):  # noqa: F811
+def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp_path):
     import time
 
     from whole_body_control.bag_io import BagError, read_messages, read_metadata
@@ -150,7 +150,7 @@ def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp
 
 
 @pytest.mark.parametrize("stall", [False, True])
-def test_recorder_reports_dropped_messages(processes, tmp_path, stall):  # noqa: F811
+def test_recorder_reports_dropped_messages(processes, tmp_path, stall):
     """The recorder counts what it lost: nothing at a scenario's rate, and when it stalls (SIGSTOP
     for 1.5 s, like a disk that blocks) while the publisher keeps only its last 100 messages,
     about what is missing from the bag."""
@@ -201,7 +201,7 @@ def test_recorder_reports_dropped_messages(processes, tmp_path, stall):  # noqa:
         assert "dropped" in processes.log("recorder")
 
 
-def _lockstep_commands(processes, flip: bool, ticks: int = 400):  # noqa: F811
+def _lockstep_commands(processes, flip: bool, ticks: int = 400):
     """Wheel and arm commands of a lockstep run whose goal the test publishes, with its
     quaternion's sign flipped on every other message when ``flip``."""
     import time
@@ -243,7 +243,7 @@ def _lockstep_commands(processes, flip: bool, ticks: int = 400):  # noqa: F811
     return streams, sent
 
 
-def test_goal_with_its_sign_flipped_on_every_message_gives_the_same_motion(processes):  # noqa: F811
+def test_goal_with_its_sign_flipped_on_every_message_gives_the_same_motion(processes):
     same, _ = _lockstep_commands(processes, flip=False)
     flipped, sent = _lockstep_commands(processes, flip=True)
     assert sent > 50  # plenty of both signs arrived while the run went on

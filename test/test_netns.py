@@ -10,14 +10,13 @@ from pathlib import Path
 
 import pytest
 from netem_link import NamespaceUnavailable, wifi_link
-from ros_harness import processes, ros_domain  # noqa: F401 (fixtures)
 
 pytestmark = pytest.mark.ros
 GOAL = "goals:\n  - {configuration: [0.4, 0.1, 0.2, 0.0, 0.1, -1.5, -1.3, 1.3]}\n"
 OBSERVE = 120.0  # s; the loop converges in about 15 s over the link
 
 
-def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_path,  # noqa: F811
+def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_path,
                                                                record_property):
     try:
         link_cm = wifi_link(delay=0.020, jitter=0.010, loss=0.05)

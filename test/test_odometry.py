@@ -7,11 +7,9 @@ import math
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
-from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
+from ros_harness import node_with_helper, private_node, wait_for
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -26,7 +24,7 @@ from whole_body_control.nodes.conversions import (
 pytestmark = pytest.mark.ros
 
 
-def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):  # noqa: F811
+def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):
     model = WholeBody(load_robot_config())
     processes.node("kinematic_robot", "-p", "base_pose_rate:=20.0")
     odom: list[Odometry] = []
@@ -69,18 +67,11 @@ def test_kinematic_robot_publishes_odometry_beside_base_pose(processes):  # noqa
                                                       p.pose.orientation.z)
 
 
-def test_the_controller_takes_its_base_pose_from_odometry(ros_domain):  # noqa: F811
+def test_the_controller_takes_its_base_pose_from_odometry(ros_domain):
     from whole_body_control.nodes.controller import ControllerNode
 
-    context = rclpy.Context()
-    rclpy.init(args=["controller", "--ros-args", "-p", "base_pose_source:=odom"],
-               context=context)
-    controller = ControllerNode(context=context)
-    helper = rclpy.create_node("helper", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(controller)
-    executor.add_node(helper)
-    try:
+    args = ["controller", "--ros-args", "-p", "base_pose_source:=odom"]
+    with node_with_helper(ControllerNode, args) as (controller, helper, executor):
         assert {s.topic_name for s in controller.subscriptions} >= {"/odom", "/joint_states"}
         assert "/base_pose" not in {s.topic_name for s in controller.subscriptions}
         odom = helper.create_publisher(Odometry, "odom", 10)
@@ -110,8 +101,3 @@ def test_the_controller_takes_its_base_pose_from_odometry(ros_domain):  # noqa: 
         odom.publish(bad)
         wait_for(lambda: controller.rejected["base_pose"] >= 1, 10, "the tilted odometry",
                  poll=lambda: executor.spin_once(timeout_sec=0.01))
-    finally:
-        executor.shutdown()
-        helper.destroy_node()
-        controller.destroy_node()
-        rclpy.try_shutdown(context=context)

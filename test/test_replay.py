@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
+from ros_harness import private_node, wait_for
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -33,7 +33,7 @@ def third_party_bag(path, n=50):
                          TS.serialize_cdr(msg, F64.__msgtype__))
 
 
-def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):  # noqa: F811
+def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):
     bag = tmp_path / "bag"
     third_party_bag(bag)
     with private_node("listener") as (node, ex):
@@ -57,7 +57,7 @@ def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):  # n
 
 
 @pytest.mark.parametrize("case", ["missing", "not_a_bag", "truncated", "no_topics"])
-def test_broken_input_gives_a_clear_error(processes, tmp_path, case):  # noqa: F811
+def test_broken_input_gives_a_clear_error(processes, tmp_path, case):
     bag = tmp_path / "bag"
     if case == "not_a_bag":
         bag.mkdir()
@@ -155,7 +155,7 @@ def test_report_of_recorded_runs(recorded_run, tmp_path):
 
 
 def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
-        recorded_run, processes, tmp_path):  # noqa: F811
+        recorded_run, processes, tmp_path):
     """The recorded inputs and /clock drive a fresh controller (sim time, lockstep) to the same
     commands the recorded run sent."""
     import json
@@ -169,7 +169,11 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
     params = tmp_path / "controller.yaml"
     params.write_text(yaml.safe_dump({"controller": {"ros__parameters": {
         **flatten({"controller": gains}), "use_sim_time": True, "lockstep": True,
-        "stop.threshold": [1e-4], "stop.hold_ticks": [50]}}}))
+        "stop.threshold": [1e-4], "stop.hold_ticks": [50],
+        # Both sides wait for the other: the listener for the controller's publisher (below),
+        # the controller, before its first tick, for its publisher to have matched the listener
+        # (a command sent before the match is lost, and the test then waited forever).
+        "lockstep.wait_subscribers": ["wheel_velocities=1"]}}}))
     recorded = [list(m.data) for _topic, _t, m in read_messages(recorded_run,
                                                                 ["wheel_velocities"])]
     with private_node("listener") as (node, ex):

@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_harness import private_node, processes, ros_domain, wait_for  # noqa: F401
+from ros_harness import node_with_helper, private_node, wait_for
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -32,28 +32,19 @@ Q0 = [0.0, 0.1, -1.5, -1.3, 1.3]
 
 
 @pytest.fixture
-def graph(ros_domain):  # noqa: F811
+def graph(ros_domain):
     """A private context with the controller and a helper node to talk to it."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    controller = ControllerNode(context=context)
-    helper = rclpy.create_node("helper", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(controller)
-    executor.add_node(helper)
-    received: dict[str, list] = {"wheel_velocities": [], "status": []}
-    helper.create_subscription(Float64MultiArray, "wheel_velocities",
-                               lambda m: received["wheel_velocities"].append(list(m.data)), 10)
-    helper.create_subscription(DiagnosticArray, "status",
-                               lambda m: received["status"].append(m.status[0]), 10)
-    pubs = {"base_pose": helper.create_publisher(PoseStamped, "base_pose", 10),
-            "joint_states": helper.create_publisher(JointState, "joint_states", 10),
-            "goal_pose": helper.create_publisher(PoseStamped, "goal_pose", 10)}
-    yield controller, helper, executor, pubs, received
-    executor.shutdown()
-    controller.destroy_node()
-    helper.destroy_node()
-    rclpy.try_shutdown(context=context)
+    with node_with_helper(ControllerNode) as (controller, helper, executor):
+        received: dict[str, list] = {"wheel_velocities": [], "status": []}
+        helper.create_subscription(Float64MultiArray, "wheel_velocities",
+                                   lambda m: received["wheel_velocities"].append(list(m.data)),
+                                   10)
+        helper.create_subscription(DiagnosticArray, "status",
+                                   lambda m: received["status"].append(m.status[0]), 10)
+        pubs = {"base_pose": helper.create_publisher(PoseStamped, "base_pose", 10),
+                "joint_states": helper.create_publisher(JointState, "joint_states", 10),
+                "goal_pose": helper.create_publisher(PoseStamped, "goal_pose", 10)}
+        yield controller, helper, executor, pubs, received
 
 
 def pose(x=0.0, y=0.0, z=0.0, w=1.0, qx=0.0, qy=0.0, qz=0.0, stamp=None):
@@ -168,7 +159,7 @@ def test_runtime_gain_changes_are_validated(graph):
     assert not result.successful  # geometry is read-only
 
 
-def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):  # noqa: F811
+def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):
     goals = tmp_path / "goals.yaml"
     goals.write_text("goals:\n  - {configuration: [1.0, 0.4, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3]}\n")
     processes.node("kinematic_robot")
@@ -190,7 +181,7 @@ EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "r
                "experiment", "simulate"]
 
 
-def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # noqa: F811
+def test_colcon_build_installs_executables_that_start(processes, tmp_path,
                                                       monkeypatch):
     colcon = shutil.which("colcon", path=str(Path(sys.executable).parent))
     assert colcon, "colcon-common-extensions is a dev requirement"
@@ -224,7 +215,7 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,  # no
     assert str(site) in out.stdout
 
 
-def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale(ros_domain):  # noqa: F811
+def test_kinematic_robot_ignores_malformed_commands_and_stops_when_they_go_stale(ros_domain):
     from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
 
     context = rclpy.Context()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from ros_harness import processes, ros_domain, wait_for  # noqa: F401 (fixtures)
+from ros_harness import wait_for
 
 from whole_body_control.bag_io import read_messages, read_metadata
 from whole_body_control.scenarios import load_scenario, run_scenario
@@ -17,7 +17,7 @@ from whole_body_control.scenarios import load_scenario, run_scenario
 pytestmark = pytest.mark.ros
 
 
-def run_experiment_cli(processes, out, *args, timeout=300):  # noqa: F811
+def run_experiment_cli(processes, out, *args, timeout=300):
     proc = processes.start("experiment", [sys.executable, "-m",
                                           "whole_body_control.tools.experiment", *args,
                                           "--output", str(out)])
@@ -31,7 +31,7 @@ def pure_comparison():
     return {r.name: r.metrics for r in run_scenario(load_scenario("thesis_comparison.yaml"))}
 
 
-def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_path,  # noqa: F811
+def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_path,
                                                                  pure_comparison):
     out = tmp_path / "exp"
     report = run_experiment_cli(processes, out, "thesis_comparison.yaml")["thesis_comparison"]
@@ -73,7 +73,7 @@ def test_comparison_across_processes_equals_the_pure_simulation(processes, tmp_p
         np.testing.assert_array_equal(ours[-1], [0.0, 0.0])
 
 
-def test_two_lockstep_runs_publish_identical_commands(processes, tmp_path):  # noqa: F811
+def test_two_lockstep_runs_publish_identical_commands(processes, tmp_path):
     streams = []
     for i in range(2):
         out = tmp_path / f"run{i}"
@@ -88,7 +88,7 @@ def test_two_lockstep_runs_publish_identical_commands(processes, tmp_path):  # n
     assert streams[0] == streams[1]
 
 
-def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  # noqa: F811
+def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,
                                                                     tmp_path):
     """Issue 11: planned references across processes in lockstep, three goals in sequence
     (behind, beside, heading reversed); every bag verifies (the experiment checks it) and the
@@ -117,7 +117,7 @@ def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,  
         assert abs(last.y - q_end[1]) < 0.01
 
 
-def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: F811
+def test_moving_goal_is_tracked_across_processes(processes, tmp_path):
     """Issue 11: the goal on a circle (0.15 m/s, 0.3 rad/s) and on a line, with its twist on
     goal_twist: error below 1e-3 from 15 s on, both laws, in lockstep."""
     out = tmp_path / "exp"
@@ -128,7 +128,7 @@ def test_moving_goal_is_tracked_across_processes(processes, tmp_path):  # noqa: 
         assert report[name]["max_error_after_15s"] < 1e-3, (name, report[name])
 
 
-def test_tracker_rate_and_latency_in_real_time_across_processes(processes,  # noqa: F811
+def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
                                                                 tmp_path):
     """Issue 11 item 4 across processes, in real time: the kinematic robot publishes its base
     pose at 30 Hz and 50 ms late; the controller, at 100 Hz, compensates the latency and holds

@@ -11,6 +11,8 @@ import pytest
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.scenarios import load_scenario, run_scenario
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def comparison():
@@ -102,8 +104,18 @@ def test_clamping_keeps_limits_and_settles_at_the_constrained_nearest_pose(clamp
     model = scenario.model()
     for name, r in runs.items():
         q = np.asarray(r.trajectory.q)
-        assert q[:, 3:].max() <= model.q_max.max() + 1e-9
-        assert q[:, 3:].min() >= -np.pi / 2 - 1e-9
+        # The limits as the thesis gives them (5.2.3.1): +-pi/2 on every joint.
+        np.testing.assert_allclose(model.q_max, np.pi / 2)
+        np.testing.assert_allclose(model.q_min, -np.pi / 2)
+        # The plant clips positions at the limits, so the positions cannot show a violation: the
+        # commands do.  Wherever a joint is at a limit, its command never points further out.
+        q_arm, u_arm = q[:, 3:], np.asarray(r.trajectory.u_f)[:, 2:]
+        at_max, at_min = q_arm >= model.q_max - 1e-9, q_arm <= model.q_min + 1e-9
+        assert at_max.any() or at_min.any(), f"{name}: no joint reached a limit"
+        assert u_arm[at_max].max(initial=0.0) <= 1e-12, name
+        assert u_arm[at_min].min(initial=0.0) >= -1e-12, name
+        assert np.all(q_arm <= model.q_max + 1e-12)
+        assert np.all(q_arm >= model.q_min - 1e-12)
         np.testing.assert_allclose(q[:, :3], 0.0, atol=0)  # the base stays put
         phase = np.asarray(r.trajectory.phase)
         end_first = int(np.nonzero(phase == 0)[0][-1])

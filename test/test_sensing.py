@@ -74,6 +74,7 @@ def test_moving_goal_with_the_thesis_tracker_stays_below_1e2(model, law):
     assert errors[False] > 3 * errors[True]
 
 
+@pytest.mark.slow
 def test_tracker_sensing_scenario_tracks_to_1e2():
     """The shipped scenario of issue 11 item 4 (pure simulation): every run below 1e-2."""
     from whole_body_control.scenarios import load_scenario, run_scenario

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
-from ros_harness import ros_domain  # noqa: F401
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
@@ -110,7 +109,7 @@ def _tf_matrix(t) -> np.ndarray:
     return matrix(x)
 
 
-def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):  # noqa: F811
+def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):
     """/tf, /tf_static, /robot_description and odom in a recorded bag, read by mcap_ros2; the
     end effector through the /tf chain is the recorded end_effector_pose."""
     import subprocess

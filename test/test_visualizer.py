@@ -7,58 +7,43 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import SingleThreadedExecutor
-from ros_harness import ros_domain, wait_for  # noqa: F401
+from ros_harness import node_with_helper, wait_for
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
 from whole_body_control.kinematics import WholeBody
-from whole_body_control.nodes.conversions import base_pose_msg, pose_msg
+from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, pose_msg
 
 pytestmark = pytest.mark.ros
 
 
-def test_markers_sit_where_the_kinematics_puts_the_robot(ros_domain):  # noqa: F811
+def test_markers_sit_where_the_kinematics_puts_the_robot(ros_domain):
     from whole_body_control.nodes.visualizer import VisualizerNode
 
     model = WholeBody(load_robot_config())
-    context = rclpy.Context()
-    rclpy.init(args=["visualizer", "--ros-args", "-p", "rate:=5.0"], context=context)
-    node = VisualizerNode(context=context)
-    helper = rclpy.create_node("helper", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(helper)
-    got: list[tuple[float, MarkerArray]] = []
-    helper.create_subscription(MarkerArray, "robot_markers",
-                               lambda m: got.append((time.monotonic(), m)), 10)
-    base = helper.create_publisher(PoseStamped, "base_pose", 10)
-    joints = helper.create_publisher(JointState, "joint_states", 10)
-    goal = helper.create_publisher(PoseStamped, "goal_pose", 10)
     q = np.array([0.5, -0.2, 0.8, 0.3, 0.2, -1.3, -1.1, 1.2])
     x_goal = model.fkm(q + 0.1)
-    try:
+    got: list[tuple[float, MarkerArray]] = []
+    args = ["visualizer", "--ros-args", "-p", "rate:=5.0"]
+    with node_with_helper(VisualizerNode, args) as (_node, helper, executor):
+        helper.create_subscription(MarkerArray, "robot_markers",
+                                   lambda m: got.append((time.monotonic(), m)), 10)
+        base = helper.create_publisher(PoseStamped, "base_pose", 10)
+        joints = helper.create_publisher(JointState, "joint_states", 10)
+        goal = helper.create_publisher(PoseStamped, "goal_pose", 10)
+
         def feed():
             executor.spin_once(timeout_sec=0.01)
             now = helper.get_clock().now().to_msg()
             base.publish(base_pose_msg(q[:3], now, "world"))
-            j = JointState()
-            j.header.stamp = now
-            j.name = list(model.config.arm.joint_names)
-            j.position = [float(v) for v in q[3:]]
-            joints.publish(j)
+            joints.publish(joint_state_msg(model.config.arm.joint_names, q[3:],
+                                           np.zeros(5), now))
             goal.publish(pose_msg(x_goal, now, "world"))
 
         wait_for(lambda: len(got) >= 12, 30, "a dozen robot_markers", poll=feed)
-    finally:
-        executor.shutdown()
-        helper.destroy_node()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
     span = got[-1][0] - got[1][0]
     assert (len(got) - 2) / span <= 5.0 * 1.1  # the rate bound
     markers = {m.ns: m for m in got[-1][1].markers}

@@ -24,6 +24,17 @@ __all__ = [
 ]
 
 
+def _time_axes(axes, legend=None) -> None:
+    """Time in seconds along x, a light grid, and a legend on ``legend`` (default: every axis
+    that has labelled lines)."""
+    for ax in axes:
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    for ax in axes if legend is None else legend:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+
+
 def _save(fig, path: Path, title: str) -> Path:
     fig.suptitle(title)
     fig.tight_layout()
@@ -97,10 +108,7 @@ def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: s
     axes[0].set_title("‖vec8(1 − x̃)‖")
     axes[1].set_title("wheel speeds ω_r, ω_l [rad/s]")
     axes[2].set_title("largest arm joint rate |θ̇ᵢ| [rad/s]")
-    for ax in axes:
-        ax.set_xlabel("time [s]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    _time_axes(axes)
     return _save(fig, path, title)
 
 
@@ -118,9 +126,7 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
             ax.axhline(first.q_max[j], color="k", lw=1, label="limits" if j == 0 else None)
             ax.axhline(first.q_min[j], color="k", lw=1)
         ax.set_title(f"θ{j + 1} [rad]")
-        ax.set_xlabel("time [s]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    _time_axes(axes, legend=axes[:1])
     return _save(fig, path, title)
 
 
@@ -135,11 +141,7 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
         axes[1].plot(k, traj.kp, label=name)
     axes[0].set_title("V = Vξ + Vlog (4.30)")
     axes[1].set_title("kp (4.39)")
-    for ax in axes:
-        ax.set_xlabel("time [s]")
-        ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
+    _time_axes(axes)
     return _save(fig, path, title)
 
 

@@ -182,10 +182,12 @@ BOUNDS: dict[str, Bound] = {
 
 
 def _check_bounds(obj: Any, prefix: str) -> None:
-    """Validate every field of ``obj`` that :data:`BOUNDS` names under ``prefix``."""
+    """Validate every field of the frozen dataclass ``obj`` that :data:`BOUNDS` names under
+    ``prefix``, and store it as a float (``kv: 2`` in YAML is 2.0)."""
     for name, bound in BOUNDS.items():
-        if name.startswith(prefix) and "." not in name[len(prefix):]:
-            bound.check(name, getattr(obj, name[len(prefix):]))
+        field_name = name[len(prefix):]
+        if name.startswith(prefix) and "." not in field_name:
+            object.__setattr__(obj, field_name, bound.check(name, getattr(obj, field_name)))
 
 
 # ----------------------------------------------------------------------------------- robot
@@ -206,6 +208,7 @@ class ArmConfig:
 
     @property
     def dof(self) -> int:
+        """Number of arm joints."""
         return len(self.joint_names)
 
     def __post_init__(self) -> None:
@@ -252,9 +255,13 @@ class BaseConfig:
 
     def __post_init__(self) -> None:
         _check_bounds(self, "robot.base.")
-        _names("robot.base.wheel_joint_names", self.wheel_joint_names, 2)
-        _vector("robot.base.mount_translation", self.mount_translation, 3)
-        _unit_quat("robot.base.mount_rotation", self.mount_rotation)
+        for name, value in (
+                ("wheel_joint_names", _pair(_names("robot.base.wheel_joint_names",
+                                                   self.wheel_joint_names, 2))),
+                ("mount_translation", _triple(_vector("robot.base.mount_translation",
+                                                      self.mount_translation, 3))),
+                ("mount_rotation", _unit_quat("robot.base.mount_rotation", self.mount_rotation))):
+            object.__setattr__(self, name, value)
         if not isinstance(self.fixed, bool):
             raise ConfigError(f"robot.base.fixed must be true or false, got {self.fixed!r}")
 
@@ -301,18 +308,11 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
             flat.get("robot.arm.joint_acceleration_max", (math.inf,) * n), n, allow_inf=True),
     )
     base = BaseConfig(
-        **{f: BOUNDS[f"robot.base.{f}"].check(f"robot.base.{f}", get(f"robot.base.{f}"))
-           for f in ("wheel_radius", "half_wheel_separation", "wheel_speed_max",
-                     "lookahead_distance")},
-        wheel_joint_names=_pair(_names("robot.base.wheel_joint_names",
-                                       get("robot.base.wheel_joint_names"), 2)),
-        mount_translation=_triple(_vector("robot.base.mount_translation",
-                                          get("robot.base.mount_translation"), 3)),
-        mount_rotation=_unit_quat("robot.base.mount_rotation", get("robot.base.mount_rotation")),
+        **{f: get(f"robot.base.{f}") for f in (
+            "wheel_radius", "half_wheel_separation", "wheel_speed_max", "lookahead_distance",
+            "wheel_joint_names", "mount_translation", "mount_rotation")},
         fixed=flat.get("robot.base.fixed", False),
-        wheel_acceleration_max=BOUNDS["robot.base.wheel_acceleration_max"].check(
-            "robot.base.wheel_acceleration_max",
-            flat.get("robot.base.wheel_acceleration_max", math.inf)),
+        wheel_acceleration_max=flat.get("robot.base.wheel_acceleration_max", math.inf),
     )
     return RobotConfig(
         arm=arm,

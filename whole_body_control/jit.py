@@ -3,10 +3,10 @@
 The kernels (``*_t`` functions: dual-quaternion products, the DH chain, the whole-body state, the
 laws' task) are ordinary Python on floats, tuples and small arrays.  :func:`jit` compiles them
 with ``numba.njit`` (cached on disk next to the source, or in the user's cache directory where
-that is read-only), which makes the control step about twice as fast as the same step written with
-DQ Robotics (``make bench``).  The source is the only implementation either way: without numba,
-or with ``WBC_JIT=0`` in the environment, the same functions run as plain Python, slower but
-with the same results (a test compares the two).
+that is read-only), which makes the control step faster than the same step written with DQ
+Robotics (``make bench`` prints both).  The source is the only implementation either way:
+without numba, or with ``WBC_JIT=0`` in the environment, the same functions run as plain
+Python, slower but with the same results (a test compares the two).
 
 The first call of a kernel with new argument types compiles it (a few seconds for the step's
 kernels on a cold cache); the controller warms its kernels up before it ticks.

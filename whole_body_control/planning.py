@@ -526,6 +526,7 @@ class GoalMotion:
         return dq.dual_quaternion_from_translation_rotation(p0 + offset, moved[:4])
 
     def reference(self, t: float) -> Reference:
+        """The reference at time ``t`` (s): pose and body twist."""
         x = self.pose(t)
         if self.kind != "figure_eight":
             return Reference(x, dq.ad(dq.conj(x), self.spatial_twist()))
@@ -576,6 +577,7 @@ class SampledMotion:
         return cls(rows[:, 0], poses)
 
     def pose(self, t: float) -> np.ndarray:
+        """The pose (8,) at time ``t`` (s), interpolated between samples (clamped to the span)."""
         t = min(max(t, float(self.t[0])), float(self.t[-1]))
         i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
         s = (t - self.t[i]) / (self.t[i + 1] - self.t[i])
@@ -589,6 +591,7 @@ class SampledMotion:
         return dq.dual_quaternion_from_translation_rotation(p, r)
 
     def reference(self, t: float) -> Reference:
+        """The reference at time ``t`` (s): pose and body twist."""
         return differentiated_reference(self.pose, t, float(self.t[0]), float(self.t[-1]))
 
 
@@ -618,6 +621,7 @@ class GoalTwistEstimator:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the samples (a new goal)."""
         self._samples: list[tuple[np.ndarray, float]] = []
         self.twist = np.zeros(8)
 

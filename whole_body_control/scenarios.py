@@ -123,6 +123,7 @@ class Scenario:
     sensing: Mapping[str, Any] | None = None
 
     def model(self) -> WholeBody:
+        """The scenario's robot model."""
         return WholeBody(self.robot)
 
     def select(self, names: Sequence[str] | None) -> tuple[RunSpec, ...]:

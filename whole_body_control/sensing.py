@@ -59,6 +59,7 @@ class TrackerModel:
         self._rng = np.random.default_rng(self.seed)
 
     def observe(self, true_base: np.ndarray, t: float) -> tuple[np.ndarray, float] | None:
+        """``(pose [x, y, phi], capture time)`` when a frame is due at ``t`` (s), else None."""
         if t + 1e-12 >= self._next_frame:
             pose = np.array(true_base[:3], dtype=float)
             pose[:2] += self._rng.normal(0.0, self.position_std, 2)
@@ -82,9 +83,11 @@ class BasePosePredictor:
         self._commands: deque[tuple[float, float, float]] = deque()  # t, v, w
 
     def reset(self) -> None:
+        """Forget the commands sent (the robot is at rest)."""
         self._commands.clear()
 
     def command(self, t: float, v: float, w: float) -> None:
+        """Remember the body speeds ``v`` (m/s), ``w`` (rad/s) sent at ``t`` (s)."""
         self._commands.append((t, v, w))
         while len(self._commands) > 1 and self._commands[1][0] <= t - 2.0 * self.horizon:
             self._commands.popleft()

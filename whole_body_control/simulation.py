@@ -154,6 +154,7 @@ class Trajectory:
     planned_paths: list[np.ndarray] = field(default_factory=list)
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
+        """Record one tick: the configuration, the reference and the step's result."""
         self.t.append(res.t)
         self.q.append(q.copy())
         self.u_f.append(res.u_f.copy())

@@ -33,6 +33,7 @@ TRAILING_FIELDS = ("goal", "goal_error", "final", *(f"x_ref_{i}" for i in range(
 
 def state_labels(joint_names: Sequence[str], trailing: Sequence[str] = TRAILING_FIELDS
                  ) -> list[str]:
+    """The name of every entry of the ``controller_state`` vector, in order."""
     return (list(STATE_FIELDS) + [f"x_err_{i}" for i in range(8)]
             + [f"clamped_{n}" for n in joint_names]
             + ["q_x", "q_y", "q_phi"] + [f"q_{n}" for n in joint_names]
@@ -42,6 +43,7 @@ def state_labels(joint_names: Sequence[str], trailing: Sequence[str] = TRAILING_
 
 def state_vector(t: float, res: StepResult, converged: bool, q: np.ndarray, goal: int,
                  goal_error: float, reference: Reference) -> np.ndarray:
+    """One tick's ``controller_state`` vector (:func:`state_labels` names the entries)."""
     return np.concatenate(([t, res.error_norm, res.V, res.V_xi, res.V_log, res.kp,
                             res.saturation_scale, res.sigma, float(converged)],
                            res.x_err, res.clamped.astype(float), q, res.u_f,

@@ -55,11 +55,13 @@ class LoopStats:
         self._last_start = self._start = None
 
     def tick_started(self, now: float) -> None:
+        """A tick started at wall time ``now`` (s): its period error is counted."""
         if self._last_start is not None and self.period is not None:
             self._errors.append(abs(now - self._last_start - self.period))
         self._last_start = self._start = now
 
     def tick_done(self, now: float) -> None:
+        """The tick started last ended at ``now`` (s): its latency is counted."""
         if self._start is not None:
             self._latencies.append(now - self._start)
             self._start = None

@@ -50,15 +50,18 @@ TOPICS = ["base_pose", "joint_states", "goal_pose", "controller_state", "wheel_v
 
 @dataclass
 class VerifyResult:
+    """How a recorded run compares with the library, topic by topic."""
     ticks: int
     max_difference: dict[str, float]
     worst_tick: dict[str, int]
     problems: list[str]
 
     def ok(self, tolerance: float) -> bool:
+        """Whether every topic agrees within ``tolerance`` and nothing was missing."""
         return not self.problems and all(v <= tolerance for v in self.max_difference.values())
 
     def report(self, tolerance: float) -> str:
+        """The comparison in lines, one per topic, with the verdict."""
         lines = [f"{self.ticks} ticks verified"]
         for topic, diff in self.max_difference.items():
             verdict = "ok" if diff <= tolerance else f"FAILED (tolerance {tolerance:g})"

@@ -44,10 +44,12 @@ class InputError(ValueError):
 
 
 def stamp_to_seconds(stamp: Time) -> float:
+    """A ROS time stamp in seconds."""
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
 def seconds_to_stamp(t: float) -> Time:
+    """Seconds as a ROS time stamp (nanoseconds rounded, never 1e9)."""
     sec = math.floor(t)
     nanosec = round((t - sec) * 1e9)
     if nanosec >= 1_000_000_000:
@@ -79,18 +81,23 @@ def base_pose_from_msg(msg: PoseStamped) -> np.ndarray:
 
 def pose_msg(x: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
     """PoseStamped of a unit dual quaternion (the shortest sign: w >= 0)."""
-    xs = dq.shortest_t(tuple(x.tolist()))
     msg = PoseStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    p = msg.pose.position
-    p.x, p.y, p.z = dq.translation_t(xs)
-    o = msg.pose.orientation
-    o.w, o.x, o.y, o.z = xs[:4]
+    _set_pose(msg.pose.position, msg.pose.orientation, x)
     return msg
 
 
+def _set_pose(position, orientation, x: np.ndarray) -> None:
+    """Fill a message's position (or translation) and orientation (or rotation) from ``x``,
+    the shortest sign (w >= 0)."""
+    xs = dq.shortest_t(tuple(np.asarray(x, dtype=float).tolist()))
+    position.x, position.y, position.z = dq.translation_t(xs)
+    orientation.w, orientation.x, orientation.y, orientation.z = xs[:4]
+
+
 def base_pose_msg(q_base: np.ndarray, stamp: Time, frame_id: str) -> PoseStamped:
+    """The base pose ``[x, y, phi]`` (m, m, rad) as a PoseStamped in ``frame_id``."""
     msg = PoseStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -129,15 +136,11 @@ def transform_msgs(transforms: Sequence[tuple[str, str, np.ndarray]], stamp: Tim
     (:mod:`whole_body_control.tf_tree`), for a tf2_msgs/TFMessage."""
     out = []
     for parent, child, x in transforms:
-        xs = dq.shortest_t(tuple(np.asarray(x, dtype=float).tolist()))
         msg = TransformStamped()
         msg.header.stamp = stamp
         msg.header.frame_id = parent
         msg.child_frame_id = child
-        t = msg.transform.translation
-        t.x, t.y, t.z = dq.translation_t(xs)
-        r = msg.transform.rotation
-        r.w, r.x, r.y, r.z = xs[:4]
+        _set_pose(msg.transform.translation, msg.transform.rotation, x)
         out.append(msg)
     return out
 
@@ -171,6 +174,7 @@ def joint_positions_from_msg(msg: JointState, names: Sequence[str]) -> np.ndarra
 
 def joint_state_msg(names: Sequence[str], positions: np.ndarray, velocities: np.ndarray,
                     stamp: Time) -> JointState:
+    """Arm joint positions (rad) and velocities (rad/s) as a JointState."""
     msg = JointState()
     msg.header.stamp = stamp
     msg.name = list(names)
@@ -206,6 +210,7 @@ def velocity_from_twist_msg(msg: TwistStamped) -> tuple[np.ndarray, np.ndarray]:
 
 def twist_msg(linear: np.ndarray, angular: np.ndarray, stamp: Time,
               frame_id: str) -> TwistStamped:
+    """A linear (m/s) and angular (rad/s) velocity as a TwistStamped in ``frame_id``."""
     msg = TwistStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id

@@ -148,6 +148,7 @@ SPEC = NodeSpec(
 
 
 class GoalPublisherNode(Node):
+    """Publishes the end effector's goals: from a goals file in sequence, or ``goal.position``."""
     def __init__(self, **kwargs) -> None:
         super().__init__("goal_publisher", **kwargs)
         self.model = WholeBody(declare_robot_parameters(self))
@@ -210,6 +211,7 @@ class GoalPublisherNode(Node):
         return f"position [{p}] m, orientation [{r}] (w, x, y, z) in frame {self.frame_id!r}"
 
     def describe(self) -> list[str]:
+        """The start-up lines: which goals, from where."""
         if not self.goals:
             return ["no goal configured: publishing nothing until goal.position is set "
                     "(ros2 param set /goal_publisher goal.position \"[x, y, z]\") or the node "
@@ -234,6 +236,7 @@ class GoalPublisherNode(Node):
         return x
 
     def publish_goal(self) -> None:
+        """Publish the goal due now (nothing without one)."""
         if not self.goals:
             return
         now = self.get_clock().now()
@@ -263,6 +266,7 @@ class GoalPublisherNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """The ``goal_publisher`` executable; returns its exit code."""
     return run_node(GoalPublisherNode, args, spec=SPEC)
 
 

@@ -188,6 +188,7 @@ class KinematicRobotNode(Node):
         return result
 
     def describe(self) -> list[str]:
+        """The start-up lines: clock, period, start configuration, frame."""
         q = ", ".join(f"{v:.3g}" for v in self.plant.q)
         return [f"{'lockstep (owns /clock)' if self.lockstep else 'real time'}, period "
                 f"{self.period:g} s, starting at q = [{q}], base_pose in frame "
@@ -300,6 +301,7 @@ class KinematicRobotNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """The ``kinematic_robot`` executable; returns its exit code."""
     return run_node(KinematicRobotNode, args, spec=SPEC)
 
 

@@ -41,7 +41,7 @@ __all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
 
 def _executor(kind: str):
     """rclpy's C++ events executor where this rclpy has it (far less overhead per callback,
-    which sets the lockstep rate: about 1000 ticks/s instead of 300-500 here), else the
+    which bounds the lockstep rate; ``make bench`` measures it), else the
     single-threaded one; ``WBC_EXECUTOR=single`` or ``kind="single"`` forces the latter (the
     events executor is still marked experimental in Jazzy and cannot hand a callback its
     MessageInfo)."""

@@ -104,6 +104,7 @@ def get_message(msgtype: str) -> type:
 
 
 class RecorderNode(Node):
+    """Records the run's topics into an MCAP bag (rosbag2 layout) and counts lost messages."""
     def __init__(self, **kwargs) -> None:
         super().__init__("recorder", **kwargs)
         p = declare(self, PARAMETERS)
@@ -239,6 +240,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """The ``recorder`` executable; returns its exit code."""
     # The sequence check needs MessageInfo, which only the single-threaded executor passes.
     return run_node(RecorderNode, args, on_exit=RecorderNode.close, spec=SPEC,
                     executor_kind=lambda node: "single" if node.sequence_check else "events")

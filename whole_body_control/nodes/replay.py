@@ -140,6 +140,7 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``replay`` executable: publish a bag again, or ``--verify`` it against the library."""
     args, ros_args = _parse(sys.argv[1:] if argv is None else argv)
     bag = Path(args.bag)
     try:

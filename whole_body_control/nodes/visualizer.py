@@ -88,6 +88,7 @@ def _point(p) -> Point:
 
 
 class VisualizerNode(Node):
+    """Publishes the robot, its goal and its paths as markers for RViz and Foxglove."""
     def __init__(self, **kwargs) -> None:
         super().__init__("visualizer", **kwargs)
         self.model = WholeBody(declare_robot_parameters(self))
@@ -127,24 +128,29 @@ class VisualizerNode(Node):
                 self._base_trail = deque(self._base_trail, maxlen=int(p.value))
         return result
 
-    def _on_base(self, msg, parse) -> None:
+    def _parsed(self, what: str, parse, msg):
+        """``parse(msg)``, or None and a throttled warning naming what was ignored."""
         try:
-            self._base = parse(msg)
+            return parse(msg)
         except InputError as exc:
-            self.get_logger().warn(f"ignoring base pose: {exc}", throttle_duration_sec=1.0)
+            self.get_logger().warn(f"ignoring {what}: {exc}", throttle_duration_sec=1.0)
+            return None
+
+    def _on_base(self, msg, parse) -> None:
+        base = self._parsed("base pose", parse, msg)
+        if base is not None:
+            self._base = base
 
     def _on_joints(self, msg: JointState) -> None:
-        try:
-            self._arm = joint_positions_from_msg(msg, self.model.config.arm.joint_names)
-            self._stamp = msg.header.stamp
-        except InputError as exc:
-            self.get_logger().warn(f"ignoring joint_states: {exc}", throttle_duration_sec=1.0)
+        names = self.model.config.arm.joint_names
+        arm = self._parsed("joint_states", lambda m: joint_positions_from_msg(m, names), msg)
+        if arm is not None:
+            self._arm, self._stamp = arm, msg.header.stamp
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        try:
-            self._goal = pose_from_msg(msg)
-        except InputError as exc:
-            self.get_logger().warn(f"ignoring goal_pose: {exc}", throttle_duration_sec=1.0)
+        goal = self._parsed("goal_pose", pose_from_msg, msg)
+        if goal is not None:
+            self._goal = goal
 
     def _on_path(self, topic: str, msg: Path) -> None:
         self._paths[topic] = [(p.pose.position.x, p.pose.position.y, p.pose.position.z)
@@ -204,6 +210,7 @@ class VisualizerNode(Node):
         return m
 
     def publish(self) -> None:
+        """Publish the markers of the latest state (nothing before the first)."""
         out = self.markers()
         if out.markers:
             self.pub.publish(out)
@@ -211,6 +218,7 @@ class VisualizerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """The ``visualizer`` executable; returns its exit code."""
     return run_node(VisualizerNode, args, spec=SPEC)
 
 

@@ -1,0 +1,1 @@
+"""Applications above the core and the nodes: experiment, studies, report, repair, URDF."""

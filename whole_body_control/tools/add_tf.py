@@ -17,6 +17,7 @@ from whole_body_control.config import ConfigError
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``add_tf`` executable; returns its exit code."""
     parser = argparse.ArgumentParser(
         prog="add_tf", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(

@@ -98,6 +98,7 @@ def track_one(args: tuple[str, str, tuple[str, float, float], int]) -> float:
 
 
 def tracking_study(seed: int, workers: int | None = None) -> str:
+    """The Markdown table of the moving-goal study: each law and sensing model on each motion."""
     cols = [f"{law}, {sensing}" for law in ("nonlinear", "linear") for sensing in SENSING]
     lines = ["| goal | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
     with ProcessPoolExecutor(workers) as pool:
@@ -130,6 +131,7 @@ def cell(results: Sequence[dict[str, float]]) -> str:
 
 def study(count: int, seed: int, variants: Sequence[str], sets: Sequence[str],
           workers: int | None = None) -> str:
+    """The Markdown table of the convergence study: each variant on each goal set."""
     model = WholeBody.from_yaml()
     goals = {s: goal_set(model, Q_START, s, count, seed=seed + i) for i, s in enumerate(sets)}
     lines = ["| variant | " + " | ".join(sets) + " |", "|---|" + "---|" * len(sets)]
@@ -147,6 +149,7 @@ def study(count: int, seed: int, variants: Sequence[str], sets: Sequence[str],
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m whole_body_control.tools.convergence_study``."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--goals", type=int, default=50, help="goals per set (default 50)")
     parser.add_argument("--seed", type=int, default=2026, help="seed of the first set")

@@ -143,13 +143,13 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                             "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks,
                             **_tracker_params(scenario)},
         # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
-        # stays off /clock, whose thousand messages a second would cost the loop half its rate.
+        # stays off /clock, whose message every tick would slow the loop.
         "goal_publisher": {**robot, "goals_file": str(goals_file),
                            "use_sim_time": lockstep and run.phases(scenario)[-1].motion
                            is not None},
         # In lockstep the bag is verified tick by tick, a stricter check than the recorder's
-        # sequence numbers, whose single-threaded executor would cost 17 % of the tick rate
-        # (877 instead of 1061 ticks/s): the events executor records there.
+        # sequence numbers, whose single-threaded executor would slow every tick: the events
+        # executor records there.
         "recorder": {"output": str(bag), "use_sim_time": lockstep, "topics": recorded,
                      "sequence_check": not lockstep,
                      "custom_data": [
@@ -341,6 +341,8 @@ def run_experiment(scenario: Scenario, out_dir: Path, *, lockstep: bool = True,
                    runs: Sequence[str] | None = None, topics: Sequence[str] | None = None,
                    max_time: float | None = None, report: bool = True
                    ) -> list[dict[str, Any]]:
+    """Run, record and check ``scenario``'s runs (or those in ``runs``) into ``out_dir``; one
+    ``{name, metrics}`` per run, and the report unless ``report`` is False."""
     results = []
     trajectories = {}
     for run in scenario.select(runs):
@@ -386,6 +388,7 @@ class _StopOnSignals:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``experiment`` executable; returns its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = []
     if "--ros-args" in argv:

@@ -22,6 +22,7 @@ from whole_body_control.scenarios import load_scenario, run_scenario
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Draw the figures of ``docs/results.md`` into the folder given (default ``docs``)."""
     argv = sys.argv[1:] if argv is None else argv
     out = Path(argv[0] if argv else "docs")
     out.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,7 @@ from whole_body_control.bag_io import BagError, repair_bag
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``repair_bag`` executable; returns its exit code."""
     parser = argparse.ArgumentParser(
         prog="repair_bag", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(

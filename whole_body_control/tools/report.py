@@ -39,6 +39,7 @@ def _thesis_figures(scenarios: set[str]) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``report`` executable; returns its exit code."""
     parser = argparse.ArgumentParser(
         prog="report", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(

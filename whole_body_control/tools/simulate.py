@@ -18,6 +18,7 @@ from whole_body_control.scenarios import TABLE_LEGEND, format_table, load_scenar
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``simulate`` executable; returns its exit code."""
     parser = argparse.ArgumentParser(
         prog="simulate", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(

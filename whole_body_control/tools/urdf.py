@@ -16,6 +16,7 @@ from whole_body_control.urdf import robot_urdf
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``urdf`` executable; returns its exit code."""
     parser = argparse.ArgumentParser(
         prog="urdf", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
