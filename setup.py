@@ -33,6 +33,8 @@ setup(
         "pillow>=10.0",
         "tqdm>=4.64",
     ],
+    # study/tune --scheduler: a Dask cluster instead of the local process pool.
+    extras_require={"cluster": ["dask>=2024.1", "distributed>=2024.1"]},
     zip_safe=False,  # numba caches compiled kernels next to the source
     maintainer="whole_body_control maintainers",
     maintainer_email="maintainers@whole-body-control.invalid",
@@ -49,6 +51,8 @@ setup(
             "replay = whole_body_control.nodes.replay:main",
             "experiment = whole_body_control.tools.experiment:main",
             "simulate = whole_body_control.tools.simulate:main",
+            "study = whole_body_control.tools.study:main",
+            "tune = whole_body_control.tools.tune:main",
             "repair_bag = whole_body_control.tools.repair_bag:main",
             "report = whole_body_control.tools.report:main",
             "urdf = whole_body_control.tools.urdf:main",
