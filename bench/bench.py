@@ -6,7 +6,10 @@
     dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
     step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.5)
     lockstep_ticks_per_s=<median>                          experiment across processes
+    rclpy_roundtrip_us p50=<n> p99=<n>                     publish -> echo process -> receive
+    lockstep_tick_over_roundtrip=<x>                       a lockstep tick / that round trip
     replay_msgs_per_s=<median> replay_speedup=<x>          replay of a reference bag, no waits
+    study_runs_per_s=<n> sequential_runs_per_s=<n>         study's pool vs one run after another
     realtime ...                                           see bench/realtime_jitter.py
     recorder_throughput ...                                see bench/recorder_throughput.py
 """
@@ -33,7 +36,8 @@ from whole_body_control.jit import JIT_ENABLED
 from whole_body_control.kinematics import WholeBody
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
-from oracle import remap
+from oracle import remap  # the tests' oracle: the baseline's (4.26) as printed
+from roundtrip import measure as roundtrip_us  # bench/roundtrip.py, next to this file
 
 Q = np.array([0.1, 0.2, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3])
 
@@ -182,13 +186,45 @@ def main() -> int:
           f"linear={theirs['linear']:.1f}")
     print(f"step_ratio_vs_dqrobotics nonlinear={ours['nonlinear'] / theirs['nonlinear']:.2f} "
           f"linear={ours['linear'] / theirs['linear']:.2f}")
-    print(f"lockstep_ticks_per_s={lockstep_rate():.0f}")
+    ticks_per_s = lockstep_rate()
+    print(f"lockstep_ticks_per_s={ticks_per_s:.0f}")
+    p50, p99 = roundtrip_us(3000)
+    print(f"rclpy_roundtrip_us p50={p50:.0f} p99={p99:.0f}")
+    print(f"lockstep_tick_over_roundtrip={1e6 / ticks_per_s / p50:.1f}")
     rate, speedup = replay_rate()
     print(f"replay_msgs_per_s={rate:.0f} replay_speedup={speedup:.0f}")
     seconds, megabytes, simulated = animation_cost()
     print(f"animation_s={seconds:.1f} animation_mb={megabytes:.2f} "
           f"animated_run_s={simulated:.1f}")
+    pool, sequential = study_rates()
+    print(f"study_runs_per_s={pool:.2f} sequential_runs_per_s={sequential:.2f} "
+          f"study_speedup={pool / sequential:.2f} study_workers={os.cpu_count()}")
     return 0
+
+
+def study_rates(goals: int = 40) -> tuple[float, float]:
+    """Closed-loop runs per second of the default law on ``goals`` seeded any-heading goals:
+    ``study``'s pool over all cores, and one run after another in this process."""
+    from whole_body_control.config import load_robot_config
+    from whole_body_control.tools.study import (
+        cases_for,
+        fixed_goal_sets,
+        grid_cells,
+        run_case,
+        run_cases,
+    )
+
+    robot = load_robot_config()
+    cases = cases_for(fixed_goal_sets(["any-heading"], goals, 2026, robot), grid_cells([], {}),
+                      load_controller_config(), robot)
+    run_case(cases[0])  # kernels compiled or loaded before either clock starts
+    t0 = time.perf_counter()
+    run_cases(cases)
+    pool = len(cases) / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for case in cases:
+        run_case(case)
+    return pool, len(cases) / (time.perf_counter() - t0)
 
 
 def animation_cost(repeats: int = 3) -> tuple[float, float, float]:
