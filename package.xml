@@ -34,7 +34,8 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!-- pip only (no rosdep key): ruckig (planned references), rosbags and mcap (bags).
        setup.py's install_requires names them, so `pip install .` or rosdep's pip keys
-       bring them. -->
+       bring them; dask and distributed (study/tune --scheduler) are optional:
+       pip install .[cluster]. -->
 
   <test_depend>python3-pytest</test_depend>
 

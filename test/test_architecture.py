@@ -27,7 +27,8 @@ def imported_roots(path: Path) -> set[str]:
 
 #: What the core may import besides the standard library: no ROS package, no rclpy.
 CORE_ALLOWED = {"whole_body_control", "numpy", "scipy", "yaml", "numba", "ruckig", "rosbags",
-                "mcap", "matplotlib", "mpl_toolkits", "PIL", "tqdm"}
+                "mcap", "matplotlib", "mpl_toolkits", "PIL", "tqdm",
+                "distributed"}  # study and tune on a Dask cluster (optional)
 
 
 def test_core_never_imports_ros():
@@ -71,3 +72,16 @@ def test_layers_point_down_core_then_nodes_then_applications():
         if bad:
             offenders[str(path.relative_to(PACKAGE))] = bad
     assert not offenders, f"imports against the layering: {offenders}"
+
+
+def test_the_readme_layout_names_every_module():
+    """README's Layout section matches the tree: every module of the package and every tool."""
+    readme = (PACKAGE.parent / "README.md").read_text()
+    layout = readme.split("## Layout", 1)[1].split("```text", 1)[1].split("```", 1)[0]
+    missing = [p.name for p in PACKAGE.glob("*.py") if p.name != "__init__.py"
+               and p.name not in layout]
+    missing += [f"{p.name}/" for p in PACKAGE.iterdir() if p.is_dir()
+                and (p / "__init__.py").exists() and f"{p.name}/" not in layout]
+    missing += [f"tools/{p.stem}" for p in (PACKAGE / "tools").glob("*.py")
+                if p.stem != "__init__" and p.stem not in layout]
+    assert not missing, f"README's layout does not name: {missing}"

@@ -519,8 +519,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--set", nargs="+", default=[], metavar="NAME=V",
                         help="controller parameters for every run, e.g. reference=direct")
     parser.add_argument("--controller", help="controller.yaml-style file to start from")
-    parser.add_argument("--threshold", type=float, default=1e-3,
-                        help="||vec8(1 - x~)|| that counts as reached (default 1e-3)")
+    parser.add_argument("--threshold", type=float,
+                        help="||vec8(1 - x~)|| that counts as reached, held 50 ticks (default "
+                             "1e-3; with --scenario its first goal's criterion)")
     parser.add_argument("--max-time", type=float, default=60.0,
                         help="seconds a fixed goal may take (default 60)")
     parser.add_argument("--output", default="out/study", help="folder for the tables and "
@@ -535,13 +536,17 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
     """The cases an argument list asks for, and the study's title."""
     if args.count < 1:
         raise ConfigError(f"--count must be >= 1, got {args.count}")
-    if not args.threshold > 0 or not args.max_time > 0:
+    if (args.threshold is not None and not args.threshold > 0) or not args.max_time > 0:
         raise ConfigError("--threshold and --max-time must be > 0")
-    options: dict[str, Any] = {"threshold": args.threshold, "max_time": args.max_time}
+    options: dict[str, Any] = {"threshold": args.threshold or 1e-3, "max_time": args.max_time}
     if args.scenario:
         scenario = load_scenario(args.scenario)
         robot, base = scenario.robot, scenario.runs[0].controller
         options["start"] = tuple(float(v) for v in scenario.start)
+        stop = scenario.phases[0].stop
+        if args.threshold is None and stop is not None and stop.measure == "error":
+            # The scenario's own criterion (thesis_comparison: 1e-4 for 50 ticks).
+            options.update(threshold=stop.threshold, hold_ticks=stop.hold_ticks)
         goals = [(scenario.name, {"goal": tuple(float(v) for v in p.goal)})
                  for p in scenario.phases if p.motion is None]
         title = f"study of {scenario.name}"

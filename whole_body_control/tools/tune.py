@@ -156,7 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--set", nargs="+", default=[], metavar="NAME=V",
                         help="controller parameters for every run, e.g. reference=direct")
     parser.add_argument("--controller", help="controller.yaml-style file to start from")
-    parser.add_argument("--threshold", type=float, default=1e-3)
+    parser.add_argument("--threshold", type=float, help="what counts as converged, as for "
+                        "study (default 1e-3; with --scenario its criterion)")
     parser.add_argument("--max-time", type=float, default=60.0)
     parser.add_argument("--scheduler", help="Dask scheduler address (default: local pool)")
     parser.add_argument("--workers", type=int)
@@ -165,22 +166,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                        if args.match else "nonlinear")
     try:
         args.law, args.grid = [], []
-        cases, title = build_cases(args)
-        if args.scenario:
-            # A scenario's thresholds are its own (thesis_comparison stops at 1e-4).
-            from whole_body_control.scenarios import load_scenario
-
-            stop = load_scenario(args.scenario).phases[0].stop
-            if stop is not None:
-                cases = [replace(c, threshold=stop.threshold, hold_ticks=stop.hold_ticks)
-                         for c in cases]
+        cases, _title = build_cases(args)
         result = tune(cases, law=law, target=args.time, match=args.match,
                       scheduler=args.scheduler, workers=args.workers)
     except ConfigError as exc:
         print(f"tune: {exc}", file=sys.stderr)
         return 2
+    where = args.scenario or args.goals_file or \
+        f"{' '.join(args.goals or ['ahead', 'any-heading', 'behind'])} goals " \
+        f"({args.count} per set, seed {args.seed})"
     what = (f"the convergence of {args.match}" if args.match else f"{args.time:g} s") + \
-        f" ({title.removeprefix('study').lstrip(': ')})"
+        f" on {where}"
     print(snippet(result, what))
     return 0
 
