@@ -71,11 +71,11 @@ def test_goal_sets_are_where_they_say(model, sets):
 def test_every_goal_is_reached_within_a_thousand_ticks_median(outcomes, law, kind):
     runs = outcomes[law, kind]
     missed = [(i, round(r["final_error"], 4)) for i, r in enumerate(runs)
-              if math.isnan(r["converged_tick"])]
+              if math.isnan(r["ticks"])]
     assert not missed, f"{law}, {kind}: goals not reached in 60 s (index, final error): {missed}"
     assert all(r["finite"] for r in runs)
     assert max(r["limit_excess"] for r in runs) <= 1e-9
-    ticks = [r["converged_tick"] for r in runs]
+    ticks = [r["ticks"] for r in runs]
     # The peer of issue 11 (a holistic QP controller) needs a median of 500-660 ticks; 1.5x that.
     assert np.median(ticks) <= 1000, f"median {np.median(ticks)} ticks"
     # The plan keeps the wheels below their limit, with room for feedback.

@@ -35,10 +35,12 @@ def _time_axes(axes, legend=None) -> None:
             ax.legend(fontsize=8)
 
 
-def _save(fig, path: Path, title: str) -> Path:
+def save_figure(fig, path: Path, title: str, *, dpi: int = 90) -> Path:
+    """Title ``fig``, lay it out (unless it lays itself out), write it to ``path``, close it."""
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    if not fig.get_constrained_layout():
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
@@ -68,7 +70,7 @@ def plot_error_coefficients(runs: Mapping[str, Trajectory], path: Path, title: s
     for ax in axes[1]:
         ax.set_xlabel("time [s]")
     axes[0, 0].legend()
-    return _save(fig, path, title)
+    return save_figure(fig, path, title)
 
 
 def _limit_lines(ax, peak: float, limit: float | None, what: str) -> None:
@@ -109,7 +111,7 @@ def plot_error_and_commands(runs: Mapping[str, Trajectory], path: Path, title: s
     axes[1].set_title("wheel speeds ω_r, ω_l [rad/s]")
     axes[2].set_title("largest arm joint rate |θ̇ᵢ| [rad/s]")
     _time_axes(axes)
-    return _save(fig, path, title)
+    return save_figure(fig, path, title)
 
 
 def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
@@ -127,7 +129,7 @@ def plot_joints(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
             ax.axhline(first.q_min[j], color="k", lw=1)
         ax.set_title(f"θ{j + 1} [rad]")
     _time_axes(axes, legend=axes[:1])
-    return _save(fig, path, title)
+    return save_figure(fig, path, title)
 
 
 def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: str) -> Path:
@@ -142,7 +144,7 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
     axes[0].set_title("V = Vξ + Vlog (4.30)")
     axes[1].set_title("kp (4.39)")
     _time_axes(axes)
-    return _save(fig, path, title)
+    return save_figure(fig, path, title)
 
 
 def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) -> Path:
@@ -191,7 +193,7 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    return _save(fig, path, title)
+    return save_figure(fig, path, title)
 
 
 def _file_name(run: str) -> str:

@@ -22,20 +22,15 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
-from whole_body_control.config import load_controller_config
+from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import make_controller
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import GoalMotion
 from whole_body_control.progress import bar
 from whole_body_control.scenarios import GOAL_SETS, goal_set
 from whole_body_control.sensing import BasePosePredictor, TrackerModel
-from whole_body_control.simulation import (
-    KinematicPlant,
-    Phase,
-    StopCriterion,
-    metrics,
-    run_closed_loop,
-)
+from whole_body_control.simulation import KinematicPlant, Phase, metrics, run_closed_loop
+from whole_body_control.tools.study import Case, run_case
 
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
 
@@ -56,16 +51,14 @@ VARIANTS = {
 
 
 def run_one(args: tuple[dict, np.ndarray]) -> dict[str, float]:
-    """One closed-loop run to the pose of goal configuration ``q_goal``: its metrics."""
+    """One closed-loop run to the pose of goal configuration ``q_goal``: :func:`study.run_case`'s
+    summary (converged: ||vec8(1 - x~)|| < 1e-3 held 50 ticks, within 60 s)."""
     overrides, q_goal = args
-    model = WholeBody.from_yaml()
-    cfg = load_controller_config().replace(**overrides)
-    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
-                           model.fkm(q_goal), max_time=60.0, stop=StopCriterion(1e-3, 50))
-    m = metrics(traj)
-    m["converged_tick"] = math.nan if traj.converged_tick is None else traj.converged_tick
-    m["finite"] = float(np.isfinite(np.asarray(traj.u_f)).all())
-    return m
+    robot = load_robot_config()
+    case = Case(goal=tuple(WholeBody(robot).fkm(q_goal).tolist()),
+                controller=load_controller_config().replace(**overrides), robot=robot,
+                start=tuple(Q_START.tolist()), threshold=1e-3, hold_ticks=50, max_time=60.0)
+    return run_case(case)
 
 
 #: The ceiling tracker of the thesis's robot: rate (Hz), latency (s), position / heading noise.
@@ -118,7 +111,7 @@ def _progress(items: Iterable, total: int, what: str) -> Iterable:
 
 def cell(results: Sequence[dict[str, float]]) -> str:
     """``converged/count (median m, worst w ticks; wheel ..., effort ..., excess ...)``."""
-    ticks = [r["converged_tick"] for r in results if not math.isnan(r["converged_tick"])]
+    ticks = [r["ticks"] for r in results if not math.isnan(r["ticks"])]
     med = f"{np.median(ticks):.0f}" if ticks else "–"
     worst = f"{max(ticks):.0f}" if ticks else "–"
     wheel = max(r["peak_wheel_speed"] for r in results)

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
+from whole_body_control.analysis import save_figure
 from whole_body_control.config import (
     ConfigError,
     ControllerConfig,
@@ -103,8 +104,8 @@ class Case:
 
 def run_case(case: Case) -> dict[str, float]:
     """Run ``case`` and reduce it to its summary (seconds, rad/s, rad/s^2; NaN where a figure
-    does not apply): ``reached``, ``time`` to converge, ``effort`` (Table 5.1),
-    ``peak_command`` (max ||u_f||), ``peak_acceleration``, ``final_error``,
+    does not apply): ``reached``, ``ticks`` and ``time`` to converge, ``effort`` (Table 5.1),
+    ``peak_command`` (max ||u_f||), ``peak_wheel_speed``, ``peak_acceleration``, ``final_error``,
     ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``."""
     model = WholeBody(case.robot)
     start = np.array(case.start)
@@ -123,17 +124,22 @@ def run_case(case: Case) -> dict[str, float]:
     m = metrics(traj)
     u = np.asarray(traj.u_f)
     late = m["max_error_after_15s"]
+    ticks = math.nan
     if case.motion is None:
         reached = traj.converged_tick is not None
-        time = math.nan if traj.converged_tick is None else traj.converged_tick * traj.period
+        if traj.converged_tick is not None:
+            ticks = float(traj.converged_tick)
+        time = ticks * traj.period
     else:
         reached = bool(late < case.threshold)
         time = math.nan
     return {
         "reached": float(reached),
+        "ticks": ticks,
         "time": float(time),
         "effort": m["effort"],
         "peak_command": float(np.linalg.norm(u, axis=1).max()) if len(u) else 0.0,
+        "peak_wheel_speed": m["peak_wheel_speed"],
         "peak_acceleration": m["peak_acceleration"],
         "final_error": m["final_error"],
         "max_error_after_15s": late,
@@ -408,10 +414,7 @@ def convergence_map(cases: Sequence[Case], results: Sequence[Mapping[str, float]
         ax.set_visible(False)
     if scatter is not None:
         fig.colorbar(scatter, ax=axes, shrink=0.8, label="time to converge [s]")
-    fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, dpi=110)
 
 
 def gains_heatmap(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> Path | None:
@@ -453,11 +456,7 @@ def gains_heatmap(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> 
             ax.set_ylabel("kv")
             ax.set_title(f"{group}{', ' + law if law else ''}: {label}", fontsize=9)
             fig.colorbar(im, ax=ax)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, dpi=110)
 
 
 # ---------------------------------------------------------------------------------- CLI
