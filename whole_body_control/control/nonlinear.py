@@ -112,7 +112,7 @@ def adaptive_gain_t(log_err: Sequence[float], twist_err: Sequence[float],
 
 @jit
 def lyapunov_terms_t(log_err: Sequence[float], twist_err: Sequence[float],
-                   kp_bar: float) -> tuple[float, float, float]:
+                     kp_bar: float) -> tuple[float, float, float]:
     """``(V, V_xi, V_log)`` of (4.28)-(4.30)."""
     _, t1, t2, t3, _, t5, t6, t7 = twist_err
     _, l1, l2, l3, _, l5, l6, l7 = log_err
