@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pty
+import re
 import select
 import signal
 import subprocess
@@ -38,8 +39,9 @@ ARM = [f"arm_joint_{i}" for i in range(1, 6)]
 Q_ARM = [0.0, 0.1, -1.5, -1.3, 1.3]
 BAGS = REPO / "bags" / "thesis_comparison"
 BIN = Path(sys.executable).parent
-EXECUTABLES = ("controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
-               "experiment", "simulate", "report", "repair_bag", "urdf", "add_tf", "visualizer")
+#: Every console script setup.py installs (so that a new one cannot miss these checks).
+EXECUTABLES = tuple(re.findall(r'"(\w+) = whole_body_control\.[\w.]+:main"',
+                               (Path(__file__).resolve().parents[1] / "setup.py").read_text()))
 NODE_MODULES = {"controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
                 "experiment", "visualizer"}
 

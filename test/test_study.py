@@ -5,9 +5,14 @@ from __future__ import annotations
 
 import csv
 import math
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
+from ros_harness import wait_for
 
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.scenarios import load_scenario
@@ -174,3 +179,41 @@ def test_moving_goals_are_judged_by_their_tracking_error():
         r = run_case(case)
         assert r["reached"] == float(r["max_error_after_15s"] < case.threshold)
         assert np.isnan(r["time"])
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _gone(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def test_the_workers_of_a_killed_study_stop_with_it(tmp_path):
+    """SIGKILL cannot be handled: the pool's workers get the kernel's parent-death signal and
+    stop at once, not after their current run (here up to 60 s of regulation each)."""
+    study_proc = subprocess.Popen(
+        [sys.executable, "-m", "whole_body_control.tools.study", "--goals", "behind",
+         "--count", "40", "--set", "reference=direct", "--workers", "2",
+         "--output", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: len(_children(study_proc.pid)) >= 2, 60, "the study's two workers",
+                 poll=lambda: time.sleep(0.1))
+        time.sleep(1.0)  # the workers are inside their first runs
+        workers = _children(study_proc.pid)
+    finally:
+        study_proc.kill()
+        study_proc.wait()
+    wait_for(lambda: all(_gone(p) for p in workers), 5, "the workers to stop with the study",
+             poll=lambda: time.sleep(0.05))

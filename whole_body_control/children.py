@@ -19,7 +19,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["popen", "run", "stop_with_parent"]
+__all__ = ["die_with_parent", "popen", "run", "stop_with_parent"]
 
 _PR_SET_PDEATHSIG = 1
 
@@ -38,6 +38,14 @@ def stop_with_parent(parent: int | None = None) -> Callable[[], None] | None:
             os.kill(os.getpid(), signal.SIGTERM)
 
     return preexec
+
+
+def die_with_parent(parent: int) -> None:
+    """Ask for SIGTERM when process ``parent`` dies, from inside the child: the initializer of a
+    process pool's workers (``initializer=die_with_parent, initargs=(os.getpid(),)``)."""
+    preexec = stop_with_parent(parent)
+    if preexec is not None:
+        preexec()
 
 
 def popen(args: Sequence[str], **kwargs: Any) -> subprocess.Popen:

@@ -43,6 +43,7 @@ import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import save_figure
+from whole_body_control.children import die_with_parent
 from whole_body_control.config import (
     ConfigError,
     ControllerConfig,
@@ -258,7 +259,9 @@ def run_cases(cases: Sequence[Case], *, scheduler: str | None = None,
                 progress(len(out))
         return out
     chunk = max(1, min(16, len(cases) // (4 * workers)))
-    with ProcessPoolExecutor(workers) as pool:
+    # The workers stop with the study, even when it is killed (a run can take a minute).
+    with ProcessPoolExecutor(workers, initializer=die_with_parent,
+                             initargs=(os.getpid(),)) as pool:
         out = []
         for summary in pool.map(run_case, cases, chunksize=chunk):
             out.append(summary)
