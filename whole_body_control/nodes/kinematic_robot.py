@@ -292,7 +292,11 @@ class KinematicRobotNode(Node):
             now = self._wall.now().nanoseconds * 1e-9
             measure = self._next_frame is None or now >= self._next_frame
             if measure:
-                self._next_frame = max(now, self._next_frame or now) + 1.0 / rate
+                # Frames on the tracker's own schedule, every 1/rate s: counted from the tick
+                # that took the last one, 10 ms ticks stretched 33 ms frames to 40 (25 Hz).
+                period = 1.0 / rate
+                nxt = (now if self._next_frame is None else self._next_frame) + period
+                self._next_frame = nxt if nxt > now else now + period
         if measure and self.rng.random() >= float(self.p["dropout"]):
             delay = float(self.p["delay"])
             self._delayed.append((self._wall.now().nanoseconds + int(delay * 1e9), pose_msg))
