@@ -23,14 +23,14 @@ import argparse
 import math
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
 
 from whole_body_control.config import BOUNDS, ConfigError
-from whole_body_control.tools.study import GOAL_KINDS, Case, build_cases, run_cases
+from whole_body_control.tools.study import GOAL_KINDS, Case, build_cases, replace_cell, run_cases
 
 __all__ = ["TuneResult", "main", "median_time", "tune"]
 
@@ -70,12 +70,11 @@ def median_time(cases: Sequence[Case], results: Sequence[dict[str, float]]) -> f
                             for c, r in zip(cases, results, strict=True)]))
 
 
-def _run(cases: Sequence[Case], settings: dict[str, Any], **kw: Any
-         ) -> tuple[float, float, list[dict[str, float]]]:
-    tuned = [replace(c, controller=c.controller.replace(**settings)) for c in cases]
+def _run(cases: Sequence[Case], settings: dict[str, Any], **kw: Any) -> tuple[float, float]:
+    """Median time and median effort of ``cases`` with ``settings``."""
+    tuned = [replace_cell(c, **settings) for c in cases]
     results = run_cases(tuned, **kw)
-    return (median_time(tuned, results), float(np.median([r["effort"] for r in results])),
-            results)
+    return median_time(tuned, results), float(np.median([r["effort"] for r in results]))
 
 
 def tune(cases: Sequence[Case], *, law: str, target: float | None = None,
@@ -86,7 +85,7 @@ def tune(cases: Sequence[Case], *, law: str, target: float | None = None,
     base = cases[0].controller
     target_effort = math.nan
     if match is not None:
-        target, target_effort, _ = _run(cases, {"law": match}, **run)
+        target, target_effort = _run(cases, {"law": match}, **run)
     if target is None or not target > 0:
         raise ConfigError("give --time SECONDS or --match LAW")
     g0, g_max, settings_of = _family(law, base)
@@ -97,7 +96,7 @@ def tune(cases: Sequence[Case], *, law: str, target: float | None = None,
 
     def excess(log_g: float) -> float:
         settings = {"law": law, **settings_of(gain(log_g))}
-        seen[log_g] = _run(cases, settings, **run)[:2]
+        seen[log_g] = _run(cases, settings, **run)
         return seen[log_g][0] - target
 
     lo, hi = math.log(g0 / SPAN), math.log(min(g0 * SPAN, g_max))
