@@ -31,24 +31,39 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from operator import sub
+from typing import NamedTuple
 
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
-from whole_body_control.config import ControllerConfig
+from whole_body_control.config import BASE_MAPPINGS, CLAMPING_MODES, ControllerConfig
 from whole_body_control.control.limits import (
-    blocked_joints,
-    limit_acceleration,
-    saturation_scale,
+    MODIFIED,
+    ORIGINAL,
+    blocked_joints_t,
+    limit_acceleration_t,
+    saturation_scale_t,
 )
-from whole_body_control.control.solver import clamped_damped_solve, damped_pinv_solve
+from whole_body_control.control.solver import clamped_damped_solve_t, damped_pinv_solve_t
+from whole_body_control.jit import jit
+from whole_body_control.kinematics.base import (
+    body_speeds_t,
+    remap_body_speeds_t,
+    wheel_speeds_t,
+    wrap_angle_t,
+)
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
-__all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "StepResult", "WholeBodySolver"]
+__all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "SolverSettings", "StepResult",
+           "WholeBodySolver", "whole_body_solve_t"]
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
+# A plan's configuration and rates where a reference has none (read by no kernel then).
+_NO_PLAN = np.zeros(0)
+_NO_PLAN.setflags(write=False)
+# The kernels take the base mapping as its index in config.BASE_MAPPINGS.
+_AUTO, _NONHOLONOMIC = BASE_MAPPINGS.index("auto"), BASE_MAPPINGS.index("nonholonomic_jacobian")
 
 
 @dataclass(frozen=True)
@@ -113,215 +128,329 @@ class StepResult:
     t: float = 0.0
 
 
+class SolverSettings(NamedTuple):
+    """What :func:`whole_body_solve_t` takes of a controller configuration and its robot."""
+
+    damping: float
+    singular_region: float
+    base_weight: float
+    #: the rotation column's weight in the nonholonomic Jacobian: 1 / d with
+    #: ``lookahead_weighting``, else 1
+    w_rot: float
+    #: indices in ``config.BASE_MAPPINGS`` and ``config.CLAMPING_MODES``
+    base_mapping: int
+    clamping: int
+    limit_tolerance: float
+    limit_lookahead: bool
+    period: float
+    joint_centering_gain: float
+    plan_tracking_gain: float
+    limit_acceleration: bool
+    base_fixed: bool
+    wheel_radius: float
+    half_wheel_separation: float
+    lookahead_distance: float
+    #: the arm's joint limits (n,) as the controller has them, and the largest joint speed
+    q_min: np.ndarray
+    q_max: np.ndarray
+    joint_speed_max: float
+    #: speed limits of ``u_f`` (2 + n,) and their change per tick (acceleration limit x period)
+    u_max: np.ndarray
+    du_max: np.ndarray
+
+    @classmethod
+    def of(cls, model: WholeBody, config: ControllerConfig) -> SolverSettings:
+        """The settings of ``config`` on ``model``."""
+        base = model.config.base
+        u_max = np.concatenate((np.full(2, base.wheel_speed_max), model.joint_velocity_max))
+        a_max = np.concatenate((np.full(2, base.wheel_acceleration_max),
+                                np.asarray(model.config.arm.joint_acceleration_max, float)))
+        w_rot = 1.0 / base.lookahead_distance if config.lookahead_weighting else 1.0
+        return cls(float(config.damping), float(config.singular_region),
+                   float(config.base_weight), w_rot, BASE_MAPPINGS.index(config.base_mapping),
+                   CLAMPING_MODES.index(config.clamping), float(config.limit_tolerance),
+                   bool(config.limit_lookahead), float(config.period),
+                   float(config.joint_centering_gain), float(config.plan_tracking_gain),
+                   bool(config.limit_acceleration), bool(base.fixed), float(base.wheel_radius),
+                   float(base.half_wheel_separation), float(base.lookahead_distance),
+                   model.q_min.copy(), model.q_max.copy(),
+                   float(np.max(model.joint_velocity_max)), u_max, a_max * config.period)
+
+
+@jit
+def nonholonomic_t(mapping: int, moving: bool, planned: bool) -> bool:
+    """Whether the task is solved with the nonholonomic Jacobian (module doc): ``auto`` does
+    while a moving or planned reference is tracked."""
+    if mapping == _AUTO:
+        return moving or planned
+    return mapping == _NONHOLONOMIC
+
+
+@jit
+def feasible_to_holonomic_t(u_f: np.ndarray, phi: float, r: float, b: float) -> np.ndarray:
+    """Holonomic rates ``q_dot`` (3 + n,) that wheel speeds and joint rates ``u_f`` produce."""
+    v, w = body_speeds_t(u_f[0], u_f[1], r, b)
+    q_dot = np.empty(u_f.shape[0] + 1)
+    q_dot[0], q_dot[1], q_dot[2] = v * math.cos(phi), v * math.sin(phi), w
+    q_dot[3:] = u_f[2:]
+    return q_dot
+
+
+@jit
+def _plan_motion_t(qs: np.ndarray, q_ref: np.ndarray, u_ref: np.ndarray, nb: int,
+                   st: SolverSettings) -> np.ndarray:
+    """The null-space motion that follows a planned reference (solver coordinates).
+
+    The plan's feasible rates plus a pull towards its configuration at
+    ``plan_tracking_gain``: a unicycle tracking law for the base (Kanayama et al. 1990) and a
+    proportional one for the arm.  Only its null-space part acts: the task is untouched.
+    """
+    k = st.plan_tracking_gain
+    x, y, phi = qs[0], qs[1], qs[2]
+    n = qs.shape[0] - 3
+    c, s = math.cos(phi), math.sin(phi)
+    dx, dy = q_ref[0] - x, q_ref[1] - y
+    ex, ey = c * dx + s * dy, c * dy - s * dx
+    ephi = wrap_angle_t(q_ref[2] - phi)
+    v_r, w_r = u_ref[0], u_ref[1]
+    v = v_r * math.cos(ephi) + k * ex
+    w = w_r + k * math.sin(ephi) + k * k * v_r * ey
+    z = np.empty(nb + n)
+    for j in range(n):
+        z[nb + j] = u_ref[2 + j] + k * (q_ref[3 + j] - qs[3 + j])
+    if nb == 2:
+        z[0], z[1] = v / st.base_weight, w / (st.base_weight * st.w_rot)
+    else:
+        z[0], z[1], z[2] = v * c, v * s, w
+    return z
+
+
+@jit
+def _clamped_solve_t(Am: np.ndarray, b: np.ndarray, nb: int, clamped: np.ndarray,
+                     z: np.ndarray, use_z: bool, st: SolverSettings) -> tuple[np.ndarray, float]:
+    """The damped solve with clamped arm columns (and a fixed base's) zeroed (4.47, 2.3)."""
+    if not st.base_fixed and not clamped.any():
+        return damped_pinv_solve_t(Am, b, st.damping, st.singular_region, z, use_z)
+    active = np.empty(nb + clamped.shape[0], dtype=np.bool_)
+    active[:nb] = not st.base_fixed
+    for j in range(clamped.shape[0]):
+        active[nb + j] = not clamped[j]
+    return clamped_damped_solve_t(Am, b, st.damping, st.singular_region, active, z, use_z)
+
+
+@jit
+def _near_limit_t(q_arm: np.ndarray, st: SolverSettings) -> bool:
+    """Whether any arm joint is near a limit (else nothing can clamp): a cheap pre-check.
+
+    Twice the tolerance, so that rounding in ``hi - q`` versus ``hi - tol`` cannot miss a joint
+    :func:`blocked_joints_t` would block; that function decides exactly.
+    """
+    tol = 2.0 * st.limit_tolerance
+    if st.limit_lookahead:
+        tol += st.joint_speed_max * st.period  # a tick at the fastest speed
+    for j in range(q_arm.shape[0]):
+        if st.q_max[j] - q_arm[j] <= tol or q_arm[j] - st.q_min[j] <= tol:
+            return True
+    return False
+
+
+@jit
+def _modified_clamping_t(Am: np.ndarray, b: np.ndarray, nb: int, q_arm: np.ndarray,
+                         u: np.ndarray, sigma: float, clamped: np.ndarray, z: np.ndarray,
+                         use_z: bool, st: SolverSettings
+                         ) -> tuple[np.ndarray, float, np.ndarray]:
+    """(4.47): block the joints at a limit that ``u`` pushes further out and solve again.
+
+    (4.47) tests the sign of the unclamped command; re-solving can push another joint into
+    its limit, so this repeats until the blocked set stops growing (at most n times).  With
+    ``limit_lookahead`` a joint counts as at its limit once this tick's command would take it
+    there: it stops short of the limit instead of passing it by up to a tick.
+    """
+    n = q_arm.shape[0]
+    for _ in range(n):
+        u_arm = u[nb:]
+        q_test = q_arm + u_arm * st.period if st.limit_lookahead else q_arm
+        blocked = blocked_joints_t(q_test, u_arm, st.q_min, st.q_max, MODIFIED,
+                                   st.limit_tolerance)
+        grew = False
+        for j in range(n):
+            if blocked[j] and not clamped[j]:
+                grew = True
+        if not grew:
+            break
+        clamped = blocked | clamped
+        u, sigma = _clamped_solve_t(Am, b, nb, clamped, z, use_z, st)
+    return u, sigma, clamped
+
+
+@jit
+def whole_body_solve_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, moving: bool,
+                       planned: bool, q_ref: np.ndarray, u_ref: np.ndarray,
+                       u_prev: np.ndarray, st: SolverSettings):
+    """The task ``A q_dot = b`` solved for feasible, clamped, saturated robot inputs.
+
+    ``A`` (6, 3 + n) and ``b`` (6,): a law's task in tangent coordinates (module doc); ``qs``
+    (3 + n,) the configuration; ``moving`` / ``planned``: the reference's kind (the base mapping
+    ``auto`` and the null-space plan motion read them), ``q_ref`` (3 + n,) and ``u_ref`` (2 + n,)
+    a planned reference's configuration and feasible rates; ``u_prev`` (2 + n,) the last command
+    sent (the acceleration limit's origin).
+
+    Returns ``(u_f, q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept)``:
+    ``q_dot`` is the holonomic command before remapping (the thesis's ``u`` of 4.19), or where
+    the base mapping or the acceleration limit left none, the rates ``u_f`` produces; ``sigma``
+    is the smallest task singular value of the (clamped) system that was solved.
+    """
+    n = qs.shape[0] - 3
+    phi = qs[2]
+    q_arm = qs[3:]
+    nonholonomic = nonholonomic_t(st.base_mapping, moving, planned)
+    Am = _nonholonomic_task_t(A, phi, st) if nonholonomic else A
+    nb = 2 if nonholonomic else 3
+    if st.clamping == ORIGINAL:
+        clamped = blocked_joints_t(q_arm, q_arm, st.q_min, st.q_max, ORIGINAL,
+                                   st.limit_tolerance)
+    else:
+        clamped = np.zeros(n, dtype=np.bool_)
+    z = _centering_t(q_arm, nb, st)
+    use_z = st.joint_centering_gain > 0.0
+    if planned:
+        z = z + _plan_motion_t(qs, q_ref, u_ref, nb, st)
+        use_z = True
+    u, sigma = _clamped_solve_t(Am, b, nb, clamped, z, use_z, st)
+    if st.clamping == MODIFIED and _near_limit_t(q_arm, st):
+        u, sigma, clamped = _modified_clamping_t(Am, b, nb, q_arm, u, sigma, clamped, z, use_z,
+                                                 st)
+    if nonholonomic:
+        v, w = u[0] * st.base_weight, u[1] * st.base_weight * st.w_rot
+    else:
+        v, w = remap_body_speeds_t(phi, u[0], u[1], u[2], st.lookahead_distance)  # (4.26)
+    u_f = np.empty(2 + n)
+    u_f[0], u_f[1] = wheel_speeds_t(v, w, st.wheel_radius, st.half_wheel_separation)
+    u_f[2:] = u[nb:]
+    u_f, q_dot, have_cmd, scale, acc_scale, acc_kept = _limited_t(u_f, u, not nonholonomic,
+                                                                   u_prev, st)
+    if not have_cmd:
+        q_dot = feasible_to_holonomic_t(u_f, phi, st.wheel_radius, st.half_wheel_separation)
+    return u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept
+
+
+@jit
+def _nonholonomic_task_t(A: np.ndarray, phi: float, st: SolverSettings) -> np.ndarray:
+    """``A G`` with ``G = blkdiag(Gamma(phi), I)`` (4.21): columns for ``v, w, theta_dot``,
+    weighted by ``base_weight`` (and ``w_rot``)."""
+    n = A.shape[1] - 3
+    Am = np.empty((A.shape[0], 2 + n))
+    c, s = math.cos(phi), math.sin(phi)
+    for r in range(A.shape[0]):
+        Am[r, 0] = (A[r, 0] * c + A[r, 1] * s) * st.base_weight
+        Am[r, 1] = A[r, 2] * st.base_weight * st.w_rot
+        for j in range(n):
+            Am[r, 2 + j] = A[r, 3 + j]
+    return Am
+
+
+@jit
+def _centering_t(q_arm: np.ndarray, nb: int, st: SolverSettings) -> np.ndarray:
+    """The null-space motion towards mid-range (Liegeois-style gradient) at
+    ``joint_centering_gain``, zero when that is 0 (solver coordinates)."""
+    z = np.zeros(nb + q_arm.shape[0])
+    if st.joint_centering_gain > 0.0:
+        for j in range(q_arm.shape[0]):
+            mid = 0.5 * (st.q_max[j] + st.q_min[j])
+            half = 0.5 * (st.q_max[j] - st.q_min[j])
+            z[nb + j] = -st.joint_centering_gain * (q_arm[j] - mid) / half
+    return z
+
+
+@jit
+def _limited_t(u_f: np.ndarray, q_dot: np.ndarray, have_cmd: bool, u_prev: np.ndarray,
+               st: SolverSettings) -> tuple[np.ndarray, np.ndarray, bool, float, float, bool]:
+    """``u_f`` within the speed limits (direction kept) and, with ``limit_acceleration``, within
+    the acceleration limits of the last command ``u_prev``; the holonomic command ``q_dot``
+    scaled alike.  Returns ``(u_f, q_dot, have_cmd, scale, acceleration_scale, kept)``;
+    ``have_cmd`` is False where ``q_dot`` no longer describes what is sent."""
+    scale = saturation_scale_t(u_f, st.u_max)
+    if scale < 1.0:
+        u_f = scale * u_f
+        q_dot = scale * q_dot
+    acc_scale, acc_kept = 1.0, True
+    if st.limit_acceleration:
+        u_f, acc_scale, acc_kept = limit_acceleration_t(u_f, u_prev, st.du_max)
+        if have_cmd and acc_scale < 1.0:
+            # The generator's state is what was sent (no wind-up): the scaled command, or
+            # where the direction could not be kept, the rates the sent command produces.
+            if acc_kept:
+                q_dot = acc_scale * q_dot
+            else:
+                have_cmd = False
+    return u_f, q_dot, have_cmd, scale, acc_scale, acc_kept
+
+
 class WholeBodySolver:
-    """Solves a law's task equation for feasible, clamped, saturated robot inputs."""
+    """Solves a law's task equation for feasible, clamped, saturated robot inputs
+    (:func:`whole_body_solve_t`), keeping the last command sent."""
 
     def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
         self.model = model
-        self.config = config
-        n = model.n_arm
+        self._n = model.n_arm
         self.u_max = np.concatenate(
             (np.full(2, model.config.base.wheel_speed_max), model.joint_velocity_max))
-        self._n = n
-        self._base_fixed = model.config.base.fixed
-        self._u_max_t = self.u_max.tolist()
-        #: rad/s^2 of each entry of u_f; the last command sent (zero: at rest).
+        #: rad/s^2 of each entry of u_f
         self.a_max = np.concatenate((np.full(2, model.config.base.wheel_acceleration_max),
                                      np.asarray(model.config.arm.joint_acceleration_max)))
-        self._u_prev = [0.0] * (2 + n)
+        self.config = config
+        #: The last command sent (zero: at rest).
+        self.u_prev = np.zeros(2 + self._n)
         #: The last tick's acceleration limit: the fraction kept, and whether the command's
         #: direction was (limits.limit_acceleration).
         self.acceleration_scale, self.acceleration_kept = 1.0, True
-        self._none_clamped = [False] * n
-        self._none_clamped_arr = np.zeros(n, dtype=bool)
-        self._none_clamped_arr.setflags(write=False)
-        self._q_min, self._q_max = model.q_min.tolist(), model.q_max.tolist()
-        self._joint_speed_max = float(np.max(model.joint_velocity_max))
-        self._du_max: tuple[float, list[float]] | None = None  # (period, a_max * period)
-        self._q_mid = 0.5 * (model.q_max + model.q_min)
-        self._q_half_range = 0.5 * (model.q_max - model.q_min)
+
+    @property
+    def config(self) -> ControllerConfig:
+        """The controller settings the solver runs with (set between ticks)."""
+        return self._config
+
+    @config.setter
+    def config(self, config: ControllerConfig) -> None:
+        self._config = config
+        self.settings = SolverSettings.of(self.model, config)
 
     def reset(self) -> None:
         """The robot is at rest: the next command's change is counted from zero."""
-        self._u_prev = [0.0] * (2 + self._n)
+        self.u_prev = np.zeros(2 + self._n)
 
     def continue_from(self, other: WholeBodySolver) -> None:
         """Count the next command's change from ``other``'s last one (a law swapped at runtime)."""
-        self._u_prev = list(other._u_prev)
+        self.u_prev = other.u_prev.copy()
 
-    # ------------------------------------------------------------------ mappings
     def feasible_to_holonomic(self, u_f: np.ndarray, phi: float) -> np.ndarray:
         """Holonomic rates ``q_dot`` (3 + n,) that wheel speeds and joint rates ``u_f`` produce."""
-        v, w = self.model.base.body_speeds(*u_f[:2].tolist())
-        q_dot = np.empty(3 + self._n)
-        q_dot[0], q_dot[1], q_dot[2] = v * math.cos(phi), v * math.sin(phi), w
-        q_dot[3:] = u_f[2:]
-        return q_dot
+        base = self.model.base
+        return feasible_to_holonomic_t(np.asarray(u_f, dtype=float), float(phi), base.r,
+                                       base.b)
 
     def nonholonomic(self, reference: Reference | None) -> bool:
         """Whether the task is solved with the nonholonomic Jacobian for ``reference``."""
-        mapping = self.config.base_mapping
-        if mapping == "auto":
-            return reference is not None and (reference.moving or reference.u_ref is not None)
-        return mapping == "nonholonomic_jacobian"
-
-    def _plan_motion(self, reference: Reference, state: WholeBodyState, nb: int,
-                     w_rot: float) -> np.ndarray:
-        """The null-space motion that follows a planned reference (solver coordinates).
-
-        The plan's feasible rates plus a pull towards its configuration at
-        ``plan_tracking_gain``: a unicycle tracking law for the base (Kanayama et al. 1990) and a
-        proportional one for the arm.  Only its null-space part acts: the task is untouched.
-        """
-        assert reference.u_ref is not None
-        assert reference.q_ref is not None
-        k = self.config.plan_tracking_gain
-        x, y, phi = state.qs[0], state.qs[1], state.qs[2]
-        q_ref, u_ref = reference.q_ref, reference.u_ref
-        c, s = math.cos(phi), math.sin(phi)
-        dx, dy = float(q_ref[0]) - x, float(q_ref[1]) - y
-        ex, ey = c * dx + s * dy, c * dy - s * dx
-        ephi = math.remainder(float(q_ref[2]) - phi, math.tau)
-        v_r, w_r = float(u_ref[0]), float(u_ref[1])
-        v = v_r * math.cos(ephi) + k * ex
-        w = w_r + k * math.sin(ephi) + k * k * v_r * ey
-        z = np.empty(nb + self._n)
-        z[nb:] = u_ref[2:] + k * (q_ref[3:] - state.q[3:])
-        if nb == 2:
-            bw = self.config.base_weight
-            z[0], z[1] = v / bw, w / (bw * w_rot)
-        else:
-            z[0], z[1], z[2] = v * c, v * s, w
-        return z
+        if reference is None:
+            return nonholonomic_t(self.settings.base_mapping, False, False)
+        return nonholonomic_t(self.settings.base_mapping, reference.moving,
+                              reference.u_ref is not None)
 
     def solve(self, A: np.ndarray, b: np.ndarray, state: WholeBodyState,
               reference: Reference | None = None) -> tuple[
             np.ndarray, np.ndarray, np.ndarray, float, float]:
-        """``(u_f, q_dot_command, clamped, scale, sigma)`` for the task ``A q_dot = b``.
-
-        ``A`` (6, 3 + n) and ``b`` (6,): the law's task in tangent coordinates (module doc);
-        ``reference`` decides the base mapping (``auto``) and, when planned, the null-space motion.
-
-        ``q_dot_command`` is the holonomic command before remapping (the thesis's ``u`` of 4.19);
-        for the nonholonomic Jacobian it equals the executed rates.  ``sigma`` is the smallest task
-        singular value of the (clamped) system that was solved.
-        """
-        cfg, model, n = self.config, self.model, self._n
-        q = state.q
-        q_arm = state.qs[3:]
-        phi = state.qs[2]
-        nonholonomic = self.nonholonomic(reference)
-        w_rot = 1.0
-        if nonholonomic:
-            if cfg.lookahead_weighting:
-                w_rot = 1.0 / model.config.base.lookahead_distance
-            # (A G) with G = blkdiag(Gamma(phi), I): columns for v, w, theta_dot.
-            Am = np.empty((A.shape[0], 2 + n))
-            Am[:, 0] = (A[:, 0] * math.cos(phi) + A[:, 1] * math.sin(phi)) * cfg.base_weight
-            Am[:, 1] = A[:, 2] * cfg.base_weight * w_rot
-            Am[:, 2:] = A[:, 3:]
-            nb = 2
-        else:
-            Am = A
-            nb = 3
-        clamped = self._none_clamped
-        if cfg.clamping == "original":
-            clamped = blocked_joints(q_arm, None, self._q_min, self._q_max, "original",
-                                     cfg.limit_tolerance)
-        z = None
-        if cfg.joint_centering_gain > 0.0:
-            # Liegeois-style gradient towards mid-range, projected into the null space.
-            z = np.zeros(nb + n)
-            z[nb:] = -cfg.joint_centering_gain * (q[3:] - self._q_mid) / self._q_half_range
-        if reference is not None and reference.u_ref is not None:
-            plan = self._plan_motion(reference, state, nb, w_rot)
-            z = plan if z is None else z + plan
-        u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
-        if cfg.clamping == "modified" and self._near_limit(q_arm):
-            u, sigma, clamped = self._modified_clamping(Am, b, nb, q_arm, u, sigma, clamped, z)
-        base = model.base
-        if nonholonomic:
-            v, w = u[0] * cfg.base_weight, u[1] * cfg.base_weight * w_rot
-            q_dot_cmd = None
-        else:
-            v, w = base.remap_body_speeds(phi, u[0], u[1], u[2])  # (4.26)
-            q_dot_cmd = u
-        u_f, q_dot_cmd, scale = self._limited(list(base.wheel_speeds(v, w)) + u[nb:],
-                                              q_dot_cmd)
-        u_f_arr = np.array(u_f)
-        clamped_arr = self._none_clamped_arr if clamped is self._none_clamped else \
-            np.array(clamped)
-        if q_dot_cmd is None:
-            return u_f_arr, self.feasible_to_holonomic(u_f_arr, phi), clamped_arr, scale, sigma
-        return u_f_arr, np.array(q_dot_cmd), clamped_arr, scale, sigma
-
-    def _modified_clamping(self, Am: np.ndarray, b: np.ndarray, nb: int, q_arm: list[float],
-                           u: list[float], sigma: float, clamped: list[bool],
-                           z: np.ndarray | None) -> tuple[list[float], float, list[bool]]:
-        """(4.47): block the joints at a limit that ``u`` pushes further out and solve again.
-
-        (4.47) tests the sign of the unclamped command; re-solving can push another joint into
-        its limit, so this repeats until the blocked set stops growing (at most n times).  With
-        ``limit_lookahead`` a joint counts as at its limit once this tick's command would take it
-        there: it stops short of the limit instead of passing it by up to a tick.
-        """
-        cfg = self.config
-        for _ in range(self._n):
-            q_test = ([qi + ui * cfg.period for qi, ui in zip(q_arm, u[nb:], strict=True)]
-                      if cfg.limit_lookahead else q_arm)
-            blocked = blocked_joints(q_test, u[nb:], self._q_min, self._q_max, "modified",
-                                     cfg.limit_tolerance)
-            if not any(bj and not c for bj, c in zip(blocked, clamped, strict=True)):
-                break
-            clamped = [bj or c for bj, c in zip(blocked, clamped, strict=True)]
-            u, sigma = self._clamped_solve(Am, b, nb, clamped, z)
-        return u, sigma, clamped
-
-    def _limited(self, u_f: list[float], q_dot_cmd: list[float] | None
-                 ) -> tuple[list[float], list[float] | None, float]:
-        """``(u_f, q_dot_cmd, scale)`` within the speed limits (direction kept) and, with
-        ``limit_acceleration``, within the acceleration limits of the last command sent."""
-        cfg = self.config
-        scale = saturation_scale(u_f, self._u_max_t)
-        if scale < 1.0:
-            u_f = [scale * v for v in u_f]
-            if q_dot_cmd is not None:
-                q_dot_cmd = [scale * v for v in q_dot_cmd]
-        self.acceleration_scale, self.acceleration_kept = 1.0, True
-        if cfg.limit_acceleration:
-            if self._du_max is None or self._du_max[0] != cfg.period:
-                self._du_max = (cfg.period, (self.a_max * cfg.period).tolist())
-            u_f, s, kept = limit_acceleration(u_f, self._u_prev, self._du_max[1])
-            self.acceleration_scale, self.acceleration_kept = s, kept
-            if q_dot_cmd is not None and s < 1.0:
-                # The generator's state is what was sent (no wind-up): the scaled command, or
-                # where the direction could not be kept, the rates the sent command produces.
-                q_dot_cmd = [s * v for v in q_dot_cmd] if kept else None
-        self._u_prev = u_f
-        return u_f, q_dot_cmd, scale
-
-    def _near_limit(self, q_arm: list[float]) -> bool:
-        """Whether any arm joint is near a limit (else nothing can clamp): a cheap pre-check.
-
-        Twice the tolerance, so that rounding in ``hi - q`` versus ``hi - tol`` cannot miss a joint
-        :func:`blocked_joints` would block; that function decides exactly.
-        """
-        tol = 2.0 * self.config.limit_tolerance
-        if self.config.limit_lookahead:
-            tol += self._joint_speed_max * self.config.period  # a tick at the fastest speed
-        return min(map(sub, self._q_max, q_arm)) <= tol or min(map(sub, q_arm, self._q_min)) <= tol
-
-    def _clamped_solve(self, Am: np.ndarray, b: np.ndarray, nb: int, clamped: list[bool],
-                       z: np.ndarray | None) -> tuple[list[float], float]:
-        """The damped solve with clamped arm columns (and a fixed base's) zeroed (4.47, 2.3)."""
-        if not self._base_fixed and not any(clamped):
-            u, sigma = damped_pinv_solve(Am, b, self.config.damping, self.config.singular_region,
-                                         z)
-            return u.tolist(), sigma
-        active = np.array([not self._base_fixed] * nb + [not c for c in clamped])
-        u, sigma = clamped_damped_solve(Am, b, self.config.damping, self.config.singular_region,
-                                        active, z)
-        return u.tolist(), sigma
+        """``(u_f, q_dot_command, clamped, scale, sigma)`` for the task ``A q_dot = b``
+        (:func:`whole_body_solve_t`); ``reference`` decides the base mapping (``auto``) and,
+        when planned, the null-space motion."""
+        moving = reference is not None and reference.moving
+        planned = reference is not None and reference.u_ref is not None
+        q_ref = reference.q_ref if planned else _NO_PLAN
+        u_ref = reference.u_ref if planned else _NO_PLAN
+        u_f, q_dot, clamped, scale, sigma, self.acceleration_scale, self.acceleration_kept = \
+            whole_body_solve_t(A, b, state.q, moving, planned, q_ref, u_ref, self.u_prev,
+                               self.settings)
+        self.u_prev = u_f
+        return u_f, q_dot, clamped, scale, sigma
 
     def result(self, u_f: np.ndarray, q_dot: np.ndarray, state: WholeBodyState,
                clamped: np.ndarray, scale: float, sigma: float, t: float,
@@ -331,7 +460,7 @@ class WholeBodySolver:
             u_f=u_f,
             wheel_speeds=u_f[:2],
             arm_rates=u_f[2:],
-            base_twist=np.array(self.model.base.body_speeds(*u_f[:2].tolist())),
+            base_twist=np.array(self.model.base.body_speeds(u_f[0], u_f[1])),
             q_dot=q_dot,
             x=state.x,
             x_err=np.array(x_err),

@@ -1,13 +1,42 @@
-"""Joint-limit clamping (2.3, 4.47) and direction-keeping speed saturation."""
+"""Joint-limit clamping (2.3, 4.47) and direction-keeping speed and acceleration limits.
+
+The ``*_t`` kernels (compiled with numba, :mod:`whole_body_control.jit`) work on float arrays
+and are what the control step runs; the functions without the suffix take and give plain
+sequences, for callers outside the step.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from operator import truediv
 
 import numpy as np
 
-__all__ = ["blocked_joints", "limit_acceleration", "saturation_scale"]
+from whole_body_control.config import CLAMPING_MODES
+from whole_body_control.jit import jit
+
+__all__ = ["blocked_joints", "blocked_joints_t", "limit_acceleration",
+           "limit_acceleration_t", "saturation_scale", "saturation_scale_t"]
+
+# The kernels take a clamping mode as its index in config.CLAMPING_MODES.
+MODIFIED, ORIGINAL, NONE = (CLAMPING_MODES.index(m) for m in ("modified", "original", "none"))
+
+
+@jit
+def blocked_joints_t(q: np.ndarray, u: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,
+                     mode: int, tol: float) -> np.ndarray:
+    """Which arm joints (n,) have their Jacobian column clamped to zero (``mode``: the index in
+    ``config.CLAMPING_MODES``; ``u`` is read only by ``modified``)."""
+    out = np.zeros(q.shape[0], dtype=np.bool_)
+    if mode == NONE:
+        return out
+    for i in range(q.shape[0]):
+        at_hi = q[i] >= q_max[i] - tol
+        at_lo = q[i] <= q_min[i] + tol
+        if mode == ORIGINAL:
+            out[i] = at_hi or at_lo
+        else:
+            out[i] = (at_hi and u[i] > 0.0) or (at_lo and u[i] < 0.0)
+    return out
 
 
 def blocked_joints(q: Sequence[float], u: Sequence[float] | None, q_min: Sequence[float],
@@ -19,33 +48,65 @@ def blocked_joints(q: Sequence[float], u: Sequence[float] | None, q_min: Sequenc
     Torras): a joint at or past a limit is blocked whatever the command, and since a blocked joint
     does not move, it stays blocked.  ``none``: nothing is blocked (the plant's hard limits act).
     "At a limit" means within ``tol`` rad of it: encoders and integration never land exactly on it.
-    Plain sequences of floats (n is small; numpy per joint would cost more).
     """
-    if mode == "none":
-        return [False] * len(q)
-    if mode == "original":
-        return [qi >= hi - tol or qi <= lo + tol for qi, lo, hi in zip(q, q_min, q_max,
-                                                                         strict=True)]
-    assert u is not None
-    return [(qi >= hi - tol and ui > 0.0) or (qi <= lo + tol and ui < 0.0)
-            for qi, ui, lo, hi in zip(q, u, q_min, q_max, strict=True)]
+    qa = np.asarray(q, dtype=float)
+    if mode == "modified" and u is None:
+        raise ValueError("modified clamping needs the command u")
+    ua = np.zeros_like(qa) if u is None else np.asarray(u, dtype=float)
+    return blocked_joints_t(qa, ua, np.asarray(q_min, dtype=float),
+                            np.asarray(q_max, dtype=float), CLAMPING_MODES.index(mode),
+                            float(tol)).tolist()
 
 
-def saturation_scale(u: np.ndarray | list[float], u_max: np.ndarray | list[float]) -> float:
+@jit
+def saturation_scale_t(u: np.ndarray, u_max: np.ndarray) -> float:
+    """:func:`saturation_scale` on float arrays of equal length."""
+    worst = 0.0
+    for i in range(u.shape[0]):
+        worst = max(worst, abs(u[i]) / u_max[i])
+    return 1.0 if worst <= 1.0 else 1.0 / worst
+
+
+def saturation_scale(u: np.ndarray | Sequence[float], u_max: np.ndarray | Sequence[float]
+                     ) -> float:
     """Largest ``s`` in (0, 1] with ``|s u_i| <= u_max_i`` for all i.
 
     Scaling the whole command by one factor keeps its direction, and with it the base's curvature
     ``w / v`` and the end effector's direction of motion (unlike clipping each wheel).
     """
-    us = u.tolist() if isinstance(u, np.ndarray) else u
-    ms = u_max.tolist() if isinstance(u_max, np.ndarray) else u_max
-    if len(us) != len(ms):
-        raise ValueError(f"u has {len(us)} entries, u_max {len(ms)}")
-    worst = max(map(truediv, map(abs, us), ms), default=0.0)
-    return 1.0 if worst <= 1.0 else 1.0 / worst
+    ua, ma = np.asarray(u, dtype=float), np.asarray(u_max, dtype=float)
+    if ua.shape != ma.shape:
+        raise ValueError(f"u has {ua.size} entries, u_max {ma.size}")
+    return saturation_scale_t(ua, ma)
 
 
-def limit_acceleration(u: list[float], u_prev: list[float], du_max: list[float]
+@jit
+def limit_acceleration_t(u: np.ndarray, u_prev: np.ndarray, du_max: np.ndarray
+                         ) -> tuple[np.ndarray, float, bool]:
+    """:func:`limit_acceleration` on float arrays (a new array is returned)."""
+    lo, hi = 0.0, 1.0
+    for i in range(u.shape[0]):
+        ui, pi, di = u[i], u_prev[i], du_max[i]
+        if ui == 0.0:
+            if abs(pi) > di:
+                lo, hi = 1.0, 0.0  # this entry cannot be reached by scaling u
+                break
+            continue
+        a, b = (pi - di) / ui, (pi + di) / ui
+        if ui < 0.0:
+            a, b = b, a
+        lo, hi = max(lo, a), min(hi, b)
+    if lo <= hi:
+        return (hi * u if hi < 1.0 else u.copy()), hi, True
+    s = 1.0
+    for i in range(u.shape[0]):
+        change = abs(u[i] - u_prev[i])
+        if change > du_max[i]:
+            s = min(s, du_max[i] / change)
+    return u_prev + s * (u - u_prev), s, False
+
+
+def limit_acceleration(u: Sequence[float], u_prev: Sequence[float], du_max: Sequence[float]
                        ) -> tuple[list[float], float, bool]:
     """``(u', s, kept)``: the command ``u`` changed from the last one ``u_prev`` by at most
     ``du_max`` (acceleration limit x period) in every entry.
@@ -58,22 +119,8 @@ def limit_acceleration(u: list[float], u_prev: list[float], du_max: list[float]
     s (u - u_prev)`` (``kept`` False).  Both stay within the speed limits if ``u`` and
     ``u_prev`` do.
     """
-    lo, hi = 0.0, 1.0
-    for ui, pi, di in zip(u, u_prev, du_max, strict=True):
-        if ui == 0.0:
-            if abs(pi) > di:
-                lo, hi = 1.0, 0.0  # this entry cannot be reached by scaling u
-                break
-            continue
-        a, b = (pi - di) / ui, (pi + di) / ui
-        if ui < 0.0:
-            a, b = b, a
-        lo, hi = max(lo, a), min(hi, b)
-    if lo <= hi:
-        return ([hi * ui for ui in u] if hi < 1.0 else list(u)), hi, True
-    s = 1.0
-    for ui, pi, di in zip(u, u_prev, du_max, strict=True):
-        change = abs(ui - pi)
-        if change > di:
-            s = min(s, di / change)
-    return [pi + s * (ui - pi) for ui, pi in zip(u, u_prev, strict=True)], s, False
+    ua, pa, da = (np.asarray(v, dtype=float) for v in (u, u_prev, du_max))
+    if not ua.shape == pa.shape == da.shape:
+        raise ValueError(f"u, u_prev and du_max have {ua.size}, {pa.size} and {da.size} entries")
+    out, s, kept = limit_acceleration_t(ua, pa, da)
+    return out.tolist(), float(s), bool(kept)

@@ -12,12 +12,13 @@ generated twist loses 6 % per tick along that direction and the last millimetres
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
-__all__ = ["TASK_DIM", "clamped_damped_solve", "damped_pinv_solve"]
+from whole_body_control.jit import jit
+
+__all__ = ["TASK_DIM", "clamped_damped_solve", "clamped_damped_solve_t", "damped_pinv_solve",
+           "damped_pinv_solve_t"]
 
 #: Dimension of the pose task: unit dual quaternions are a 6-dimensional manifold in R^8.
 TASK_DIM = 6
@@ -26,17 +27,47 @@ _NULL = 1e-10
 # Eigenvalues of a Gram matrix below this fraction of the largest are rounding noise.
 _GRAM_EPS = 1e-13
 
-# numpy.linalg's public eigvalsh/solve spend twice the LAPACK time on argument checks and an
-# errstate context; the gufuncs behind them (present since numpy 1.8, pinned in requirements) are
-# called directly where they exist.  Inputs here are finite 6 x 6 Gram matrices by construction.
-try:
-    from numpy.linalg import _umath_linalg
 
-    _eigvalsh: Callable[..., Any] = _umath_linalg.eigvalsh_lo
-    _solve1: Callable[..., Any] = _umath_linalg.solve1
-except (ImportError, AttributeError):  # pragma: no cover - other numpy builds
-    _eigvalsh = np.linalg.eigvalsh
-    _solve1 = np.linalg.solve
+@jit
+def damped_pinv_solve_t(A: np.ndarray, b: np.ndarray, damping: float, singular_region: float,
+                        secondary: np.ndarray, use_secondary: bool) -> tuple[np.ndarray, float]:
+    """:func:`damped_pinv_solve` as a compiled kernel (``secondary`` is read only with
+    ``use_secondary``); LAPACK's symmetric eigen-solver and LU solve, as numpy's."""
+    k, m = A.shape
+    rows = k <= m
+    G = A @ A.T if rows else A.T @ A
+    w = np.linalg.eigvalsh(G)  # ascending
+    nw = w.shape[0]
+    n_task = min(TASK_DIM, nw)
+    w_task = w[nw - n_task] if n_task else 0.0
+    sigma = math.sqrt(w_task) if w_task > 0.0 else 0.0
+    lam2 = 0.0
+    if sigma < singular_region:
+        lam2 = damping * damping * (1.0 - (sigma / singular_region) ** 2)
+    null = max(_NULL * _NULL, _GRAM_EPS * w[nw - 1]) if nw else 0.0
+    if rows and nw and w[0] > null:
+        # Full row rank: the regularised normal equations, no null directions to drop.
+        if lam2 > 0.0:
+            G = G + lam2 * np.eye(k)
+        u = A.T @ np.linalg.solve(G, b)
+        if use_secondary:
+            u += secondary - A.T @ np.linalg.solve(G, A @ secondary)
+        return u, sigma
+    wv, V = np.linalg.eigh(G)
+    inv = np.zeros_like(wv)
+    for i in range(wv.shape[0]):
+        if wv[i] > null:
+            inv[i] = 1.0 / (wv[i] + lam2)
+    if rows:
+        # u = A^T V diag(1 / (s^2 + lam2)) V^T b over the non-null directions
+        u = A.T @ (V @ (inv * (V.T @ b)))
+        if use_secondary:
+            u += secondary - A.T @ (V @ (inv * (V.T @ (A @ secondary))))
+    else:
+        u = V @ (inv * (V.T @ (A.T @ b)))
+        if use_secondary:
+            u += secondary - V @ ((wv * inv) * (V.T @ secondary))
+    return u, sigma
 
 
 def damped_pinv_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_region: float,
@@ -56,36 +87,43 @@ def damped_pinv_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_reg
     eigen-decomposition); inside the singular region (``sigma < 0.02`` by default) the damping
     keeps the solution bounded anyway.
     """
-    k, m = A.shape
-    rows = k <= m
-    G = A @ A.T if rows else A.T @ A
-    w = _eigvalsh(G).tolist()  # ascending
-    n_task = min(TASK_DIM, len(w))
-    w_task = w[len(w) - n_task] if n_task else 0.0
-    sigma = math.sqrt(w_task) if w_task > 0.0 else 0.0
-    lam2 = 0.0
-    if sigma < singular_region:
-        lam2 = damping * damping * (1.0 - (sigma / singular_region) ** 2)
-    null = max(_NULL * _NULL, _GRAM_EPS * w[-1]) if w else 0.0
-    if rows and w and w[0] > null:
-        # Full row rank: the regularised normal equations, no null directions to drop.
-        if lam2 > 0.0:
-            G = G + lam2 * np.eye(k)
-        u = A.T @ _solve1(G, b)
-        if secondary is not None:
-            u += secondary - A.T @ _solve1(G, A @ secondary)
-        return u, sigma
-    wv, V = np.linalg.eigh(G)
-    inv = np.divide(1.0, wv + lam2, out=np.zeros_like(wv), where=wv > null)
-    if rows:
-        # u = A^T V diag(1 / (s^2 + lam2)) V^T b over the non-null directions
-        u = A.T @ (V @ (inv * (V.T @ b)))
-        if secondary is not None:
-            u += secondary - A.T @ (V @ (inv * (V.T @ (A @ secondary))))
-    else:
-        u = V @ (inv * (V.T @ (A.T @ b)))
-        if secondary is not None:
-            u += secondary - V @ ((wv * inv) * (V.T @ secondary))
+    A = np.ascontiguousarray(A, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float)
+    z = np.zeros(A.shape[1]) if secondary is None else np.ascontiguousarray(secondary, float)
+    u, sigma = damped_pinv_solve_t(A, b, float(damping), float(singular_region), z,
+                                   secondary is not None)
+    return u, float(sigma)
+
+
+@jit
+def clamped_damped_solve_t(A: np.ndarray, b: np.ndarray, damping: float, singular_region: float,
+                           active: np.ndarray, secondary: np.ndarray, use_secondary: bool
+                           ) -> tuple[np.ndarray, float]:
+    """:func:`clamped_damped_solve` as a compiled kernel (``active``: bool (m,))."""
+    m = A.shape[1]
+    n_active = 0
+    for j in range(m):
+        if active[j]:
+            n_active += 1
+    if n_active == m:
+        return damped_pinv_solve_t(A, b, damping, singular_region, secondary, use_secondary)
+    u = np.zeros(m)
+    if n_active == 0:
+        return u, 0.0
+    cols = np.empty(n_active, dtype=np.int64)
+    i = 0
+    for j in range(m):
+        if active[j]:
+            cols[i] = j
+            i += 1
+    Aa = np.empty((A.shape[0], n_active))
+    za = np.empty(n_active)
+    for i in range(n_active):
+        Aa[:, i] = A[:, cols[i]]
+        za[i] = secondary[cols[i]]
+    ua, sigma = damped_pinv_solve_t(Aa, b, damping, singular_region, za, use_secondary)
+    for i in range(n_active):
+        u[cols[i]] = ua[i]
     return u, sigma
 
 
@@ -96,11 +134,9 @@ def clamped_damped_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_
 
     Blocked inputs get exactly zero, in the task and in the null-space motion.
     """
-    if active.all():
-        return damped_pinv_solve(A, b, damping, singular_region, secondary)
-    u = np.zeros(A.shape[1])
-    sigma = 0.0
-    if active.any():
-        z = None if secondary is None else secondary[active]
-        u[active], sigma = damped_pinv_solve(A[:, active], b, damping, singular_region, z)
-    return u, sigma
+    A = np.ascontiguousarray(A, dtype=float)
+    z = np.zeros(A.shape[1]) if secondary is None else np.ascontiguousarray(secondary, float)
+    u, sigma = clamped_damped_solve_t(A, np.ascontiguousarray(b, dtype=float), float(damping),
+                                      float(singular_region), np.asarray(active, dtype=bool), z,
+                                      secondary is not None)
+    return u, float(sigma)

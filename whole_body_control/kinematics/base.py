@@ -9,7 +9,8 @@ import numpy as np
 
 from whole_body_control.jit import jit
 
-__all__ = ["DifferentialDriveBase", "base_fkm_t"]
+__all__ = ["DifferentialDriveBase", "base_fkm_t", "body_speeds_t", "remap_body_speeds_t",
+           "wheel_speeds_t", "wrap_angle_t"]
 
 
 class DifferentialDriveBase:
@@ -40,16 +41,16 @@ class DifferentialDriveBase:
         [s, d c]]``) give ``C^-1 B = [[c, s, 0], [-s/d, c/d, 1]]``; the wheel speeds follow from
         :meth:`wheel_speeds` (``D`` of 4.26).
         """
-        c, s = math.cos(phi), math.sin(phi)
-        return c * x_dot + s * y_dot, (c * y_dot - s * x_dot) / self.d + phi_dot
+        return remap_body_speeds_t(float(phi), float(x_dot), float(y_dot), float(phi_dot),
+                                   self.d)
 
     def wheel_speeds(self, v: float, w: float) -> tuple[float, float]:
         """``(w_r, w_l)`` (rad/s) for body speeds ``v`` (m/s) and ``w`` (rad/s), (4.25)."""
-        return (v + self.b * w) / self.r, (v - self.b * w) / self.r
+        return wheel_speeds_t(float(v), float(w), self.r, self.b)
 
     def body_speeds(self, w_right: float, w_left: float) -> tuple[float, float]:
         """``(v, w)`` from the wheel speeds: the inverse of :meth:`wheel_speeds`."""
-        return 0.5 * self.r * (w_right + w_left), 0.5 * self.r * (w_right - w_left) / self.b
+        return body_speeds_t(float(w_right), float(w_left), self.r, self.b)
 
 
 @jit
@@ -58,3 +59,30 @@ def base_fkm_t(x: float, y: float, phi: float) -> tuple[float, ...]:
     c, s = math.cos(0.5 * phi), math.sin(0.5 * phi)
     # 1/2 (i x + j y)(c + k s)
     return (c, 0.0, 0.0, s, 0.0, 0.5 * (x * c + y * s), 0.5 * (y * c - x * s), 0.0)
+
+
+@jit
+def remap_body_speeds_t(phi: float, x_dot: float, y_dot: float, phi_dot: float, d: float
+                        ) -> tuple[float, float]:
+    """:meth:`DifferentialDriveBase.remap_body_speeds` with look-ahead distance ``d``."""
+    c, s = math.cos(phi), math.sin(phi)
+    return c * x_dot + s * y_dot, (c * y_dot - s * x_dot) / d + phi_dot
+
+
+@jit
+def wheel_speeds_t(v: float, w: float, r: float, b: float) -> tuple[float, float]:
+    """:meth:`DifferentialDriveBase.wheel_speeds` for wheel radius ``r``, half separation ``b``."""
+    return (v + b * w) / r, (v - b * w) / r
+
+
+@jit
+def body_speeds_t(w_right: float, w_left: float, r: float, b: float) -> tuple[float, float]:
+    """:meth:`DifferentialDriveBase.body_speeds` for wheel radius ``r``, half separation ``b``."""
+    return 0.5 * r * (w_right + w_left), 0.5 * r * (w_right - w_left) / b
+
+
+@jit
+def wrap_angle_t(a: float) -> float:
+    """``a`` wrapped to [-pi, pi]: ``a - 2 pi n`` with ``n`` the nearest integer to ``a / 2 pi``
+    (ties to even, as ``math.remainder``; numba has no ``math.remainder``)."""
+    return a - math.tau * np.rint(a / math.tau)
