@@ -20,13 +20,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["BasePosePredictor", "TrackerModel", "unicycle_step"]
+from whole_body_control.jit import jit
+
+__all__ = ["BasePosePredictor", "TrackerModel", "unicycle_step_t"]
 
 
-def unicycle_step(pose: tuple[float, float, float], v: float, w: float,
-                  dt: float) -> tuple[float, float, float]:
-    """``[x, y, phi]`` after ``dt`` s at body speeds ``v`` (m/s), ``w`` (rad/s): the exact arc."""
-    x, y, phi = pose
+@jit
+def unicycle_step_t(x: float, y: float, phi: float, v: float, w: float,
+                    dt: float) -> tuple[float, float, float]:
+    """``(x, y, phi)`` after ``dt`` s at body speeds ``v`` (m/s), ``w`` (rad/s): the exact
+    arc."""
     if abs(w) > 1e-9:
         x += v / w * (math.sin(phi + w * dt) - math.sin(phi))
         y -= v / w * (math.cos(phi + w * dt) - math.cos(phi))
@@ -103,5 +106,5 @@ class BasePosePredictor:
             t_end = cmds[i + 1][0] if i + 1 < len(cmds) else now
             a, b = max(t_c, start), min(t_end, now)
             if b > a:
-                state = unicycle_step(state, v, w, b - a)
+                state = unicycle_step_t(state[0], state[1], state[2], v, w, b - a)
         return np.array(state)

@@ -12,24 +12,29 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
+from whole_body_control.jit import jit
+from whole_body_control.kinematics.base import body_speeds_t
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.sensing import BasePosePredictor, TrackerModel, unicycle_step
+from whole_body_control.sensing import BasePosePredictor, TrackerModel, unicycle_step_t
 
 __all__ = [
     "HoldCounter",
     "KinematicPlant",
     "Phase",
+    "PlantLimits",
     "StopCriterion",
     "Trajectory",
     "metrics",
     "overshoot",
+    "plant_step_t",
     "run_closed_loop",
 ]
 
@@ -49,26 +54,62 @@ class KinematicPlant:
         self.model = model
         self.q = model.check_q(q0).copy()
         self.wheel_positions = np.zeros(2)
-        cfg = model.config
-        self._wheel_max = cfg.base.wheel_speed_max
-        self._fixed = cfg.base.fixed
+        #: The plant's limits as :func:`plant_step_t` takes them.
+        self.limits = PlantLimits.of(model)
         #: ``(v, w)`` of the last step (m/s, rad/s): what wheel odometry measures.
         self.body_speeds = (0.0, 0.0)
 
     def step(self, u_f: np.ndarray, dt: float) -> None:
         """Apply ``u_f = [w_right, w_left, theta_dot...]`` (rad/s) for ``dt`` seconds."""
-        m = self.model
-        wheels = np.clip(u_f[:2], -self._wheel_max, self._wheel_max)
-        if self._fixed:
-            wheels = np.zeros(2)
-        rates = np.clip(u_f[2:], -m.joint_velocity_max, m.joint_velocity_max)
-        v, w = m.base.body_speeds(*wheels)
-        self.body_speeds = (float(v), float(w))
-        # Exact integration on the arc of radius v / w.
-        self.q[0], self.q[1], self.q[2] = unicycle_step(
-            (float(self.q[0]), float(self.q[1]), float(self.q[2])), float(v), float(w), dt)
-        self.q[3:] = np.clip(self.q[3:] + rates * dt, m.q_min, m.q_max)
+        self.q, wheels, v, w = plant_step_t(self.q, np.asarray(u_f, dtype=float), float(dt),
+                                            self.limits)
+        self.body_speeds = (v, w)
         self.wheel_positions += wheels * dt
+
+
+class PlantLimits(NamedTuple):
+    """The plant's hard limits and wheel geometry, as :func:`plant_step_t` takes them."""
+
+    wheel_speed_max: float
+    #: a base that cannot move (its wheels are held)
+    fixed: bool
+    wheel_radius: float
+    half_wheel_separation: float
+    joint_velocity_max: np.ndarray
+    q_min: np.ndarray
+    q_max: np.ndarray
+
+    @classmethod
+    def of(cls, model: WholeBody) -> PlantLimits:
+        """The limits of ``model``'s robot."""
+        b = model.config.base
+        return cls(float(b.wheel_speed_max), bool(b.fixed), float(b.wheel_radius),
+                   float(b.half_wheel_separation), model.joint_velocity_max.copy(),
+                   model.q_min.copy(), model.q_max.copy())
+
+
+@jit
+def plant_step_t(q: np.ndarray, u_f: np.ndarray, dt: float, lim: PlantLimits
+                 ) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """``(q', wheels, v, w)``: the configuration after applying ``u_f`` for ``dt`` s, the wheel
+    speeds applied (clipped to their limit, zero for a fixed base) and the body speeds.
+
+    Joint rates are clipped to their speed limits and positions to the joint limits; the base
+    moves on the exact arc of constant ``v, w``.
+    """
+    n = q.shape[0] - 3
+    wheels = np.zeros(2)
+    if not lim.fixed:
+        for i in range(2):
+            wheels[i] = min(max(u_f[i], -lim.wheel_speed_max), lim.wheel_speed_max)
+    v, w = body_speeds_t(wheels[0], wheels[1], lim.wheel_radius, lim.half_wheel_separation)
+    out = np.empty_like(q)
+    out[0], out[1], out[2] = unicycle_step_t(q[0], q[1], q[2], v, w, dt)
+    for j in range(n):
+        vmax = lim.joint_velocity_max[j]
+        rate = min(max(u_f[2 + j], -vmax), vmax)
+        out[3 + j] = min(max(q[3 + j] + rate * dt, lim.q_min[j]), lim.q_max[j])
+    return out, wheels, v, w
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,8 @@ from whole_body_control.kinematics.base import (
 from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
 
 __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "SolverSettings", "StepResult",
-           "WholeBodySolver", "whole_body_solve_t"]
+           "WholeBodySolver", "feasible_to_holonomic_t", "nonholonomic_t", "planned_arrays",
+           "whole_body_solve_t"]
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
@@ -386,6 +387,14 @@ def _limited_t(u_f: np.ndarray, q_dot: np.ndarray, have_cmd: bool, u_prev: np.nd
     return u_f, q_dot, have_cmd, scale, acc_scale, acc_kept
 
 
+def planned_arrays(reference: Reference | None) -> tuple[bool, np.ndarray, np.ndarray]:
+    """``(planned, q_ref, u_ref)`` of a reference as the kernels take them (empty arrays for
+    a reference without a plan)."""
+    if reference is None or reference.u_ref is None or reference.q_ref is None:
+        return False, _NO_PLAN, _NO_PLAN
+    return True, reference.q_ref, reference.u_ref
+
+
 class WholeBodySolver:
     """Solves a law's task equation for feasible, clamped, saturated robot inputs
     (:func:`whole_body_solve_t`), keeping the last command sent."""
@@ -443,9 +452,7 @@ class WholeBodySolver:
         (:func:`whole_body_solve_t`); ``reference`` decides the base mapping (``auto``) and,
         when planned, the null-space motion."""
         moving = reference is not None and reference.moving
-        planned = reference is not None and reference.u_ref is not None
-        q_ref = reference.q_ref if planned else _NO_PLAN
-        u_ref = reference.u_ref if planned else _NO_PLAN
+        planned, q_ref, u_ref = planned_arrays(reference)
         u_f, q_dot, clamped, scale, sigma, self.acceleration_scale, self.acceleration_kept = \
             whole_body_solve_t(A, b, state.q, moving, planned, q_ref, u_ref, self.u_prev,
                                self.settings)

@@ -17,10 +17,17 @@ from __future__ import annotations
 import numpy as np
 
 from whole_body_control import dual_quaternion as dq
-from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.common import (
+    ControlLaw,
+    Reference,
+    SolverSettings,
+    StepResult,
+    planned_arrays,
+    whole_body_solve_t,
+)
 from whole_body_control.jit import jit
 
-__all__ = ["LinearController", "linear_task_t"]
+__all__ = ["LinearController", "linear_task_t", "linear_tick_t"]
 
 
 class LinearController(ControlLaw):
@@ -30,12 +37,33 @@ class LinearController(ControlLaw):
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         state = self.model.state(q)
-        feedforward = self.config.tracking_feedforward and reference.moving
-        M, c, x_err = linear_task_t(state.x_t, state.Xi, reference.x_ref_t,
-                                    reference.x_ref_conj_t, self.config.linear_gain,
-                                    reference.twist_t, feedforward)
-        u_f, q_dot, clamped, scale, sigma = self.solver.solve(M, c, state, reference)
-        return self.solver.result(u_f, q_dot, state, clamped, scale, sigma, t, x_err)
+        planned, q_ref, u_ref = planned_arrays(reference)
+        solver = self.solver
+        (u_f, q_dot, clamped, scale, sigma, solver.acceleration_scale,
+         solver.acceleration_kept, x_err) = linear_tick_t(
+            state.x_t, state.Xi, state.q, reference.x_ref_t, reference.x_ref_conj_t,
+            reference.twist_t, reference.moving, planned, q_ref, u_ref, solver.u_prev,
+            self.config.linear_gain, self.config.tracking_feedforward, solver.settings)
+        solver.u_prev = u_f
+        return solver.result(u_f, q_dot, state, clamped, scale, sigma, t, x_err)
+
+
+@jit
+def linear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
+                  x_ref: tuple[float, ...], x_ref_conj: tuple[float, ...],
+                  twist: tuple[float, ...], moving: bool, planned: bool, q_ref: np.ndarray,
+                  u_ref: np.ndarray, u_prev: np.ndarray, K: float, feedforward: bool,
+                  st: SolverSettings):
+    """One whole tick of the law: its task (:func:`linear_task_t`) solved for the robot's
+    inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
+
+    Returns ``(u_f, q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept,
+    x_err)``; arguments as :func:`linear_task_t` and the solver take them.
+    """
+    M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, K, twist, feedforward and moving)
+    u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(
+        M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    return u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err
 
 
 @jit

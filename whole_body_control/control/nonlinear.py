@@ -34,12 +34,21 @@ import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.common import (
+    ControlLaw,
+    Reference,
+    SolverSettings,
+    StepResult,
+    feasible_to_holonomic_t,
+    nonholonomic_t,
+    planned_arrays,
+    whole_body_solve_t,
+)
 from whole_body_control.jit import jit
 from whole_body_control.kinematics.whole_body import WholeBody
 
 __all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
-           "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t"]
+           "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t", "nonlinear_tick_t"]
 
 # |A2| below this is treated as A2 = 0 in (4.44).
 _A2_EPS = 1e-12
@@ -58,12 +67,18 @@ class NonlinearGains(NamedTuple):
     kv: float
     #: the control period T (s)
     period: float
+    #: ``tracking_feedforward``: the moving reference's twist and its rate enter (4.14)
+    feedforward: bool
+    #: ``twist_source == "executed"``: the generator's state is the rates the sent command
+    #: produces (with the thesis's remap), not the holonomic command
+    executed_twist: bool
 
     @classmethod
     def from_config(cls, config: ControllerConfig) -> NonlinearGains:
         """The gains of a controller configuration."""
         return cls(config.error_log == "body", config.kp_adaptive, config.kp_bar,
-                   config.kp_min_ratio, config.kp_max_ratio, config.kv, config.period)
+                   config.kp_min_ratio, config.kp_max_ratio, config.kv, config.period,
+                   config.tracking_feedforward, config.twist_source == "executed")
 
 
 def adaptive_kp_terms(log_err: Sequence[float], twist_err: Sequence[float],
@@ -185,6 +200,35 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
     return M, c, x_err, log_err, twist_err, kp
 
 
+@jit
+def nonlinear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
+                     x_prev: tuple[float, ...], Xi_prev: np.ndarray, have_prev: bool,
+                     q_dot_prev: np.ndarray, x_ref_conj: tuple[float, ...],
+                     twist: tuple[float, ...], twist_rate: tuple[float, ...], moving: bool,
+                     planned: bool, q_ref: np.ndarray, u_ref: np.ndarray, u_prev: np.ndarray,
+                     gains: NonlinearGains, st: SolverSettings):
+    """One whole tick of the law: its task (:func:`nonlinear_task_t`) solved for the robot's
+    inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
+
+    ``x``, ``Xi``, ``qs``: this tick's pose, spatial twist Jacobian and configuration;
+    ``x_prev``, ``Xi_prev`` (``have_prev``): the last tick's, where a tracked reference evaluates
+    the last command ``q_dot_prev`` (module doc); the reference as in the solver; ``u_prev``: the
+    last command sent.  Returns ``(u_f, q_dot, clamped, scale, sigma, acceleration_scale,
+    acceleration_kept, x_err, kp, V, V_xi, V_log)``; ``q_dot`` is the generator's next state.
+    """
+    xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
+    M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
+        x, Xi, xp, Xp, x_ref_conj, q_dot_prev, twist, twist_rate, gains.feedforward and moving,
+        gains)
+    u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(
+        M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    if gains.executed_twist and not nonholonomic_t(st.base_mapping, moving, planned):
+        q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
+    V, V_xi, V_log = lyapunov_terms_t(log_err, twist_err, gains.kp_bar)
+    return (u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err, kp, V, V_xi,
+            V_log)
+
+
 class NonlinearController(ControlLaw):
     """Nonlinear feedback-linearization law (4.14)-(4.19) with adaptive gain (4.39, 4.44)."""
 
@@ -198,31 +242,26 @@ class NonlinearController(ControlLaw):
 
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
-        self._q_dot_prev[:] = 0.0
+        self._q_dot_prev = np.zeros(self.model.dof)
         self._prev = None
         super().reset()
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        cfg = self.config
         state = self.model.state(q)
-        tracking = reference.moving or reference.u_ref is not None
-        x_prev, Xi_prev = (state.x_t, state.Xi) if not tracking or self._prev is None \
-            else self._prev
-        M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
-            state.x_t, state.Xi, x_prev, Xi_prev, reference.x_ref_conj_t, self._q_dot_prev,
-            reference.twist_t, reference.twist_rate_t,
-            cfg.tracking_feedforward and reference.moving, self._gains)
-        u_f, q_dot_cmd, clamped, scale, sigma = self.solver.solve(M, c, state, reference)
-        if cfg.twist_source == "executed" and not self.solver.nonholonomic(reference):
-            self._q_dot_prev = self.solver.feasible_to_holonomic(u_f, float(q[2]))
-        else:
-            self._q_dot_prev = q_dot_cmd
+        planned, q_ref, u_ref = planned_arrays(reference)
+        x_prev, Xi_prev = (state.x_t, state.Xi) if self._prev is None else self._prev
+        solver = self.solver
+        (u_f, self._q_dot_prev, clamped, scale, sigma, solver.acceleration_scale,
+         solver.acceleration_kept, x_err, kp, V, V_xi, V_log) = nonlinear_tick_t(
+            state.x_t, state.Xi, state.q, x_prev, Xi_prev, self._prev is not None,
+            self._q_dot_prev, reference.x_ref_conj_t, reference.twist_t,
+            reference.twist_rate_t, reference.moving, planned, q_ref, u_ref, solver.u_prev,
+            self._gains, solver.settings)
+        solver.u_prev = u_f
         self._prev = (state.x_t, state.Xi)
-        res = self.solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t,
-                                 x_err)
-        res.kp = kp
-        res.V, res.V_xi, res.V_log = lyapunov_terms_t(log_err, twist_err, cfg.kp_bar)
+        res = solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t, x_err)
+        res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log
         return res
 
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -74,8 +75,8 @@ class WholeBody:
         self.joint_velocity_max = np.array(a.joint_velocity_max)
         for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max):
             arr.setflags(write=False)
-        self._x_b_m_t = tuple(self.x_b_m.tolist())
-        self._x_n_e_t = tuple(self.x_n_e.tolist())
+        self._constants = (tuple(self.x_b_m.tolist()), tuple(self.x_n_e.tolist()),
+                           self.arm.link_constants, self.arm.theta_offsets)
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> WholeBody:
@@ -90,9 +91,14 @@ class WholeBody:
         per-product numpy arrays would cost more than the products.
         """
         qs = q.tolist()
-        x, Xi = whole_body_state_t(tuple(qs), self._x_b_m_t, self._x_n_e_t,
-                                   self.arm.link_constants, self.arm.theta_offsets)
+        x, Xi = whole_body_state_t(tuple(qs), *self._constants)
         return WholeBodyState(q, x, Xi, qs)
+
+    def kinematic_constants(self) -> tuple[tuple[float, ...], tuple[float, ...],
+                                           tuple[tuple[float, ...], ...], tuple[float, ...]]:
+        """What :func:`whole_body_state_t` takes besides ``q``: the mount and tool poses, the
+        arm's link constants and joint offsets."""
+        return self._constants
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
@@ -113,11 +119,12 @@ class WholeBody:
 
 
 @jit
-def whole_body_state_t(q: tuple[float, ...], x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
-                       links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
-                       ) -> tuple[tuple[float, ...], np.ndarray]:
-    """``(x, Xi)`` of ``q = (x, y, phi, theta_1..n)``: the end-effector pose (8-tuple) and the
-    spatial twist Jacobian (6, 3 + n) of :class:`WholeBodyState`.
+def whole_body_state_t(q: Sequence[float] | np.ndarray, x_b_m: tuple[float, ...],
+                       x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
+                       theta: tuple[float, ...]) -> tuple[tuple[float, ...], np.ndarray]:
+    """``(x, Xi)`` of ``q = (x, y, phi, theta_1..n)`` (a tuple or a float array): the
+    end-effector pose (8-tuple) and the spatial twist Jacobian (6, 3 + n) of
+    :class:`WholeBodyState`.
 
     ``x_b_m``: arm mount in the base frame; ``x_n_e``: tool in the last DH frame; ``links`` and
     ``theta``: :attr:`SerialArm.link_constants` and :attr:`SerialArm.theta_offsets`.

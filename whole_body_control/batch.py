@@ -1,0 +1,245 @@
+"""Closed-loop runs compiled whole: the controller, the plant and the stop criterion in one loop.
+
+:func:`simulate` gives, run for run, what :func:`~whole_body_control.simulation.run_closed_loop`
+gives for the same controller, start and goal -- the same kernels tick for tick (the law's
+:func:`~whole_body_control.control.nonlinear.nonlinear_tick_t` or
+:func:`~whole_body_control.control.linear.linear_tick_t`, the plant's
+:func:`~whole_body_control.simulation.plant_step_t`) -- but the loop around them is compiled too
+(:func:`closed_loop_t`), and it keeps a summary instead of the trajectory: memory does not grow
+with a run's length.  A decimated trace (every ``trace_every`` ticks) is kept on request.
+:func:`simulate_many` runs a batch; ``study`` spreads batches over processes or a cluster.
+
+The reference does not depend on what the robot does after the first tick: a direct goal is one
+pose, a planned one is the plan made at the start (:class:`~whole_body_control.planning.
+ReferenceGenerator`), a moving one a function of time.  So the references are sampled once per
+tick before the loop (:func:`sample_references`), by the same generator the node and the
+single-run runner use.  What the compiled loop does not model -- a base-pose tracker and its
+predictor, several phases -- stays with ``run_closed_loop``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from whole_body_control import dual_quaternion as dq
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control.common import Reference, SolverSettings, planned_arrays
+from whole_body_control.control.linear import linear_tick_t
+from whole_body_control.control.nonlinear import NonlinearGains, nonlinear_tick_t
+from whole_body_control.jit import jit
+from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
+from whole_body_control.planning import ReferenceGenerator
+from whole_body_control.simulation import DEFAULT_STOP, PlantLimits, StopCriterion, plant_step_t
+
+__all__ = ["Outcome", "References", "closed_loop_t", "sample_references", "simulate",
+           "simulate_many"]
+
+#: The summary's entries, in the order :func:`closed_loop_t` returns them.
+SUMMARY = ("ticks", "converged_tick", "effort", "peak_command", "peak_wheel_speed",
+           "peak_acceleration", "final_error", "max_error_late", "limit_excess", "finite")
+#: The trace's columns: time, configuration (3 + n), command (2 + n), the error to the
+#: reference and to the goal.
+TRACE = ("t", "q", "u_f", "error_norm", "goal_error")
+
+
+@dataclass(frozen=True)
+class References:
+    """A run's references, one row per tick; the last row holds for every later tick.
+
+    ``x`` (P, 8) poses, ``twist`` and ``twist_rate`` (P, 8), ``q_ref`` (P, 3 + n) and
+    ``u_ref`` (P, 2 + n) of a plan (zero rows where there is none), ``flags`` (P, 3):
+    ``moving``, ``planned``, ``final`` (:class:`~whole_body_control.control.Reference`).
+    """
+
+    x: np.ndarray
+    twist: np.ndarray
+    twist_rate: np.ndarray
+    q_ref: np.ndarray
+    u_ref: np.ndarray
+    flags: np.ndarray
+
+    @classmethod
+    def of(cls, refs: Sequence[Reference], dof: int) -> References:
+        """Stack ``refs`` (one per tick)."""
+        P = len(refs)
+        q_ref, u_ref = np.zeros((P, dof)), np.zeros((P, dof - 1))
+        flags = np.zeros((P, 3), dtype=bool)
+        for i, r in enumerate(refs):
+            planned, q, u = planned_arrays(r)
+            if planned:
+                q_ref[i], u_ref[i] = q, u
+            flags[i] = r.moving, planned, r.final
+        return cls(np.array([r.x_ref_t for r in refs]), np.array([r.twist_t for r in refs]),
+                   np.array([r.twist_rate_t for r in refs]), q_ref, u_ref, flags)
+
+
+def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndarray,
+                      goal: np.ndarray | Callable[[float], Reference], ticks: int) -> References:
+    """The references of a run of ``ticks`` ticks from ``start`` towards ``goal``: a fixed pose
+    (8,) through the :class:`~whole_body_control.planning.ReferenceGenerator` of ``config``'s
+    reference mode, or a moving goal ``t -> Reference``, as ``run_closed_loop`` makes them."""
+    T = config.period
+    if callable(goal):
+        return References.of([goal(k * T) for k in range(ticks)], model.dof)
+    generator = ReferenceGenerator(model, config)
+    generator.set_goal(goal, 0.0)
+    refs = [generator.reference(start, 0.0)]
+    plan = generator.plan
+    if plan is not None:
+        # Until the plan ends (the generator's own test), then the goal with the plan's end
+        # configuration, which holds from there on.
+        k = 1
+        while k < ticks and (k - 1) * T < plan.duration:
+            refs.append(generator.reference(start, k * T))
+            k += 1
+    return References.of(refs, model.dof)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A compiled run's summary (:data:`SUMMARY`, SI units; ``converged_tick`` is None when the
+    stop criterion never held) and, if asked for, its decimated trace (:data:`TRACE`)."""
+
+    summary: dict[str, float | None]
+    trace: dict[str, np.ndarray] | None = None
+
+
+@jit
+def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: np.ndarray,
+                  rrate: np.ndarray, rq: np.ndarray, ru: np.ndarray, rflags: np.ndarray,
+                  goal_conj: tuple[float, ...], threshold: float, hold_ticks: int,
+                  command_measure: bool, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                  links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
+                  gains: NonlinearGains, K: float, feedforward: bool, st: SolverSettings,
+                  plant: PlantLimits, late_tick: int, trace_every: int):
+    """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0`` on the references
+    ``rx .. rflags`` (:class:`References`); stops once the error (or with ``command_measure``
+    the command's norm) has stayed below ``threshold`` for ``hold_ticks`` ticks towards a final
+    reference (``hold_ticks`` 0: never).  ``goal_conj``: the goal's conjugate, for the goal
+    error while a plan leads there; ``late_tick``: the tick from which ``max_error_late`` is
+    taken.  Returns the summary (:data:`SUMMARY`) and the trace arrays (:data:`TRACE`, every
+    ``trace_every`` ticks, none for 0) with the number of rows filled.
+    """
+    n = q0.shape[0] - 3
+    T = st.period
+    rows = (ticks + trace_every - 1) // trace_every if trace_every > 0 else 0
+    tr_t, tr_q, tr_u = np.empty(rows), np.empty((rows, 3 + n)), np.empty((rows, 2 + n))
+    tr_e, tr_g = np.empty(rows), np.empty(rows)
+    q = q0.copy()
+    u_prev = np.zeros(2 + n)
+    q_dot_prev = np.zeros(3 + n)
+    x_prev, Xi_prev = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
+    have_prev = False
+    effort = peak_cmd = peak_wheel = peak_acc = excess = 0.0
+    late = -1.0
+    goal_error = math.nan
+    finite = True
+    below = 0
+    converged = -1
+    filled = 0
+    k = 0
+    P = rx.shape[0]
+    while k < ticks:
+        i = min(k, P - 1)
+        moving, planned, final = rflags[i, 0], rflags[i, 1], rflags[i, 2]
+        x_ref = (rx[i, 0], rx[i, 1], rx[i, 2], rx[i, 3], rx[i, 4], rx[i, 5], rx[i, 6], rx[i, 7])
+        x_ref_conj = dq.conj_t(x_ref)
+        twist = (rtwist[i, 0], rtwist[i, 1], rtwist[i, 2], rtwist[i, 3], rtwist[i, 4],
+                 rtwist[i, 5], rtwist[i, 6], rtwist[i, 7])
+        x, Xi = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
+        if law == 0:
+            rate = (rrate[i, 0], rrate[i, 1], rrate[i, 2], rrate[i, 3], rrate[i, 4],
+                    rrate[i, 5], rrate[i, 6], rrate[i, 7])
+            out = nonlinear_tick_t(x, Xi, q, x_prev, Xi_prev, have_prev, q_dot_prev, x_ref_conj,
+                                   twist, rate, moving, planned, rq[i], ru[i], u_prev, gains, st)
+            u_f, q_dot_prev, x_err = out[0], out[1], out[7]
+            x_prev, Xi_prev, have_prev = x, Xi, True
+        else:
+            out2 = linear_tick_t(x, Xi, q, x_ref, x_ref_conj, twist, moving, planned, rq[i],
+                                 ru[i], u_prev, K, feedforward, st)
+            u_f, x_err = out2[0], out2[7]
+        error = dq.error_norm_t(x_err)
+        goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
+        # The run's figures, from rest (the command before the first is zero).
+        square = 0.0
+        for j in range(2 + n):
+            square += u_f[j] * u_f[j]
+            peak_acc = max(peak_acc, abs(u_f[j] - u_prev[j]) / T)
+            finite = finite and math.isfinite(u_f[j])
+        effort += square
+        peak_cmd = max(peak_cmd, math.sqrt(square))
+        peak_wheel = max(peak_wheel, abs(u_f[0]), abs(u_f[1]))
+        for j in range(n):
+            excess = max(excess, q[3 + j] - st.q_max[j], st.q_min[j] - q[3 + j])
+        if k >= late_tick:
+            late = max(late, goal_error)
+        if trace_every > 0 and k % trace_every == 0:
+            tr_t[filled] = k * T
+            tr_q[filled] = q
+            tr_u[filled] = u_f
+            tr_e[filled], tr_g[filled] = error, goal_error
+            filled += 1
+        u_prev = u_f
+        q = plant_step_t(q, u_f, T, plant)[0]
+        k += 1
+        value = math.sqrt(square) if command_measure else error
+        below = below + 1 if final and value < threshold else 0
+        if hold_ticks > 0 and below >= hold_ticks:
+            converged = k
+            break
+    summary = np.array([float(k), float(converged), math.sqrt(effort * T), peak_cmd,
+                        peak_wheel, peak_acc, goal_error, late if late >= 0.0 else math.nan,
+                        excess, 1.0 if finite else 0.0])
+    return summary, tr_t, tr_q, tr_u, tr_e, tr_g, filled
+
+
+def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
+             goal: np.ndarray | Callable[[float], Reference], *, max_time: float = 60.0,
+             stop: StopCriterion | None = DEFAULT_STOP, plant_model: WholeBody | None = None,
+             late_from: float = 15.0, trace_every: int = 0) -> Outcome:
+    """One run of ``config``'s law on ``model`` from ``start`` (3 + n,) towards ``goal`` (a
+    fixed pose (8,) or ``t -> Reference``) for at most ``max_time`` s, ended by ``stop`` (None:
+    never), on a plant with ``plant_model``'s limits (default ``model``'s).
+
+    ``max_error_late`` is the largest error to the goal from ``late_from`` s on (NaN for shorter
+    runs); with ``trace_every`` a trace every that many ticks.  As ``run_closed_loop`` (module
+    doc), compiled.
+    """
+    start = model.check_q(start)
+    T = config.period
+    ticks = round(max_time / T)
+    if not callable(goal):
+        goal = dq.check_unit_dual_quaternion(goal, "goal")
+    refs = sample_references(model, config, start, goal, ticks)
+    goal_conj = dq.conj_t(tuple(refs.x[0].tolist()) if callable(goal) else
+                          tuple(np.asarray(goal, dtype=float).tolist()))
+    st = SolverSettings.of(model, config)
+    plant = PlantLimits.of(plant_model or model)
+    stop_ = stop or StopCriterion(hold_ticks=0)
+    summary, *trace, filled = closed_loop_t(
+        0 if config.law == "nonlinear" else 1, start, ticks, refs.x, refs.twist,
+        refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags, goal_conj, stop_.threshold,
+        stop_.hold_ticks if stop is not None else 0, stop_.measure == "command",
+        *model.kinematic_constants(),
+        NonlinearGains.from_config(config), float(config.linear_gain),
+        bool(config.tracking_feedforward), st, plant, round(late_from / T), trace_every)
+    out: dict[str, float | None] = dict(zip(SUMMARY, summary.tolist(), strict=True))
+    out["converged_tick"] = None if out["converged_tick"] == -1.0 else out["converged_tick"]
+    tr = None
+    if trace_every > 0:
+        tr = {name: arr[:filled] for name, arr in zip(TRACE, trace, strict=True)}
+    return Outcome(out, tr)
+
+
+def simulate_many(model: WholeBody, runs: Sequence[tuple[ControllerConfig, np.ndarray,
+                                                         np.ndarray | Callable[[float],
+                                                                               Reference]]],
+                  **options: object) -> list[Outcome]:
+    """:func:`simulate` for each ``(config, start, goal)`` of ``runs``; ``options`` apply to
+    every run."""
+    return [simulate(model, config, start, goal, **options)  # type: ignore[arg-type]
+            for config, start, goal in runs]
