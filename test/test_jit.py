@@ -50,6 +50,16 @@ def closed_loop_commands(seconds: float = 3.0) -> dict[str, np.ndarray]:
                                [Phase(goal, stop=None, max_time=seconds)])
         out[name] = np.column_stack((np.array(traj.u_f), traj.error_norm, traj.kp, traj.V,
                                      traj.sigma, traj.scale))
+    # The compiled closed loop (batch.simulate) with a plan, a clamping joint and the
+    # acceleration limit: the loop itself is a kernel too.
+    from whole_body_control.batch import simulate
+
+    for law in ("nonlinear", "linear"):
+        cfg = load_controller_config().replace(law=law)
+        run = simulate(model, cfg, q0, x0, max_time=seconds, stop=None, trace_every=1)
+        assert run.trace is not None
+        out[f"batch_{law}"] = np.column_stack((run.trace["u_f"], run.trace["q"],
+                                               run.trace["error_norm"]))
     return out
 
 
@@ -71,7 +81,8 @@ def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
                    timeout=600)
     plain = np.load(out)
     compiled = closed_loop_commands()
-    for name in CASES:
+    assert set(compiled) == set(plain.files) == {*CASES, "batch_nonlinear", "batch_linear"}
+    for name in compiled:
         assert compiled[name].shape == plain[name].shape, name
         assert len(plain[name]) >= 300, name
         # Same source, same IEEE operations in the same order: equal to rounding, in practice

@@ -87,24 +87,32 @@ def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndar
         return References.of([goal(k * T) for k in range(ticks)], model.dof)
     generator = ReferenceGenerator(model, config)
     generator.set_goal(goal, 0.0)
-    refs = [generator.reference(start, 0.0)]
+    first = generator.reference(start, 0.0)  # makes the plan, if the mode plans
     plan = generator.plan
-    if plan is not None:
-        # Until the plan ends (the generator's own test), then the goal with the plan's end
-        # configuration, which holds from there on.
-        k = 1
-        while k < ticks and (k - 1) * T < plan.duration:
-            refs.append(generator.reference(start, k * T))
-            k += 1
-    return References.of(refs, model.dof)
+    if plan is None:
+        return References.of([first], model.dof)
+    # The plan's references while it runs (s = t from the plan's start at 0, as the generator
+    # tests it), then the goal with the plan's end configuration, which holds from there on.
+    during = np.arange(min(ticks, math.ceil(plan.duration / T) + 2), dtype=float) * T
+    during = during[during < plan.duration]
+    x, twist, rate, q_ref, u_ref = plan.references(during)
+    rest = References.of([generator.reference(start, len(during) * T)], model.dof)
+    flags = np.zeros((len(during), 3), dtype=bool)
+    flags[:, 0] = Reference.moving_rows(twist, rate)
+    flags[:, 1] = True
+    return References(np.vstack((x, rest.x)), np.vstack((twist, rest.twist)),
+                      np.vstack((rate, rest.twist_rate)), np.vstack((q_ref, rest.q_ref)),
+                      np.vstack((u_ref, rest.u_ref)), np.vstack((flags, rest.flags)))
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """A compiled run's summary (:data:`SUMMARY`, SI units; ``converged_tick`` is None when the
-    stop criterion never held) and, if asked for, its decimated trace (:data:`TRACE`)."""
+    """A compiled run's summary (:data:`SUMMARY` but ``converged_tick``, SI units), the tick
+    its stop criterion held at (None: never) and, if asked for, its decimated trace
+    (:data:`TRACE`)."""
 
-    summary: dict[str, float | None]
+    summary: dict[str, float]
+    converged_tick: int | None
     trace: dict[str, np.ndarray] | None = None
 
 
@@ -227,12 +235,12 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
         *model.kinematic_constants(),
         NonlinearGains.from_config(config), float(config.linear_gain),
         bool(config.tracking_feedforward), st, plant, round(late_from / T), trace_every)
-    out: dict[str, float | None] = dict(zip(SUMMARY, summary.tolist(), strict=True))
-    out["converged_tick"] = None if out["converged_tick"] == -1.0 else out["converged_tick"]
+    out = dict(zip(SUMMARY, summary.tolist(), strict=True))
+    converged = int(out.pop("converged_tick"))
     tr = None
     if trace_every > 0:
         tr = {name: arr[:filled] for name, arr in zip(TRACE, trace, strict=True)}
-    return Outcome(out, tr)
+    return Outcome(out, None if converged < 0 else converged, tr)
 
 
 def simulate_many(model: WholeBody, runs: Sequence[tuple[ControllerConfig, np.ndarray,

@@ -30,6 +30,7 @@ directly: its pose extrapolated along its twist.  No rclpy: the node, the pure r
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -39,7 +40,8 @@ import numpy.typing as npt
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
-from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
+from whole_body_control.jit import jit
+from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
 
 __all__ = ["MOTIONS", "BasePiece", "GoalMotion", "GoalTwistEstimator", "IKResult",
            "ReferenceGenerator", "SampledMotion", "WholeBodyPlan", "base_pieces",
@@ -119,9 +121,12 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
             return np.concatenate((_pose_residual(model, q, x_goal_conj),
                                    weight * (q[3:] - arm0)))
 
-        # Only the gradient ends a solve (relative steps and costs stall near a zero cost).
+        # Only the gradient or the evaluation budget ends a solve (relative steps and costs
+        # stall near a zero cost).  30 evaluations leave the result within 3e-12 rad of what
+        # 100 give on 45 seeded goals, at less than half the time: the Gauss-Newton steps
+        # below finish the solve either way.
         q = least_squares(residual, q, bounds=(lo, hi), method="trf", xtol=None, ftol=None,
-                          gtol=1e-15, max_nfev=100).x
+                          gtol=1e-15, max_nfev=30).x
     # Then Gauss-Newton steps of least norm on the pose error (the residual is half the body
     # twist of the error to first order), the posture pulled in the null space, joints at a
     # bound held there: a contraction onto the solution nearest the posture, so the result
@@ -275,14 +280,24 @@ class WholeBodyPlan:
     def sample(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, q_dot, u)`` at ``s`` seconds: configuration (3 + n,), holonomic rates (3 + n,)
         and feasible rates ``[v, w, theta_dot]`` (2 + n,)."""
-        x, y, phi = (float(v) for v in self.q_start[:3])
-        v = w = 0.0
-        if self._timed and s >= self._timed[-1][0] + self._timed[-1][2].duration:
-            x, y, phi = (float(val) for val in self.q_goal[:3])
-        else:
-            for t0, piece, traj in self._timed:
-                if s < t0:
-                    break
+        q, q_dot, u = self.samples(np.array([float(s)]))
+        return q[0], q_dot[0], u[0]
+
+    def samples(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample` at each of ``times`` (K,): arrays (K, 3 + n), (K, 3 + n), (K, 2 + n)."""
+        times = np.asarray(times, dtype=float)
+        K, n = len(times), self.model.n_arm
+        q, q_dot, u = np.empty((K, 3 + n)), np.empty((K, 3 + n)), np.empty((K, 2 + n))
+        starts = [t0 for t0, _, _ in self._timed]
+        end = self._timed[-1][0] + self._timed[-1][2].duration if self._timed else 0.0
+        for i, s in enumerate(times.tolist()):
+            x, y, phi = (float(v) for v in self.q_start[:3])
+            v = w = 0.0
+            if self._timed and s >= end:
+                x, y, phi = (float(val) for val in self.q_goal[:3])
+            elif self._timed and s >= starts[0]:
+                # The piece under way: the last one started (pieces follow each other).
+                t0, piece, traj = self._timed[bisect_right(starts, s) - 1]
                 pos, vel, _ = traj.at_time(min(s - t0, traj.duration))
                 sign = math.copysign(1.0, piece.amount)
                 px, py, pphi = piece.start
@@ -292,30 +307,38 @@ class WholeBodyPlan:
                     d = sign * pos[0]
                     x, y, phi = px + d * math.cos(pphi), py + d * math.sin(pphi), pphi
                     v, w = sign * vel[0], 0.0
-        pos, vel, _ = self._arm.at_time(min(max(s, 0.0), self._arm.duration))
-        n = self.model.n_arm
-        q = np.empty(3 + n)
-        q_dot = np.empty(3 + n)
-        u = np.empty(2 + n)
-        q[:3] = x, y, phi
-        q[3:] = pos
-        q_dot[:3] = v * math.cos(phi), v * math.sin(phi), w
-        q_dot[3:] = vel
-        u[0], u[1] = v, w
-        u[2:] = vel
+            pos, vel, _ = self._arm.at_time(min(max(s, 0.0), self._arm.duration))
+            q[i, 0], q[i, 1], q[i, 2] = x, y, phi
+            q[i, 3:] = pos
+            q_dot[i, 0], q_dot[i, 1], q_dot[i, 2] = v * math.cos(phi), v * math.sin(phi), w
+            q_dot[i, 3:] = vel
+            u[i, 0], u[i, 1] = v, w
+            u[i, 2:] = vel
         return q, q_dot, u
 
     def reference(self, s: float) -> Reference:
         """The reference at ``s`` seconds: pose, body twist and its rate, ``q_ref``, ``u_ref``."""
-        q, q_dot, u = self.sample(s)
-        state = self.model.state(q)
         if s >= self.duration:
-            return Reference(state.x, q_ref=q, u_ref=np.zeros_like(u), final=False)
+            q = self.sample(s)[0]
+            return Reference(self.model.fkm(q), q_ref=q, u_ref=np.zeros(self.model.dof - 1),
+                             final=False)
+        x, twist, rate, q, u = self.references(np.array([float(s)]))
+        return Reference(x[0], twist[0], rate[0], q_ref=q[0], u_ref=u[0], final=False)
+
+    def references(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`reference` at each of ``times`` (K,), all before the plan's end, as arrays:
+        ``(x (K, 8), twist (K, 8), twist_rate (K, 8), q_ref (K, 3 + n), u_ref (K, 2 + n))``.
+
+        The twist rate is a central difference of the body twist (one-sided at the start).
+        """
+        times = np.asarray(times, dtype=float)
         h = _RATE_STEP
-        rate = (body_twist(self.model, *self.sample(s + h)[:2])
-                - body_twist(self.model, *self.sample(max(s - h, 0.0))[:2])) / (
-                    h + min(h, s))
-        return Reference(state.x, _twist_at(state, q_dot), rate, q_ref=q, u_ref=u, final=False)
+        q, q_dot, u = self.samples(times)
+        q_hi, q_dot_hi, _ = self.samples(times + h)
+        q_lo, q_dot_lo, _ = self.samples(np.maximum(times - h, 0.0))
+        x, twist, rate = plan_rows_t(q, q_dot, q_hi, q_dot_hi, q_lo, q_dot_lo,
+                                     h + np.minimum(h, times), *self.model.kinematic_constants())
+        return x, twist, rate, q, u
 
     def base_path(self, step: float = 0.05) -> np.ndarray:
         """Base poses ``[x, y, phi]`` (k, 3) every ``step`` seconds, for display."""
@@ -330,21 +353,51 @@ class WholeBodyPlan:
 
 def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
     """``J_b`` (6, 3 + n): the end effector's body twist ``[w; v] = J_b q_dot`` at ``q``."""
-    return _jacobian_at(model.state(q))
-
-
-def _jacobian_at(state: WholeBodyState) -> np.ndarray:
+    state = model.state(q)
     return dq.twist_adjoint_apply_t(dq.conj_t(state.x_t), state.Xi)
 
 
-def _twist_at(state: WholeBodyState, q_dot: np.ndarray) -> np.ndarray:
-    w = _jacobian_at(state) @ q_dot
+@jit
+def body_twist_t(x: tuple[float, ...], Xi: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at pose ``x`` with spatial twist
+    Jacobian ``Xi`` (:class:`WholeBodyState`) under rates ``q_dot``."""
+    J = dq.twist_adjoint_apply_t(dq.conj_t(x), Xi)
+    # A loop, not BLAS: its rounding does not depend on where q_dot sits in memory, so one
+    # sample and a row of many give the same bits.
+    w = np.zeros(6)
+    for r in range(6):
+        for k in range(J.shape[1]):
+            w[r] += J[r, k] * q_dot[k]
     return np.array([0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5]])
 
 
 def body_twist(model: WholeBody, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
     """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at ``q`` under rates ``q_dot``."""
-    return _twist_at(model.state(q), q_dot)
+    state = model.state(q)
+    return body_twist_t(state.x_t, state.Xi, np.asarray(q_dot, dtype=float))
+
+
+@jit
+def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np.ndarray,
+                q_lo: np.ndarray, q_dot_lo: np.ndarray, span: np.ndarray,
+                x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A plan's poses, body twists and twist rates (K, 8) from its samples: configurations and
+    rates at the times (``q``, ``q_dot``), a step later and earlier (``_hi``, ``_lo``); ``span``
+    (K,) the time between those two; the model's :meth:`~WholeBody.kinematic_constants`."""
+    K = q.shape[0]
+    x_out, twist, rate = np.empty((K, 8)), np.empty((K, 8)), np.empty((K, 8))
+    for i in range(K):
+        x, Xi = whole_body_state_t(q[i], x_b_m, x_n_e, links, theta)
+        x_hi, Xi_hi = whole_body_state_t(q_hi[i], x_b_m, x_n_e, links, theta)
+        x_lo, Xi_lo = whole_body_state_t(q_lo[i], x_b_m, x_n_e, links, theta)
+        for j in range(8):
+            x_out[i, j] = x[j]
+        twist[i] = body_twist_t(x, Xi, q_dot[i])
+        rate[i] = (body_twist_t(x_hi, Xi_hi, q_dot_hi[i])
+                   - body_twist_t(x_lo, Xi_lo, q_dot_lo[i])) / span[i]
+    return x_out, twist, rate
 
 
 def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,

@@ -95,12 +95,18 @@ class Reference:
     twist_rate_t: tuple[float, ...] = field(init=False, default=(), repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "moving", bool(self.twist.any() or self.twist_rate.any()))
+        object.__setattr__(self, "moving", bool(self.moving_rows(self.twist, self.twist_rate)))
         object.__setattr__(self, "x_ref_t", tuple(np.asarray(self.x_ref, float).tolist()))
         object.__setattr__(self, "x_ref_conj_t", dq.conj_t(self.x_ref_t))
         object.__setattr__(self, "twist_t", tuple(np.asarray(self.twist, float).tolist()))
         object.__setattr__(self, "twist_rate_t",
                            tuple(np.asarray(self.twist_rate, float).tolist()))
+
+
+    @staticmethod
+    def moving_rows(twist: np.ndarray, twist_rate: np.ndarray) -> np.ndarray:
+        """Whether references with these twists (..., 8) and rates move (:attr:`moving`)."""
+        return np.any(twist != 0.0, axis=-1) | np.any(twist_rate != 0.0, axis=-1)
 
 
 @dataclass(slots=True)

@@ -8,10 +8,11 @@ Goals come from seeded sets by kind (``ahead``, ``any-heading``, ``behind``: goa
 configurations around the robot, :func:`~whole_body_control.scenarios.goal_set`; ``moving``:
 lines and circles at seeded speeds, headings and radii, from the start's end-effector pose),
 from a scenario's phases, or from a YAML file of goal configurations.  Every goal is run with
-every cell of the grid (laws x parameter values) in the pure closed loop
-(:func:`~whole_body_control.simulation.run_closed_loop`, the same step the controller node runs),
-one run per goal and cell, each reduced to a summary: nothing of a run's trajectory is kept, so a
-study's memory does not grow with its length.
+every cell of the grid (laws x parameter values) in the compiled closed loop
+(:func:`~whole_body_control.batch.simulate`: the same kernels the controller node's step runs,
+and the same trajectory as the single-run runner, tick for tick), one run per goal and cell,
+each reduced to a summary: nothing of a run's trajectory is kept, so a study's memory does not
+grow with its length.
 
 A fixed goal counts as reached when ``||vec8(1 - x~)||`` stays below ``--threshold`` (default
 1e-3) for 50 ticks within ``--max-time`` (default 60 s); a moving goal when its largest error
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import itertools
 import math
 import os
@@ -43,6 +45,7 @@ import numpy as np
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.analysis import save_figure
+from whole_body_control.batch import simulate
 from whole_body_control.children import die_with_parent
 from whole_body_control.config import (
     ConfigError,
@@ -66,7 +69,8 @@ from whole_body_control.simulation import (
 )
 
 __all__ = ["GOAL_KINDS", "Case", "Cell", "cases_for", "convergence_map", "gains_heatmap",
-           "main", "moving_goals", "run_case", "run_cases", "summarize", "write_tables"]
+           "main", "moving_goals", "run_case", "run_case_stepwise", "run_cases", "summarize",
+           "write_tables"]
 
 #: Goal sets by kind: the fixed ones of :data:`~whole_body_control.scenarios.GOAL_SETS` and
 #: ``moving``.
@@ -103,12 +107,43 @@ class Case:
     cell: tuple[tuple[str, Any], ...] = ()
 
 
+@functools.lru_cache(maxsize=8)
+def _model(robot: RobotConfig) -> WholeBody:
+    return WholeBody(robot)
+
+
 def run_case(case: Case) -> dict[str, float]:
-    """Run ``case`` and reduce it to its summary (seconds, rad/s, rad/s^2; NaN where a figure
-    does not apply): ``reached``, ``ticks`` and ``time`` to converge, ``effort`` (Table 5.1),
-    ``peak_command`` (max ||u_f||), ``peak_wheel_speed``, ``peak_acceleration``, ``final_error``,
+    """Run ``case`` compiled (:func:`~whole_body_control.batch.simulate`) and reduce it to its
+    summary (seconds, rad/s, rad/s^2; NaN where a figure does not apply): ``reached``,
+    ``ticks`` and ``time`` to converge, ``effort`` (Table 5.1), ``peak_command`` (max
+    ||u_f||), ``peak_wheel_speed``, ``peak_acceleration``, ``final_error``,
     ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``."""
-    model = WholeBody(case.robot)
+    model = _model(case.robot)
+    start = np.array(case.start)
+    if case.motion is None:
+        assert case.goal is not None
+        run = simulate(model, case.controller, start, np.array(case.goal),
+                       max_time=case.max_time, stop=StopCriterion(case.threshold,
+                                                                  case.hold_ticks),
+                       late_from=TRACKING_FROM)
+    else:
+        run = simulate(model, case.controller, start, _motion(model, case).reference,
+                       max_time=TRACKING_TIME, stop=None, late_from=TRACKING_FROM)
+    out = run.summary
+    return _summary(case, run.converged_tick, {
+        "effort": out["effort"], "peak_command": out["peak_command"],
+        "peak_wheel_speed": out["peak_wheel_speed"],
+        "peak_acceleration": out["peak_acceleration"], "final_error": out["final_error"],
+        "max_error_after_15s": out["max_error_late"], "limit_excess": out["limit_excess"],
+        "finite": out["finite"]})
+
+
+def run_case_stepwise(case: Case) -> dict[str, float]:
+    """:func:`run_case` through the single-run runner
+    (:func:`~whole_body_control.simulation.run_closed_loop`, the controller's Python step each
+    tick, as the node runs it) and :func:`~whole_body_control.simulation.metrics` on its
+    trajectory: the same summary, computed independently, and slower."""
+    model = _model(case.robot)
     start = np.array(case.start)
     law = make_controller(model, case.controller)
     plant = KinematicPlant(model, start)
@@ -118,35 +153,37 @@ def run_case(case: Case) -> dict[str, float]:
         traj = run_closed_loop(law, plant, np.array(case.goal), max_time=case.max_time,
                                stop=stop)
     else:
-        kind, speed, direction, radius = case.motion
-        motion = GoalMotion(kind, _ahead_of(model, start), speed, direction, radius)
-        traj = run_closed_loop(law, plant, [Phase(motion.reference, stop=None,
+        traj = run_closed_loop(law, plant, [Phase(_motion(model, case).reference, stop=None,
                                                   max_time=TRACKING_TIME)])
     m = metrics(traj)
     u = np.asarray(traj.u_f)
-    late = m["max_error_after_15s"]
+    figures = {k: m[k] for k in ("effort", "peak_wheel_speed", "peak_acceleration",
+                                 "final_error", "max_error_after_15s", "limit_excess")}
+    figures["peak_command"] = float(np.linalg.norm(u, axis=1).max()) if len(u) else 0.0
+    figures["finite"] = float(np.isfinite(u).all())
+    return _summary(case, traj.converged_tick, figures)
+
+
+def _motion(model: WholeBody, case: Case) -> GoalMotion:
+    assert case.motion is not None
+    kind, speed, direction, radius = case.motion
+    return GoalMotion(kind, _ahead_of(model, np.array(case.start)), speed, direction, radius)
+
+
+def _summary(case: Case, converged: float | None, figures: dict[str, float]
+             ) -> dict[str, float]:
+    """A run's summary: whether it reached the goal, when, and its ``figures``."""
     ticks = math.nan
     if case.motion is None:
-        reached = traj.converged_tick is not None
-        if traj.converged_tick is not None:
-            ticks = float(traj.converged_tick)
-        time = ticks * traj.period
+        reached = converged is not None
+        if converged is not None:
+            ticks = float(converged)
+        time = ticks * case.controller.period
     else:
-        reached = bool(late < case.threshold)
+        reached = bool(figures["max_error_after_15s"] < case.threshold)
         time = math.nan
-    return {
-        "reached": float(reached),
-        "ticks": ticks,
-        "time": float(time),
-        "effort": m["effort"],
-        "peak_command": float(np.linalg.norm(u, axis=1).max()) if len(u) else 0.0,
-        "peak_wheel_speed": m["peak_wheel_speed"],
-        "peak_acceleration": m["peak_acceleration"],
-        "final_error": m["final_error"],
-        "max_error_after_15s": late,
-        "limit_excess": m["limit_excess"],
-        "finite": float(np.isfinite(u).all()),
-    }
+    return {"reached": float(reached), "ticks": ticks, "time": float(time),
+            **{k: float(v) for k, v in figures.items()}}
 
 
 def _ahead_of(model: WholeBody, start: np.ndarray) -> np.ndarray:
