@@ -1,15 +1,20 @@
 """``make bench``: timing figures, one line each (medians over repeated runs in one process).
 
     control_step_us nonlinear=<median> linear=<median>     this package, default robot
+    control_step_us_clamped nonlinear=.. linear=..         the same, a joint clamped at its limit
+                                                           and the command saturated
     control_step_kernels=numba <version> | python          how its kernels ran (see jit.py)
     control_step_us_plain_python nonlinear=.. linear=..    the same without numba (WBC_JIT=0)
     dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
-    step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.5)
+    step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.25)
+    step_ratio_clamped_vs_dqrobotics nonlinear=.. linear=..  the clamped step / DQ Robotics'
     lockstep_ticks_per_s=<median>                          experiment across processes
     rclpy_roundtrip_us p50=<n> p99=<n>                     publish -> echo process -> receive
     lockstep_tick_over_roundtrip=<x>                       a lockstep tick / that round trip
     replay_msgs_per_s=<median> replay_speedup=<x>          replay of a reference bag, no waits
-    study_runs_per_s=<n> sequential_runs_per_s=<n>         study's pool vs one run after another
+    study_runs_per_s=<n> sequential_runs_per_s=<n>         a 1000-goal study of the default law
+                                                           (compiled, all cores) vs the single-run
+                                                           runner, one run after another
     realtime ...                                           see bench/realtime_jitter.py
     recorder_throughput ...                                see bench/recorder_throughput.py
 """
@@ -40,6 +45,10 @@ from oracle import remap  # the tests' oracle: the baseline's (4.26) as printed
 from roundtrip import measure as roundtrip_us  # bench/roundtrip.py, next to this file
 
 Q = np.array([0.1, 0.2, 0.3, 0.0, 0.1, -1.5, -1.3, 1.3])
+#: The first joint at its upper limit, the goal beyond it and 1.2 m away: that joint's column is
+#: clamped (4.47) and the command saturated on every tick.
+Q_CLAMPED = Q.copy()
+Q_CLAMPED[3] = 2.6179938779914944
 
 
 def numba_version() -> str:
@@ -152,15 +161,22 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
     return float(np.median(rates)), float(np.median(speedups))
 
 
-def our_step_us() -> dict[str, float]:
-    """Median step of each law (compiled kernels unless ``WBC_JIT=0``)."""
+def our_step_us(clamped: bool = False) -> dict[str, float]:
+    """Median step of each law (compiled kernels unless ``WBC_JIT=0``); with ``clamped`` at
+    :data:`Q_CLAMPED`, checked to clamp and saturate."""
     model = WholeBody.from_yaml()
-    goal = model.fkm(Q + 0.2)
+    q = Q_CLAMPED if clamped else Q
+    goal = model.fkm(q + np.array([1.0, 0.5, 0.4, 0.5, 0.0, 0.0, 0.0, 0.0]) if clamped
+                     else Q + 0.2)
     out = {}
     for law in ("nonlinear", "linear"):
         ctrl = make_controller(model, load_controller_config().replace(law=law))
         ref = Reference(goal)
-        out[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
+        out[law] = median_us(lambda c=ctrl, r=ref, q=q: c.step(q, r))
+        if clamped:
+            res = ctrl.step(q, ref)
+            if not (res.clamped.any() and res.saturation_scale < 1.0):
+                raise RuntimeError(f"{law}: the clamped step did not clamp and saturate")
     return out
 
 
@@ -186,6 +202,12 @@ def main() -> int:
           f"linear={theirs['linear']:.1f}")
     print(f"step_ratio_vs_dqrobotics nonlinear={ours['nonlinear'] / theirs['nonlinear']:.2f} "
           f"linear={ours['linear'] / theirs['linear']:.2f}")
+    clamped = our_step_us(clamped=True)
+    print(f"control_step_us_clamped nonlinear={clamped['nonlinear']:.1f} "
+          f"linear={clamped['linear']:.1f}")
+    print(f"step_ratio_clamped_vs_dqrobotics "
+          f"nonlinear={clamped['nonlinear'] / theirs['nonlinear']:.2f} "
+          f"linear={clamped['linear'] / theirs['linear']:.2f}")
     ticks_per_s = lockstep_rate()
     print(f"lockstep_ticks_per_s={ticks_per_s:.0f}")
     p50, p99 = roundtrip_us(3000)
@@ -196,21 +218,25 @@ def main() -> int:
     seconds, megabytes, simulated = animation_cost()
     print(f"animation_s={seconds:.1f} animation_mb={megabytes:.2f} "
           f"animated_run_s={simulated:.1f}")
-    pool, sequential = study_rates()
-    print(f"study_runs_per_s={pool:.2f} sequential_runs_per_s={sequential:.2f} "
-          f"study_speedup={pool / sequential:.2f} study_workers={os.cpu_count()}")
+    pool, sequential, seconds = study_rates()
+    print(f"study_runs_per_s={pool:.1f} sequential_runs_per_s={sequential:.2f} "
+          f"study_speedup={pool / sequential:.1f} study_1000_goals_s={seconds:.1f} "
+          f"study_workers={os.cpu_count()}")
     return 0
 
 
-def study_rates(goals: int = 40) -> tuple[float, float]:
-    """Closed-loop runs per second of the default law on ``goals`` seeded any-heading goals:
-    ``study``'s pool over all cores, and one run after another in this process."""
+def study_rates(goals: int = 1000, sequential_goals: int = 40) -> tuple[float, float, float]:
+    """Closed-loop runs per second of the default law on seeded any-heading goals: a study of
+    ``goals`` (compiled runs on a pool over all cores) and the single-run runner
+    (``run_closed_loop``, one run after another in this process) on the first
+    ``sequential_goals`` of them; and the study's seconds."""
     from whole_body_control.config import load_robot_config
     from whole_body_control.tools.study import (
         cases_for,
         fixed_goal_sets,
         grid_cells,
         run_case,
+        run_case_stepwise,
         run_cases,
     )
 
@@ -218,13 +244,14 @@ def study_rates(goals: int = 40) -> tuple[float, float]:
     cases = cases_for(fixed_goal_sets(["any-heading"], goals, 2026, robot), grid_cells([], {}),
                       load_controller_config(), robot)
     run_case(cases[0])  # kernels compiled or loaded before either clock starts
+    run_case_stepwise(cases[0])
     t0 = time.perf_counter()
     run_cases(cases)
-    pool = len(cases) / (time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
     t0 = time.perf_counter()
-    for case in cases:
-        run_case(case)
-    return pool, len(cases) / (time.perf_counter() - t0)
+    for case in cases[:sequential_goals]:
+        run_case_stepwise(case)
+    return len(cases) / seconds, sequential_goals / (time.perf_counter() - t0), seconds
 
 
 def animation_cost(repeats: int = 3) -> tuple[float, float, float]:
