@@ -158,18 +158,18 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
         x_ref_conj = dq.conj_t(x_ref)
         twist = (rtwist[i, 0], rtwist[i, 1], rtwist[i, 2], rtwist[i, 3], rtwist[i, 4],
                  rtwist[i, 5], rtwist[i, 6], rtwist[i, 7])
-        x, Xi = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
         if law == 0:
             rate = (rrate[i, 0], rrate[i, 1], rrate[i, 2], rrate[i, 3], rrate[i, 4],
                     rrate[i, 5], rrate[i, 6], rrate[i, 7])
-            out = nonlinear_tick_t(x, Xi, q, x_prev, Xi_prev, have_prev, q_dot_prev, x_ref_conj,
-                                   twist, rate, moving, planned, rq[i], ru[i], u_prev, gains, st)
-            u_f, q_dot_prev, x_err = out[0], out[1], out[7]
-            x_prev, Xi_prev, have_prev = x, Xi, True
+            out = nonlinear_tick_t(q, x_b_m, x_n_e, links, theta, x_prev, Xi_prev, have_prev,
+                                   q_dot_prev, x_ref_conj, twist, rate, moving, planned, rq[i],
+                                   ru[i], u_prev, gains, st)
+            u_f, q_dot_prev, x_err, x = out[0], out[1], out[7], out[12]
+            x_prev, Xi_prev, have_prev = x, out[13], True
         else:
-            out2 = linear_tick_t(x, Xi, q, x_ref, x_ref_conj, twist, moving, planned, rq[i],
-                                 ru[i], u_prev, K, feedforward, st)
-            u_f, x_err = out2[0], out2[7]
+            out2 = linear_tick_t(q, x_b_m, x_n_e, links, theta, x_ref, x_ref_conj, twist,
+                                 moving, planned, rq[i], ru[i], u_prev, K, feedforward, st)
+            u_f, x_err, x = out2[0], out2[7], out2[8]
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
         # The run's figures, from rest (the command before the first is zero).

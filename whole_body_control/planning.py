@@ -59,6 +59,10 @@ REPLAN_TOLERANCE = 0.01
 #: Gauss-Newton steps that finish the inverse kinematics (the pull halves the distance to the
 #: posture's solution each step: 40 steps leave 1e-12 of it).
 _IK_ITERATIONS = 44
+# Residual evaluations of each continuation stage's trust-region solve: 30 leave the result
+# within 6e-11 rad of what 100 give on 45 seeded goals, in half the time (the Gauss-Newton
+# steps after them finish the solve either way).
+_IK_EVALUATIONS = 30
 #: Step (s) of the central difference that gives the plan's twist rate.
 _RATE_STEP = 1e-4
 
@@ -91,6 +95,43 @@ def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.n
     return np.array([p[0], p[1], heading])
 
 
+@jit
+def _ik_residual_t(q: np.ndarray, weight: float, arm0: np.ndarray,
+                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
+                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
+                   theta: tuple[float, ...]) -> np.ndarray:
+    """The IK's residual (6 + n,): the body log of ``x_goal* fkm(q)`` (rotation, translation)
+    and ``weight`` times the arm's distance from the posture ``arm0``."""
+    x, _ = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
+    y = dq.dq_log_body_t(dq.mult_t(x_goal_conj, x))
+    n = q.shape[0] - 3
+    r = np.empty(6 + n)
+    r[0], r[1], r[2], r[3], r[4], r[5] = y[1], y[2], y[3], y[5], y[6], y[7]
+    for j in range(n):
+        r[6 + j] = weight * (q[3 + j] - arm0[j])
+    return r
+
+
+@jit
+def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
+                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
+                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
+                   theta: tuple[float, ...]) -> np.ndarray:
+    """The Jacobian (6 + n, 3 + n) of :func:`_ik_residual_t` by forward differences, with
+    scipy's step for them (``sqrt(eps) max(1, |q_j|)``)."""
+    r = _ik_residual_t(q, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+    J = np.empty((r.shape[0], q.shape[0]))
+    h = math.sqrt(2.220446049250313e-16)
+    for j in range(q.shape[0]):
+        step = h * max(1.0, abs(q[j]))
+        qj = q.copy()
+        qj[j] += step
+        step = qj[j] - q[j]  # the step actually taken
+        J[:, j] = (_ik_residual_t(qj, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+                   - r) / step
+    return J
+
+
 def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
              posture_weight: float = 0.05) -> IKResult:
     """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
@@ -111,22 +152,17 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     hi = np.concatenate((np.full(3, np.inf), model.q_max - margin))
     arm0 = np.clip(np.asarray(posture, dtype=float), lo[3:], hi[3:])
     x_goal_conj = tuple(dq.conj(x_goal).tolist())
-    q0 = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
-
-    q = q0
+    q = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
     # Continuation: each solve starts from the last, with a lighter pull towards the posture,
     # so the pose error vanishes while the arm stays on the branch nearest the posture.
+    constants = model.kinematic_constants()
     for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight):
-        def residual(q: np.ndarray, weight: float = weight) -> np.ndarray:
-            return np.concatenate((_pose_residual(model, q, x_goal_conj),
-                                   weight * (q[3:] - arm0)))
-
+        args = (weight, arm0, x_goal_conj, *constants)
         # Only the gradient or the evaluation budget ends a solve (relative steps and costs
-        # stall near a zero cost).  30 evaluations leave the result within 3e-12 rad of what
-        # 100 give on 45 seeded goals, at less than half the time: the Gauss-Newton steps
-        # below finish the solve either way.
-        q = least_squares(residual, q, bounds=(lo, hi), method="trf", xtol=None, ftol=None,
-                          gtol=1e-15, max_nfev=30).x
+        # stall near a zero cost); the Gauss-Newton steps below finish it either way.
+        q = least_squares(_ik_residual_t, q, jac=_ik_jacobian_t, bounds=(lo, hi),
+                          method="trf", xtol=None, ftol=None, gtol=1e-15,
+                          max_nfev=_IK_EVALUATIONS, args=args).x
     # Then Gauss-Newton steps of least norm on the pose error (the residual is half the body
     # twist of the error to first order), the posture pulled in the null space, joints at a
     # bound held there: a contraction onto the solution nearest the posture, so the result
@@ -286,34 +322,37 @@ class WholeBodyPlan:
     def samples(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`sample` at each of ``times`` (K,): arrays (K, 3 + n), (K, 3 + n), (K, 2 + n)."""
         times = np.asarray(times, dtype=float)
-        K, n = len(times), self.model.n_arm
-        q, q_dot, u = np.empty((K, 3 + n)), np.empty((K, 3 + n)), np.empty((K, 2 + n))
+        K = len(times)
+        # x, y, phi, v, w, then the holonomic x_dot, y_dot (libm's cos and sin, as one sample
+        # at a time: numpy's vectorised ones may round differently on long arrays)
+        base = np.zeros((K, 7))
+        base[:, :3] = self.q_start[:3]
         starts = [t0 for t0, _, _ in self._timed]
         end = self._timed[-1][0] + self._timed[-1][2].duration if self._timed else 0.0
         for i, s in enumerate(times.tolist()):
-            x, y, phi = (float(v) for v in self.q_start[:3])
-            v = w = 0.0
-            if self._timed and s >= end:
-                x, y, phi = (float(val) for val in self.q_goal[:3])
-            elif self._timed and s >= starts[0]:
-                # The piece under way: the last one started (pieces follow each other).
-                t0, piece, traj = self._timed[bisect_right(starts, s) - 1]
-                pos, vel, _ = traj.at_time(min(s - t0, traj.duration))
-                sign = math.copysign(1.0, piece.amount)
-                px, py, pphi = piece.start
-                if piece.kind == "turn":
-                    x, y, phi, w, v = px, py, pphi + sign * pos[0], sign * vel[0], 0.0
-                else:
-                    d = sign * pos[0]
-                    x, y, phi = px + d * math.cos(pphi), py + d * math.sin(pphi), pphi
-                    v, w = sign * vel[0], 0.0
-            pos, vel, _ = self._arm.at_time(min(max(s, 0.0), self._arm.duration))
-            q[i, 0], q[i, 1], q[i, 2] = x, y, phi
-            q[i, 3:] = pos
-            q_dot[i, 0], q_dot[i, 1], q_dot[i, 2] = v * math.cos(phi), v * math.sin(phi), w
-            q_dot[i, 3:] = vel
-            u[i, 0], u[i, 1] = v, w
-            u[i, 2:] = vel
+            if not self._timed or s < starts[0]:
+                continue
+            if s >= end:
+                base[i, :3] = self.q_goal[:3]
+                continue
+            # The piece under way: the last one started (pieces follow each other).
+            t0, piece, traj = self._timed[bisect_right(starts, s) - 1]
+            pos, vel, _ = traj.at_time(min(s - t0, traj.duration))
+            sign = math.copysign(1.0, piece.amount)
+            px, py, pphi = piece.start
+            if piece.kind == "turn":
+                base[i, :5] = px, py, pphi + sign * pos[0], 0.0, sign * vel[0]
+            else:
+                d, v = sign * pos[0], sign * vel[0]
+                c, sn = math.cos(pphi), math.sin(pphi)
+                base[i] = px + d * c, py + d * sn, pphi, v, 0.0, v * c, v * sn
+        arm_traj, arm_end = self._arm, self._arm.duration
+        arm = [arm_traj.at_time(min(max(s, 0.0), arm_end))[:2] for s in times.tolist()]
+        pos = np.array([p for p, _ in arm]).reshape(K, -1)
+        vel = np.array([v for _, v in arm]).reshape(K, -1)
+        q = np.column_stack((base[:, :3], pos))
+        q_dot = np.column_stack((base[:, 5:], base[:, 4], vel))
+        u = np.column_stack((base[:, 3:5], vel))
         return q, q_dot, u
 
     def reference(self, s: float) -> Reference:

@@ -465,17 +465,18 @@ class WholeBodySolver:
         self.u_prev = u_f
         return u_f, q_dot, clamped, scale, sigma
 
-    def result(self, u_f: np.ndarray, q_dot: np.ndarray, state: WholeBodyState,
+    def result(self, u_f: np.ndarray, q_dot: np.ndarray, x: tuple[float, ...],
                clamped: np.ndarray, scale: float, sigma: float, t: float,
                x_err: tuple[float, ...]) -> StepResult:
-        """Pack a tick's outcome; ``x_err`` is ``x_ref* x`` (short way)."""
+        """Pack a tick's outcome: ``x`` the end-effector pose, ``x_err`` is ``x_ref* x`` (short
+        way)."""
         return StepResult(
             u_f=u_f,
             wheel_speeds=u_f[:2],
             arm_rates=u_f[2:],
             base_twist=np.array(self.model.base.body_speeds(u_f[0], u_f[1])),
             q_dot=q_dot,
-            x=state.x,
+            x=np.array(x),
             x_err=np.array(x_err),
             error_norm=dq.error_norm_t(x_err),
             saturation_scale=scale,

@@ -26,6 +26,7 @@ from whole_body_control.control.common import (
     whole_body_solve_t,
 )
 from whole_body_control.jit import jit
+from whole_body_control.kinematics.whole_body import whole_body_state_t
 
 __all__ = ["LinearController", "linear_task_t", "linear_tick_t"]
 
@@ -36,20 +37,21 @@ class LinearController(ControlLaw):
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        state = self.model.state(q)
         planned, q_ref, u_ref = planned_arrays(reference)
         solver = self.solver
         (u_f, q_dot, clamped, scale, sigma, solver.acceleration_scale,
-         solver.acceleration_kept, x_err) = linear_tick_t(
-            state.x_t, state.Xi, state.q, reference.x_ref_t, reference.x_ref_conj_t,
-            reference.twist_t, reference.moving, planned, q_ref, u_ref, solver.u_prev,
-            self.config.linear_gain, self.config.tracking_feedforward, solver.settings)
+         solver.acceleration_kept, x_err, x) = linear_tick_t(
+            np.ascontiguousarray(q, dtype=float), *self.model.kinematic_constants(),
+            reference.x_ref_t, reference.x_ref_conj_t, reference.twist_t, reference.moving,
+            planned, q_ref, u_ref, solver.u_prev, self.config.linear_gain,
+            self.config.tracking_feedforward, solver.settings)
         solver.u_prev = u_f
-        return solver.result(u_f, q_dot, state, clamped, scale, sigma, t, x_err)
+        return solver.result(u_f, q_dot, x, clamped, scale, sigma, t, x_err)
 
 
 @jit
-def linear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
+def linear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                  links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
                   x_ref: tuple[float, ...], x_ref_conj: tuple[float, ...],
                   twist: tuple[float, ...], moving: bool, planned: bool, q_ref: np.ndarray,
                   u_ref: np.ndarray, u_prev: np.ndarray, K: float, feedforward: bool,
@@ -57,13 +59,16 @@ def linear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
     """One whole tick of the law: its task (:func:`linear_task_t`) solved for the robot's
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
-    Returns ``(u_f, q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept,
-    x_err)``; arguments as :func:`linear_task_t` and the solver take them.
+    ``qs``: the configuration, then the model's
+    :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; the rest as
+    :func:`linear_task_t` and the solver take them.  Returns ``(u_f, q_dot, clamped, scale,
+    sigma, acceleration_scale, acceleration_kept, x_err, x)``, ``x`` the end-effector pose.
     """
+    x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
     M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, K, twist, feedforward and moving)
     u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(
         M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
-    return u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err
+    return u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err, x
 
 
 @jit

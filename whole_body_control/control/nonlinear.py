@@ -45,7 +45,7 @@ from whole_body_control.control.common import (
     whole_body_solve_t,
 )
 from whole_body_control.jit import jit
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
 
 __all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
            "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t", "nonlinear_tick_t"]
@@ -201,7 +201,8 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
 
 
 @jit
-def nonlinear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
+def nonlinear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                     links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
                      x_prev: tuple[float, ...], Xi_prev: np.ndarray, have_prev: bool,
                      q_dot_prev: np.ndarray, x_ref_conj: tuple[float, ...],
                      twist: tuple[float, ...], twist_rate: tuple[float, ...], moving: bool,
@@ -210,12 +211,15 @@ def nonlinear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
     """One whole tick of the law: its task (:func:`nonlinear_task_t`) solved for the robot's
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
-    ``x``, ``Xi``, ``qs``: this tick's pose, spatial twist Jacobian and configuration;
-    ``x_prev``, ``Xi_prev`` (``have_prev``): the last tick's, where a tracked reference evaluates
-    the last command ``q_dot_prev`` (module doc); the reference as in the solver; ``u_prev``: the
-    last command sent.  Returns ``(u_f, q_dot, clamped, scale, sigma, acceleration_scale,
-    acceleration_kept, x_err, kp, V, V_xi, V_log)``; ``q_dot`` is the generator's next state.
+    ``qs``: this tick's configuration, and the model's
+    :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; ``x_prev``,
+    ``Xi_prev`` (``have_prev``): the last tick's pose and spatial twist Jacobian, where a tracked
+    reference evaluates the last command ``q_dot_prev`` (module doc); the reference as in the
+    solver; ``u_prev``: the last command sent.  Returns ``(u_f, q_dot, clamped, scale, sigma,
+    acceleration_scale, acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi)``: ``q_dot`` is the
+    generator's next state, ``x`` and ``Xi`` this tick's pose and twist Jacobian.
     """
+    x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
     xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
     M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
         x, Xi, xp, Xp, x_ref_conj, q_dot_prev, twist, twist_rate, gains.feedforward and moving,
@@ -226,7 +230,7 @@ def nonlinear_tick_t(x: tuple[float, ...], Xi: np.ndarray, qs: np.ndarray,
         q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
     V, V_xi, V_log = lyapunov_terms_t(log_err, twist_err, gains.kp_bar)
     return (u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err, kp, V, V_xi,
-            V_log)
+            V_log, x, Xi)
 
 
 class NonlinearController(ControlLaw):
@@ -239,6 +243,8 @@ class NonlinearController(ControlLaw):
 
     def _configured(self) -> None:
         self._gains = NonlinearGains.from_config(self.config)
+        # A stand-in for the last tick's pose and Jacobian before the first (read by no kernel).
+        self._NO_PREV = ((1.0,) + (0.0,) * 7, np.zeros((6, self.model.dof)))
 
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
@@ -248,19 +254,18 @@ class NonlinearController(ControlLaw):
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        state = self.model.state(q)
         planned, q_ref, u_ref = planned_arrays(reference)
-        x_prev, Xi_prev = (state.x_t, state.Xi) if self._prev is None else self._prev
+        x_prev, Xi_prev = self._NO_PREV if self._prev is None else self._prev
         solver = self.solver
         (u_f, self._q_dot_prev, clamped, scale, sigma, solver.acceleration_scale,
-         solver.acceleration_kept, x_err, kp, V, V_xi, V_log) = nonlinear_tick_t(
-            state.x_t, state.Xi, state.q, x_prev, Xi_prev, self._prev is not None,
-            self._q_dot_prev, reference.x_ref_conj_t, reference.twist_t,
-            reference.twist_rate_t, reference.moving, planned, q_ref, u_ref, solver.u_prev,
-            self._gains, solver.settings)
+         solver.acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi) = nonlinear_tick_t(
+            np.ascontiguousarray(q, dtype=float), *self.model.kinematic_constants(), x_prev,
+            Xi_prev, self._prev is not None, self._q_dot_prev, reference.x_ref_conj_t,
+            reference.twist_t, reference.twist_rate_t, reference.moving, planned, q_ref, u_ref,
+            solver.u_prev, self._gains, solver.settings)
         solver.u_prev = u_f
-        self._prev = (state.x_t, state.Xi)
-        res = solver.result(u_f, self._q_dot_prev, state, clamped, scale, sigma, t, x_err)
+        self._prev = (x, Xi)
+        res = solver.result(u_f, self._q_dot_prev, x, clamped, scale, sigma, t, x_err)
         res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log
         return res
 
