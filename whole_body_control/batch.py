@@ -30,7 +30,7 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference, SolverSettings, planned_arrays
 from whole_body_control.control.linear import linear_tick_t
 from whole_body_control.control.nonlinear import NonlinearGains, nonlinear_tick_t
-from whole_body_control.jit import jit
+from whole_body_control.jit import jit, pack
 from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.simulation import DEFAULT_STOP, PlantLimits, StopCriterion, plant_step_t
@@ -122,10 +122,11 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
                   goal_conj: tuple[float, ...], threshold: float, hold_ticks: int,
                   command_measure: bool, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
                   links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
-                  gains: NonlinearGains, K: float, feedforward: bool, st: SolverSettings,
+                  gains: np.ndarray, K: float, feedforward: bool, settings: np.ndarray,
                   plant: PlantLimits, late_tick: int, trace_every: int):
     """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0`` on the references
-    ``rx .. rflags`` (:class:`References`); stops once the error (or with ``command_measure``
+    ``rx .. rflags`` (:class:`References`), with ``gains`` and ``settings`` packed
+    (:func:`~whole_body_control.jit.pack`); stops once the error (or with ``command_measure``
     the command's norm) has stayed below ``threshold`` for ``hold_ticks`` ticks towards a final
     reference (``hold_ticks`` 0: never).  ``goal_conj``: the goal's conjugate, for the goal
     error while a plan leads there; ``late_tick``: the tick from which ``max_error_late`` is
@@ -133,6 +134,7 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
     ``trace_every`` ticks, none for 0) with the number of rows filled.
     """
     n = q0.shape[0] - 3
+    st = settings[0]
     T = st.period
     rows = (ticks + trace_every - 1) // trace_every if trace_every > 0 else 0
     tr_t, tr_q, tr_u = np.empty(rows), np.empty((rows, 3 + n)), np.empty((rows, 2 + n))
@@ -163,12 +165,13 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
                     rrate[i, 5], rrate[i, 6], rrate[i, 7])
             out = nonlinear_tick_t(q, x_b_m, x_n_e, links, theta, x_prev, Xi_prev, have_prev,
                                    q_dot_prev, x_ref_conj, twist, rate, moving, planned, rq[i],
-                                   ru[i], u_prev, gains, st)
+                                   ru[i], u_prev, gains, settings)
             u_f, q_dot_prev, x_err, x = out[0], out[1], out[7], out[12]
             x_prev, Xi_prev, have_prev = x, out[13], True
         else:
             out2 = linear_tick_t(q, x_b_m, x_n_e, links, theta, x_ref, x_ref_conj, twist,
-                                 moving, planned, rq[i], ru[i], u_prev, K, feedforward, st)
+                                 moving, planned, rq[i], ru[i], u_prev, K, feedforward,
+                                 settings)
             u_f, x_err, x = out2[0], out2[7], out2[8]
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
@@ -225,7 +228,7 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     refs = sample_references(model, config, start, goal, ticks)
     goal_conj = dq.conj_t(tuple(refs.x[0].tolist()) if callable(goal) else
                           tuple(np.asarray(goal, dtype=float).tolist()))
-    st = SolverSettings.of(model, config)
+    st = pack(SolverSettings.of(model, config))
     plant = PlantLimits.of(plant_model or model)
     stop_ = stop or StopCriterion(hold_ticks=0)
     summary, *trace, filled = closed_loop_t(
@@ -233,7 +236,7 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
         refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags, goal_conj, stop_.threshold,
         stop_.hold_ticks if stop is not None else 0, stop_.measure == "command",
         *model.kinematic_constants(),
-        NonlinearGains.from_config(config), float(config.linear_gain),
+        pack(NonlinearGains.from_config(config)), float(config.linear_gain),
         bool(config.tracking_feedforward), st, plant, round(late_from / T), trace_every)
     out = dict(zip(SUMMARY, summary.tolist(), strict=True))
     converged = int(out.pop("converged_tick"))

@@ -22,7 +22,7 @@ import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["JIT_ENABLED", "jit"]
+__all__ = ["JIT_ENABLED", "jit", "pack"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -46,3 +46,32 @@ JIT_ENABLED = _NJIT is not None
 def jit(fn: F) -> F:
     """``numba.njit(cache=True)`` of ``fn`` where numba is available, else ``fn`` itself."""
     return fn if _NJIT is None else _NJIT(fn)
+
+
+def pack(settings: Any) -> Any:
+    """A kernel's settings (a NamedTuple of floats, ints, bools and float arrays) as one
+    structured numpy array of shape (1,) with the same field names.
+
+    Kernels read it as ``settings[0].name``, as they would the NamedTuple, but numba takes it
+    for about 0.4 us where a NamedTuple of twenty fields costs about 3 us on each call from
+    Python (its type is worked out field by field every time).
+    """
+    import numpy as np
+
+    fields: list[tuple[Any, ...]] = []
+    for name, value in zip(settings._fields, settings, strict=True):
+        if isinstance(value, np.ndarray):
+            fields.append((name, np.float64, value.shape))
+        elif isinstance(value, bool | np.bool_):
+            fields.append((name, np.bool_))
+        elif isinstance(value, int | np.integer):
+            fields.append((name, np.int64))
+        else:
+            fields.append((name, np.float64))
+    out = np.zeros(1, dtype=np.dtype(fields, align=True))
+    for name, value in zip(settings._fields, settings, strict=True):
+        out[0][name] = value
+    out.setflags(write=False)
+    # Plain Python reads fields as attributes of a recarray's records (numba takes a recarray
+    # too, but as slowly as the NamedTuple).
+    return out if JIT_ENABLED else out.view(np.recarray)

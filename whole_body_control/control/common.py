@@ -45,7 +45,7 @@ from whole_body_control.control.limits import (
     saturation_scale_t,
 )
 from whole_body_control.control.solver import clamped_damped_solve_t, damped_pinv_solve_t
-from whole_body_control.jit import jit
+from whole_body_control.jit import jit, pack
 from whole_body_control.kinematics.base import (
     body_speeds_t,
     remap_body_speeds_t,
@@ -136,7 +136,9 @@ class StepResult:
 
 
 class SolverSettings(NamedTuple):
-    """What :func:`whole_body_solve_t` takes of a controller configuration and its robot."""
+    """What :func:`whole_body_solve_t` takes of a controller configuration and its robot (as a
+    record: :attr:`WholeBodySolver.settings` is these fields :func:`~whole_body_control.jit.
+    pack`-ed, the kernels read ``settings[0]``)."""
 
     damping: float
     singular_region: float
@@ -428,7 +430,8 @@ class WholeBodySolver:
     @config.setter
     def config(self, config: ControllerConfig) -> None:
         self._config = config
-        self.settings = SolverSettings.of(self.model, config)
+        #: :class:`SolverSettings` packed for the kernels (``settings[0]`` is the record).
+        self.settings = pack(SolverSettings.of(self.model, config))
 
     def reset(self) -> None:
         """The robot is at rest: the next command's change is counted from zero."""
@@ -446,10 +449,10 @@ class WholeBodySolver:
 
     def nonholonomic(self, reference: Reference | None) -> bool:
         """Whether the task is solved with the nonholonomic Jacobian for ``reference``."""
+        mapping = int(self.settings[0]["base_mapping"])
         if reference is None:
-            return nonholonomic_t(self.settings.base_mapping, False, False)
-        return nonholonomic_t(self.settings.base_mapping, reference.moving,
-                              reference.u_ref is not None)
+            return nonholonomic_t(mapping, False, False)
+        return nonholonomic_t(mapping, reference.moving, reference.u_ref is not None)
 
     def solve(self, A: np.ndarray, b: np.ndarray, state: WholeBodyState,
               reference: Reference | None = None) -> tuple[
@@ -461,7 +464,7 @@ class WholeBodySolver:
         planned, q_ref, u_ref = planned_arrays(reference)
         u_f, q_dot, clamped, scale, sigma, self.acceleration_scale, self.acceleration_kept = \
             whole_body_solve_t(A, b, state.q, moving, planned, q_ref, u_ref, self.u_prev,
-                               self.settings)
+                               self.settings[0])
         self.u_prev = u_f
         return u_f, q_dot, clamped, scale, sigma
 

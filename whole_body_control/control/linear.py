@@ -20,7 +20,6 @@ from whole_body_control import dual_quaternion as dq
 from whole_body_control.control.common import (
     ControlLaw,
     Reference,
-    SolverSettings,
     StepResult,
     planned_arrays,
     whole_body_solve_t,
@@ -55,15 +54,18 @@ def linear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, 
                   x_ref: tuple[float, ...], x_ref_conj: tuple[float, ...],
                   twist: tuple[float, ...], moving: bool, planned: bool, q_ref: np.ndarray,
                   u_ref: np.ndarray, u_prev: np.ndarray, K: float, feedforward: bool,
-                  st: SolverSettings):
+                  settings: np.ndarray):
     """One whole tick of the law: its task (:func:`linear_task_t`) solved for the robot's
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
     ``qs``: the configuration, then the model's
     :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; the rest as
-    :func:`linear_task_t` and the solver take them.  Returns ``(u_f, q_dot, clamped, scale,
-    sigma, acceleration_scale, acceleration_kept, x_err, x)``, ``x`` the end-effector pose.
+    :func:`linear_task_t` and the solver take them (``settings``: the
+    :class:`~whole_body_control.control.common.SolverSettings` packed).  Returns ``(u_f,
+    q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept, x_err, x)``, ``x``
+    the end-effector pose.
     """
+    st = settings[0]
     x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
     M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, K, twist, feedforward and moving)
     u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(

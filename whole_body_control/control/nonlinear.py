@@ -37,14 +37,13 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import (
     ControlLaw,
     Reference,
-    SolverSettings,
     StepResult,
     feasible_to_holonomic_t,
     nonholonomic_t,
     planned_arrays,
     whole_body_solve_t,
 )
-from whole_body_control.jit import jit
+from whole_body_control.jit import jit, pack
 from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
 
 __all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
@@ -207,7 +206,7 @@ def nonlinear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[floa
                      q_dot_prev: np.ndarray, x_ref_conj: tuple[float, ...],
                      twist: tuple[float, ...], twist_rate: tuple[float, ...], moving: bool,
                      planned: bool, q_ref: np.ndarray, u_ref: np.ndarray, u_prev: np.ndarray,
-                     gains: NonlinearGains, st: SolverSettings):
+                     gains_packed: np.ndarray, settings: np.ndarray):
     """One whole tick of the law: its task (:func:`nonlinear_task_t`) solved for the robot's
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
@@ -215,10 +214,13 @@ def nonlinear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[floa
     :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; ``x_prev``,
     ``Xi_prev`` (``have_prev``): the last tick's pose and spatial twist Jacobian, where a tracked
     reference evaluates the last command ``q_dot_prev`` (module doc); the reference as in the
-    solver; ``u_prev``: the last command sent.  Returns ``(u_f, q_dot, clamped, scale, sigma,
+    solver; ``u_prev``: the last command sent; ``gains_packed`` and ``settings``: the
+    :class:`NonlinearGains` and :class:`~whole_body_control.control.common.SolverSettings`
+    :func:`~whole_body_control.jit.pack`-ed.  Returns ``(u_f, q_dot, clamped, scale, sigma,
     acceleration_scale, acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi)``: ``q_dot`` is the
     generator's next state, ``x`` and ``Xi`` this tick's pose and twist Jacobian.
     """
+    gains, st = gains_packed[0], settings[0]
     x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
     xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
     M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
@@ -242,7 +244,7 @@ class NonlinearController(ControlLaw):
         super().__init__(model, config)
 
     def _configured(self) -> None:
-        self._gains = NonlinearGains.from_config(self.config)
+        self._gains = pack(NonlinearGains.from_config(self.config))
         # A stand-in for the last tick's pose and Jacobian before the first (read by no kernel).
         self._NO_PREV = ((1.0,) + (0.0,) * 7, np.zeros((6, self.model.dof)))
 
@@ -272,4 +274,4 @@ class NonlinearController(ControlLaw):
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],
              x_err: Sequence[float]) -> float:
         """``kp`` of (4.39)/(4.44), bounded to ``[kp_min_ratio, kp_max_ratio] * kp_bar``."""
-        return adaptive_gain_t(tuple(log_err), tuple(twist_err), tuple(x_err), self._gains)
+        return adaptive_gain_t(tuple(log_err), tuple(twist_err), tuple(x_err), self._gains[0])
