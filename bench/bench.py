@@ -15,6 +15,8 @@
     study_runs_per_s=<n> sequential_runs_per_s=<n>         a 1000-goal study of the default law
                                                            (compiled, all cores) vs the single-run
                                                            runner, one run after another
+    study_direct_runs_per_s=.. sequential_direct_..=..     the same regulating straight to the
+                                                           goal (no plan, so no IK): 200 goals
     realtime ...                                           see bench/realtime_jitter.py
     recorder_throughput ...                                see bench/recorder_throughput.py
 """
@@ -222,13 +224,17 @@ def main() -> int:
     print(f"study_runs_per_s={pool:.1f} sequential_runs_per_s={sequential:.2f} "
           f"study_speedup={pool / sequential:.1f} study_1000_goals_s={seconds:.1f} "
           f"study_workers={os.cpu_count()}")
+    pool, sequential, _ = study_rates(200, 20, reference="direct")
+    print(f"study_direct_runs_per_s={pool:.1f} sequential_direct_runs_per_s={sequential:.2f} "
+          f"study_direct_speedup={pool / sequential:.1f}")
     return 0
 
 
-def study_rates(goals: int = 1000, sequential_goals: int = 40) -> tuple[float, float, float]:
-    """Closed-loop runs per second of the default law on seeded any-heading goals: a study of
-    ``goals`` (compiled runs on a pool over all cores) and the single-run runner
-    (``run_closed_loop``, one run after another in this process) on the first
+def study_rates(goals: int = 1000, sequential_goals: int = 40, **settings) -> tuple[
+        float, float, float]:
+    """Closed-loop runs per second of the default law (with ``settings`` changed) on seeded
+    any-heading goals: a study of ``goals`` (compiled runs on a pool over all cores) and the
+    single-run runner (``run_closed_loop``, one run after another in this process) on the first
     ``sequential_goals`` of them; and the study's seconds."""
     from whole_body_control.config import load_robot_config
     from whole_body_control.tools.study import (
@@ -242,7 +248,7 @@ def study_rates(goals: int = 1000, sequential_goals: int = 40) -> tuple[float, f
 
     robot = load_robot_config()
     cases = cases_for(fixed_goal_sets(["any-heading"], goals, 2026, robot), grid_cells([], {}),
-                      load_controller_config(), robot)
+                      load_controller_config().replace(**settings), robot)
     run_case(cases[0])  # kernels compiled or loaded before either clock starts
     run_case_stepwise(cases[0])
     t0 = time.perf_counter()

@@ -60,8 +60,8 @@ REPLAN_TOLERANCE = 0.01
 #: posture's solution each step: 40 steps leave 1e-12 of it).
 _IK_ITERATIONS = 44
 # Residual evaluations of each continuation stage's trust-region solve: 30 leave the result
-# within 6e-11 rad of what 100 give on 45 seeded goals, in half the time (the Gauss-Newton
-# steps after them finish the solve either way).
+# within 1e-10 rad of what 100 give on 180 seeded goals, in half the time (the Gauss-Newton
+# steps after them finish the solve either way); 10 put one of those goals on another branch.
 _IK_EVALUATIONS = 30
 #: Step (s) of the central difference that gives the plan's twist rate.
 _RATE_STEP = 1e-4
