@@ -8,6 +8,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -175,6 +176,22 @@ def test_sigterm_stops_the_robot_with_zero_velocities(processes, tmp_path):
         assert controller.wait(timeout=10) == 0
         spin_until(executor, lambda: len(wheels) > count and wheels[-1] == [0.0, 0.0], 5,
                    "the zero command sent on shutdown")
+
+
+def test_a_signal_while_the_controller_compiles_its_kernels_ends_it_at_once(processes,
+                                                                             tmp_path,
+                                                                             monkeypatch):
+    """The first start after an install compiles the step's kernels (about half a minute on 2
+    cores); Ctrl-C then must not wait for that (an empty numba cache stands for the install)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba_cache"))
+    controller = processes.node("controller")
+    time.sleep(6.0)  # imported, rclpy up, compiling in the constructor
+    assert controller.poll() is None, processes.log("controller")
+    t0 = time.monotonic()
+    controller.send_signal(signal.SIGINT)
+    assert controller.wait(timeout=10) == 0, processes.log("controller")
+    assert time.monotonic() - t0 < 3.0
+    assert "Traceback" not in processes.log("controller")
 
 
 EXECUTABLES = ["controller", "kinematic_robot", "goal_publisher", "recorder", "replay",

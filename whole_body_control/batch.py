@@ -123,7 +123,7 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
                   command_measure: bool, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
                   links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
                   gains: np.ndarray, K: float, feedforward: bool, settings: np.ndarray,
-                  plant: PlantLimits, late_tick: int, trace_every: int):
+                  plant: np.ndarray, late_tick: int, trace_every: int):
     """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0`` on the references
     ``rx .. rflags`` (:class:`References`), with ``gains`` and ``settings`` packed
     (:func:`~whole_body_control.jit.pack`); stops once the error (or with ``command_measure``
@@ -229,7 +229,7 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     goal_conj = dq.conj_t(tuple(refs.x[0].tolist()) if callable(goal) else
                           tuple(np.asarray(goal, dtype=float).tolist()))
     st = pack(SolverSettings.of(model, config))
-    plant = PlantLimits.of(plant_model or model)
+    plant = pack(PlantLimits.of(plant_model or model))
     stop_ = stop or StopCriterion(hold_ticks=0)
     summary, *trace, filled = closed_loop_t(
         0 if config.law == "nonlinear" else 1, start, ticks, refs.x, refs.twist,

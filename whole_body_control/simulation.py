@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
-from whole_body_control.jit import jit
+from whole_body_control.jit import jit, pack
 from whole_body_control.kinematics.base import body_speeds_t
 from whole_body_control.kinematics.whole_body import WholeBody
 from whole_body_control.planning import ReferenceGenerator
@@ -54,8 +54,8 @@ class KinematicPlant:
         self.model = model
         self.q = model.check_q(q0).copy()
         self.wheel_positions = np.zeros(2)
-        #: The plant's limits as :func:`plant_step_t` takes them.
-        self.limits = PlantLimits.of(model)
+        #: The plant's limits as :func:`plant_step_t` takes them (packed).
+        self.limits = pack(PlantLimits.of(model))
         #: ``(v, w)`` of the last step (m/s, rad/s): what wheel odometry measures.
         self.body_speeds = (0.0, 0.0)
 
@@ -89,14 +89,16 @@ class PlantLimits(NamedTuple):
 
 
 @jit
-def plant_step_t(q: np.ndarray, u_f: np.ndarray, dt: float, lim: PlantLimits
+def plant_step_t(q: np.ndarray, u_f: np.ndarray, dt: float, limits: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """``(q', wheels, v, w)``: the configuration after applying ``u_f`` for ``dt`` s, the wheel
-    speeds applied (clipped to their limit, zero for a fixed base) and the body speeds.
+    speeds applied (clipped to their limit, zero for a fixed base) and the body speeds;
+    ``limits``: :class:`PlantLimits` :func:`~whole_body_control.jit.pack`-ed.
 
     Joint rates are clipped to their speed limits and positions to the joint limits; the base
     moves on the exact arc of constant ``v, w``.
     """
+    lim = limits[0]
     n = q.shape[0] - 3
     wheels = np.zeros(2)
     if not lim.fixed:

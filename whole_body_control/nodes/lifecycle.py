@@ -5,6 +5,9 @@ published on the way out.  Here SIGINT and SIGTERM only set a flag (raising from
 could interrupt rclpy half-way through a wait); the executor wakes up at least every 0.1 s, sees
 the flag and leaves the loop, ``on_exit`` runs while the context is still alive (the controller
 publishes zero velocities, the recorder closes its bag), and the process exits with code 0.
+Only while the node is being built (its constructor may compile numba kernels for half a minute
+on the first start after an install) does a signal raise KeyboardInterrupt: the process leaves
+at once, with nothing published yet.
 """
 
 from __future__ import annotations
@@ -98,9 +101,14 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     if isinstance(sections, int):
         return sections
     stop: list[int] = []
+    building = [False]
 
     def request_stop(signum, frame):  # a signal handler's signature
         stop.append(signum)
+        if building[0]:
+            # The node is being built: its kernels may be compiling (half a minute on the first
+            # start after an install).  Leave at once; nothing was sent yet.
+            raise KeyboardInterrupt
 
     # Before rclpy.init, which takes a while: a signal then still ends the process cleanly.
     signal.signal(signal.SIGINT, request_stop)
@@ -113,11 +121,14 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     code = 0
     try:
         if not stop:
+            building[0] = True
             try:
                 node = factory()
             except (ConfigError, ParameterException) as exc:
                 code = fail(prog, str(exc))
                 return code
+            finally:
+                building[0] = False
             _log_start(node, sections)
             executor = _executor(executor_kind(node) if callable(executor_kind)
                                  else executor_kind)
