@@ -103,10 +103,13 @@ def test_reach_anywhere_across_processes_equals_the_pure_simulation(processes,
         assert got["converged"] == 1.0
         assert got["final_error"] < 1e-3
         # The goal crosses as a pose message, rounded in its last bits, which the inverse
-        # kinematics carries to about 1e-11 rad in the plan: equal to 1e-9, relative.
+        # kinematics carries to about 3e-11 rad in the plan (perturbing goals by 2e-16 moves
+        # their IK by that much): effort and speed equal to 1e-9, relative; the final error
+        # (7.8e-4, a difference of errors) to 1e-10 absolute, where 2-3e-12 have been seen.
         assert got["ticks"] == want["ticks"]
-        for key in ("effort", "final_error", "peak_wheel_speed"):
+        for key in ("effort", "peak_wheel_speed"):
             assert got[key] == pytest.approx(want[key], rel=1e-9), (name, key)
+        assert got["final_error"] == pytest.approx(want["final_error"], rel=0, abs=1e-10), name
         # The plans were published for a viewer: one per goal, the last ending at the goal.
         paths = [m for _topic, _t, m in read_messages(out / "reach_anywhere" / name,
                                                       ["planned_base_path"])]
