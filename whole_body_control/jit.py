@@ -8,8 +8,9 @@ Robotics (``make bench`` prints both).  The source is the only implementation ei
 without numba, or with ``WBC_JIT=0`` in the environment, the same functions run as plain
 Python, slower but with the same results (a test compares the two).
 
-The first call of a kernel with new argument types compiles it (a few seconds for the step's
-kernels on a cold cache); the controller warms its kernels up before it ticks.
+The first call of a kernel with new argument types compiles it (about 25 s for both laws'
+step kernels on a cold cache, 2 cores; 0.3 s to load them once cached); the controller warms
+its kernels up before it ticks, and a signal during that ends it at once.
 
 Numba's cache notices when a kernel's own file changes, not when a kernel it calls from another
 file does: after editing a kernel, ``make clean-jit`` (or delete the ``*.nbi`` / ``*.nbc`` files

@@ -33,7 +33,7 @@ def warm_up(model: WholeBody, config: ControllerConfig) -> None:
     """Step both laws once, so that compiling their kernels (numba, :mod:`whole_body_control.jit`)
     or loading them from its cache happens now and not in the first control tick.
 
-    About 0.3 s with a warm cache, a few seconds on the first run after an install.
+    About 0.3 s with a warm cache, about 25 s on the first run after an install (2 cores).
     """
     import numpy as np
 
