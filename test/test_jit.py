@@ -74,6 +74,35 @@ def test_the_suite_runs_the_compiled_kernels():
     assert hasattr(whole_body_state_t, "signatures")
 
 
+def test_direct_planned_and_moving_references_share_the_compiled_tick():
+    """A node warms its law up on a direct goal; a planned or moving reference must not make
+    numba compile the tick kernel again (half a minute mid-run on a cold cache)."""
+    from whole_body_control import dual_quaternion as dq
+    from whole_body_control.config import load_controller_config
+    from whole_body_control.control import Reference, make_controller
+    from whole_body_control.control.linear import linear_tick_t
+    from whole_body_control.control.nonlinear import nonlinear_tick_t
+    from whole_body_control.kinematics import WholeBody
+    from whole_body_control.planning import ReferenceGenerator
+
+    model = WholeBody.from_yaml()
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
+    goal = model.fkm(q + 0.3)
+    generator = ReferenceGenerator(model, load_controller_config())
+    generator.set_goal(goal, 0.0)
+    planned = generator.reference(q, 0.5)
+    moving = Reference(goal, twist=dq.ad(dq.conj(goal), np.array([0, 0, 0, 0, 0, 0.1, 0, 0])))
+    assert planned.u_ref is not None
+    assert moving.moving
+    for law, kernel in (("nonlinear", nonlinear_tick_t), ("linear", linear_tick_t)):
+        ctrl = make_controller(model, load_controller_config().replace(law=law))
+        ctrl.step(q, Reference(goal))
+        before = set(kernel.signatures)
+        ctrl.step(q, planned)
+        ctrl.step(q, moving)
+        assert set(kernel.signatures) == before, law
+
+
 def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
     out = tmp_path / "plain.npz"
     env = dict(os.environ, WBC_JIT="0")

@@ -60,9 +60,11 @@ __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "SolverSettings", "StepResul
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
-# A plan's configuration and rates where a reference has none (read by no kernel then).
+# A plan's configuration and rates where a reference has none (read by no kernel then).  Left
+# writable, as a plan's arrays are: one compiled signature serves both (a read-only array
+# would make numba compile the tick kernels again, for half a minute, at the first planned
+# tick after an install).
 _NO_PLAN = np.zeros(0)
-_NO_PLAN.setflags(write=False)
 # The kernels take the base mapping as its index in config.BASE_MAPPINGS.
 _AUTO, _NONHOLONOMIC = BASE_MAPPINGS.index("auto"), BASE_MAPPINGS.index("nonholonomic_jacobian")
 
