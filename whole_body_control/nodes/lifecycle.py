@@ -6,8 +6,8 @@ could interrupt rclpy half-way through a wait); the executor wakes up at least e
 the flag and leaves the loop, ``on_exit`` runs while the context is still alive (the controller
 publishes zero velocities, the recorder closes its bag), and the process exits with code 0.
 Only while the node is being built (its constructor may compile numba kernels for half a minute
-on the first start after an install) does a signal raise KeyboardInterrupt: the process leaves
-at once, with nothing published yet.
+on the first start after an install) does a signal end the process at once, from the handler,
+with code 0: nothing has been published yet.
 """
 
 from __future__ import annotations
@@ -107,8 +107,15 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
         stop.append(signum)
         if building[0]:
             # The node is being built: its kernels may be compiling (half a minute on the first
-            # start after an install).  Leave at once; nothing was sent yet.
-            raise KeyboardInterrupt
+            # start after an install), and an exception raised here could land inside
+            # numba's LLVM callbacks.  Leave at once: nothing was sent yet, and numba writes
+            # each cache file whole or not at all.
+            try:
+                rclpy.try_shutdown()
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(0)
 
     # Before rclpy.init, which takes a while: a signal then still ends the process cleanly.
     signal.signal(signal.SIGINT, request_stop)
