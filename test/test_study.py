@@ -181,6 +181,22 @@ def test_moving_goals_are_judged_by_their_tracking_error():
         assert np.isnan(r["time"])
 
 
+def test_a_compiled_case_summarises_as_the_single_run_runner_does():
+    """study's run_case (compiled) and run_case_stepwise (run_closed_loop + metrics) give the
+    same summary, key for key, for fixed and moving goals."""
+    robot = load_robot_config()
+    goals = fixed_goal_sets(["behind", "moving"], 1, 5, robot)
+    cases = cases_for(goals, grid_cells(["nonlinear", "linear"], {}), load_controller_config(),
+                      robot, max_time=20.0)
+    for case in cases:
+        compiled, stepwise = run_case(case), study.run_case_stepwise(case)
+        assert compiled.keys() == stepwise.keys()
+        for key, value in stepwise.items():
+            assert compiled[key] == pytest.approx(value, rel=1e-12, abs=1e-15, nan_ok=True), \
+                (case.group, dict(case.cell), key)
+    assert {c.group for c in cases} == {"behind", "moving"}
+
+
 def _children(pid: int) -> list[int]:
     out = []
     for stat in Path("/proc").glob("[0-9]*/stat"):

@@ -7,7 +7,7 @@ gives for the same controller, start and goal -- the same kernels tick for tick 
 :func:`~whole_body_control.simulation.plant_step_t`) -- but the loop around them is compiled too
 (:func:`closed_loop_t`), and it keeps a summary instead of the trajectory: memory does not grow
 with a run's length.  A decimated trace (every ``trace_every`` ticks) is kept on request.
-:func:`simulate_many` runs a batch; ``study`` spreads batches over processes or a cluster.
+``study`` spreads such runs over processes (each worker takes chunks of them) or a cluster.
 
 The reference does not depend on what the robot does after the first tick: a direct goal is one
 pose, a planned one is the plan made at the start (:class:`~whole_body_control.planning.
@@ -35,8 +35,7 @@ from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.simulation import DEFAULT_STOP, PlantLimits, StopCriterion, plant_step_t
 
-__all__ = ["Outcome", "References", "closed_loop_t", "sample_references", "simulate",
-           "simulate_many"]
+__all__ = ["Outcome", "References", "closed_loop_t", "sample_references", "simulate"]
 
 #: The summary's entries, in the order :func:`closed_loop_t` returns them.
 SUMMARY = ("ticks", "converged_tick", "effort", "peak_command", "peak_wheel_speed",
@@ -245,12 +244,3 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
         tr = {name: arr[:filled] for name, arr in zip(TRACE, trace, strict=True)}
     return Outcome(out, None if converged < 0 else converged, tr)
 
-
-def simulate_many(model: WholeBody, runs: Sequence[tuple[ControllerConfig, np.ndarray,
-                                                         np.ndarray | Callable[[float],
-                                                                               Reference]]],
-                  **options: object) -> list[Outcome]:
-    """:func:`simulate` for each ``(config, start, goal)`` of ``runs``; ``options`` apply to
-    every run."""
-    return [simulate(model, config, start, goal, **options)  # type: ignore[arg-type]
-            for config, start, goal in runs]
