@@ -6,7 +6,7 @@ A law turns the current configuration and the reference into a task-space equati
 hands the solver the same equation in orthonormal coordinates of that space, ``M q_dot = c`` with
 ``M = E^T A`` (6, 3 + n) and ``c = E^T b`` (6,) (:func:`~whole_body_control.dual_quaternion.
 tangent_factor`): same solutions, same singular values, a third of the work.
-:class:`WholeBodySolver` then solves it for the robot's feasible inputs
+:func:`whole_body_solve_t` then solves it for the robot's feasible inputs
 ``u_f = [w_right, w_left, theta_dot_1..n]`` (rad/s):
 
 * ``base_mapping = "nonholonomic_jacobian"``: substitute ``q_dot = G(phi) [v, w, theta_dot]`` with
@@ -52,11 +52,11 @@ from whole_body_control.kinematics.base import (
     wheel_speeds_t,
     wrap_angle_t,
 )
-from whole_body_control.kinematics.whole_body import WholeBody, WholeBodyState
+from whole_body_control.kinematics.whole_body import WholeBody
 
 __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "SolverSettings", "StepResult",
-           "WholeBodySolver", "feasible_to_holonomic_t", "nonholonomic_t", "planned_arrays",
-           "whole_body_solve_t"]
+           "WholeBodySolver", "feasible_to_holonomic_t", "input_limits", "nonholonomic_t",
+           "planned_arrays", "whole_body_solve_t"]
 
 ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
@@ -137,6 +137,15 @@ class StepResult:
     t: float = 0.0
 
 
+def input_limits(model: WholeBody) -> tuple[np.ndarray, np.ndarray]:
+    """``(u_max, a_max)``: the speed (rad/s) and acceleration (rad/s^2) limits of each entry of
+    ``u_f = [w_right, w_left, theta_dot...]``."""
+    base, arm = model.config.base, model.config.arm
+    return (np.concatenate((np.full(2, base.wheel_speed_max), model.joint_velocity_max)),
+            np.concatenate((np.full(2, base.wheel_acceleration_max),
+                            np.asarray(arm.joint_acceleration_max, dtype=float))))
+
+
 class SolverSettings(NamedTuple):
     """What :func:`whole_body_solve_t` takes of a controller configuration and its robot (as a
     record: :attr:`WholeBodySolver.settings` is these fields :func:`~whole_body_control.jit.
@@ -173,9 +182,7 @@ class SolverSettings(NamedTuple):
     def of(cls, model: WholeBody, config: ControllerConfig) -> SolverSettings:
         """The settings of ``config`` on ``model``."""
         base = model.config.base
-        u_max = np.concatenate((np.full(2, base.wheel_speed_max), model.joint_velocity_max))
-        a_max = np.concatenate((np.full(2, base.wheel_acceleration_max),
-                                np.asarray(model.config.arm.joint_acceleration_max, float)))
+        u_max, a_max = input_limits(model)
         w_rot = 1.0 / base.lookahead_distance if config.lookahead_weighting else 1.0
         return cls(float(config.damping), float(config.singular_region),
                    float(config.base_weight), w_rot, BASE_MAPPINGS.index(config.base_mapping),
@@ -406,17 +413,15 @@ def planned_arrays(reference: Reference | None) -> tuple[bool, np.ndarray, np.nd
 
 
 class WholeBodySolver:
-    """Solves a law's task equation for feasible, clamped, saturated robot inputs
-    (:func:`whole_body_solve_t`), keeping the last command sent."""
+    """What a law's tick kernel needs of the solver between ticks: its settings packed for
+    :func:`whole_body_solve_t`, the last command sent and the last acceleration limit; and
+    the step result's packing."""
 
     def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
         self.model = model
         self._n = model.n_arm
-        self.u_max = np.concatenate(
-            (np.full(2, model.config.base.wheel_speed_max), model.joint_velocity_max))
-        #: rad/s^2 of each entry of u_f
-        self.a_max = np.concatenate((np.full(2, model.config.base.wheel_acceleration_max),
-                                     np.asarray(model.config.arm.joint_acceleration_max)))
+        #: rad/s and rad/s^2 of each entry of u_f
+        self.u_max, self.a_max = input_limits(model)
         self.config = config
         #: The last command sent (zero: at rest).
         self.u_prev = np.zeros(2 + self._n)
@@ -442,33 +447,6 @@ class WholeBodySolver:
     def continue_from(self, other: WholeBodySolver) -> None:
         """Count the next command's change from ``other``'s last one (a law swapped at runtime)."""
         self.u_prev = other.u_prev.copy()
-
-    def feasible_to_holonomic(self, u_f: np.ndarray, phi: float) -> np.ndarray:
-        """Holonomic rates ``q_dot`` (3 + n,) that wheel speeds and joint rates ``u_f`` produce."""
-        base = self.model.base
-        return feasible_to_holonomic_t(np.asarray(u_f, dtype=float), float(phi), base.r,
-                                       base.b)
-
-    def nonholonomic(self, reference: Reference | None) -> bool:
-        """Whether the task is solved with the nonholonomic Jacobian for ``reference``."""
-        mapping = int(self.settings[0]["base_mapping"])
-        if reference is None:
-            return nonholonomic_t(mapping, False, False)
-        return nonholonomic_t(mapping, reference.moving, reference.u_ref is not None)
-
-    def solve(self, A: np.ndarray, b: np.ndarray, state: WholeBodyState,
-              reference: Reference | None = None) -> tuple[
-            np.ndarray, np.ndarray, np.ndarray, float, float]:
-        """``(u_f, q_dot_command, clamped, scale, sigma)`` for the task ``A q_dot = b``
-        (:func:`whole_body_solve_t`); ``reference`` decides the base mapping (``auto``) and,
-        when planned, the null-space motion."""
-        moving = reference is not None and reference.moving
-        planned, q_ref, u_ref = planned_arrays(reference)
-        u_f, q_dot, clamped, scale, sigma, self.acceleration_scale, self.acceleration_kept = \
-            whole_body_solve_t(A, b, state.q, moving, planned, q_ref, u_ref, self.u_prev,
-                               self.settings[0])
-        self.u_prev = u_f
-        return u_f, q_dot, clamped, scale, sigma
 
     def result(self, u_f: np.ndarray, q_dot: np.ndarray, x: tuple[float, ...],
                clamped: np.ndarray, scale: float, sigma: float, t: float,
