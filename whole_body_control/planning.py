@@ -75,13 +75,6 @@ class IKResult:
     error: float
 
 
-def _pose_residual(model: WholeBody, q: np.ndarray, x_goal_conj: tuple[float, ...]
-                   ) -> np.ndarray:
-    """Body log of ``x_goal* fkm(q)`` (rotation and translation, 6,): zero at the goal."""
-    y = dq.dq_log_body_t(dq.mult_t(x_goal_conj, tuple(model.fkm(q).tolist())))
-    return np.array([y[1], y[2], y[3], y[5], y[6], y[7]])
-
-
 def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.ndarray:
     """The planar base pose ``[x, y, phi]`` that puts the end effector nearest ``x_goal`` with
     the arm at ``arm``: the goal times the inverse of the arm's pose in the base frame,
@@ -170,7 +163,7 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     # them, up to 1e-3 apart for the same pose written with the other sign; a solve on the pose
     # error alone would wander along the 2-dimensional family of solutions.)
     for i in range(_IK_ITERATIONS):
-        r = _pose_residual(model, q, x_goal_conj)
+        r = _ik_residual_t(q, 0.0, arm0, x_goal_conj, *constants)[:6]  # the pose error
         free = (q > lo + 1e-12) & (q < hi - 1e-12)
         J = body_twist_jacobian(model, q)[:, free]
         J_pinv = np.linalg.pinv(J)
