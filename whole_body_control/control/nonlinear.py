@@ -246,7 +246,7 @@ class NonlinearController(ControlLaw):
     def _configured(self) -> None:
         self._gains = pack(NonlinearGains.from_config(self.config))
         # A stand-in for the last tick's pose and Jacobian before the first (read by no kernel).
-        self._NO_PREV = ((1.0,) + (0.0,) * 7, np.zeros((6, self.model.dof)))
+        self._no_prev = ((1.0,) + (0.0,) * 7, np.zeros((6, self.model.dof)))
 
     def reset(self) -> None:
         """Forget the generator's state (the last command): the robot is at rest."""
@@ -257,7 +257,7 @@ class NonlinearController(ControlLaw):
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         planned, q_ref, u_ref = planned_arrays(reference)
-        x_prev, Xi_prev = self._NO_PREV if self._prev is None else self._prev
+        x_prev, Xi_prev = self._no_prev if self._prev is None else self._prev
         solver = self.solver
         (u_f, self._q_dot_prev, clamped, scale, sigma, solver.acceleration_scale,
          solver.acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi) = nonlinear_tick_t(
