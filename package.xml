@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>whole_body_control</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>
     Whole-body control of a nonholonomic mobile manipulator (differential-drive base and a DH arm)
     with dual-quaternion feedback linearization and the classic linear dual-quaternion law;

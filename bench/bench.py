@@ -35,12 +35,12 @@ from dqrobotics import DQ, haminus8, hamiplus8, log
 from dqrobotics.robot_modeling import DQ_HolonomicBase
 from dqrobotics.robots import Ax18ManipulatorRobot
 
-from whole_body_control import children
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.jit import JIT_ENABLED
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.tools import children
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
 from oracle import remap  # the tests' oracle: the baseline's (4.26) as printed
@@ -140,8 +140,8 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
     unbounded rate, and how many times faster than recorded that is (medians)."""
     import rclpy
 
-    from whole_body_control.bag_io import read_metadata
     from whole_body_control.nodes import replay
+    from whole_body_control.records.bag_io import read_metadata
 
     bag = Path(__file__).resolve().parents[1] / "bags" / "thesis_comparison" / "nonlinear"
     duration = read_metadata(bag)["duration_ns"] * 1e-9
@@ -263,8 +263,8 @@ def study_rates(goals: int = 1000, sequential_goals: int = 40, **settings) -> tu
 def animation_cost(repeats: int = 3) -> tuple[float, float, float]:
     """Median seconds to render the GIF of thesis_comparison's nonlinear run (29 s simulated,
     the 240-frame cap), its size in MB, and the run's simulated seconds."""
-    from whole_body_control.animation import animate_run
-    from whole_body_control.scenarios import load_scenario, run_scenario
+    from whole_body_control.report.animation import animate_run
+    from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
     scenario = load_scenario("thesis_comparison.yaml")
     traj = run_scenario(scenario, runs=["nonlinear"])[0].trajectory

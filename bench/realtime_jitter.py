@@ -24,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from whole_body_control.children import popen
+from whole_body_control.tools.children import popen
 
 
 def main() -> int:

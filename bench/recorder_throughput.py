@@ -22,8 +22,8 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from whole_body_control.bag_io import read_messages, read_metadata
-from whole_body_control.children import popen
+from whole_body_control.records.bag_io import read_messages, read_metadata
+from whole_body_control.tools.children import popen
 
 
 def run(rate: float, seconds: float, work: Path, sequence_check: bool) -> str:

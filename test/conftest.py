@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from ros_harness import processes, ros_domain  # noqa: F401  (fixtures for every module)
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
 
 #: The default start configuration of the shipped scenarios.
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
@@ -41,10 +41,10 @@ def pytest_sessionstart(session):
     """Compile the numba kernels (or load them from the cache) before the first test: a node a
     test starts then finds them cached, as on a robot after its first start, instead of
     compiling for half a minute inside the test's time limits (a fresh clone's first run)."""
-    from whole_body_control.batch import simulate
     from whole_body_control.config import load_controller_config
     from whole_body_control.control import warm_up
     from whole_body_control.planning import warm_up as warm_up_planner
+    from whole_body_control.sim.batch import simulate
 
     model = WholeBody.from_yaml()
     config = load_controller_config()

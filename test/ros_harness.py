@@ -30,7 +30,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from whole_body_control.children import popen
+from whole_body_control.tools.children import popen
 
 _DOMAINS = itertools.count((os.getpid() % 40) + 20)
 

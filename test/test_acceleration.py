@@ -18,14 +18,14 @@ import numpy as np
 import pytest
 from oracle import remap
 
-from whole_body_control.bag_io import read_messages
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.control.limits import limit_acceleration
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
 from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.scenarios import goal_set, load_scenario
-from whole_body_control.simulation import KinematicPlant
+from whole_body_control.records.bag_io import read_messages
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.scenarios import goal_set, load_scenario
 
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
 TOL = 1e-9
@@ -151,7 +151,7 @@ def _convergence(args) -> float:
     limit, q = args
     model = WholeBody(load_robot_config())
     cfg = load_controller_config().replace(limit_acceleration=limit)
-    from whole_body_control.simulation import Phase, StopCriterion, run_closed_loop
+    from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
 
     traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, Q_START),
                            [Phase(model.fkm(q), StopCriterion(1e-4, 50), max_time=30.0)])

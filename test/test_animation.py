@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-from whole_body_control.animation import FPS, MAX_FRAMES, frame_ticks
-from whole_body_control.bag_io import read_metadata
+from whole_body_control.records.bag_io import read_metadata
+from whole_body_control.report.animation import FPS, MAX_FRAMES, frame_ticks
 
 REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / "bags" / "thesis_comparison"

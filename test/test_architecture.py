@@ -1,7 +1,9 @@
-"""Dependencies point one way: only whole_body_control/nodes/ may import rclpy or messages.
+"""Rooms and floors: what each subpackage of whole_body_control may import.
 
-The core's imports are checked against an allow-list (the standard library and the libraries
-named here), so a ROS package missing from a deny-list cannot slip in.
+Every module's imports are checked against an allow-list of its room -- the rooms of the package
+below it and the libraries named here, besides the standard library -- so an import that runs
+back up a floor, or a ROS package where none belongs, fails here.  Only ``nodes/`` imports
+rclpy or message packages.  docs/architecture.md draws the same table.
 """
 
 from __future__ import annotations
@@ -10,78 +12,121 @@ import ast
 import sys
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "whole_body_control"
-ROS_MODULES = {"rclpy", "std_msgs", "geometry_msgs", "sensor_msgs", "rosgraph_msgs",
-               "diagnostic_msgs", "builtin_interfaces", "rcl_interfaces", "nav_msgs"}
+ROS = {"rclpy", "std_msgs", "geometry_msgs", "sensor_msgs", "rosgraph_msgs", "diagnostic_msgs",
+       "builtin_interfaces", "rcl_interfaces", "nav_msgs", "visualization_msgs", "tf2_msgs"}
+
+#: Floors, bottom up: a room may import the rooms on its own floor's list (its own included).
+ROOMS: dict[str, set[str]] = {
+    "jit": set(),
+    "config": set(),
+    "model": {"config", "jit"},
+    "control": {"config", "jit", "model"},
+    "planning": {"config", "jit", "model", "control"},
+    "sim": {"config", "jit", "model", "control", "planning"},
+    "records": {"config", "jit", "model", "control", "planning", "sim"},
+    "report": {"config", "jit", "model", "control", "planning", "sim"},
+    "nodes": {"config", "jit", "model", "control", "planning", "sim", "records"},
+    "tools": {"config", "jit", "model", "control", "planning", "sim", "records", "report",
+              "nodes"},
+    "kinematics": {"model"},  # the deprecated alias of model/
+}
+#: Libraries each room may import (besides the standard library).
+LIBRARIES: dict[str, set[str]] = {
+    "jit": {"numba", "numpy"},
+    "config": {"numpy", "yaml"},
+    "model": {"numpy"},
+    "control": {"numpy"},
+    "planning": {"numpy", "scipy", "ruckig"},
+    "sim": {"numpy"},
+    "records": {"numpy", "yaml", "rosbags", "mcap"},
+    "report": {"numpy", "matplotlib", "mpl_toolkits", "PIL"},
+    "nodes": {"numpy", "yaml", "rosbags"} | ROS,
+    "tools": {"numpy", "scipy", "yaml", "matplotlib", "tqdm", "distributed"},
+    "kinematics": set(),
+}
 
 
-def imported_roots(path: Path) -> set[str]:
-    roots = set()
+def room_of(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def imports(path: Path) -> tuple[set[str], set[str]]:
+    """(rooms of the package, top-level libraries) that ``path`` imports."""
+    rooms, libraries = set(), set()
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        names = []
         if isinstance(node, ast.Import):
-            roots |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            roots.add(node.module.split(".")[0])
-    return roots
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+            if node.module == "whole_body_control":  # from whole_body_control import dq...
+                names = [f"whole_body_control.{a.name}" for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "whole_body_control":
+                if len(parts) > 1 and not parts[1].startswith("__"):
+                    rooms.add(parts[1])
+            elif parts[0] not in sys.stdlib_module_names:
+                libraries.add(parts[0])
+    return rooms, libraries
 
 
-#: What the core may import besides the standard library: no ROS package, no rclpy.
-CORE_ALLOWED = {"whole_body_control", "numpy", "scipy", "yaml", "numba", "ruckig", "rosbags",
-                "mcap", "matplotlib", "mpl_toolkits", "PIL", "tqdm",
-                "distributed"}  # study and tune on a Dask cluster (optional)
+def modules() -> list[Path]:
+    return sorted(p for p in PACKAGE.rglob("*.py") if p != PACKAGE / "__init__.py")
 
 
-def test_core_never_imports_ros():
+def test_every_room_is_named():
+    assert {room_of(p) for p in modules()} == set(ROOMS) == set(LIBRARIES)
+
+
+@pytest.mark.parametrize("room", sorted(ROOMS))
+def test_a_room_imports_only_what_is_below_it(room):
     offenders = {}
-    files = [p for p in PACKAGE.rglob("*.py") if "nodes" not in p.relative_to(PACKAGE).parts]
-    assert len(files) > 10
-    for path in files:
-        bad = imported_roots(path) - CORE_ALLOWED - set(sys.stdlib_module_names)
-        if bad:
-            offenders[str(path.relative_to(PACKAGE))] = sorted(bad)
-    assert not offenders, f"imports outside the core's allow-list: {offenders}"
-    assert not CORE_ALLOWED & ROS_MODULES
-
-
-def test_the_scan_would_catch_an_offender(tmp_path):
-    path = tmp_path / "x.py"
-    path.write_text("import numpy\nfrom rclpy.node import Node\nimport visualization_msgs.msg\n")
-    roots = imported_roots(path) - CORE_ALLOWED - set(sys.stdlib_module_names)
-    assert roots == {"rclpy", "visualization_msgs"}
-
-
-def imported_modules(path: Path) -> set[str]:
-    mods = set()
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
-        if isinstance(node, ast.Import):
-            mods |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            mods |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
-    return mods
-
-
-def test_layers_point_down_core_then_nodes_then_applications():
-    """The core imports neither nodes nor applications; nodes import no application; only
-    nodes/ and the applications in tools/ import nodes."""
-    offenders = {}
-    for path in PACKAGE.rglob("*.py"):
-        layer = path.relative_to(PACKAGE).parts[0]
-        above = {"nodes": ("whole_body_control.tools",),
-                 "tools": ()}.get(layer, ("whole_body_control.nodes", "whole_body_control.tools"))
-        bad = sorted(m for m in imported_modules(path) if m.startswith(above))
+    for path in (p for p in modules() if room_of(p) == room):
+        rooms, libraries = imports(path)
+        bad = sorted(rooms - ROOMS[room] - {room}) + sorted(libraries - LIBRARIES[room])
         if bad:
             offenders[str(path.relative_to(PACKAGE))] = bad
-    assert not offenders, f"imports against the layering: {offenders}"
+    assert not offenders, f"imports outside {room}'s allow-list: {offenders}"
+
+
+def test_only_nodes_may_import_ros():
+    assert all(not (libs & ROS) for room, libs in LIBRARIES.items() if room != "nodes")
+
+
+def test_the_floors_have_no_circle():
+    """The allow-lists themselves form no circle, so no two rooms can import each other."""
+    done: set[str] = set()
+    while len(done) < len(ROOMS):
+        ready = {r for r in ROOMS if r not in done and ROOMS[r] <= done}
+        assert ready, f"a circle among {sorted(set(ROOMS) - done)}"
+        done |= ready
+
+
+def test_the_scan_catches_an_upward_import_and_a_ros_package(tmp_path):
+    path = tmp_path / "x.py"
+    path.write_text("import numpy\nfrom rclpy.node import Node\nimport visualization_msgs.msg\n"
+                    "from whole_body_control.sim.batch import simulate\n"
+                    "from whole_body_control import config\n")
+    assert imports(path) == ({"sim", "config"}, {"numpy", "rclpy", "visualization_msgs"})
+
+
+def test_the_package_root_holds_its_face_and_few_modules():
+    """The root: ``__init__`` (the public API), config.py and jit.py (used by every room)."""
+    root = sorted(p.name for p in PACKAGE.glob("*.py"))
+    assert root == ["__init__.py", "config.py", "jit.py"]
 
 
 def test_the_readme_layout_names_every_module():
-    """README's Layout section matches the tree: every module of the package and every tool."""
+    """README's Layout section matches the tree: every subpackage, module and tool."""
     readme = (PACKAGE.parent / "README.md").read_text()
     layout = readme.split("## Layout", 1)[1].split("```text", 1)[1].split("```", 1)[0]
-    missing = [p.name for p in PACKAGE.glob("*.py") if p.name != "__init__.py"
-               and p.name not in layout]
-    missing += [f"{p.name}/" for p in PACKAGE.iterdir() if p.is_dir()
-                and (p / "__init__.py").exists() and f"{p.name}/" not in layout]
-    missing += [f"tools/{p.stem}" for p in (PACKAGE / "tools").glob("*.py")
+    missing = [f"{p.name}/" for p in PACKAGE.iterdir() if p.is_dir()
+               and (p / "__init__.py").exists() and f"{p.name}/" not in layout]
+    missing += [str(p.relative_to(PACKAGE)) for p in modules()
                 if p.stem != "__init__" and p.stem not in layout]
     assert not missing, f"README's layout does not name: {missing}"

@@ -8,19 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.batch import simulate
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import Reference, make_controller
-from whole_body_control.kinematics import WholeBody
-from whole_body_control.scenarios import load_scenario
-from whole_body_control.simulation import (
-    KinematicPlant,
-    Phase,
-    StopCriterion,
-    metrics,
-    run_closed_loop,
-)
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.sim.batch import simulate
+from whole_body_control.sim.metrics import SUMMARY, metrics
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
+from whole_body_control.sim.scenarios import load_scenario
 from whole_body_control.tools.study import Q_START, fixed_goal_sets
 
 
@@ -104,21 +100,35 @@ def test_the_sample_covers_clamped_saturated_and_acceleration_limited_ticks(both
     assert any(n.endswith("planned-0") for n in converged)
 
 
-def test_a_compiled_runs_summary_is_the_trajectorys_metrics(both_ways):
+def figures_by_numpy(traj) -> dict[str, float]:
+    """The run summary's figures straight from the recorded arrays (numpy, not the kernel)."""
+    u, q, e = np.asarray(traj.u_f), np.asarray(traj.q), np.asarray(traj.goal_error)
+    T = traj.period
+    jump = np.abs(np.diff(np.vstack((np.zeros((1, u.shape[1])), u)), axis=0)) / T
+    arm = q[:, 3:]
+    late = e[round(15.0 / T):]
+    return {"ticks": float(len(u)), "effort": float(np.sqrt((u * u).sum() * T)),
+            "peak_command": float(np.linalg.norm(u, axis=1).max()),
+            "peak_wheel_speed": float(np.abs(u[:, :2]).max()),
+            "peak_joint_speed": float(np.abs(u[:, 2:]).max()),
+            "peak_wheel_acceleration": float(jump[:, :2].max()),
+            "peak_joint_acceleration": float(jump[:, 2:].max()),
+            "peak_acceleration": float(jump.max()), "final_error": float(e[-1]),
+            "max_error_after_15s": float(late.max()) if len(late) else math.nan,
+            "limit_excess": float(max(0.0, (arm - traj.q_max).max(), (traj.q_min - arm).max())),
+            "finite": float(np.isfinite(u).all())}
+
+
+def test_the_compiled_runs_summary_and_metrics_are_the_trajectorys_figures(both_ways):
+    """One summary: the compiled loop's, and metrics() on the recorded run, under the same
+    names, equal the figures computed from the arrays with numpy."""
+    assert set(figures_by_numpy(both_ways[0][2])) == set(SUMMARY)
     for name, _, traj, run in both_ways:
         m = metrics(traj)
-        u = np.asarray(traj.u_f)
-        expected = {
-            "ticks": m["ticks"], "effort": m["effort"], "final_error": m["final_error"],
-            "peak_command": float(np.linalg.norm(u, axis=1).max()),
-            "peak_wheel_speed": m["peak_wheel_speed"],
-            "peak_acceleration": m["peak_acceleration"],
-            "limit_excess": m["limit_excess"], "finite": 1.0}
-        for key, value in expected.items():
-            assert run.summary[key] == pytest.approx(value, rel=1e-12, abs=1e-15), \
-                f"{name}: {key}"
-        late = m["max_error_after_15s"]
-        assert math.isnan(run.summary["max_error_late"]) == math.isnan(late), name
+        for key, value in figures_by_numpy(traj).items():
+            for got in (run.summary[key], m[key]):
+                assert got == pytest.approx(value, rel=1e-12, abs=1e-15, nan_ok=True), \
+                    f"{name}: {key}"
 
 
 def test_a_decimated_trace_keeps_every_kth_tick_and_a_summary_none():

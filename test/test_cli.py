@@ -30,9 +30,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
-from whole_body_control.bag_io import read_metadata
 from whole_body_control.nodes.cli import Param, section_applies, warnings_for
 from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg
+from whole_body_control.records.bag_io import read_metadata
 
 REPO = Path(__file__).resolve().parents[1]
 ARM = [f"arm_joint_{i}" for i in range(1, 6)]
@@ -291,7 +291,7 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
 
 
 def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):
-    from whole_body_control.dual_quaternion import translation
+    from whole_body_control.model.dual_quaternion import translation
     from whole_body_control.nodes.goal_publisher import GoalPublisherNode
     from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
 
@@ -480,7 +480,7 @@ def test_scenario_errors_are_one_line_and_exit_2_in_every_tool(tool, goal, stop,
 
 
 def test_a_scenarios_robot_file_is_found_next_to_it_first(tmp_path):
-    from whole_body_control.scenarios import load_scenario
+    from whole_body_control.sim.scenarios import load_scenario
 
     robot = (REPO / "config" / "robot.yaml").read_text().replace(
         "wheel_radius: 0.036", "wheel_radius: 0.05")
@@ -525,7 +525,7 @@ def test_nodes_of_a_killed_parent_are_stopped(tmp_path, ros_domain):
     script = tmp_path / "parent.py"
     script.write_text(
         "import subprocess, sys, time\n"
-        "from whole_body_control.children import popen\n"
+        "from whole_body_control.tools.children import popen\n"
         "p = popen([sys.executable, '-m', 'whole_body_control.nodes.kinematic_robot'],"
         " stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
         "print(p.pid, flush=True)\n"
@@ -593,7 +593,7 @@ def test_the_console_table_puts_comparable_figures_side_by_side(capsys):
 
 
 def test_every_metric_is_documented():
-    from whole_body_control.scenarios import load_scenario, run_scenario
+    from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
     result = run_scenario(load_scenario("pick_and_place.yaml"))[0]
     doc = (REPO / "docs" / "results.md").read_text()

@@ -7,12 +7,12 @@ import pytest
 from conftest import Q_START, random_pose, random_pure
 from oracle import gamma, remap, wheel_matrix
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig, load_controller_config
 from whole_body_control.control import LinearController, NonlinearController, Reference
 from whole_body_control.control.limits import blocked_joints, saturation_scale
 from whole_body_control.control.nonlinear import adaptive_kp_terms
 from whole_body_control.control.solver import damped_pinv_solve
+from whole_body_control.model import dual_quaternion as dq
 
 
 def flow_rate_of_log(log, x_err, twist, h=1e-6):
@@ -135,7 +135,7 @@ def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng, mapping
     constraint (4.20), no sideways motion, and are what the robot does when its wheels turn as
     sent; the thesis's remap commands holonomic rates the base cannot follow and fixes them
     afterwards (4.26)."""
-    from whole_body_control.simulation import KinematicPlant
+    from whole_body_control.sim.plant import KinematicPlant
 
     cfg = ControllerConfig(base_mapping=mapping, limit_acceleration=False)
     law = NonlinearController(model, cfg)
@@ -163,7 +163,8 @@ def test_nonholonomic_jacobian_commands_what_the_base_can_do(model, rng, mapping
 
 def test_tracking_feedforward_reduces_the_lag_behind_a_moving_goal(model):
     """A goal gliding at 3 cm/s: with xi_d and its rate (4.14) the lag is far smaller."""
-    from whole_body_control.simulation import KinematicPlant, Phase, run_closed_loop
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import Phase, run_closed_loop
 
     x0 = model.fkm(Q_START)
     v = np.array([0.03, 0.01, 0.0])

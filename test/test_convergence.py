@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from conftest import Q_START
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.scenarios import GOAL_SETS, goal_set
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.sim.scenarios import GOAL_SETS, goal_set
 from whole_body_control.tools.convergence_study import run_one
 
 pytestmark = pytest.mark.slow

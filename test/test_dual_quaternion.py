@@ -1,5 +1,5 @@
-"""Algebra identities of whole_body_control.dual_quaternion on seeded random samples (3.1-3.16),
-cross-checked against DQ Robotics where it is not defective."""
+"""Algebra identities of whole_body_control.model.dual_quaternion on seeded random samples
+(3.1-3.16), cross-checked against DQ Robotics where it is not defective."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from dqrobotics import haminus8 as dqr_haminus8
 from dqrobotics import hamiplus8 as dqr_hamiplus8
 from dqrobotics import log as dqr_log
 
-from whole_body_control import dual_quaternion as dq
+from whole_body_control.model import dual_quaternion as dq
 
 N = 200
 

@@ -111,7 +111,7 @@ def test_lossy_late_tracker_never_gives_a_bad_command(processes, listener, tmp_p
 def test_recorder_sigkill_then_repair_recovers_the_written_chunks(processes, tmp_path):
     import time
 
-    from whole_body_control.bag_io import BagError, read_messages, read_metadata
+    from whole_body_control.records.bag_io import BagError, read_messages, read_metadata
     from whole_body_control.tools import repair_bag
 
     bag = tmp_path / "bag"
@@ -159,7 +159,7 @@ def test_recorder_reports_dropped_messages(processes, tmp_path, stall):
     import signal
     import time
 
-    from whole_body_control.bag_io import read_messages, read_metadata
+    from whole_body_control.records.bag_io import read_messages, read_metadata
 
     bag = tmp_path / "bag"
     recorder = processes.node("recorder", "-p", f"output:={bag}", "-p",
@@ -206,7 +206,7 @@ def _lockstep_commands(processes, flip: bool, ticks: int = 400):
     quaternion's sign flipped on every other message when ``flip``."""
     import time
 
-    from whole_body_control.kinematics import WholeBody
+    from whole_body_control.model import WholeBody
     from whole_body_control.nodes.conversions import pose_msg, seconds_to_stamp
 
     tag = "flip" if flip else "same"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from whole_body_control.config import load_robot_config
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
-from whole_body_control.state_layout import state_labels
+from whole_body_control.records.state_layout import state_labels
 
 LAYOUT = Path(__file__).resolve().parents[1] / "config" / "foxglove_layout.json"
 
@@ -51,7 +51,7 @@ def test_layout_panels_topics_and_indices_match_the_nodes():
     assert {"/base_pose", "/goal_pose"} <= set(scene)
     # The robot model: Foxglove's URDF layer reads /robot_description, which bag_frames adds to
     # every bag experiment records (with the /tf it needs), from the same robot config.
-    from whole_body_control.bag_frames import FRAME_TOPICS
+    from whole_body_control.records.bag_frames import FRAME_TOPICS
 
     (urdf,) = [layer for layer in layout["configById"]["3D!scene"]["layers"].values()
                if layer["layerId"] == "foxglove.Urdf"]

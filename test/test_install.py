@@ -41,8 +41,9 @@ def test_pip_install_brings_every_runtime_dependency(tmp_path):
     subprocess.run([*pip, str(src)], check=True, env=env, timeout=900)
     # Only what pip resolved from setup.py: no requirements file was read.
     imported = subprocess.run(
-        [py, "-c", "import whole_body_control.nodes.controller, whole_body_control.bag_io, "
-                   "whole_body_control.analysis, whole_body_control.planning; print('ok')"],
+        [py, "-c", "import whole_body_control.nodes.controller, whole_body_control.planning, "
+                   "whole_body_control.records.bag_io, whole_body_control.report.analysis; "
+                   "print('ok')"],
         capture_output=True, text=True, env=env, timeout=300, cwd=tmp_path)
     assert imported.returncode == 0, imported.stderr
     out = tmp_path / "metrics.json"

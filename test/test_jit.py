@@ -26,11 +26,12 @@ CASES = {
 
 def closed_loop_commands(seconds: float = 3.0) -> dict[str, np.ndarray]:
     """Per case, every tick's ``u_f`` and status numbers of a closed loop from a fixed start."""
-    from whole_body_control import dual_quaternion as dq
     from whole_body_control.config import load_controller_config
     from whole_body_control.control import Reference, make_controller
-    from whole_body_control.kinematics import WholeBody
-    from whole_body_control.simulation import KinematicPlant, Phase, run_closed_loop
+    from whole_body_control.model import WholeBody
+    from whole_body_control.model import dual_quaternion as dq
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import Phase, run_closed_loop
 
     model = WholeBody.from_yaml()
     q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])
@@ -52,7 +53,7 @@ def closed_loop_commands(seconds: float = 3.0) -> dict[str, np.ndarray]:
                                      traj.sigma, traj.scale))
     # The compiled closed loop (batch.simulate) with a plan, a clamping joint and the
     # acceleration limit: the loop itself is a kernel too.
-    from whole_body_control.batch import simulate
+    from whole_body_control.sim.batch import simulate
 
     for law in ("nonlinear", "linear"):
         cfg = load_controller_config().replace(law=law)
@@ -65,9 +66,9 @@ def closed_loop_commands(seconds: float = 3.0) -> dict[str, np.ndarray]:
 
 def test_the_suite_runs_the_compiled_kernels():
     """numba is pinned in requirements.txt: here every test exercises the compiled path."""
-    from whole_body_control import dual_quaternion as dq
     from whole_body_control.jit import JIT_ENABLED
-    from whole_body_control.kinematics.whole_body import whole_body_state_t
+    from whole_body_control.model import dual_quaternion as dq
+    from whole_body_control.model.whole_body import whole_body_state_t
 
     assert JIT_ENABLED
     assert hasattr(dq.mult_t, "signatures")
@@ -77,12 +78,12 @@ def test_the_suite_runs_the_compiled_kernels():
 def test_direct_planned_and_moving_references_share_the_compiled_tick():
     """A node warms its law up on a direct goal; a planned or moving reference must not make
     numba compile the tick kernel again (half a minute mid-run on a cold cache)."""
-    from whole_body_control import dual_quaternion as dq
     from whole_body_control.config import load_controller_config
     from whole_body_control.control import Reference, make_controller
     from whole_body_control.control.linear import linear_tick_t
     from whole_body_control.control.nonlinear import nonlinear_tick_t
-    from whole_body_control.kinematics import WholeBody
+    from whole_body_control.model import WholeBody
+    from whole_body_control.model import dual_quaternion as dq
     from whole_body_control.planning import ReferenceGenerator
 
     model = WholeBody.from_yaml()

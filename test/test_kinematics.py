@@ -9,9 +9,9 @@ from dqrobotics.robot_modeling import DQ_HolonomicBase, DQ_SerialManipulatorDH
 from dqrobotics.robots import Ax18ManipulatorRobot
 from oracle import base_pose_jacobian, gamma, remap
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
 
 N = 50
 

@@ -1,10 +1,10 @@
-"""The lockstep controller's input pairing (whole_body_control.lockstep), without ROS."""
+"""The lockstep controller's input pairing (whole_body_control.nodes.lockstep), without ROS."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from whole_body_control.lockstep import LockstepBuffer
+from whole_body_control.nodes.lockstep import LockstepBuffer
 
 
 def base(v):

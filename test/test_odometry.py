@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from whole_body_control.config import load_robot_config
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
 from whole_body_control.nodes.conversions import (
     joint_state_msg,
     odometry_msg,

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from conftest import Q_START
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import Reference, make_controller
+from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.planning import (
     GoalMotion,
     ReferenceGenerator,
@@ -20,8 +20,9 @@ from whole_body_control.planning import (
     plan_whole_body,
     solve_ik,
 )
-from whole_body_control.scenarios import goal_set
-from whole_body_control.simulation import KinematicPlant, Phase, StopCriterion, run_closed_loop
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
+from whole_body_control.sim.scenarios import goal_set
 
 
 @pytest.fixture(scope="module")

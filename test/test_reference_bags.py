@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from whole_body_control.bag_io import read_metadata
 from whole_body_control.nodes import replay
-from whole_body_control.verify import verify_bag
+from whole_body_control.records.bag_io import read_metadata
+from whole_body_control.records.verify import verify_bag
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 SCENARIOS = {"thesis_comparison": {"nonlinear", "linear"},
@@ -44,8 +44,8 @@ def test_reference_bag_verifies_against_the_library(bag, capsys):
 def test_clamping_reference_bags_include_the_switch_of_goals():
     """The verified ticks include the return phase, where the two clampings differ: the
     controller_state's goal field names the goal each tick used."""
-    from whole_body_control.bag_io import read_messages
-    from whole_body_control.state_layout import fields_of
+    from whole_body_control.records.bag_io import read_messages
+    from whole_body_control.records.state_layout import fields_of
 
     for run in ("modified", "original"):
         msgs = [m for _t, _s, m in read_messages(BAGS / "thesis_clamping" / run,
@@ -60,7 +60,7 @@ def test_clamping_reference_bags_include_the_switch_of_goals():
 def test_state_fields_of_a_bag_without_labels_are_the_first_layout():
     from types import SimpleNamespace
 
-    from whole_body_control.state_layout import STATE_FIELDS, fields_of
+    from whole_body_control.records.state_layout import STATE_FIELDS, fields_of
 
     n = 5
     msg = SimpleNamespace(layout=SimpleNamespace(dim=[]),

@@ -14,8 +14,8 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.bag_io import read_metadata
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.records.bag_io import read_metadata
 
 pytestmark = pytest.mark.ros
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -124,7 +124,7 @@ def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_
 
     assert replay.main([str(recorded_run), "--verify"]) == 0
     bad = altered_copy(recorded_run, tmp_path / "altered")
-    from whole_body_control.verify import verify_bag
+    from whole_body_control.records.verify import verify_bag
 
     result = verify_bag(bad)
     assert result.max_difference["wheel_velocities"] == pytest.approx(1e-6, rel=1e-3)
@@ -162,8 +162,8 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
 
     import yaml
 
-    from whole_body_control.bag_io import read_messages
     from whole_body_control.config import flatten
+    from whole_body_control.records.bag_io import read_messages
 
     gains = json.loads(read_metadata(recorded_run)["custom_data"]["gains"])
     params = tmp_path / "controller.yaml"
@@ -200,14 +200,10 @@ def test_a_third_party_bag_of_a_whole_run_reports_like_the_pure_run(tmp_path, mo
     (no controller_state, no custom data): report rebuilds the run and gets the pure runner's
     figures."""
     from whole_body_control.control import make_controller
-    from whole_body_control.scenarios import load_scenario
-    from whole_body_control.simulation import (
-        REAL_ROBOT_CRITERION,
-        KinematicPlant,
-        StopCriterion,
-        metrics,
-        run_closed_loop,
-    )
+    from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+    from whole_body_control.sim.scenarios import load_scenario
     from whole_body_control.tools import report
 
     sc = load_scenario("thesis_comparison.yaml")
@@ -253,7 +249,7 @@ def test_a_third_party_bag_of_a_whole_run_reports_like_the_pure_run(tmp_path, mo
             for topic, part in (("wheel_velocities", u[:2]), ("arm_joint_velocities", u[2:])):
                 put(topic, F64(layout=Layout(dim=[], data_offset=0),
                                data=np.asarray(part, float)), ns + 1000)
-    from whole_body_control.bag_io import read_messages
+    from whole_body_control.records.bag_io import read_messages
 
     assert list(read_messages(bag, ["controller_state"])) == []  # absent topic: nothing
     out = tmp_path / "report"

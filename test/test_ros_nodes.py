@@ -22,8 +22,8 @@ from ros_harness import node_with_helper, private_node, wait_for
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.nodes.controller import ControllerNode
 
 pytestmark = pytest.mark.ros

@@ -11,8 +11,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from ros_harness import wait_for
 
-from whole_body_control.bag_io import read_messages, read_metadata
-from whole_body_control.scenarios import load_scenario, run_scenario
+from whole_body_control.records.bag_io import read_messages, read_metadata
+from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
 pytestmark = pytest.mark.ros
 
@@ -158,7 +158,7 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
     assert m["ticks"] >= 2900
     # Real time on two busy cores: a late timer of the robot (it integrates a fixed step) shows
     # as a spike, so the bulk of the error is judged, and the worst only loosely.
-    from whole_body_control.state_layout import fields_of
+    from whole_body_control.records.state_layout import fields_of
 
     rows, labels = [], None
     for _topic, _t, msg in read_messages(out / "tracker_sensing" / "nonlinear_circle",

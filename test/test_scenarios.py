@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.scenarios import load_scenario, run_scenario
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 from conftest import Q_START
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config
 from whole_body_control.control import make_controller
+from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.planning import GoalMotion
-from whole_body_control.sensing import BasePosePredictor, TrackerModel
-from whole_body_control.simulation import KinematicPlant, Phase, run_closed_loop
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import Phase, run_closed_loop
+from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
 
 
 def test_tracker_delivers_frames_at_its_rate_and_latency():
@@ -77,7 +78,7 @@ def test_moving_goal_with_the_thesis_tracker_stays_below_1e2(model, law):
 @pytest.mark.slow
 def test_tracker_sensing_scenario_tracks_to_1e2():
     """The shipped scenario of issue 11 item 4 (pure simulation): every run below 1e-2."""
-    from whole_body_control.scenarios import load_scenario, run_scenario
+    from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
     scenario = load_scenario("tracker_sensing.yaml")
     assert scenario.sensing["rate"] == 30.0

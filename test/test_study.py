@@ -15,7 +15,7 @@ import pytest
 from ros_harness import wait_for
 
 from whole_body_control.config import load_controller_config, load_robot_config
-from whole_body_control.scenarios import load_scenario
+from whole_body_control.sim.scenarios import load_scenario
 from whole_body_control.tools import study, tune
 from whole_body_control.tools.study import (
     Cell,

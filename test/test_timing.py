@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from whole_body_control.timing import LoopStats
+from whole_body_control.nodes.timing import LoopStats
 
 
 def test_loop_stats_report_period_error_and_latency():

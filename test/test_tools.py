@@ -8,14 +8,15 @@ from pathlib import Path
 import pytest
 from conftest import Q_START
 
-from whole_body_control.analysis import (
+from whole_body_control.config import load_controller_config
+from whole_body_control.control import make_controller
+from whole_body_control.report.analysis import (
     plot_error_and_commands,
     plot_error_coefficients,
     plot_joints,
 )
-from whole_body_control.config import load_controller_config
-from whole_body_control.control import make_controller
-from whole_body_control.simulation import KinematicPlant, run_closed_loop
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import run_closed_loop
 from whole_body_control.tools import simulate
 
 
@@ -63,7 +64,7 @@ def test_experiment_refuses_a_topic_set_that_would_make_an_unverifiable_bag(caps
 def test_an_unknown_run_name_is_an_error_that_lists_the_runs(capsys, tmp_path):
     """Issue 12 item 7: `--runs nope` ran nothing and exited 0 with an empty table."""
     from whole_body_control.config import ConfigError
-    from whole_body_control.scenarios import load_scenario, run_scenario
+    from whole_body_control.sim.scenarios import load_scenario, run_scenario
     from whole_body_control.tools import experiment
 
     out = tmp_path / "exp"

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
-from whole_body_control.kinematics import WholeBody
-from whole_body_control.tf_tree import dynamic_transforms, frame_poses, static_transforms
-from whole_body_control.urdf import robot_urdf
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.tf_tree import dynamic_transforms, frame_poses, static_transforms
+from whole_body_control.model.urdf import robot_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -152,8 +152,8 @@ def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):
 def test_add_tf_adds_the_robot_to_an_existing_bag_in_place(tmp_path, capsys):
     import shutil
 
-    from whole_body_control.bag_io import read_metadata
     from whole_body_control.nodes import replay
+    from whole_body_control.records.bag_io import read_metadata
     from whole_body_control.tools import add_tf
 
     bag = tmp_path / "nonlinear"

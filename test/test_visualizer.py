@@ -12,9 +12,9 @@ from ros_harness import node_with_helper, wait_for
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_robot_config
-from whole_body_control.kinematics import WholeBody
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.nodes.conversions import base_pose_msg, joint_state_msg, pose_msg
 
 pytestmark = pytest.mark.ros

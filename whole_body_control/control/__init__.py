@@ -6,7 +6,7 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
 from whole_body_control.control.linear import LinearController
 from whole_body_control.control.nonlinear import NonlinearController
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model.whole_body import WholeBody
 
 __all__ = [
     "Controller",

@@ -4,7 +4,7 @@ A law turns the current configuration and the reference into a task-space equati
 ``A(q) q_dot = b`` in holonomic coordinates (``q_dot = [x_dot, y_dot, phi_dot, theta_dot]``),
 8 rows in vec8 whose columns span the 6-dimensional tangent space of a unit dual quaternion.  It
 hands the solver the same equation in orthonormal coordinates of that space, ``M q_dot = c`` with
-``M = E^T A`` (6, 3 + n) and ``c = E^T b`` (6,) (:func:`~whole_body_control.dual_quaternion.
+``M = E^T A`` (6, 3 + n) and ``c = E^T b`` (6,) (:func:`~whole_body_control.model.dual_quaternion.
 tangent_factor`): same solutions, same singular values, a third of the work.
 :func:`whole_body_solve_t` then solves it for the robot's feasible inputs
 ``u_f = [w_right, w_left, theta_dot_1..n]`` (rad/s):
@@ -35,7 +35,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import BASE_MAPPINGS, CLAMPING_MODES, ControllerConfig
 from whole_body_control.control.limits import (
     MODIFIED,
@@ -46,13 +45,14 @@ from whole_body_control.control.limits import (
 )
 from whole_body_control.control.solver import clamped_damped_solve_t, damped_pinv_solve_t
 from whole_body_control.jit import jit, pack
-from whole_body_control.kinematics.base import (
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.base import (
     body_speeds_t,
     remap_body_speeds_t,
     wheel_speeds_t,
     wrap_angle_t,
 )
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model.whole_body import WholeBody
 
 __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "SolverSettings", "StepResult",
            "WholeBodySolver", "feasible_to_holonomic_t", "input_limits", "nonholonomic_t",

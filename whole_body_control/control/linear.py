@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.control.common import (
     ControlLaw,
     Reference,
@@ -25,7 +24,8 @@ from whole_body_control.control.common import (
     whole_body_solve_t,
 )
 from whole_body_control.jit import jit
-from whole_body_control.kinematics.whole_body import whole_body_state_t
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import whole_body_state_t
 
 __all__ = ["LinearController", "linear_task_t", "linear_tick_t"]
 
@@ -59,7 +59,7 @@ def linear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, 
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
     ``qs``: the configuration, then the model's
-    :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; the rest as
+    :meth:`~whole_body_control.model.WholeBody.kinematic_constants`; the rest as
     :func:`linear_task_t` and the solver take them (``settings``: the
     :class:`~whole_body_control.control.common.SolverSettings` packed).  Returns ``(u_f,
     q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept, x_err, x)``, ``x``

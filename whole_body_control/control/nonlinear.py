@@ -32,7 +32,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import (
     ControlLaw,
@@ -44,7 +43,8 @@ from whole_body_control.control.common import (
     whole_body_solve_t,
 )
 from whole_body_control.jit import jit, pack
-from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 
 __all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
            "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t", "nonlinear_tick_t"]
@@ -211,7 +211,7 @@ def nonlinear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[floa
     inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
 
     ``qs``: this tick's configuration, and the model's
-    :meth:`~whole_body_control.kinematics.WholeBody.kinematic_constants`; ``x_prev``,
+    :meth:`~whole_body_control.model.WholeBody.kinematic_constants`; ``x_prev``,
     ``Xi_prev`` (``have_prev``): the last tick's pose and spatial twist Jacobian, where a tracked
     reference evaluates the last command ``q_dot_prev`` (module doc); the reference as in the
     solver; ``u_prev``: the last command sent; ``gains_packed`` and ``settings``: the

@@ -80,12 +80,12 @@ def damped_pinv_solve(A: np.ndarray, b: np.ndarray, damping: float, singular_reg
     further ones are null directions of a redundant robot.
 
     Computed on the smaller Gram matrix (``A A^T`` for the 6-row tasks the laws build, see
-    :func:`~whole_body_control.dual_quaternion.tangent_factor`): its eigenvalues give the singular
-    values and, when none is null, ``u = A^T (A A^T + lambda^2 I)^-1 b`` is one 6 x 6 solve.  That
-    is a third of an SVD's time.  Squaring loses half the digits of the smallest singular values,
-    so directions with ``sigma < ~3e-7 sigma_max`` count as null (exact rank loss, handled by an
-    eigen-decomposition); inside the singular region (``sigma < 0.02`` by default) the damping
-    keeps the solution bounded anyway.
+    :func:`~whole_body_control.model.dual_quaternion.tangent_factor`): its eigenvalues give the
+    singular values and, when none is null, ``u = A^T (A A^T + lambda^2 I)^-1 b`` is one 6 x 6
+    solve.  That is a third of an SVD's time.  Squaring loses half the digits of the smallest
+    singular values, so directions with ``sigma < ~3e-7 sigma_max`` count as null (exact rank loss,
+    handled by an eigen-decomposition); inside the singular region (``sigma < 0.02`` by default)
+    the damping keeps the solution bounded anyway.
     """
     A = np.ascontiguousarray(A, dtype=float)
     b = np.ascontiguousarray(b, dtype=float)

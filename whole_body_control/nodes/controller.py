@@ -40,11 +40,10 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.lockstep import LockstepBuffer
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
@@ -60,6 +59,7 @@ from whole_body_control.nodes.conversions import (
     velocity_from_twist_msg,
 )
 from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.lockstep import LockstepBuffer
 from whole_body_control.nodes.params import (
     check_sets,
     declare,
@@ -68,12 +68,12 @@ from whole_body_control.nodes.params import (
     validate_controller_change,
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
+from whole_body_control.nodes.timing import LoopStats
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
-from whole_body_control.sensing import BasePosePredictor
-from whole_body_control.simulation import HoldCounter, StopCriterion
-from whole_body_control.state_layout import state_labels, state_vector
-from whole_body_control.timing import LoopStats
+from whole_body_control.records.state_layout import state_labels, state_vector
+from whole_body_control.sim.runner import HoldCounter, StopCriterion
+from whole_body_control.sim.sensing import BasePosePredictor
 
 __all__ = ["PARAMETERS", "SPEC", "ControllerNode", "main"]
 

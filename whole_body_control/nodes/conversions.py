@@ -14,7 +14,7 @@ from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from whole_body_control import dual_quaternion as dq
+from whole_body_control.model import dual_quaternion as dq
 
 __all__ = [
     "InputError",
@@ -133,7 +133,7 @@ def odometry_msg(q_base: np.ndarray, v: float, w: float, stamp: Time, frame_id: 
 def transform_msgs(transforms: Sequence[tuple[str, str, np.ndarray]], stamp: Time
                    ) -> list[TransformStamped]:
     """geometry_msgs/TransformStamped of ``(parent, child, unit dual quaternion)`` triples
-    (:mod:`whole_body_control.tf_tree`), for a tf2_msgs/TFMessage."""
+    (:mod:`whole_body_control.model.tf_tree`), for a tf2_msgs/TFMessage."""
     out = []
     for parent, child, x in transforms:
         msg = TransformStamped()

@@ -39,9 +39,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ConfigError
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import pose_msg, twist_msg
 from whole_body_control.nodes.lifecycle import run_node

@@ -1,7 +1,7 @@
 """``kinematic_robot``: closes the loop in place of the real robot.
 
 Subscribes ``wheel_velocities`` ([right, left], rad/s) and ``arm_joint_velocities`` (rad/s, in
-the configured joint order), integrates them with :class:`whole_body_control.simulation.
+the configured joint order), integrates them with :class:`whole_body_control.sim.plant.
 KinematicPlant` (hard joint and speed limits) and publishes ``base_pose`` (PoseStamped, world
 frame, as the ceiling tracker would), ``odom`` (nav_msgs/Odometry: the true pose in ``odom``,
 the last step's twist in the body frame ``base_link``, covariances set, every step, at the same
@@ -35,7 +35,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from whole_body_control.config import ConfigError
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model.tf_tree import dynamic_transforms, static_transforms
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     base_pose_msg,
@@ -47,8 +48,7 @@ from whole_body_control.nodes.conversions import (
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
-from whole_body_control.simulation import KinematicPlant
-from whole_body_control.tf_tree import dynamic_transforms, static_transforms
+from whole_body_control.sim.plant import KinematicPlant
 
 try:  # a full ROS install has it; the PyPI packages do not
     from tf2_msgs.msg import TFMessage

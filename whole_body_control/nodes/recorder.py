@@ -33,12 +33,12 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from whole_body_control import __version__
-from whole_body_control.bag_io import BagError, BagWriter
 from whole_body_control.config import ConfigError
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import declare
 from whole_body_control.nodes.qos import RELIABLE_DEEP
+from whole_body_control.records.bag_io import BagError, BagWriter
 
 __all__ = ["DEFAULT_TOPICS", "PARAMETERS", "SPEC", "RecorderNode", "main"]
 

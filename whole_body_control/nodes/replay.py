@@ -27,10 +27,10 @@ from rclpy.node import Node
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
-from whole_body_control.bag_io import BagError, read_metadata
 from whole_body_control.nodes.conversions import seconds_to_stamp
 from whole_body_control.nodes.qos import RELIABLE_DEEP
-from whole_body_control.verify import verify_bag
+from whole_body_control.records.bag_io import BagError, read_metadata
+from whole_body_control.records.verify import verify_bag
 
 __all__ = ["main", "published_name"]
 

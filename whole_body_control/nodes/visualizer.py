@@ -4,10 +4,10 @@ RViz and Foxglove draw MarkerArrays without TF or a URDF, so this shows the robo
 ``base_pose`` (or ``odom``) and ``joint_states`` come from -- the kinematic robot, a bag being
 replayed, the real robot.  At ``rate`` Hz (bounded: markers are for eyes, not for control) it
 publishes, in ``frame_id``: the base (a disc), the arm's links (a line through every DH frame's
-origin, from :func:`whole_body_control.tf_tree.frame_poses`: where the controller's kinematics
-puts them) and joints (spheres), the end effector and the goal (arrows along their x axes), the
-planned end-effector and base paths (``planned_path``, ``planned_base_path``) and the driven
-ones (the last ``trail`` points).
+origin, from :func:`whole_body_control.model.tf_tree.frame_poses`: where the controller's
+kinematics puts them) and joints (spheres), the end effector and the goal (arrows along their x
+axes), the planned end-effector and base paths (``planned_path``, ``planned_base_path``) and the
+driven ones (the last ``trail`` points).
 """
 
 from __future__ import annotations
@@ -25,8 +25,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.tf_tree import frame_poses
+from whole_body_control.model.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
     InputError,
@@ -38,8 +40,6 @@ from whole_body_control.nodes.conversions import (
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
 from whole_body_control.nodes.qos import RELIABLE_DEEP
-from whole_body_control.tf_tree import frame_poses
-from whole_body_control.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
 
 __all__ = ["PARAMETERS", "SPEC", "VisualizerNode", "arm_points", "main"]
 

@@ -1,7 +1,7 @@
 """``add_tf``: add ``/tf``, ``/tf_static`` and ``/robot_description`` to bags of this package.
 
 Bags ``experiment`` records have them already; this adds them to older ones and to bags the
-recorder wrote by hand (``whole_body_control.bag_frames``), so Foxglove's 3D panel and RViz
+recorder wrote by hand (``whole_body_control.records.bag_frames``), so Foxglove's 3D panel and RViz
 show the robot model moving.
 """
 
@@ -11,9 +11,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from whole_body_control.bag_frames import add_robot_frames
-from whole_body_control.bag_io import BagError
 from whole_body_control.config import ConfigError
+from whole_body_control.records.bag_frames import add_robot_frames
+from whole_body_control.records.bag_io import BagError
 
 
 def main(argv: Sequence[str] | None = None) -> int:

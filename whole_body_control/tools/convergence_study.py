@@ -1,13 +1,13 @@
 """``python -m whole_body_control.tools.convergence_study``: where each formulation converges.
 
-Runs every variant on the same seeded goal sets (:func:`~whole_body_control.scenarios.goal_set`:
-``ahead``, ``any-heading``, ``behind``) from the default start and prints a Markdown table:
-goals converged (||vec8(1 - x~)|| < 1e-3 to the goal, held for 50 ticks, within 60 s), median and
-worst ticks, the largest wheel speed, the median effort, the worst joint-limit excess and
-whether any command was not finite.  ``--tracking`` prints the tracking table instead: moving
-goals (line, circle) from the start's end-effector pose carried 0.3 m ahead, the largest error
-from 15 s on, with exact sensing and with the base pose of a ceiling tracker (30 Hz, 50 ms
-late, 5 mm / 0.01 rad noise), without and with the latency compensation.
+Runs every variant on the same seeded goal sets
+(:func:`~whole_body_control.sim.scenarios.goal_set`: ``ahead``, ``any-heading``, ``behind``) from
+the default start and prints a Markdown table: goals converged (||vec8(1 - x~)|| < 1e-3 to the
+goal, held for 50 ticks, within 60 s), median and worst ticks, the largest wheel speed, the median
+effort, the worst joint-limit excess and whether any command was not finite.  ``--tracking`` prints
+the tracking table instead: moving goals (line, circle) from the start's end-effector pose carried
+0.3 m ahead, the largest error from 15 s on, with exact sensing and with the base pose of a ceiling
+tracker (30 Hz, 50 ms late, 5 mm / 0.01 rad noise), without and with the latency compensation.
 docs/reaching_and_tracking.md quotes both.  Runs go over all cores (a process pool).
 """
 
@@ -21,15 +21,17 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import make_controller
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import GoalMotion
-from whole_body_control.progress import bar
-from whole_body_control.scenarios import GOAL_SETS, goal_set
-from whole_body_control.sensing import BasePosePredictor, TrackerModel
-from whole_body_control.simulation import KinematicPlant, Phase, metrics, run_closed_loop
+from whole_body_control.sim.metrics import metrics
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import Phase, run_closed_loop
+from whole_body_control.sim.scenarios import GOAL_SETS, goal_set
+from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
+from whole_body_control.tools.progress import bar
 from whole_body_control.tools.study import Case, run_case
 
 Q_START = np.array([0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3])

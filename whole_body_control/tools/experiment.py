@@ -39,30 +39,26 @@ from typing import Any
 import yaml
 
 from whole_body_control import __version__
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.analysis import write_report
-from whole_body_control.bag_frames import add_robot_frames
-from whole_body_control.bag_io import BagError, read_metadata, trajectory_from_bag
-from whole_body_control.children import popen
 from whole_body_control.config import ConfigError, RobotConfig, flatten
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.nodes.run_watcher import RunWatcher, ros_session
-from whole_body_control.progress import bar
-from whole_body_control.scenarios import (
+from whole_body_control.records.bag_frames import add_robot_frames
+from whole_body_control.records.bag_io import BagError, read_metadata, trajectory_from_bag
+from whole_body_control.records.verify import verify_bag
+from whole_body_control.report.analysis import write_report
+from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+from whole_body_control.sim.runner import StopCriterion, Trajectory
+from whole_body_control.sim.scenarios import (
     TABLE_LEGEND,
     RunSpec,
     Scenario,
     format_table,
     load_scenario,
 )
-from whole_body_control.simulation import (
-    REAL_ROBOT_CRITERION,
-    StopCriterion,
-    Trajectory,
-    metrics,
-)
-from whole_body_control.verify import verify_bag
+from whole_body_control.tools.children import popen
+from whole_body_control.tools.progress import bar
 
 __all__ = ["main", "node_params", "run_experiment"]
 

@@ -11,14 +11,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from whole_body_control.analysis import (
+from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.report.analysis import (
     plot_error_and_commands,
     plot_error_coefficients,
     plot_joints,
     plot_paths,
 )
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.scenarios import load_scenario, run_scenario
+from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
 
 def main(argv: list[str] | None = None) -> int:

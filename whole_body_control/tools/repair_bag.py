@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from whole_body_control.bag_io import BagError, repair_bag
+from whole_body_control.records.bag_io import BagError, repair_bag
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -15,17 +15,18 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from whole_body_control.analysis import write_report
-from whole_body_control.bag_io import (
+from whole_body_control.config import default_config_dir
+from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.records.bag_io import (
     BagError,
     read_metadata,
     robot_config_from_bag,
     trajectory_from_bag,
 )
-from whole_body_control.config import default_config_dir
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.scenarios import load_scenario
-from whole_body_control.simulation import REAL_ROBOT_CRITERION, StopCriterion, metrics
+from whole_body_control.report.analysis import write_report
+from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+from whole_body_control.sim.runner import StopCriterion
+from whole_body_control.sim.scenarios import load_scenario
 
 
 def _thesis_figures(scenarios: set[str]) -> dict:

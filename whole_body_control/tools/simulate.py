@@ -14,7 +14,12 @@ import sys
 from collections.abc import Sequence
 
 from whole_body_control.config import ConfigError
-from whole_body_control.scenarios import TABLE_LEGEND, format_table, load_scenario, run_scenario
+from whole_body_control.sim.scenarios import (
+    TABLE_LEGEND,
+    format_table,
+    load_scenario,
+    run_scenario,
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -5,11 +5,11 @@
           [--scheduler ADDRESS] [--workers N]
 
 Goals come from seeded sets by kind (``ahead``, ``any-heading``, ``behind``: goal
-configurations around the robot, :func:`~whole_body_control.scenarios.goal_set`; ``moving``:
+configurations around the robot, :func:`~whole_body_control.sim.scenarios.goal_set`; ``moving``:
 lines and circles at seeded speeds, headings and radii, from the start's end-effector pose),
 from a scenario's phases, or from a YAML file of goal configurations.  Every goal is run with
 every cell of the grid (laws x parameter values) in the compiled closed loop
-(:func:`~whole_body_control.batch.simulate`: the same kernels the controller node's step runs,
+(:func:`~whole_body_control.sim.batch.simulate`: the same kernels the controller node's step runs,
 and the same trajectory as the single-run runner, tick for tick), one run per goal and cell,
 each reduced to a summary: nothing of a run's trajectory is kept, so a study's memory does not
 grow with its length.
@@ -43,10 +43,6 @@ from typing import Any
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.analysis import save_figure
-from whole_body_control.batch import simulate
-from whole_body_control.children import die_with_parent
 from whole_body_control.config import (
     ConfigError,
     ControllerConfig,
@@ -56,29 +52,30 @@ from whole_body_control.config import (
     read_yaml,
 )
 from whole_body_control.control import make_controller
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import GoalMotion
-from whole_body_control.progress import bar
-from whole_body_control.scenarios import GOAL_SETS, goal_set, load_scenario
-from whole_body_control.simulation import (
-    KinematicPlant,
-    Phase,
-    StopCriterion,
-    metrics,
-    run_closed_loop,
-)
+from whole_body_control.report.analysis import save_figure
+from whole_body_control.sim.batch import simulate
+from whole_body_control.sim.metrics import metrics
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
+from whole_body_control.sim.scenarios import GOAL_SETS, goal_set, load_scenario
+from whole_body_control.tools.children import die_with_parent
+from whole_body_control.tools.progress import bar
 
 __all__ = ["GOAL_KINDS", "Case", "Cell", "cases_for", "convergence_map", "gains_heatmap",
            "main", "moving_goals", "run_case", "run_case_stepwise", "run_cases", "summarize",
            "write_tables"]
 
-#: Goal sets by kind: the fixed ones of :data:`~whole_body_control.scenarios.GOAL_SETS` and
+#: Goal sets by kind: the fixed ones of :data:`~whole_body_control.sim.scenarios.GOAL_SETS` and
 #: ``moving``.
 GOAL_KINDS = (*GOAL_SETS, "moving")
 #: The default start: the shipped scenarios' configuration.
 Q_START = (0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3)
-#: A moving goal is judged from this time on (s): the robot has caught up by then.
-TRACKING_FROM = 15.0
+#: The figures of a run's summary a study keeps (:data:`~whole_body_control.sim.metrics.SUMMARY`).
+FIGURES = ("effort", "peak_command", "peak_wheel_speed", "peak_acceleration", "final_error",
+           "max_error_after_15s", "limit_excess", "finite")
 #: A moving goal's run (s).
 TRACKING_TIME = 30.0
 
@@ -113,7 +110,7 @@ def _model(robot: RobotConfig) -> WholeBody:
 
 
 def run_case(case: Case) -> dict[str, float]:
-    """Run ``case`` compiled (:func:`~whole_body_control.batch.simulate`) and reduce it to its
+    """Run ``case`` compiled (:func:`~whole_body_control.sim.batch.simulate`) and reduce it to its
     summary (seconds, rad/s, rad/s^2; NaN where a figure does not apply): ``reached``,
     ``ticks`` and ``time`` to converge, ``effort`` (Table 5.1), ``peak_command`` (max
     ||u_f||), ``peak_wheel_speed``, ``peak_acceleration``, ``final_error``,
@@ -124,24 +121,17 @@ def run_case(case: Case) -> dict[str, float]:
         assert case.goal is not None
         run = simulate(model, case.controller, start, np.array(case.goal),
                        max_time=case.max_time, stop=StopCriterion(case.threshold,
-                                                                  case.hold_ticks),
-                       late_from=TRACKING_FROM)
+                                                                  case.hold_ticks))
     else:
         run = simulate(model, case.controller, start, _motion(model, case).reference,
-                       max_time=TRACKING_TIME, stop=None, late_from=TRACKING_FROM)
-    out = run.summary
-    return _summary(case, run.converged_tick, {
-        "effort": out["effort"], "peak_command": out["peak_command"],
-        "peak_wheel_speed": out["peak_wheel_speed"],
-        "peak_acceleration": out["peak_acceleration"], "final_error": out["final_error"],
-        "max_error_after_15s": out["max_error_late"], "limit_excess": out["limit_excess"],
-        "finite": out["finite"]})
+                       max_time=TRACKING_TIME, stop=None)
+    return _summary(case, run.converged_tick, run.summary)
 
 
 def run_case_stepwise(case: Case) -> dict[str, float]:
     """:func:`run_case` through the single-run runner
-    (:func:`~whole_body_control.simulation.run_closed_loop`, the controller's Python step each
-    tick, as the node runs it) and :func:`~whole_body_control.simulation.metrics` on its
+    (:func:`~whole_body_control.sim.runner.run_closed_loop`, the controller's Python step each
+    tick, as the node runs it) and :func:`~whole_body_control.sim.metrics.metrics` on its
     trajectory: the same summary, computed independently, and slower."""
     model = _model(case.robot)
     start = np.array(case.start)
@@ -156,12 +146,7 @@ def run_case_stepwise(case: Case) -> dict[str, float]:
         traj = run_closed_loop(law, plant, [Phase(_motion(model, case).reference, stop=None,
                                                   max_time=TRACKING_TIME)])
     m = metrics(traj)
-    u = np.asarray(traj.u_f)
-    figures = {k: m[k] for k in ("effort", "peak_wheel_speed", "peak_acceleration",
-                                 "final_error", "max_error_after_15s", "limit_excess")}
-    figures["peak_command"] = float(np.linalg.norm(u, axis=1).max()) if len(u) else 0.0
-    figures["finite"] = float(np.isfinite(u).all())
-    return _summary(case, traj.converged_tick, figures)
+    return _summary(case, traj.converged_tick, {k: m[k] for k in FIGURES})
 
 
 def _motion(model: WholeBody, case: Case) -> GoalMotion:
@@ -172,7 +157,7 @@ def _motion(model: WholeBody, case: Case) -> GoalMotion:
 
 def _summary(case: Case, converged: float | None, figures: dict[str, float]
              ) -> dict[str, float]:
-    """A run's summary: whether it reached the goal, when, and its ``figures``."""
+    """A run's summary: whether it reached the goal, when, and its :data:`FIGURES`."""
     ticks = math.nan
     if case.motion is None:
         reached = converged is not None
@@ -183,7 +168,7 @@ def _summary(case: Case, converged: float | None, figures: dict[str, float]
         reached = bool(figures["max_error_after_15s"] < case.threshold)
         time = math.nan
     return {"reached": float(reached), "ticks": ticks, "time": float(time),
-            **{k: float(v) for k, v in figures.items()}}
+            **{k: float(figures[k]) for k in FIGURES}}
 
 
 def _ahead_of(model: WholeBody, start: np.ndarray) -> np.ndarray:

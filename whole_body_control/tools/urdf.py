@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from whole_body_control.config import ConfigError, load_robot_config
-from whole_body_control.urdf import robot_urdf
+from whole_body_control.model.urdf import robot_urdf
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import RobotConfig, load_robot_config
 from whole_body_control.jit import jit
-from whole_body_control.kinematics.base import DifferentialDriveBase, base_fkm_t
-from whole_body_control.kinematics.serial_arm import SerialArm, dh_chain_t
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.base import DifferentialDriveBase, base_fkm_t
+from whole_body_control.model.serial_arm import SerialArm, dh_chain_t
 
-__all__ = ["PURE", "WholeBody", "WholeBodyState", "whole_body_state_t"]
+__all__ = ["PURE", "WholeBody", "WholeBodyState", "body_twist", "body_twist_jacobian",
+           "body_twist_t", "whole_body_state_t"]
 
 
 #: Rows of ``H-(x)`` (and of vec8) that hold the pure part of a dual quaternion: i, j, k, eps i..k.
@@ -149,3 +150,29 @@ def whole_body_state_t(q: Sequence[float] | np.ndarray, x_b_m: tuple[float, ...]
         Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
         frame = dh_chain_t(frame, links[i], theta[i], q[3 + i])
     return dq.mult_t(frame, x_n_e), Xi
+
+
+def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
+    """``J_b`` (6, 3 + n): the end effector's body twist ``[w; v] = J_b q_dot`` at ``q``."""
+    state = model.state(q)
+    return dq.twist_adjoint_apply_t(dq.conj_t(state.x_t), state.Xi)
+
+
+@jit
+def body_twist_t(x: tuple[float, ...], Xi: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at pose ``x`` with spatial twist
+    Jacobian ``Xi`` (:class:`WholeBodyState`) under rates ``q_dot``."""
+    J = dq.twist_adjoint_apply_t(dq.conj_t(x), Xi)
+    # A loop, not BLAS: its rounding does not depend on where q_dot sits in memory, so one
+    # sample and a row of many give the same bits.
+    w = np.zeros(6)
+    for r in range(6):
+        for k in range(J.shape[1]):
+            w[r] += J[r, k] * q_dot[k]
+    return np.array([0.0, w[0], w[1], w[2], 0.0, w[3], w[4], w[5]])
+
+
+def body_twist(model: WholeBody, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """The end effector's body twist ``xi = 2 x* x_dot`` (8,) at ``q`` under rates ``q_dot``."""
+    state = model.state(q)
+    return body_twist_t(state.x_t, state.Xi, np.asarray(q_dot, dtype=float))

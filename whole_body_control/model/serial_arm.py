@@ -8,8 +8,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.jit import jit
+from whole_body_control.model import dual_quaternion as dq
 
 __all__ = ["SerialArm", "dh_chain_t"]
 

@@ -1,117 +1,23 @@
-"""Kinematic plant and pure closed-loop runs, without ROS.
-
-:class:`KinematicPlant` integrates wheel speeds and arm joint rates with hard limits (a joint stops
-at its limit, a wheel turns no faster than its limit).  :func:`run_closed_loop` closes the loop
-with a controller tick by tick and records a :class:`Trajectory`; :func:`metrics` summarises it
-(effort of Table 5.1 and the rest).  The ROS kinematic robot node wraps the same plant, so the
-multi-process experiments and these runs share the same math tick for tick.
-"""
+"""Closed-loop runs without ROS: :func:`run_closed_loop` steps a controller against a plant
+tick by tick, through the phases of a run, and records a :class:`Trajectory`;
+:class:`StopCriterion` and :class:`HoldCounter` say when a phase has converged (the node
+uses the same two)."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
-import numpy.typing as npt
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.control import Controller, Reference, StepResult
-from whole_body_control.jit import jit, pack
-from whole_body_control.kinematics.base import body_speeds_t
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.sensing import BasePosePredictor, TrackerModel, unicycle_step_t
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
 
-__all__ = [
-    "HoldCounter",
-    "KinematicPlant",
-    "Phase",
-    "PlantLimits",
-    "StopCriterion",
-    "Trajectory",
-    "metrics",
-    "overshoot",
-    "plant_step_t",
-    "run_closed_loop",
-]
-
-
-#: The thesis's stop criterion on the real robot: ||vec8(1 - x~)|| < 0.04 (section 5.1).
-REAL_ROBOT_CRITERION = 0.04
-
-
-class KinematicPlant:
-    """Unicycle base plus single-integrator arm joints, with hard speed and position limits.
-
-    ``q = [x, y, phi, theta...]``.  The base moves on the exact arc of constant ``v, w`` over a
-    step, so the plant is not the controller's first-order model.
-    """
-
-    def __init__(self, model: WholeBody, q0: npt.ArrayLike) -> None:
-        self.model = model
-        self.q = model.check_q(q0).copy()
-        self.wheel_positions = np.zeros(2)
-        #: The plant's limits as :func:`plant_step_t` takes them (packed).
-        self.limits = pack(PlantLimits.of(model))
-        #: ``(v, w)`` of the last step (m/s, rad/s): what wheel odometry measures.
-        self.body_speeds = (0.0, 0.0)
-
-    def step(self, u_f: np.ndarray, dt: float) -> None:
-        """Apply ``u_f = [w_right, w_left, theta_dot...]`` (rad/s) for ``dt`` seconds."""
-        self.q, wheels, v, w = plant_step_t(self.q, np.asarray(u_f, dtype=float), float(dt),
-                                            self.limits)
-        self.body_speeds = (v, w)
-        self.wheel_positions += wheels * dt
-
-
-class PlantLimits(NamedTuple):
-    """The plant's hard limits and wheel geometry, as :func:`plant_step_t` takes them."""
-
-    wheel_speed_max: float
-    #: a base that cannot move (its wheels are held)
-    fixed: bool
-    wheel_radius: float
-    half_wheel_separation: float
-    joint_velocity_max: np.ndarray
-    q_min: np.ndarray
-    q_max: np.ndarray
-
-    @classmethod
-    def of(cls, model: WholeBody) -> PlantLimits:
-        """The limits of ``model``'s robot."""
-        b = model.config.base
-        return cls(float(b.wheel_speed_max), bool(b.fixed), float(b.wheel_radius),
-                   float(b.half_wheel_separation), model.joint_velocity_max.copy(),
-                   model.q_min.copy(), model.q_max.copy())
-
-
-@jit
-def plant_step_t(q: np.ndarray, u_f: np.ndarray, dt: float, limits: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """``(q', wheels, v, w)``: the configuration after applying ``u_f`` for ``dt`` s, the wheel
-    speeds applied (clipped to their limit, zero for a fixed base) and the body speeds;
-    ``limits``: :class:`PlantLimits` :func:`~whole_body_control.jit.pack`-ed.
-
-    Joint rates are clipped to their speed limits and positions to the joint limits; the base
-    moves on the exact arc of constant ``v, w``.
-    """
-    lim = limits[0]
-    n = q.shape[0] - 3
-    wheels = np.zeros(2)
-    if not lim.fixed:
-        for i in range(2):
-            wheels[i] = min(max(u_f[i], -lim.wheel_speed_max), lim.wheel_speed_max)
-    v, w = body_speeds_t(wheels[0], wheels[1], lim.wheel_radius, lim.half_wheel_separation)
-    out = np.empty_like(q)
-    out[0], out[1], out[2] = unicycle_step_t(q[0], q[1], q[2], v, w, dt)
-    for j in range(n):
-        vmax = lim.joint_velocity_max[j]
-        rate = min(max(u_f[2 + j], -vmax), vmax)
-        out[3 + j] = min(max(q[3 + j] + rate * dt, lim.q_min[j]), lim.q_max[j])
-    return out, wheels, v, w
+__all__ = ["DEFAULT_STOP", "HoldCounter", "Phase", "StopCriterion", "Trajectory",
+           "run_closed_loop"]
 
 
 @dataclass(frozen=True)
@@ -317,85 +223,3 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
         traj.phase_converged.append(converged)
     traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None
     return traj
-
-
-def overshoot(x_err: np.ndarray, *, significant: float = 0.05) -> float:
-    """Largest overshoot of the error's coefficients (Figs. 5.2, 5.3, 5.5), as a fraction.
-
-    For each coefficient of ``x~`` (rows of ``x_err``, shape (ticks, 8)) that starts at least
-    ``significant`` away from its final value, the furthest it swings past that final value,
-    relative to where it started.  0 for a monotone approach.
-    """
-    if len(x_err) < 2:
-        return 0.0
-    final = x_err[-1]
-    start = x_err[0] - final
-    worst = 0.0
-    for i in np.nonzero(np.abs(start) >= significant)[0]:
-        past = -(x_err[:, i] - final[i]) * math.copysign(1.0, start[i])
-        worst = max(worst, float(past.max()) / abs(float(start[i])))
-    return worst
-
-
-def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, float]:
-    """Summary figures of a run; effort and smoothness as in Table 5.1, SI units.
-
-    * ``ticks``: ticks run; ``time``: simulated seconds;
-    * ``effort``: ``sqrt(sum ||u_f||^2 T)`` (the thesis's sqrt(int ||u_f||^2 dt));
-    * ``smoothness``: ``sqrt(sum ||du_f/dt||^2 T)``, finite differences;
-    * ``peak_wheel_speed``, ``peak_joint_speed``: max abs (rad/s);
-    * ``peak_command_first_second``: max ``||u_f||`` in the first second (the initial jump);
-    * ``peak_wheel_acceleration``, ``peak_joint_acceleration``: max ``|du_f/dt|`` of a wheel, a
-      joint (rad/s^2, from rest: the first command's jump counts); ``peak_acceleration`` the
-      larger; ``peak_jerk``: max ``|d^2u_f/dt^2|`` of any entry (rad/s^3, finite differences);
-    * ``limit_excess``: worst joint excursion beyond its limits (rad, 0 if none);
-    * ``final_error``: ``||vec8(1 - x~)||`` at the last tick;
-    * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``;
-    * ``overshoot``: see :func:`overshoot`;
-    * ``max_error_after_15s``: the largest error to the goal from 15 s on (tracking a moving
-      goal; NaN for shorter runs);
-    * ``ticks_to_real_criterion``: the same for the thesis's real-robot criterion, 0.04 (ch. 5).
-    """
-    a = traj.arrays()
-    T = traj.period
-    u = a["u_f"]
-    du = np.diff(u, axis=0) / T if len(u) > 1 else np.zeros((0, u.shape[1] if u.ndim == 2 else 0))
-    q = a["q"]
-    excess = 0.0
-    if traj.q_min is not None and len(q):
-        arm = q[:, 3:]
-        excess = float(max(0.0, (arm - traj.q_max).max(), (traj.q_min - arm).max()))
-    first = max(1, round(1.0 / T))
-    out = {
-        "ticks": float(len(u)),
-        "time": float(len(u) * T),
-        "effort": float(math.sqrt(float((u * u).sum()) * T)),
-        "smoothness": float(math.sqrt(float((du * du).sum()) * T)),
-        "peak_wheel_speed": float(np.abs(u[:, :2]).max()) if len(u) else 0.0,
-        "peak_joint_speed": float(np.abs(u[:, 2:]).max()) if len(u) else 0.0,
-        "peak_command_first_second": float(np.linalg.norm(u[:first], axis=1).max())
-        if len(u) else 0.0,
-        "limit_excess": excess,
-        "final_error": float(a["goal_error"][-1]) if len(u) else float("nan"),
-        "converged": float(traj.converged_tick is not None),
-    }
-    # From rest: the command before the first is zero.
-    rest = np.vstack((np.zeros((1, u.shape[1])), u)) if len(u) else np.zeros((1, 0))
-    acc = np.diff(rest, axis=0) / T
-    jerk = np.diff(acc, axis=0) / T
-    out["peak_wheel_acceleration"] = float(np.abs(acc[:, :2]).max()) if len(u) else 0.0
-    out["peak_joint_acceleration"] = float(np.abs(acc[:, 2:]).max()) if len(u) else 0.0
-    out["peak_acceleration"] = max(out["peak_wheel_acceleration"],
-                                   out["peak_joint_acceleration"])
-    out["peak_jerk"] = float(np.abs(jerk).max()) if len(jerk) else 0.0
-    out["overshoot"] = overshoot(a["x_err"])
-    # Tracking a moving goal (issue 11's measure): the largest error from 15 s on.
-    late = a["goal_error"][round(15.0 / T):] if len(u) else np.zeros(0)
-    out["max_error_after_15s"] = float(np.max(late)) if len(late) else float("nan")
-    e = a["goal_error"]
-    for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),
-                           ("ticks_to_real_criterion", REAL_ROBOT_CRITERION)):
-        if threshold is not None and len(e):
-            above = np.nonzero(e >= threshold)[0]
-            out[key] = float(above[-1] + 1 if len(above) else 0)
-    return out

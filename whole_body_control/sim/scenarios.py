@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import (
     ConfigError,
     ControllerConfig,
@@ -33,19 +32,20 @@ from whole_body_control.config import (
     robot_config_from_flat,
 )
 from whole_body_control.control import make_controller
-from whole_body_control.kinematics.whole_body import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.base import wrap_angle
+from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import MOTIONS, GoalMotion
-from whole_body_control.sensing import BasePosePredictor, TrackerModel
-from whole_body_control.simulation import (
+from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import (
     DEFAULT_STOP,
-    REAL_ROBOT_CRITERION,
-    KinematicPlant,
     Phase,
     StopCriterion,
     Trajectory,
-    metrics,
     run_closed_loop,
 )
+from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
 
 __all__ = [
     "GOAL_SETS",
@@ -510,6 +510,6 @@ def goal_set(model: WholeBody, q_start: np.ndarray, kind: str, count: int, *, se
         arm = np.clip(q_start[3:] + rng.uniform(-arm_spread, arm_spread, model.n_arm),
                       model.q_min + margin, model.q_max - margin)
         base = [x0 + r * math.cos(bearing), y0 + r * math.sin(bearing),
-                math.remainder(heading, math.tau)]
+                wrap_angle(heading)]
         out.append(np.concatenate((base, arm)))
     return out

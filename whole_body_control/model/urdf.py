@@ -11,7 +11,7 @@ wheels (continuous joints about y, named as in ``robot.base.wheel_joint_names``)
 fixed child ``arm_frame_<i>`` is DH frame i (standard DH: Rz(theta) Tz(d) Tx(a) Rx(alpha)), and
 ``end_effector`` after the tool offset.  The arm's visuals are cylinders along d and a; the base
 is a disc with two wheels.  The forward kinematics of this URDF equals
-:meth:`WholeBody.fkm <whole_body_control.kinematics.whole_body.WholeBody.fkm>` (a test checks
+:meth:`WholeBody.fkm <whole_body_control.model.whole_body.WholeBody.fkm>` (a test checks
 1e-9 on seeded configurations).
 """
 

@@ -4,7 +4,7 @@
 subscriptions) and writes them untouched, with the topics' QoS profiles (bags without them replay
 badly, ros2/rosbag2#1237) and ``custom_data`` describing the run.  :func:`read_messages`
 deserializes a bag; :func:`trajectory_from_bag` rebuilds the controller's per-tick record so
-:func:`whole_body_control.simulation.metrics` applies to recorded runs exactly as to pure ones.
+:func:`whole_body_control.sim.metrics.metrics` applies to recorded runs exactly as to pure ones.
 """
 
 from __future__ import annotations
@@ -28,10 +28,10 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import RobotConfig, load_robot_config, robot_config_from_flat
-from whole_body_control.simulation import Trajectory
-from whole_body_control.state_layout import fields_of
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.records.state_layout import fields_of
+from whole_body_control.sim.runner import Trajectory
 
 __all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "pose_of",
            "read_messages", "read_metadata", "repair_bag", "robot_config_from_bag", "stamp_ns",
@@ -239,7 +239,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
     """The controller's per-tick record from a bag.
 
     With ``controller_state`` (this package's controller): one message per tick carries
-    everything (layout in :mod:`whole_body_control.state_layout`).  Without it (a bag from
+    everything (layout in :mod:`whole_body_control.records.state_layout`).  Without it (a bag from
     another controller or written by hand) and given the robot ``model``, the record is rebuilt
     from ``base_pose``, ``joint_states``, ``goal_pose`` and the two command topics
     (:func:`trajectory_from_streams`).

@@ -7,8 +7,8 @@ and every arm joint; per ``goal_pose`` one with ``world -> goal``; at the start 
 ``/tf_static`` message (``world -> odom``, the mount, the DH links' constant parts, the tool)
 and ``/robot_description`` (std_msgs/String: the URDF of the robot the bag records), both
 offered transient local so a late subscriber of a replay still gets them.  The tree and the URDF
-come from :mod:`whole_body_control.tf_tree` and :mod:`whole_body_control.urdf`, so Foxglove's 3D
-panel and RViz draw the robot the controller modelled.  No rclpy here.
+come from :mod:`whole_body_control.model.tf_tree` and :mod:`whole_body_control.model.urdf`, so
+Foxglove's 3D panel and RViz draw the robot the controller modelled.  No rclpy here.
 """
 
 from __future__ import annotations
@@ -22,8 +22,17 @@ from typing import Any
 import numpy as np
 from rosbags.rosbag2 import Reader
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.bag_io import (
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.tf_tree import (
+    GOAL_FRAME,
+    WORLD_FRAME,
+    Transform,
+    dynamic_transforms,
+    static_transforms,
+)
+from whole_body_control.model.urdf import robot_urdf
+from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.records.bag_io import (
     LATCHED_QOS,
     TYPESTORE,
     BagError,
@@ -34,15 +43,6 @@ from whole_body_control.bag_io import (
     robot_config_from_bag,
     stamp_ns,
 )
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.tf_tree import (
-    GOAL_FRAME,
-    WORLD_FRAME,
-    Transform,
-    dynamic_transforms,
-    static_transforms,
-)
-from whole_body_control.urdf import robot_urdf
 
 __all__ = ["FRAME_TOPICS", "add_robot_frames", "transform_message"]
 

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from whole_body_control.simulation import Trajectory
+from whole_body_control.sim.runner import Trajectory
 
 __all__ = [
     "plot_error_and_commands",
@@ -150,7 +150,7 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
 def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) -> Path:
     """Base and end-effector paths seen from above, the goal marked; planned paths (reference:
     planned) beside the driven ones."""
-    from whole_body_control import dual_quaternion as dq
+    from whole_body_control.model import dual_quaternion as dq
 
     fig, ax = plt.subplots()
     points = []
@@ -210,9 +210,9 @@ def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
                  metrics_of, thesis: Mapping[str, Any] | None = None,
                  animations: bool = True) -> list[Path]:
     """``report.md``, ``report.csv``, the PNGs and (``animations``) one GIF per run
-    (:func:`whole_body_control.animation.animate_run`) for ``runs`` in ``out``.
+    (:func:`whole_body_control.report.animation.animate_run`) for ``runs`` in ``out``.
 
-    ``metrics_of(traj)`` gives a run's figures (:func:`whole_body_control.simulation.metrics`).
+    ``metrics_of(traj)`` gives a run's figures (:func:`whole_body_control.sim.metrics.metrics`).
     ``thesis`` is a scenario's ``thesis:`` block (per-run ``effort``/``ticks`` and
     ``effort_ratio``); its figures are shown beside the measured ones.
     """
@@ -248,7 +248,7 @@ def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
     ]
     md += [""] + [f"![{p.stem}]({p.name})" for p in figures]
     if animations:
-        from whole_body_control.animation import animate_run
+        from whole_body_control.report.animation import animate_run
 
         movies = [animate_run(traj, model, out / f"{_file_name(name)}.gif", f"{title}: {name}")
                   for name, traj in runs.items()]

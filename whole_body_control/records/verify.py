@@ -23,8 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.bag_io import (
+from whole_body_control.config import (
+    ControllerConfig,
+)
+from whole_body_control.control import Reference, make_controller
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.planning import ReferenceGenerator
+from whole_body_control.records.bag_io import (
     BagError,
     arm_configuration,
     base_configuration,
@@ -34,13 +40,7 @@ from whole_body_control.bag_io import (
     robot_config_from_bag,
     stamp_ns,
 )
-from whole_body_control.config import (
-    ControllerConfig,
-)
-from whole_body_control.control import Reference, make_controller
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.state_layout import fields_of
+from whole_body_control.records.state_layout import fields_of
 
 __all__ = ["VerifyResult", "controller_config_from_bag", "verify_bag"]
 

@@ -1,6 +1,6 @@
 """The robot's transform tree (what /tf and /tf_static carry), from the model; no ROS here.
 
-Frames as in :mod:`whole_body_control.urdf`: ``world`` -> ``odom`` (static identity: the
+Frames as in :mod:`whole_body_control.model.urdf`: ``world`` -> ``odom`` (static identity: the
 kinematic robot's odometry is exact) -> ``base_link`` (the base pose) -> the wheels and
 ``arm_base`` -> ``arm_link_i`` (joint i's rotation, ``dh_theta`` offset included) ->
 ``arm_frame_i`` (static: Tz(d) Tx(a) Rx(alpha)) -> ... -> ``end_effector`` (static tool
@@ -15,9 +15,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.urdf import (
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.urdf import (
     ARM_BASE_FRAME,
     BASE_FRAME,
     EFFECTOR_FRAME,
@@ -25,6 +24,7 @@ from whole_body_control.urdf import (
     arm_frames,
     arm_links,
 )
+from whole_body_control.model.whole_body import WholeBody
 
 __all__ = ["GOAL_FRAME", "ODOM_FRAME", "WORLD_FRAME", "Transform", "dynamic_transforms",
            "frame_poses", "static_transforms"]

@@ -1,7 +1,7 @@
 """Runs as moving pictures: an animated GIF of a recorded or simulated run (matplotlib, Agg).
 
 Each frame shows the robot from above and in 3D -- the base, the arm's links through every DH
-frame (:func:`whole_body_control.tf_tree.frame_poses`, the controller's kinematics), the end
+frame (:func:`whole_body_control.model.tf_tree.frame_poses`, the controller's kinematics), the end
 effector's and the goal's frames, the planned and the driven paths -- beside the error to the
 goal (log scale) and the commands, with the time.  GIF, written by Pillow (which matplotlib
 brings): every browser, GitHub and Foxglove's markdown show it; MP4 would need an encoder the
@@ -23,11 +23,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
-from whole_body_control import dual_quaternion as dq
-from whole_body_control.kinematics.whole_body import WholeBody
-from whole_body_control.simulation import Trajectory
-from whole_body_control.tf_tree import frame_poses
-from whole_body_control.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.tf_tree import frame_poses
+from whole_body_control.model.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
+from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.sim.runner import Trajectory
 
 __all__ = ["FPS", "MAX_FRAMES", "animate_run", "frame_ticks"]
 

@@ -1,10 +1,10 @@
 """Closed-loop runs compiled whole: the controller, the plant and the stop criterion in one loop.
 
-:func:`simulate` gives, run for run, what :func:`~whole_body_control.simulation.run_closed_loop`
+:func:`simulate` gives, run for run, what :func:`~whole_body_control.sim.runner.run_closed_loop`
 gives for the same controller, start and goal -- the same kernels tick for tick (the law's
 :func:`~whole_body_control.control.nonlinear.nonlinear_tick_t` or
 :func:`~whole_body_control.control.linear.linear_tick_t`, the plant's
-:func:`~whole_body_control.simulation.plant_step_t`) -- but the loop around them is compiled too
+:func:`~whole_body_control.sim.plant.plant_step_t`) -- but the loop around them is compiled too
 (:func:`closed_loop_t`), and it keeps a summary instead of the trajectory: memory does not grow
 with a run's length.  A decimated trace (every ``trace_every`` ticks) is kept on request.
 ``study`` spreads such runs over processes (each worker takes chunks of them) or a cluster.
@@ -25,21 +25,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from whole_body_control import dual_quaternion as dq
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference, SolverSettings, planned_arrays
 from whole_body_control.control.linear import linear_tick_t
 from whole_body_control.control.nonlinear import NonlinearGains, nonlinear_tick_t
 from whole_body_control.jit import jit, pack
-from whole_body_control.kinematics.whole_body import WholeBody, whole_body_state_t
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.simulation import DEFAULT_STOP, PlantLimits, StopCriterion, plant_step_t
+from whole_body_control.sim.metrics import (
+    SUMMARY,
+    TRACKING_FROM,
+    summary_add_t,
+    summary_start_t,
+    summary_values_t,
+)
+from whole_body_control.sim.plant import PlantLimits, plant_step_t
+from whole_body_control.sim.runner import DEFAULT_STOP, StopCriterion
 
 __all__ = ["Outcome", "References", "closed_loop_t", "sample_references", "simulate"]
 
-#: The summary's entries, in the order :func:`closed_loop_t` returns them.
-SUMMARY = ("ticks", "converged_tick", "effort", "peak_command", "peak_wheel_speed",
-           "peak_acceleration", "final_error", "max_error_late", "limit_excess", "finite")
 #: The trace's columns: time, configuration (3 + n), command (2 + n), the error to the
 #: reference and to the goal.
 TRACE = ("t", "q", "u_f", "error_norm", "goal_error")
@@ -106,7 +111,7 @@ def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndar
 
 @dataclass(frozen=True)
 class Outcome:
-    """A compiled run's summary (:data:`SUMMARY` but ``converged_tick``, SI units), the tick
+    """A compiled run's summary (:data:`~whole_body_control.sim.metrics.SUMMARY`), the tick
     its stop criterion held at (None: never) and, if asked for, its decimated trace
     (:data:`TRACE`)."""
 
@@ -122,15 +127,16 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
                   command_measure: bool, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
                   links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
                   gains: np.ndarray, K: float, feedforward: bool, settings: np.ndarray,
-                  plant: np.ndarray, late_tick: int, trace_every: int):
+                  plant: np.ndarray, trace_every: int):
     """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0`` on the references
     ``rx .. rflags`` (:class:`References`), with ``gains`` and ``settings`` packed
     (:func:`~whole_body_control.jit.pack`); stops once the error (or with ``command_measure``
     the command's norm) has stayed below ``threshold`` for ``hold_ticks`` ticks towards a final
     reference (``hold_ticks`` 0: never).  ``goal_conj``: the goal's conjugate, for the goal
-    error while a plan leads there; ``late_tick``: the tick from which ``max_error_late`` is
-    taken.  Returns the summary (:data:`SUMMARY`) and the trace arrays (:data:`TRACE`, every
-    ``trace_every`` ticks, none for 0) with the number of rows filled.
+    error while a plan leads there.  Returns the run's summary
+    (:data:`~whole_body_control.sim.metrics.SUMMARY`), the tick its stop criterion held at (-1:
+    never) and the trace arrays (:data:`TRACE`, every ``trace_every`` ticks, none for 0) with
+    the number of rows filled.
     """
     n = q0.shape[0] - 3
     st = settings[0]
@@ -143,10 +149,8 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
     q_dot_prev = np.zeros(3 + n)
     x_prev, Xi_prev = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
     have_prev = False
-    effort = peak_cmd = peak_wheel = peak_acc = excess = 0.0
-    late = -1.0
-    goal_error = math.nan
-    finite = True
+    summary = summary_start_t()
+    late_tick = round(TRACKING_FROM / T)
     below = 0
     converged = -1
     filled = 0
@@ -175,18 +179,8 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
         # The run's figures, from rest (the command before the first is zero).
-        square = 0.0
-        for j in range(2 + n):
-            square += u_f[j] * u_f[j]
-            peak_acc = max(peak_acc, abs(u_f[j] - u_prev[j]) / T)
-            finite = finite and math.isfinite(u_f[j])
-        effort += square
-        peak_cmd = max(peak_cmd, math.sqrt(square))
-        peak_wheel = max(peak_wheel, abs(u_f[0]), abs(u_f[1]))
-        for j in range(n):
-            excess = max(excess, q[3 + j] - st.q_max[j], st.q_min[j] - q[3 + j])
-        if k >= late_tick:
-            late = max(late, goal_error)
+        square = summary_add_t(summary, k, u_f, u_prev, q, goal_error, T, st.q_min, st.q_max,
+                               late_tick)
         if trace_every > 0 and k % trace_every == 0:
             tr_t[filled] = k * T
             tr_q[filled] = q
@@ -201,22 +195,18 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
         if hold_ticks > 0 and below >= hold_ticks:
             converged = k
             break
-    summary = np.array([float(k), float(converged), math.sqrt(effort * T), peak_cmd,
-                        peak_wheel, peak_acc, goal_error, late if late >= 0.0 else math.nan,
-                        excess, 1.0 if finite else 0.0])
-    return summary, tr_t, tr_q, tr_u, tr_e, tr_g, filled
+    return summary_values_t(summary, T), converged, tr_t, tr_q, tr_u, tr_e, tr_g, filled
 
 
 def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
              goal: np.ndarray | Callable[[float], Reference], *, max_time: float = 60.0,
              stop: StopCriterion | None = DEFAULT_STOP, plant_model: WholeBody | None = None,
-             late_from: float = 15.0, trace_every: int = 0) -> Outcome:
+             trace_every: int = 0) -> Outcome:
     """One run of ``config``'s law on ``model`` from ``start`` (3 + n,) towards ``goal`` (a
     fixed pose (8,) or ``t -> Reference``) for at most ``max_time`` s, ended by ``stop`` (None:
     never), on a plant with ``plant_model``'s limits (default ``model``'s).
 
-    ``max_error_late`` is the largest error to the goal from ``late_from`` s on (NaN for shorter
-    runs); with ``trace_every`` a trace every that many ticks.  As ``run_closed_loop`` (module
+    With ``trace_every`` a trace every that many ticks.  As ``run_closed_loop`` (module
     doc), compiled.
     """
     start = model.check_q(start)
@@ -230,15 +220,14 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     st = pack(SolverSettings.of(model, config))
     plant = pack(PlantLimits.of(plant_model or model))
     stop_ = stop or StopCriterion(hold_ticks=0)
-    summary, *trace, filled = closed_loop_t(
+    summary, converged, *trace, filled = closed_loop_t(
         0 if config.law == "nonlinear" else 1, start, ticks, refs.x, refs.twist,
         refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags, goal_conj, stop_.threshold,
         stop_.hold_ticks if stop is not None else 0, stop_.measure == "command",
         *model.kinematic_constants(),
         pack(NonlinearGains.from_config(config)), float(config.linear_gain),
-        bool(config.tracking_feedforward), st, plant, round(late_from / T), trace_every)
+        bool(config.tracking_feedforward), st, plant, trace_every)
     out = dict(zip(SUMMARY, summary.tolist(), strict=True))
-    converged = int(out.pop("converged_tick"))
     tr = None
     if trace_every > 0:
         tr = {name: arr[:filled] for name, arr in zip(TRACE, trace, strict=True)}

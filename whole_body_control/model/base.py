@@ -10,7 +10,7 @@ import numpy as np
 from whole_body_control.jit import jit
 
 __all__ = ["DifferentialDriveBase", "base_fkm_t", "body_speeds_t", "remap_body_speeds_t",
-           "wheel_speeds_t", "wrap_angle_t"]
+           "wheel_speeds_t", "wrap_angle", "wrap_angle_t"]
 
 
 class DifferentialDriveBase:
@@ -83,6 +83,20 @@ def body_speeds_t(w_right: float, w_left: float, r: float, b: float) -> tuple[fl
 
 @jit
 def wrap_angle_t(a: float) -> float:
-    """``a`` wrapped to [-pi, pi]: ``a - 2 pi n`` with ``n`` the nearest integer to ``a / 2 pi``
-    (ties to even, as ``math.remainder``; numba has no ``math.remainder``)."""
-    return a - math.tau * np.rint(a / math.tau)
+    """``a`` wrapped to [-pi, pi]: ``math.remainder(a, 2 pi)``, exactly (numba has no
+    ``math.remainder``).
+
+    ``fmod`` is exact, and so is the one subtraction after it (Sterbenz's lemma: the
+    operands are within a factor of two), so the result is the IEEE remainder to the bit; a tie
+    (``|r| = pi``) goes to the even multiple, as ``math.remainder`` does.
+    """
+    r = float(np.fmod(a, math.tau))
+    half = 0.5 * math.tau
+    if abs(r) > half or (abs(r) == half and round((a - r) / math.tau) % 2 != 0):
+        r -= math.copysign(math.tau, r)
+    return r
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` (rad) wrapped to [-pi, pi] (:func:`wrap_angle_t`)."""
+    return float(wrap_angle_t(float(a)))

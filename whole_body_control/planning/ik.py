@@ -1,0 +1,138 @@
+"""Whole-body inverse kinematics: the configuration a plan ends at (step 1 of
+:func:`~whole_body_control.planning.plan.plan_whole_body`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from whole_body_control.jit import jit
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import WholeBody, body_twist_jacobian, whole_body_state_t
+
+__all__ = ["LIMIT_MARGIN", "IKResult", "solve_ik"]
+
+#: Fraction of each joint's range kept free at both ends by the inverse kinematics.
+LIMIT_MARGIN = 0.05
+
+#: Gauss-Newton steps that finish the inverse kinematics (the pull halves the distance to the
+#: posture's solution each step: 40 steps leave 1e-12 of it).
+_IK_ITERATIONS = 44
+# Residual evaluations of each continuation stage's trust-region solve: 30 leave the result
+# within 1e-10 rad of what 100 give on 180 seeded goals, in half the time (the Gauss-Newton
+# steps after them finish the solve either way); 10 put one of those goals on another branch.
+_IK_EVALUATIONS = 30
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """A configuration ``q`` (3 + n,) for a goal, and the pose error ``||vec8(1 - x~)||`` left."""
+
+    q: np.ndarray
+    error: float
+
+
+def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.ndarray:
+    """The planar base pose ``[x, y, phi]`` that puts the end effector nearest ``x_goal`` with
+    the arm at ``arm``: the goal times the inverse of the arm's pose in the base frame,
+    projected on the plane (its heading from the rotated x axis)."""
+    x_b_e = model.fkm(np.concatenate((np.zeros(3), arm)))
+    x_w_b = dq.mult(x_goal, dq.conj(x_b_e))
+    p = dq.translation(x_w_b)
+    r = dq.rotation(x_w_b)
+    w, a, b, c = r
+    heading = math.atan2(2.0 * (w * c + a * b), 1.0 - 2.0 * (b * b + c * c))
+    return np.array([p[0], p[1], heading])
+
+
+@jit
+def _ik_residual_t(q: np.ndarray, weight: float, arm0: np.ndarray,
+                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
+                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
+                   theta: tuple[float, ...]) -> np.ndarray:
+    """The IK's residual (6 + n,): the body log of ``x_goal* fkm(q)`` (rotation, translation)
+    and ``weight`` times the arm's distance from the posture ``arm0``."""
+    x, _ = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
+    y = dq.dq_log_body_t(dq.mult_t(x_goal_conj, x))
+    n = q.shape[0] - 3
+    r = np.empty(6 + n)
+    r[0], r[1], r[2], r[3], r[4], r[5] = y[1], y[2], y[3], y[5], y[6], y[7]
+    for j in range(n):
+        r[6 + j] = weight * (q[3 + j] - arm0[j])
+    return r
+
+
+@jit
+def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
+                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
+                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
+                   theta: tuple[float, ...]) -> np.ndarray:
+    """The Jacobian (6 + n, 3 + n) of :func:`_ik_residual_t` by forward differences, with
+    scipy's step for them (``sqrt(eps) max(1, |q_j|)``)."""
+    r = _ik_residual_t(q, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+    J = np.empty((r.shape[0], q.shape[0]))
+    h = math.sqrt(2.220446049250313e-16)
+    for j in range(q.shape[0]):
+        step = h * max(1.0, abs(q[j]))
+        qj = q.copy()
+        qj[j] += step
+        step = qj[j] - q[j]  # the step actually taken
+        J[:, j] = (_ik_residual_t(qj, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+                   - r) / step
+    return J
+
+
+def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
+             posture_weight: float = 0.05) -> IKResult:
+    """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
+    ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
+
+    Bounded least squares (scipy's trust-region reflective method) on the pose error plus
+    ``posture_weight`` times the arm's distance from ``posture``, which picks among the
+    2-dimensional family of solutions one near the posture; solved again with a weight ten and a
+    hundred times lighter, each from the last solution, then finished by least-norm
+    Gauss-Newton steps with the posture pulled in the null space (below), so the pose error goes
+    to zero without leaving that branch.  The base starts where the posture puts the end
+    effector on the goal (:func:`_base_for_arm`).
+    """
+    from scipy.optimize import least_squares
+
+    margin = LIMIT_MARGIN * (model.q_max - model.q_min)
+    lo = np.concatenate((np.full(3, -np.inf), model.q_min + margin))
+    hi = np.concatenate((np.full(3, np.inf), model.q_max - margin))
+    arm0 = np.clip(np.asarray(posture, dtype=float), lo[3:], hi[3:])
+    x_goal_conj = tuple(dq.conj(x_goal).tolist())
+    q = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
+    # Continuation: each solve starts from the last, with a lighter pull towards the posture,
+    # so the pose error vanishes while the arm stays on the branch nearest the posture.
+    constants = model.kinematic_constants()
+    for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight):
+        args = (weight, arm0, x_goal_conj, *constants)
+        # Only the gradient or the evaluation budget ends a solve (relative steps and costs
+        # stall near a zero cost); the Gauss-Newton steps below finish it either way.
+        q = least_squares(_ik_residual_t, q, jac=_ik_jacobian_t, bounds=(lo, hi),
+                          method="trf", xtol=None, ftol=None, gtol=1e-15,
+                          max_nfev=_IK_EVALUATIONS, args=args).x
+    # Then Gauss-Newton steps of least norm on the pose error (the residual is half the body
+    # twist of the error to first order), the posture pulled in the null space, joints at a
+    # bound held there: a contraction onto the solution nearest the posture, so the result
+    # depends continuously on the goal.  (The trust-region solves stop where rounding leaves
+    # them, up to 1e-3 apart for the same pose written with the other sign; a solve on the pose
+    # error alone would wander along the 2-dimensional family of solutions.)
+    for i in range(_IK_ITERATIONS):
+        r = _ik_residual_t(q, 0.0, arm0, x_goal_conj, *constants)[:6]  # the pose error
+        free = (q > lo + 1e-12) & (q < hi - 1e-12)
+        J = body_twist_jacobian(model, q)[:, free]
+        J_pinv = np.linalg.pinv(J)
+        pull = np.zeros(int(free.sum()))
+        if i < _IK_ITERATIONS - 4:  # the last steps on the pose error alone
+            pull = -0.5 * np.where(np.arange(len(q))[free] >= 3,
+                                   q[free] - np.concatenate((np.zeros(3), arm0))[free], 0.0)
+        step = -2.0 * J_pinv @ r + pull - J_pinv @ (J @ pull)
+        q = q.copy()
+        q[free] += step
+        q = np.clip(q, lo, hi)
+    return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)))

@@ -1,0 +1,180 @@
+"""A timed whole-body plan from rest to rest: the IK's end configuration, the base's pieces
+and their Ruckig timing, sampled as references (pose, body twist and its rate, configuration and
+feasible rates) one at a time or many at once."""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from collections.abc import Sequence
+
+import numpy as np
+
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control.common import Reference
+from whole_body_control.jit import jit
+from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
+from whole_body_control.planning.base_paths import base_pieces
+from whole_body_control.planning.ik import solve_ik
+from whole_body_control.planning.timing import plan_accelerations, profile
+
+__all__ = ["WholeBodyPlan", "plan_rows_t", "plan_whole_body", "warm_up"]
+
+#: Step (s) of the central difference that gives the plan's twist rate.
+RATE_STEP = 1e-4
+
+
+class WholeBodyPlan:
+    """A timed whole-body reference from rest at ``q_start`` to rest at ``q_goal``.
+
+    :meth:`sample` gives the configuration, its holonomic rates and the feasible rates
+    ``[v, w, theta_dot]`` at a time ``s`` (seconds from the plan's start); the base moves only as
+    a differential drive can (turns in place and straight drives), so every sample is feasible.
+    """
+
+    def __init__(self, model: WholeBody, q_start: np.ndarray, q_goal: np.ndarray,
+                 config: ControllerConfig) -> None:
+        self.model = model
+        self.q_start = np.array(q_start, dtype=float)
+        self.q_goal = np.array(q_goal, dtype=float)
+        c = config
+        lin_acc, ang_acc, joint_acc = plan_accelerations(model, c)
+        lin_jerk = lin_acc / c.plan_jerk_time
+        ang_jerk = ang_acc / c.plan_jerk_time
+        self.pieces = base_pieces(self.q_start[:3], self.q_goal[:3],
+                                  max_reverse=c.plan_max_reverse)
+        # The heading the pieces end at (the goal's, up to whole turns): continuous in time.
+        phi_end = float(self.q_start[2])
+        for piece in self.pieces:
+            phi_end = piece.start[2] + (piece.amount if piece.kind == "turn" else 0.0)
+        self.q_goal[2] = phi_end
+        self._timed = []
+        t = 0.0
+        for piece in self.pieces:
+            if piece.kind == "turn":
+                traj = profile(abs(piece.amount), c.plan_angular_speed, ang_acc, ang_jerk)
+            else:
+                traj = profile(abs(piece.amount), c.plan_linear_speed, lin_acc, lin_jerk)
+            self._timed.append((t, piece, traj))
+            t += traj.duration
+        n = model.n_arm
+        arm_jerk = joint_acc / c.plan_jerk_time
+        self._arm = profile(0.0, c.plan_joint_speed, joint_acc, arm_jerk,
+                             minimum_duration=t, n=n, start=self.q_start[3:],
+                             goal=self.q_goal[3:])
+        #: Seconds from the plan's start to rest at ``q_goal``.
+        self.duration = max(t, self._arm.duration)
+
+    def sample(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, q_dot, u)`` at ``s`` seconds: configuration (3 + n,), holonomic rates (3 + n,)
+        and feasible rates ``[v, w, theta_dot]`` (2 + n,)."""
+        q, q_dot, u = self.samples(np.array([float(s)]))
+        return q[0], q_dot[0], u[0]
+
+    def samples(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample` at each of ``times`` (K,): arrays (K, 3 + n), (K, 3 + n), (K, 2 + n)."""
+        times = np.asarray(times, dtype=float)
+        K = len(times)
+        # x, y, phi, v, w, then the holonomic x_dot, y_dot (libm's cos and sin, as one sample
+        # at a time: numpy's vectorised ones may round differently on long arrays)
+        base = np.zeros((K, 7))
+        base[:, :3] = self.q_start[:3]
+        starts = [t0 for t0, _, _ in self._timed]
+        end = self._timed[-1][0] + self._timed[-1][2].duration if self._timed else 0.0
+        for i, s in enumerate(times.tolist()):
+            if not self._timed or s < starts[0]:
+                continue
+            if s >= end:
+                base[i, :3] = self.q_goal[:3]
+                continue
+            # The piece under way: the last one started (pieces follow each other).
+            t0, piece, traj = self._timed[bisect_right(starts, s) - 1]
+            pos, vel, _ = traj.at_time(min(s - t0, traj.duration))
+            sign = math.copysign(1.0, piece.amount)
+            px, py, pphi = piece.start
+            if piece.kind == "turn":
+                base[i, :5] = px, py, pphi + sign * pos[0], 0.0, sign * vel[0]
+            else:
+                d, v = sign * pos[0], sign * vel[0]
+                c, sn = math.cos(pphi), math.sin(pphi)
+                base[i] = px + d * c, py + d * sn, pphi, v, 0.0, v * c, v * sn
+        arm_traj, arm_end = self._arm, self._arm.duration
+        arm = [arm_traj.at_time(min(max(s, 0.0), arm_end))[:2] for s in times.tolist()]
+        pos = np.array([p for p, _ in arm]).reshape(K, -1)
+        vel = np.array([v for _, v in arm]).reshape(K, -1)
+        q = np.column_stack((base[:, :3], pos))
+        q_dot = np.column_stack((base[:, 5:], base[:, 4], vel))
+        u = np.column_stack((base[:, 3:5], vel))
+        return q, q_dot, u
+
+    def reference(self, s: float) -> Reference:
+        """The reference at ``s`` seconds: pose, body twist and its rate, ``q_ref``, ``u_ref``."""
+        if s >= self.duration:
+            q = self.sample(s)[0]
+            return Reference(self.model.fkm(q), q_ref=q, u_ref=np.zeros(self.model.dof - 1),
+                             final=False)
+        x, twist, rate, q, u = self.references(np.array([float(s)]))
+        return Reference(x[0], twist[0], rate[0], q_ref=q[0], u_ref=u[0], final=False)
+
+    def references(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`reference` at each of ``times`` (K,), all before the plan's end, as arrays:
+        ``(x (K, 8), twist (K, 8), twist_rate (K, 8), q_ref (K, 3 + n), u_ref (K, 2 + n))``.
+
+        The twist rate is a central difference of the body twist (one-sided at the start).
+        """
+        times = np.asarray(times, dtype=float)
+        h = RATE_STEP
+        q, q_dot, u = self.samples(times)
+        q_hi, q_dot_hi, _ = self.samples(times + h)
+        q_lo, q_dot_lo, _ = self.samples(np.maximum(times - h, 0.0))
+        x, twist, rate = plan_rows_t(q, q_dot, q_hi, q_dot_hi, q_lo, q_dot_lo,
+                                     h + np.minimum(h, times), *self.model.kinematic_constants())
+        return x, twist, rate, q, u
+
+    def base_path(self, step: float = 0.05) -> np.ndarray:
+        """Base poses ``[x, y, phi]`` (k, 3) every ``step`` seconds, for display."""
+        times = np.append(np.arange(0.0, self.duration, step), self.duration)
+        return np.array([self.sample(s)[0][:3] for s in times])
+
+    def end_effector_path(self, step: float = 0.05) -> np.ndarray:
+        """End-effector poses (k, 8) every ``step`` seconds, for display."""
+        times = np.append(np.arange(0.0, self.duration, step), self.duration)
+        return np.array([self.model.fkm(self.sample(s)[0]) for s in times])
+
+
+@jit
+def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np.ndarray,
+                q_lo: np.ndarray, q_dot_lo: np.ndarray, span: np.ndarray,
+                x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
+                links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A plan's poses, body twists and twist rates (K, 8) from its samples: configurations and
+    rates at the times (``q``, ``q_dot``), a step later and earlier (``_hi``, ``_lo``); ``span``
+    (K,) the time between those two; the model's :meth:`~WholeBody.kinematic_constants`."""
+    K = q.shape[0]
+    x_out, twist, rate = np.empty((K, 8)), np.empty((K, 8)), np.empty((K, 8))
+    for i in range(K):
+        x, Xi = whole_body_state_t(q[i], x_b_m, x_n_e, links, theta)
+        x_hi, Xi_hi = whole_body_state_t(q_hi[i], x_b_m, x_n_e, links, theta)
+        x_lo, Xi_lo = whole_body_state_t(q_lo[i], x_b_m, x_n_e, links, theta)
+        for j in range(8):
+            x_out[i, j] = x[j]
+        twist[i] = body_twist_t(x, Xi, q_dot[i])
+        rate[i] = (body_twist_t(x_hi, Xi_hi, q_dot_hi[i])
+                   - body_twist_t(x_lo, Xi_lo, q_dot_lo[i])) / span[i]
+    return x_out, twist, rate
+
+
+def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
+                    config: ControllerConfig, posture: Sequence[float] | None = None
+                    ) -> WholeBodyPlan:
+    """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
+    ik = solve_ik(model, x_goal, q_start[3:] if posture is None else posture)
+    return WholeBodyPlan(model, q_start, ik.q, config)
+
+
+def warm_up(model: WholeBody, config: ControllerConfig) -> None:
+    """Plan once (imports scipy and Ruckig, fills caches) so that a node's first plan does
+    not stall its first tick."""
+    q = np.concatenate((np.zeros(3), 0.5 * (model.q_min + model.q_max)))
+    plan_whole_body(model, q, model.fkm(q + 0.1), config).reference(0.1)

@@ -1,0 +1,1 @@
+"""Reports of runs: metrics tables and plots from bags or trajectories, animated GIFs."""
