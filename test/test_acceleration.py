@@ -20,7 +20,7 @@ from oracle import remap
 
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import Reference, make_controller
-from whole_body_control.control.limits import limit_acceleration
+from whole_body_control.control.limits import limit_acceleration_t
 from whole_body_control.model import WholeBody
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.records.bag_io import read_messages
@@ -47,8 +47,7 @@ def test_limit_acceleration_keeps_the_direction_where_it_can():
         if rng.random() < 0.2:
             u = rng.random() * prev  # the same direction, slower
         du = rng.uniform(0.05, 0.5, size=n)
-        out, s, kept = limit_acceleration(u.tolist(), prev.tolist(), du.tolist())
-        out = np.array(out)
+        out, s, kept = limit_acceleration_t(u, prev, du)
         assert np.all(np.abs(out - prev) <= du + TOL)
         assert 0.0 <= s <= 1.0
         if np.all(np.abs(u - prev) <= du):

@@ -10,6 +10,7 @@ import pytest
 
 from whole_body_control.config import load_controller_config, load_robot_config
 from whole_body_control.control import Reference, make_controller
+from whole_body_control.control.solver import input_limits
 from whole_body_control.model import WholeBody
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.sim.batch import simulate
@@ -82,7 +83,7 @@ def test_a_compiled_run_is_the_single_run_runners_trajectory_tick_for_tick(both_
 
 def test_the_sample_covers_clamped_saturated_and_acceleration_limited_ticks(both_ways):
     """Without these the equality above would not cover the solver's harder branches."""
-    a_max = make_controller(WholeBody.from_yaml(), load_controller_config()).solver.a_max
+    a_max = input_limits(WholeBody.from_yaml())[1]
 
     def at_acceleration_limit(traj, cfg):
         u = np.vstack((np.zeros((1, len(a_max))), traj.u_f))

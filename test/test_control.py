@@ -7,11 +7,11 @@ import pytest
 from conftest import Q_START, random_pose, random_pure
 from oracle import gamma, remap, wheel_matrix
 
-from whole_body_control.config import ControllerConfig, load_controller_config
+from whole_body_control.config import CLAMPING_MODES, ControllerConfig, load_controller_config
 from whole_body_control.control import LinearController, NonlinearController, Reference
-from whole_body_control.control.limits import blocked_joints, saturation_scale
+from whole_body_control.control.limits import blocked_joints_t, saturation_scale_t
 from whole_body_control.control.nonlinear import adaptive_kp_terms
-from whole_body_control.control.solver import damped_pinv_solve
+from whole_body_control.control.solver import damped_pinv_solve_t, input_limits
 from whole_body_control.model import dual_quaternion as dq
 
 
@@ -52,6 +52,17 @@ def test_adaptive_gain_is_bounded_and_kp_bar_where_a2_vanishes(model, rng):
         kp = law.gain(dq.dq_log(x_err), random_pure(rng), x_err)
         assert 0.1 * cfg.kp_bar <= kp <= 3 * cfg.kp_bar
     assert law.gain(dq.dq_log(x_err), np.zeros(8), x_err) == cfg.kp_bar  # (4.44)
+
+
+def damped_pinv_solve(A, b, damping, singular_region, secondary=None):
+    z = np.zeros(A.shape[1]) if secondary is None else np.asarray(secondary, dtype=float)
+    return damped_pinv_solve_t(np.ascontiguousarray(A, dtype=float),
+                               np.ascontiguousarray(b, dtype=float), damping, singular_region,
+                               z, secondary is not None)
+
+
+def blocked_joints(q, u, q_min, q_max, mode, tol):
+    return blocked_joints_t(q, u, q_min, q_max, CLAMPING_MODES.index(mode), tol)
 
 
 def test_damped_solve_is_exact_away_from_singularities_and_bounded_at_them(rng):
@@ -95,10 +106,10 @@ def test_modified_clamping_unblocks_a_joint_pulled_back():
 def test_saturation_scale_keeps_the_direction():
     u = np.array([20.0, 10.0, 1.0, -4.0])
     u_max = np.array([13.9, 13.9, 3.0, 3.0])
-    s = saturation_scale(u, u_max)
+    s = saturation_scale_t(u, u_max)
     assert np.all(np.abs(s * u) <= u_max + 1e-12)
     assert np.isclose(np.max(np.abs(s * u) / u_max), 1.0)
-    assert saturation_scale(0.5 * u_max, u_max) == 1.0
+    assert saturation_scale_t(0.5 * u_max, u_max) == 1.0
 
 
 @pytest.mark.parametrize("law", ["nonlinear", "linear"])
@@ -274,5 +285,5 @@ def test_six_row_task_equals_the_eight_row_task_of_the_thesis(model, rng, law, m
             wheels = wheel_matrix(model.base) @ u_ref[:2]
             u_ref = np.concatenate(([0.0], u_ref))  # the arm's rates from index 3, as above
         u_f_ref = np.concatenate((wheels, u_ref[3:]))
-        u_f_ref *= saturation_scale(u_f_ref, ctrl.solver.u_max)
+        u_f_ref *= saturation_scale_t(u_f_ref, input_limits(model)[0])
         np.testing.assert_allclose(res.u_f, u_f_ref, atol=1e-9)

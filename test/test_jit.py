@@ -80,8 +80,8 @@ def test_direct_planned_and_moving_references_share_the_compiled_tick():
     numba compile the tick kernel again (half a minute mid-run on a cold cache)."""
     from whole_body_control.config import load_controller_config
     from whole_body_control.control import Reference, make_controller
-    from whole_body_control.control.linear import linear_tick_t
-    from whole_body_control.control.nonlinear import nonlinear_tick_t
+    from whole_body_control.control.linear import _linear_tick_plain_t
+    from whole_body_control.control.nonlinear import _nonlinear_tick_plain_t
     from whole_body_control.model import WholeBody
     from whole_body_control.model import dual_quaternion as dq
     from whole_body_control.planning import ReferenceGenerator
@@ -95,7 +95,7 @@ def test_direct_planned_and_moving_references_share_the_compiled_tick():
     moving = Reference(goal, twist=dq.ad(dq.conj(goal), np.array([0, 0, 0, 0, 0, 0.1, 0, 0])))
     assert planned.u_ref is not None
     assert moving.moving
-    for law, kernel in (("nonlinear", nonlinear_tick_t), ("linear", linear_tick_t)):
+    for law, kernel in (("nonlinear", _nonlinear_tick_plain_t), ("linear", _linear_tick_plain_t)):
         ctrl = make_controller(model, load_controller_config().replace(law=law))
         ctrl.step(q, Reference(goal))
         before = set(kernel.signatures)

@@ -118,3 +118,15 @@ def test_unicycle_mapping_is_consistent(model):
         np.testing.assert_allclose(base.wheel_speeds(*base.remap_body_speeds(phi, *q_dot)),
                                    remap(base, phi) @ q_dot, atol=1e-12)
     assert dq.is_unit(model.fkm(np.zeros(8)))
+
+
+def test_the_angle_wrap_is_ieee_remainder_to_the_bit(rng):
+    """One angle wrap for the planner, the solver and the goal sets: math.remainder's value,
+    compiled (numba has no remainder), ties to the even multiple included."""
+    import math
+
+    from whole_body_control.model.base import wrap_angle
+
+    ties = [k * math.pi for k in range(-7, 8)]
+    for a in [*rng.uniform(-40.0, 40.0, 20000), *rng.uniform(-1e5, 1e5, 2000), *ties, -0.0]:
+        assert wrap_angle(a) == math.remainder(a, math.tau), a

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import Reference, StepResult, WholeBodySolver
+from whole_body_control.control.common import Reference, StepResult
 from whole_body_control.control.linear import LinearController
 from whole_body_control.control.nonlinear import NonlinearController
+from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model.whole_body import WholeBody
 
 __all__ = [

@@ -1,21 +1,17 @@
 """Joint-limit clamping (2.3, 4.47) and direction-keeping speed and acceleration limits.
 
-The ``*_t`` kernels (compiled with numba, :mod:`whole_body_control.jit`) work on float arrays
-and are what the control step runs; the functions without the suffix take and give plain
-sequences, for callers outside the step.
+Compiled kernels (numba, :mod:`whole_body_control.jit`) on float arrays, called from the
+whole-body solve (:func:`~whole_body_control.control.solver.whole_body_solve_t`).
 """
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import numpy as np
 
 from whole_body_control.config import CLAMPING_MODES
 from whole_body_control.jit import jit
 
-__all__ = ["blocked_joints", "blocked_joints_t", "limit_acceleration",
-           "limit_acceleration_t", "saturation_scale", "saturation_scale_t"]
+__all__ = ["blocked_joints_t", "limit_acceleration_t", "saturation_scale_t"]
 
 # The kernels take a clamping mode as its index in config.CLAMPING_MODES.
 MODIFIED, ORIGINAL, NONE = (CLAMPING_MODES.index(m) for m in ("modified", "original", "none"))
@@ -24,8 +20,15 @@ MODIFIED, ORIGINAL, NONE = (CLAMPING_MODES.index(m) for m in ("modified", "origi
 @jit
 def blocked_joints_t(q: np.ndarray, u: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,
                      mode: int, tol: float) -> np.ndarray:
-    """Which arm joints (n,) have their Jacobian column clamped to zero (``mode``: the index in
-    ``config.CLAMPING_MODES``; ``u`` is read only by ``modified``)."""
+    """Which arm joints (n,) have their Jacobian column clamped to zero (``mode``: the
+    index in ``config.CLAMPING_MODES``; ``u`` is read only by ``modified``).
+
+    ``modified`` (4.47): a joint at a limit is blocked only while the command ``u`` pushes it
+    further out, so it unblocks as soon as the task pulls it back.  ``original`` (2.3, Colome and
+    Torras): a joint at or past a limit is blocked whatever the command, and since a blocked joint
+    does not move, it stays blocked.  ``none``: nothing is blocked (the plant's hard limits act).
+    "At a limit" means within ``tol`` rad of it: encoders and integration never land exactly on it.
+    """
     out = np.zeros(q.shape[0], dtype=np.bool_)
     if mode == NONE:
         return out
@@ -39,51 +42,36 @@ def blocked_joints_t(q: np.ndarray, u: np.ndarray, q_min: np.ndarray, q_max: np.
     return out
 
 
-def blocked_joints(q: Sequence[float], u: Sequence[float] | None, q_min: Sequence[float],
-                   q_max: Sequence[float], mode: str, tol: float) -> list[bool]:
-    """Which arm joints (n,) have their Jacobian column clamped to zero.
-
-    ``modified`` (4.47): a joint at a limit is blocked only while the command ``u`` pushes it
-    further out, so it unblocks as soon as the task pulls it back.  ``original`` (2.3, Colome and
-    Torras): a joint at or past a limit is blocked whatever the command, and since a blocked joint
-    does not move, it stays blocked.  ``none``: nothing is blocked (the plant's hard limits act).
-    "At a limit" means within ``tol`` rad of it: encoders and integration never land exactly on it.
-    """
-    qa = np.asarray(q, dtype=float)
-    if mode == "modified" and u is None:
-        raise ValueError("modified clamping needs the command u")
-    ua = np.zeros_like(qa) if u is None else np.asarray(u, dtype=float)
-    return blocked_joints_t(qa, ua, np.asarray(q_min, dtype=float),
-                            np.asarray(q_max, dtype=float), CLAMPING_MODES.index(mode),
-                            float(tol)).tolist()
-
-
 @jit
 def saturation_scale_t(u: np.ndarray, u_max: np.ndarray) -> float:
-    """:func:`saturation_scale` on float arrays of equal length."""
+    """Largest ``s`` in (0, 1] with ``|s u_i| <= u_max_i`` for all i (float arrays of equal
+    length).
+
+    Scaling the whole command by one factor keeps its direction, and with it the base's curvature
+    ``w / v`` and the end effector's direction of motion (unlike clipping each wheel).
+    """
     worst = 0.0
     for i in range(u.shape[0]):
         worst = max(worst, abs(u[i]) / u_max[i])
     return 1.0 if worst <= 1.0 else 1.0 / worst
 
 
-def saturation_scale(u: np.ndarray | Sequence[float], u_max: np.ndarray | Sequence[float]
-                     ) -> float:
-    """Largest ``s`` in (0, 1] with ``|s u_i| <= u_max_i`` for all i.
-
-    Scaling the whole command by one factor keeps its direction, and with it the base's curvature
-    ``w / v`` and the end effector's direction of motion (unlike clipping each wheel).
-    """
-    ua, ma = np.asarray(u, dtype=float), np.asarray(u_max, dtype=float)
-    if ua.shape != ma.shape:
-        raise ValueError(f"u has {ua.size} entries, u_max {ma.size}")
-    return saturation_scale_t(ua, ma)
-
-
 @jit
 def limit_acceleration_t(u: np.ndarray, u_prev: np.ndarray, du_max: np.ndarray
                          ) -> tuple[np.ndarray, float, bool]:
-    """:func:`limit_acceleration` on float arrays (a new array is returned)."""
+    """``(u', s, kept)``: the command ``u`` changed from the last one ``u_prev`` by at most
+    ``du_max`` (acceleration limit x period) in every entry.
+
+    Like :func:`saturation_scale_t`, it first keeps the command's direction (and with it the base's
+    curvature and the end effector's direction of motion): the largest ``s`` in [0, 1] with
+    ``|s u_i - u_prev_i| <= du_max_i`` for all i, ``u' = s u`` (``kept`` True).  Where no such
+    ``s`` exists (the command turns or reverses faster than the limits allow) it moves from
+    ``u_prev`` towards ``u`` by the largest common fraction ``s`` of the change, ``u' = u_prev +
+    s (u - u_prev)`` (``kept`` False).  Both stay within the speed limits if ``u`` and
+    ``u_prev`` do.
+
+    Float arrays of equal length; a new array is returned.
+    """
     lo, hi = 0.0, 1.0
     for i in range(u.shape[0]):
         ui, pi, di = u[i], u_prev[i], du_max[i]
@@ -106,21 +94,3 @@ def limit_acceleration_t(u: np.ndarray, u_prev: np.ndarray, du_max: np.ndarray
     return u_prev + s * (u - u_prev), s, False
 
 
-def limit_acceleration(u: Sequence[float], u_prev: Sequence[float], du_max: Sequence[float]
-                       ) -> tuple[list[float], float, bool]:
-    """``(u', s, kept)``: the command ``u`` changed from the last one ``u_prev`` by at most
-    ``du_max`` (acceleration limit x period) in every entry.
-
-    Like :func:`saturation_scale`, it first keeps the command's direction (and with it the base's
-    curvature and the end effector's direction of motion): the largest ``s`` in [0, 1] with
-    ``|s u_i - u_prev_i| <= du_max_i`` for all i, ``u' = s u`` (``kept`` True).  Where no such
-    ``s`` exists (the command turns or reverses faster than the limits allow) it moves from
-    ``u_prev`` towards ``u`` by the largest common fraction ``s`` of the change, ``u' = u_prev +
-    s (u - u_prev)`` (``kept`` False).  Both stay within the speed limits if ``u`` and
-    ``u_prev`` do.
-    """
-    ua, pa, da = (np.asarray(v, dtype=float) for v in (u, u_prev, du_max))
-    if not ua.shape == pa.shape == da.shape:
-        raise ValueError(f"u, u_prev and du_max have {ua.size}, {pa.size} and {da.size} entries")
-    out, s, kept = limit_acceleration_t(ua, pa, da)
-    return out.tolist(), float(s), bool(kept)

@@ -14,63 +14,97 @@ moves (``tracking_feedforward``).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from whole_body_control.control.common import (
-    ControlLaw,
-    Reference,
-    StepResult,
-    planned_arrays,
-    whole_body_solve_t,
-)
-from whole_body_control.jit import jit
+from whole_body_control.config import ControllerConfig
+from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.solver import whole_body_solve_t
+from whole_body_control.jit import jit, named, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import whole_body_state_t
 
-__all__ = ["LinearController", "linear_task_t", "linear_tick_t"]
+__all__ = ["LinearController", "LinearGains", "LinearTick", "linear_task_t", "linear_tick_t"]
+
+
+class LinearGains(NamedTuple):
+    """The law's settings as its kernels take them (:func:`~whole_body_control.jit.pack`-ed)."""
+
+    #: the scalar gain ``K`` of ``K = linear_gain * I`` (1/s)
+    gain: float
+    #: ``tracking_feedforward``: a moving reference's twist enters (module doc)
+    feedforward: bool
+
+    @classmethod
+    def from_config(cls, config: ControllerConfig) -> LinearGains:
+        """The gains of a controller configuration."""
+        return cls(float(config.linear_gain), bool(config.tracking_feedforward))
+
+
+class LinearTick(NamedTuple):
+    """What :func:`linear_tick_t` returns: the solve's outcome
+    (:class:`~whole_body_control.control.solver.SolveResult`'s fields), the error ``x_ref* x``
+    (short way) and the end-effector pose."""
+
+    u_f: np.ndarray
+    q_dot: np.ndarray
+    clamped: np.ndarray
+    scale: float
+    sigma: float
+    acceleration_scale: float
+    acceleration_kept: bool
+    x_err: tuple[float, ...]
+    x: tuple[float, ...]
 
 
 class LinearController(ControlLaw):
     """Classic kinematic controller (4.46) with scalar gain ``K = linear_gain * I``; the law
     itself is stateless (the acceleration limit in its solver is not)."""
 
+    def _configured(self) -> None:
+        self._gains = pack(LinearGains.from_config(self.config))
+
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        planned, q_ref, u_ref = planned_arrays(reference)
         solver = self.solver
-        (u_f, q_dot, clamped, scale, sigma, solver.acceleration_scale,
-         solver.acceleration_kept, x_err, x) = linear_tick_t(
-            np.ascontiguousarray(q, dtype=float), *self.model.kinematic_constants(),
-            reference.x_ref_t, reference.x_ref_conj_t, reference.twist_t, reference.moving,
-            planned, q_ref, u_ref, solver.u_prev, self.config.linear_gain,
-            self.config.tracking_feedforward, solver.settings)
-        solver.u_prev = u_f
-        return solver.result(u_f, q_dot, x, clamped, scale, sigma, t, x_err)
+        tick = named(LinearTick, _linear_tick_plain_t(
+            np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
+            solver.u_prev, self._gains, solver.settings))
+        solver.u_prev = tick.u_f
+        solver.acceleration_scale = tick.acceleration_scale
+        solver.acceleration_kept = tick.acceleration_kept
+        return self._result(tick.u_f, tick.q_dot, tick.x, tick.clamped, tick.scale, tick.sigma,
+                            t, tick.x_err)
 
 
 @jit
-def linear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
-                  links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
-                  x_ref: tuple[float, ...], x_ref_conj: tuple[float, ...],
-                  twist: tuple[float, ...], moving: bool, planned: bool, q_ref: np.ndarray,
-                  u_ref: np.ndarray, u_prev: np.ndarray, K: float, feedforward: bool,
-                  settings: np.ndarray):
+def linear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
+                  gains_packed: np.ndarray, settings: np.ndarray) -> LinearTick:
     """One whole tick of the law: its task (:func:`linear_task_t`) solved for the robot's
-    inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
+    inputs (:func:`~whole_body_control.control.solver.whole_body_solve_t`).
 
-    ``qs``: the configuration, then the model's
-    :meth:`~whole_body_control.model.WholeBody.kinematic_constants`; the rest as
-    :func:`linear_task_t` and the solver take them (``settings``: the
-    :class:`~whole_body_control.control.common.SolverSettings` packed).  Returns ``(u_f,
-    q_dot, clamped, scale, sigma, acceleration_scale, acceleration_kept, x_err, x)``, ``x``
-    the end-effector pose.
+    ``qs``: the configuration; ``kin``: the model's
+    :attr:`~whole_body_control.model.WholeBody.kinematics`; ``ref``: the reference's
+    :attr:`~whole_body_control.control.common.Reference.kernel`; ``u_prev``: the last command
+    sent; ``gains_packed`` and ``settings``: the :class:`LinearGains` and
+    :class:`~whole_body_control.control.solver.SolverSettings` packed.
     """
-    st = settings[0]
-    x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
-    M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, K, twist, feedforward and moving)
-    u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(
-        M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
-    return u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err, x
+    gains, st = gains_packed[0], settings[0]
+    x_ref, x_ref_conj, twist, _, moving, planned, q_ref, u_ref = ref
+    x, Xi = whole_body_state_t(qs, kin)
+    M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, gains.gain, twist,
+                                gains.feedforward and moving)
+    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    return LinearTick(s.u_f, s.q_dot, s.clamped, s.scale, s.sigma, s.acceleration_scale,
+                      s.acceleration_kept, x_err, x)
+
+
+@jit
+def _linear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
+                         gains_packed: np.ndarray, settings: np.ndarray) -> tuple:
+    """:func:`linear_tick_t` for a Python caller (see ``_nonlinear_tick_plain_t``)."""
+    return linear_tick_t(qs, kin, ref, u_prev, gains_packed, settings)[:]
 
 
 @jit

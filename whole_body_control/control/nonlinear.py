@@ -33,21 +33,19 @@ from typing import NamedTuple
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import (
-    ControlLaw,
-    Reference,
-    StepResult,
+from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.solver import (
     feasible_to_holonomic_t,
     nonholonomic_t,
-    planned_arrays,
     whole_body_solve_t,
 )
-from whole_body_control.jit import jit, pack
+from whole_body_control.jit import jit, named, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 
-__all__ = ["NonlinearController", "NonlinearGains", "adaptive_gain_t", "adaptive_kp_terms",
-           "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t", "nonlinear_tick_t"]
+__all__ = ["NonlinearController", "NonlinearGains", "NonlinearTick", "adaptive_gain_t",
+           "adaptive_kp_terms", "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t",
+           "nonlinear_tick_t"]
 
 # |A2| below this is treated as A2 = 0 in (4.44).
 _A2_EPS = 1e-12
@@ -199,40 +197,67 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
     return M, c, x_err, log_err, twist_err, kp
 
 
-@jit
-def nonlinear_tick_t(qs: np.ndarray, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
-                     links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
-                     x_prev: tuple[float, ...], Xi_prev: np.ndarray, have_prev: bool,
-                     q_dot_prev: np.ndarray, x_ref_conj: tuple[float, ...],
-                     twist: tuple[float, ...], twist_rate: tuple[float, ...], moving: bool,
-                     planned: bool, q_ref: np.ndarray, u_ref: np.ndarray, u_prev: np.ndarray,
-                     gains_packed: np.ndarray, settings: np.ndarray):
-    """One whole tick of the law: its task (:func:`nonlinear_task_t`) solved for the robot's
-    inputs (:func:`~whole_body_control.control.common.whole_body_solve_t`).
+class NonlinearTick(NamedTuple):
+    """What :func:`nonlinear_tick_t` returns: the solve's outcome
+    (:class:`~whole_body_control.control.solver.SolveResult`'s fields), the error and the law's
+    internals for the status, and this tick's pose and twist Jacobian."""
 
-    ``qs``: this tick's configuration, and the model's
-    :meth:`~whole_body_control.model.WholeBody.kinematic_constants`; ``x_prev``,
-    ``Xi_prev`` (``have_prev``): the last tick's pose and spatial twist Jacobian, where a tracked
-    reference evaluates the last command ``q_dot_prev`` (module doc); the reference as in the
-    solver; ``u_prev``: the last command sent; ``gains_packed`` and ``settings``: the
-    :class:`NonlinearGains` and :class:`~whole_body_control.control.common.SolverSettings`
-    :func:`~whole_body_control.jit.pack`-ed.  Returns ``(u_f, q_dot, clamped, scale, sigma,
-    acceleration_scale, acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi)``: ``q_dot`` is the
-    generator's next state, ``x`` and ``Xi`` this tick's pose and twist Jacobian.
+    u_f: np.ndarray
+    #: the generator's next state (module doc)
+    q_dot: np.ndarray
+    clamped: np.ndarray
+    scale: float
+    sigma: float
+    acceleration_scale: float
+    acceleration_kept: bool
+    x_err: tuple[float, ...]
+    kp: float
+    V: float
+    V_xi: float
+    V_log: float
+    x: tuple[float, ...]
+    Xi: np.ndarray
+
+
+@jit
+def nonlinear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, u_prev: np.ndarray,
+                     gains_packed: np.ndarray, settings: np.ndarray) -> NonlinearTick:
+    """One whole tick of the law: its task (:func:`nonlinear_task_t`) solved for the robot's
+    inputs (:func:`~whole_body_control.control.solver.whole_body_solve_t`).
+
+    ``qs``: this tick's configuration; ``kin``: the model's
+    :attr:`~whole_body_control.model.WholeBody.kinematics`; ``ref``: the reference's
+    :attr:`~whole_body_control.control.common.Reference.kernel`; ``prev``: ``(x, Xi, have,
+    q_dot)``, the last tick's pose and spatial twist Jacobian (where a tracked reference
+    evaluates the last command, module doc; ``have`` False before the first tick) and the
+    generator's state; ``u_prev``: the last command sent; ``gains_packed`` and ``settings``: the
+    :class:`NonlinearGains` and :class:`~whole_body_control.control.solver.SolverSettings`
+    :func:`~whole_body_control.jit.pack`-ed.
     """
     gains, st = gains_packed[0], settings[0]
-    x, Xi = whole_body_state_t(qs, x_b_m, x_n_e, links, theta)
+    _, x_ref_conj, twist, twist_rate, moving, planned, q_ref, u_ref = ref
+    x_prev, Xi_prev, have_prev, q_dot_prev = prev
+    x, Xi = whole_body_state_t(qs, kin)
     xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
     M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
         x, Xi, xp, Xp, x_ref_conj, q_dot_prev, twist, twist_rate, gains.feedforward and moving,
         gains)
-    u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept = whole_body_solve_t(
-        M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    q_dot = s.q_dot
     if gains.executed_twist and not nonholonomic_t(st.base_mapping, moving, planned):
-        q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
+        q_dot = feasible_to_holonomic_t(s.u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
     V, V_xi, V_log = lyapunov_terms_t(log_err, twist_err, gains.kp_bar)
-    return (u_f, q_dot, clamped, scale, sigma, acc_scale, acc_kept, x_err, kp, V, V_xi,
-            V_log, x, Xi)
+    return NonlinearTick(s.u_f, q_dot, s.clamped, s.scale, s.sigma, s.acceleration_scale,
+                         s.acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi)
+
+
+@jit
+def _nonlinear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
+                            u_prev: np.ndarray, gains_packed: np.ndarray,
+                            settings: np.ndarray) -> tuple:
+    """:func:`nonlinear_tick_t` for a Python caller: numba hands a plain tuple back faster than
+    a named one, which :meth:`NonlinearController.step` names again."""
+    return nonlinear_tick_t(qs, kin, ref, prev, u_prev, gains_packed, settings)[:]
 
 
 class NonlinearController(ControlLaw):
@@ -256,19 +281,20 @@ class NonlinearController(ControlLaw):
 
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
-        planned, q_ref, u_ref = planned_arrays(reference)
         x_prev, Xi_prev = self._no_prev if self._prev is None else self._prev
         solver = self.solver
-        (u_f, self._q_dot_prev, clamped, scale, sigma, solver.acceleration_scale,
-         solver.acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi) = nonlinear_tick_t(
-            np.ascontiguousarray(q, dtype=float), *self.model.kinematic_constants(), x_prev,
-            Xi_prev, self._prev is not None, self._q_dot_prev, reference.x_ref_conj_t,
-            reference.twist_t, reference.twist_rate_t, reference.moving, planned, q_ref, u_ref,
-            solver.u_prev, self._gains, solver.settings)
-        solver.u_prev = u_f
-        self._prev = (x, Xi)
-        res = solver.result(u_f, self._q_dot_prev, x, clamped, scale, sigma, t, x_err)
-        res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log
+        tick = named(NonlinearTick, _nonlinear_tick_plain_t(
+            np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
+            (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev), solver.u_prev,
+            self._gains, solver.settings))
+        solver.u_prev = tick.u_f
+        solver.acceleration_scale = tick.acceleration_scale
+        solver.acceleration_kept = tick.acceleration_kept
+        self._q_dot_prev = tick.q_dot
+        self._prev = (tick.x, tick.Xi)
+        res = self._result(tick.u_f, tick.q_dot, tick.x, tick.clamped, tick.scale, tick.sigma,
+                           t, tick.x_err)
+        res.kp, res.V, res.V_xi, res.V_log = tick.kp, tick.V, tick.V_xi, tick.V_log
         return res
 
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],

@@ -76,7 +76,10 @@ class WholeBody:
         self.joint_velocity_max = np.array(a.joint_velocity_max)
         for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max):
             arr.setflags(write=False)
-        self._constants = (tuple(self.x_b_m.tolist()), tuple(self.x_n_e.tolist()),
+        #: What :func:`whole_body_state_t` takes besides ``q``, as one plain tuple (numba types
+        #: a plain tuple of tuples quickly, a NamedTuple slowly): ``(x_b_m, x_n_e, links,
+        #: theta)``, the mount and tool poses, the arm's link constants and joint offsets.
+        self.kinematics = (tuple(self.x_b_m.tolist()), tuple(self.x_n_e.tolist()),
                            self.arm.link_constants, self.arm.theta_offsets)
 
     @classmethod
@@ -92,14 +95,8 @@ class WholeBody:
         per-product numpy arrays would cost more than the products.
         """
         qs = q.tolist()
-        x, Xi = whole_body_state_t(tuple(qs), *self._constants)
+        x, Xi = whole_body_state_t(tuple(qs), self.kinematics)
         return WholeBodyState(q, x, Xi, qs)
-
-    def kinematic_constants(self) -> tuple[tuple[float, ...], tuple[float, ...],
-                                           tuple[tuple[float, ...], ...], tuple[float, ...]]:
-        """What :func:`whole_body_state_t` takes besides ``q``: the mount and tool poses, the
-        arm's link constants and joint offsets."""
-        return self._constants
 
     def fkm(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose in the world (4.6), shape (8,)."""
@@ -120,16 +117,17 @@ class WholeBody:
 
 
 @jit
-def whole_body_state_t(q: Sequence[float] | np.ndarray, x_b_m: tuple[float, ...],
-                       x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
-                       theta: tuple[float, ...]) -> tuple[tuple[float, ...], np.ndarray]:
+def whole_body_state_t(q: Sequence[float] | np.ndarray, kin: tuple
+                       ) -> tuple[tuple[float, ...], np.ndarray]:
     """``(x, Xi)`` of ``q = (x, y, phi, theta_1..n)`` (a tuple or a float array): the
     end-effector pose (8-tuple) and the spatial twist Jacobian (6, 3 + n) of
     :class:`WholeBodyState`.
 
-    ``x_b_m``: arm mount in the base frame; ``x_n_e``: tool in the last DH frame; ``links`` and
-    ``theta``: :attr:`SerialArm.link_constants` and :attr:`SerialArm.theta_offsets`.
+    ``kin``: :attr:`WholeBody.kinematics`, ``(x_b_m, x_n_e, links, theta)``: the arm mount in
+    the base frame, the tool in the last DH frame, :attr:`SerialArm.link_constants` and
+    :attr:`SerialArm.theta_offsets`.
     """
+    x_b_m, x_n_e, links, theta = kin
     n = len(theta)
     px, py = q[0], q[1]
     x_w_b = base_fkm_t(px, py, q[2])  # (4.4)

@@ -50,12 +50,10 @@ def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.n
 
 @jit
 def _ik_residual_t(q: np.ndarray, weight: float, arm0: np.ndarray,
-                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
-                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
-                   theta: tuple[float, ...]) -> np.ndarray:
+                   x_goal_conj: tuple[float, ...], kin: tuple) -> np.ndarray:
     """The IK's residual (6 + n,): the body log of ``x_goal* fkm(q)`` (rotation, translation)
     and ``weight`` times the arm's distance from the posture ``arm0``."""
-    x, _ = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
+    x, _ = whole_body_state_t(q, kin)
     y = dq.dq_log_body_t(dq.mult_t(x_goal_conj, x))
     n = q.shape[0] - 3
     r = np.empty(6 + n)
@@ -67,12 +65,10 @@ def _ik_residual_t(q: np.ndarray, weight: float, arm0: np.ndarray,
 
 @jit
 def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
-                   x_goal_conj: tuple[float, ...], x_b_m: tuple[float, ...],
-                   x_n_e: tuple[float, ...], links: tuple[tuple[float, ...], ...],
-                   theta: tuple[float, ...]) -> np.ndarray:
+                   x_goal_conj: tuple[float, ...], kin: tuple) -> np.ndarray:
     """The Jacobian (6 + n, 3 + n) of :func:`_ik_residual_t` by forward differences, with
     scipy's step for them (``sqrt(eps) max(1, |q_j|)``)."""
-    r = _ik_residual_t(q, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+    r = _ik_residual_t(q, weight, arm0, x_goal_conj, kin)
     J = np.empty((r.shape[0], q.shape[0]))
     h = math.sqrt(2.220446049250313e-16)
     for j in range(q.shape[0]):
@@ -80,7 +76,7 @@ def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
         qj = q.copy()
         qj[j] += step
         step = qj[j] - q[j]  # the step actually taken
-        J[:, j] = (_ik_residual_t(qj, weight, arm0, x_goal_conj, x_b_m, x_n_e, links, theta)
+        J[:, j] = (_ik_residual_t(qj, weight, arm0, x_goal_conj, kin)
                    - r) / step
     return J
 
@@ -108,9 +104,8 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     q = np.concatenate((_base_for_arm(model, x_goal, arm0), arm0))
     # Continuation: each solve starts from the last, with a lighter pull towards the posture,
     # so the pose error vanishes while the arm stays on the branch nearest the posture.
-    constants = model.kinematic_constants()
     for weight in (posture_weight, 0.1 * posture_weight, 0.01 * posture_weight):
-        args = (weight, arm0, x_goal_conj, *constants)
+        args = (weight, arm0, x_goal_conj, model.kinematics)
         # Only the gradient or the evaluation budget ends a solve (relative steps and costs
         # stall near a zero cost); the Gauss-Newton steps below finish it either way.
         q = least_squares(_ik_residual_t, q, jac=_ik_jacobian_t, bounds=(lo, hi),
@@ -123,7 +118,7 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     # them, up to 1e-3 apart for the same pose written with the other sign; a solve on the pose
     # error alone would wander along the 2-dimensional family of solutions.)
     for i in range(_IK_ITERATIONS):
-        r = _ik_residual_t(q, 0.0, arm0, x_goal_conj, *constants)[:6]  # the pose error
+        r = _ik_residual_t(q, 0.0, arm0, x_goal_conj, model.kinematics)[:6]  # the pose error
         free = (q > lo + 1e-12) & (q < hi - 1e-12)
         J = body_twist_jacobian(model, q)[:, free]
         J_pinv = np.linalg.pinv(J)

@@ -128,7 +128,7 @@ class WholeBodyPlan:
         q_hi, q_dot_hi, _ = self.samples(times + h)
         q_lo, q_dot_lo, _ = self.samples(np.maximum(times - h, 0.0))
         x, twist, rate = plan_rows_t(q, q_dot, q_hi, q_dot_hi, q_lo, q_dot_lo,
-                                     h + np.minimum(h, times), *self.model.kinematic_constants())
+                                     h + np.minimum(h, times), self.model.kinematics)
         return x, twist, rate, q, u
 
     def base_path(self, step: float = 0.05) -> np.ndarray:
@@ -144,19 +144,17 @@ class WholeBodyPlan:
 
 @jit
 def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np.ndarray,
-                q_lo: np.ndarray, q_dot_lo: np.ndarray, span: np.ndarray,
-                x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
-                links: tuple[tuple[float, ...], ...], theta: tuple[float, ...]
+                q_lo: np.ndarray, q_dot_lo: np.ndarray, span: np.ndarray, kin: tuple
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A plan's poses, body twists and twist rates (K, 8) from its samples: configurations and
     rates at the times (``q``, ``q_dot``), a step later and earlier (``_hi``, ``_lo``); ``span``
-    (K,) the time between those two; the model's :meth:`~WholeBody.kinematic_constants`."""
+    (K,) the time between those two; the model's :attr:`~WholeBody.kinematics`."""
     K = q.shape[0]
     x_out, twist, rate = np.empty((K, 8)), np.empty((K, 8)), np.empty((K, 8))
     for i in range(K):
-        x, Xi = whole_body_state_t(q[i], x_b_m, x_n_e, links, theta)
-        x_hi, Xi_hi = whole_body_state_t(q_hi[i], x_b_m, x_n_e, links, theta)
-        x_lo, Xi_lo = whole_body_state_t(q_lo[i], x_b_m, x_n_e, links, theta)
+        x, Xi = whole_body_state_t(q[i], kin)
+        x_hi, Xi_hi = whole_body_state_t(q_hi[i], kin)
+        x_lo, Xi_lo = whole_body_state_t(q_lo[i], kin)
         for j in range(8):
             x_out[i, j] = x[j]
         twist[i] = body_twist_t(x, Xi, q_dot[i])

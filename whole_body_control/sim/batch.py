@@ -26,9 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.common import Reference, SolverSettings, planned_arrays
-from whole_body_control.control.linear import linear_tick_t
+from whole_body_control.control.common import Reference
+from whole_body_control.control.linear import LinearGains, linear_tick_t
 from whole_body_control.control.nonlinear import NonlinearGains, nonlinear_tick_t
+from whole_body_control.control.solver import SolverSettings
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
@@ -72,13 +73,13 @@ class References:
         P = len(refs)
         q_ref, u_ref = np.zeros((P, dof)), np.zeros((P, dof - 1))
         flags = np.zeros((P, 3), dtype=bool)
+        x, twist, rate = np.zeros((P, 8)), np.zeros((P, 8)), np.zeros((P, 8))
         for i, r in enumerate(refs):
-            planned, q, u = planned_arrays(r)
+            x[i], _, twist[i], rate[i], moving, planned, q, u = r.kernel
             if planned:
                 q_ref[i], u_ref[i] = q, u
-            flags[i] = r.moving, planned, r.final
-        return cls(np.array([r.x_ref_t for r in refs]), np.array([r.twist_t for r in refs]),
-                   np.array([r.twist_rate_t for r in refs]), q_ref, u_ref, flags)
+            flags[i] = moving, planned, r.final
+        return cls(x, twist, rate, q_ref, u_ref, flags)
 
 
 def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndarray,
@@ -121,23 +122,26 @@ class Outcome:
 
 
 @jit
-def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: np.ndarray,
-                  rrate: np.ndarray, rq: np.ndarray, ru: np.ndarray, rflags: np.ndarray,
-                  goal_conj: tuple[float, ...], threshold: float, hold_ticks: int,
-                  command_measure: bool, x_b_m: tuple[float, ...], x_n_e: tuple[float, ...],
-                  links: tuple[tuple[float, ...], ...], theta: tuple[float, ...],
-                  gains: np.ndarray, K: float, feedforward: bool, settings: np.ndarray,
-                  plant: np.ndarray, trace_every: int):
-    """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0`` on the references
-    ``rx .. rflags`` (:class:`References`), with ``gains`` and ``settings`` packed
-    (:func:`~whole_body_control.jit.pack`); stops once the error (or with ``command_measure``
-    the command's norm) has stayed below ``threshold`` for ``hold_ticks`` ticks towards a final
-    reference (``hold_ticks`` 0: never).  ``goal_conj``: the goal's conjugate, for the goal
-    error while a plan leads there.  Returns the run's summary
+def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
+                  goal_conj: tuple[float, ...], stop: tuple, kin: tuple, gains: np.ndarray,
+                  linear_gains: np.ndarray, settings: np.ndarray, plant: np.ndarray,
+                  trace_every: int):
+    """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0``.
+
+    ``refs``: :class:`References`' arrays ``(x, twist, twist_rate, q_ref, u_ref, flags)``;
+    ``goal_conj``: the goal's conjugate, for the goal error while a plan leads there; ``stop``:
+    ``(threshold, hold_ticks, command_measure)``, the run stops once the error (or with
+    ``command_measure`` the command's norm) has stayed below ``threshold`` for ``hold_ticks``
+    ticks towards a final reference (``hold_ticks`` 0: never); ``kin``: the model's
+    :attr:`~whole_body_control.model.WholeBody.kinematics`; ``gains``, ``linear_gains``,
+    ``settings`` and ``plant``: the laws' gains, the solver's settings and the plant's limits
+    :func:`~whole_body_control.jit.pack`-ed.  Returns the run's summary
     (:data:`~whole_body_control.sim.metrics.SUMMARY`), the tick its stop criterion held at (-1:
     never) and the trace arrays (:data:`TRACE`, every ``trace_every`` ticks, none for 0) with
     the number of rows filled.
     """
+    rx, rtwist, rrate, rq, ru, rflags = refs
+    threshold, hold_ticks, command_measure = stop
     n = q0.shape[0] - 3
     st = settings[0]
     T = st.period
@@ -146,9 +150,8 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
     tr_e, tr_g = np.empty(rows), np.empty(rows)
     q = q0.copy()
     u_prev = np.zeros(2 + n)
-    q_dot_prev = np.zeros(3 + n)
-    x_prev, Xi_prev = whole_body_state_t(q, x_b_m, x_n_e, links, theta)
-    have_prev = False
+    x0, Xi0 = whole_body_state_t(q, kin)
+    prev = (x0, Xi0, False, np.zeros(3 + n))
     summary = summary_start_t()
     late_tick = round(TRACKING_FROM / T)
     below = 0
@@ -160,22 +163,18 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, rx: np.ndarray, rtwist: 
         i = min(k, P - 1)
         moving, planned, final = rflags[i, 0], rflags[i, 1], rflags[i, 2]
         x_ref = (rx[i, 0], rx[i, 1], rx[i, 2], rx[i, 3], rx[i, 4], rx[i, 5], rx[i, 6], rx[i, 7])
-        x_ref_conj = dq.conj_t(x_ref)
         twist = (rtwist[i, 0], rtwist[i, 1], rtwist[i, 2], rtwist[i, 3], rtwist[i, 4],
                  rtwist[i, 5], rtwist[i, 6], rtwist[i, 7])
+        rate = (rrate[i, 0], rrate[i, 1], rrate[i, 2], rrate[i, 3], rrate[i, 4], rrate[i, 5],
+                rrate[i, 6], rrate[i, 7])
+        ref = (x_ref, dq.conj_t(x_ref), twist, rate, moving, planned, rq[i], ru[i])
         if law == 0:
-            rate = (rrate[i, 0], rrate[i, 1], rrate[i, 2], rrate[i, 3], rrate[i, 4],
-                    rrate[i, 5], rrate[i, 6], rrate[i, 7])
-            out = nonlinear_tick_t(q, x_b_m, x_n_e, links, theta, x_prev, Xi_prev, have_prev,
-                                   q_dot_prev, x_ref_conj, twist, rate, moving, planned, rq[i],
-                                   ru[i], u_prev, gains, settings)
-            u_f, q_dot_prev, x_err, x = out[0], out[1], out[7], out[12]
-            x_prev, Xi_prev, have_prev = x, out[13], True
+            tick = nonlinear_tick_t(q, kin, ref, prev, u_prev, gains, settings)
+            u_f, x_err, x = tick.u_f, tick.x_err, tick.x
+            prev = (tick.x, tick.Xi, True, tick.q_dot)
         else:
-            out2 = linear_tick_t(q, x_b_m, x_n_e, links, theta, x_ref, x_ref_conj, twist,
-                                 moving, planned, rq[i], ru[i], u_prev, K, feedforward,
-                                 settings)
-            u_f, x_err, x = out2[0], out2[7], out2[8]
+            lin = linear_tick_t(q, kin, ref, u_prev, linear_gains, settings)
+            u_f, x_err, x = lin.u_f, lin.x_err, lin.x
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
         # The run's figures, from rest (the command before the first is zero).
@@ -221,12 +220,11 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     plant = pack(PlantLimits.of(plant_model or model))
     stop_ = stop or StopCriterion(hold_ticks=0)
     summary, converged, *trace, filled = closed_loop_t(
-        0 if config.law == "nonlinear" else 1, start, ticks, refs.x, refs.twist,
-        refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags, goal_conj, stop_.threshold,
-        stop_.hold_ticks if stop is not None else 0, stop_.measure == "command",
-        *model.kinematic_constants(),
-        pack(NonlinearGains.from_config(config)), float(config.linear_gain),
-        bool(config.tracking_feedforward), st, plant, trace_every)
+        0 if config.law == "nonlinear" else 1, start, ticks,
+        (refs.x, refs.twist, refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags), goal_conj,
+        (float(stop_.threshold), int(stop_.hold_ticks) if stop is not None else 0,
+         stop_.measure == "command"), model.kinematics, pack(NonlinearGains.from_config(config)),
+        pack(LinearGains.from_config(config)), st, plant, trace_every)
     out = dict(zip(SUMMARY, summary.tolist(), strict=True))
     tr = None
     if trace_every > 0:
