@@ -182,8 +182,8 @@ def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_d
     try:
         assert node.config.kv == 1.0
         assert isinstance(node.config.kv, float)
-        assert [c.threshold for c in node.stops] == [0.04]
-        assert node.timeouts["base_pose"] == 2.0
+        assert [c.threshold for c in node.goals.stops] == [0.04]
+        assert node.inputs.timeouts["base_pose"] == 2.0
         assert node.get_parameter("stop.threshold").type_ == Parameter.Type.DOUBLE_ARRAY
     finally:
         node.destroy_node()
@@ -261,11 +261,11 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
             return node.set_parameters([Parameter(name, value=value)])[0]
 
         assert set_("stop.threshold", 0.04).successful  # a scalar for the list
-        assert [c.threshold for c in node.stops] == [0.04]
+        assert [c.threshold for c in node.goals.stops] == [0.04]
         assert set_("stop.hold_ticks", [7]).successful
-        assert [c.hold_ticks for c in node.stops] == [7]
+        assert [c.hold_ticks for c in node.goals.stops] == [7]
         assert set_("timeouts.base_pose", 2).successful  # an integer for the double
-        assert node.timeouts["base_pose"] == 2.0
+        assert node.inputs.timeouts["base_pose"] == 2.0
         assert set_("goal_twist.window", 1.5).successful
         assert node.estimator.window == 1.5
         assert set_("latency_compensation", False).successful
@@ -273,7 +273,7 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
         refused = set_("stop.hold_ticks", [0])
         assert not refused.successful
         assert "must be >= 1" in refused.reason
-        assert [c.hold_ticks for c in node.stops] == [7]
+        assert [c.hold_ticks for c in node.goals.stops] == [7]
         for name, value in (("frame_id", "map"), ("lockstep", True),
                             ("publish_cmd_vel", True), ("robot.base.wheel_radius", 0.05)):
             result = set_(name, value)
@@ -358,7 +358,7 @@ def test_status_warns_while_inputs_are_rejected_during_a_run(ros_domain):
         levels.clear()
         wait_for(lambda: any(lv == DiagnosticStatus.WARN and m == "moving" for m, lv in levels),
                  10, "a WARN status while moving", poll=lambda: feed(bad=True))
-        assert node.rejected["goal_pose"] >= 1
+        assert node.status.rejected["goal_pose"] >= 1
     finally:
         executor.shutdown()
         helper.destroy_node()

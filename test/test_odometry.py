@@ -99,5 +99,5 @@ def test_the_controller_takes_its_base_pose_from_odometry(ros_domain):
         bad.pose.pose.orientation.w = math.sqrt(0.5)
         bad.pose.pose.orientation.z = 0.0
         odom.publish(bad)
-        wait_for(lambda: controller.rejected["base_pose"] >= 1, 10, "the tilted odometry",
+        wait_for(lambda: controller.status.rejected["base_pose"] >= 1, 10, "the tilted odometry",
                  poll=lambda: executor.spin_once(timeout_sec=0.01))

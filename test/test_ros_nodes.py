@@ -83,9 +83,9 @@ def test_invalid_inputs_are_rejected_with_a_reason(graph):
     pubs["joint_states"].publish(joints(names=JOINTS[:4], positions=Q0[:4]))
     pubs["joint_states"].publish(joints(positions=Q0[:3]))
     pubs["goal_pose"].publish(pose(x=1.0, w=0.0))
-    spin_until(executor, lambda: sum(controller.rejected.values()) >= 5, 10, "rejections")
-    assert controller.rejected["base_pose"] == 2
-    assert controller.rejected["joint_states"] == 2
+    spin_until(executor, lambda: sum(controller.status.rejected.values()) >= 5, 10, "rejections")
+    assert controller.status.rejected["base_pose"] == 2
+    assert controller.status.rejected["joint_states"] == 2
     spin_until(executor, lambda: received["status"] and "base_pose=2, goal_pose=1, "
                "joint_states=2" in last_values(received)["rejected"], 10, "counts in status")
     assert "joint_states" in last_values(received)["last_rejection"] or \
@@ -331,8 +331,9 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
              poll=lambda: executor.spin_once(timeout_sec=0.01))
     pub_twist.publish(twist_msg(np.array([0.1, 0.0, 0.0]), np.zeros(3),
                                 helper.get_clock().now().to_msg(), "base_link"))
-    spin_until(executor, lambda: controller.rejected["goal_twist"] == 1, 10, "the rejection")
-    assert "frame 'world'" in controller._last_rejection
+    spin_until(executor, lambda: controller.status.rejected["goal_twist"] == 1, 10,
+               "the rejection")
+    assert "frame 'world'" in controller.status.last_rejection
 
     def feed():
         pub_twist.publish(twist_msg(np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, 0.2]),

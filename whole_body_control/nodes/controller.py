@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections import Counter
 from collections.abc import Callable
 
 import numpy as np
@@ -34,9 +33,10 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -59,7 +59,7 @@ from whole_body_control.nodes.conversions import (
     velocity_from_twist_msg,
 )
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.lockstep import LockstepBuffer
+from whole_body_control.nodes.lockstep import LockstepGate
 from whole_body_control.nodes.params import (
     check_sets,
     declare,
@@ -68,11 +68,12 @@ from whole_body_control.nodes.params import (
     validate_controller_change,
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
+from whole_body_control.nodes.supervision import GoalSequence, InputFreshness, ModeStatus
 from whole_body_control.nodes.timing import LoopStats
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
 from whole_body_control.records.state_layout import state_labels, state_vector
-from whole_body_control.sim.runner import HoldCounter, StopCriterion
+from whole_body_control.sim.runner import StopCriterion
 from whole_body_control.sim.sensing import BasePosePredictor
 
 __all__ = ["PARAMETERS", "SPEC", "ControllerNode", "main"]
@@ -93,9 +94,6 @@ def _wait_entry(entry: str) -> str | None:
     return None if sep and topic.strip() and count.strip().isdigit() else (
         f"entries are TOPIC=COUNT (e.g. wheel_velocities=1), got {entry!r}")
 
-
-#: s (wall) after a rejected input during which ``status`` is WARN even while moving.
-REJECTION_WARN_TIME = 1.0
 
 PARAMETERS = (
     Param("frame_id", "world", "frame of base_pose, goal_pose and end_effector_pose",
@@ -185,42 +183,29 @@ class ControllerNode(Node):
         p = declare(self, PARAMETERS)
         self.frame_id: str = p["frame_id"]
         self.lockstep: bool = p["lockstep"]
-        self._status_sent: tuple[float, str, str, int] | None = None  # t, mode, reason, rejected
-        self._wait_subscribers = {}
-        for entry in p["lockstep.wait_subscribers"]:
-            if entry:
-                topic, _, count = entry.partition("=")
-                self._wait_subscribers[topic.strip()] = int(count)
-        self._subscribers_ready = not self._wait_subscribers
+        self.gate = LockstepGate.from_entries(p["lockstep.wait_subscribers"])
+        self.status = ModeStatus(p["status_period"])
+        self.goals = GoalSequence([])
+        self.inputs = InputFreshness({"base_pose": 0.0, "joint_states": 0.0})
         self.p: dict = {}
         self.predictor: BasePosePredictor | None = None
         self._apply(p)
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
-        self._goal_twist: tuple[np.ndarray, np.ndarray, Time] | None = None  # lin, ang, recv
+        self._goal_twist: tuple[np.ndarray, np.ndarray, float] | None = None  # lin, ang, recv
         warm_up(self.model, self.config)  # compiled kernels ready before the first tick
         if not self.model.config.base.fixed:
             warm_up_planner(self.model, self.config)  # and the planner's libraries
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._take_parameters)
 
         self._q_base: np.ndarray | None = None
         self._q_arm: np.ndarray | None = None
         self._base_stamp: float | None = None
         self._joints_stamp: float | None = None
-        self._base_received: Time | None = None
-        self._joints_received: Time | None = None
-        self._goal: np.ndarray | None = None
-        self._reference: Reference | None = None  # of _goal, built when the goal changes
-        self._goal_count = 0
-        self._lockstep_inputs = LockstepBuffer()
-        self._hold = HoldCounter()
-        self._converged_goal = -1
-        self.rejected: Counter[str] = Counter()
-        self._last_rejection = ""
-        self._rejected_at: float | None = None  # monotonic time of the last rejection
-        self.mode, self.reason = "waiting", "no goal yet"
+        self._reference: Reference | None = None  # the last tick's
         self.ticks = 0
 
         qos = stream_qos(lockstep=self.lockstep, reliable=p["reliable_inputs"])
@@ -249,42 +234,46 @@ class ControllerNode(Node):
                                                                  self._on_timer)
 
     # ----------------------------------------------------------------------------- parameters
-    def _on_set_parameters(self, params):
+    def _check_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """Validate a runtime change (the on-set callback: it can refuse, and changes nothing)."""
         result = check_sets(self, params)
-        if not result.successful:
-            return result
-        new, result = validate_controller_change(self.config, params)
-        if new is None:
-            return result
+        if result.successful:
+            result = validate_controller_change(self.config, params)[1]
+        return result
+
+    def _take_parameters(self, params: list[Parameter]) -> None:
+        """Apply an accepted change (the post-set callback: rclpy has stored the values)."""
+        new, _ = validate_controller_change(self.config, params)
+        assert new is not None  # validated by _check_parameters
         own = {p.name: p.value for p in params if not p.name.startswith(("controller.",
                                                                           "robot."))}
         if own:
             self._apply({k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in own.items()})
-        if new != self.config:
-            if new.law != self.config.law or new.period != self.config.period:
-                law = make_controller(self.model, new)
-                law.solver.continue_from(self.law.solver)  # the last command, not rest
-                self.law = law
-                if self.timer is not None and new.period != self.config.period:
-                    self.timer.timer_period_ns = round(new.period * 1e9)
-                    self.loop.reset(new.period)
-            else:
-                self.law.reconfigure(new)
-            self.generator.reconfigure(new)
-            self.config = new
-        return result
+        if new == self.config:
+            return
+        if new.law != self.config.law or new.period != self.config.period:
+            law = make_controller(self.model, new)
+            law.solver.continue_from(self.law.solver)  # the last command, not rest
+            self.law = law
+            if self.timer is not None and new.period != self.config.period:
+                self.timer.timer_period_ns = round(new.period * 1e9)
+                self.loop.reset(new.period)
+        else:
+            self.law.reconfigure(new)
+        self.generator.reconfigure(new)
+        self.config = new
 
     def _apply(self, changes: dict) -> None:
         """Take the node's own parameters (at start and on every accepted runtime change)."""
         self.p.update(changes)
         p = self.p
-        self.hold_when_converged = p["hold_when_converged"]
-        self.timeouts = {"base_pose": p["timeouts.base_pose"],
-                         "joint_states": p["timeouts.joint_states"]}
-        self.stops = StopCriterion.per_goal(p["stop.threshold"], p["stop.hold_ticks"],
-                                            p["stop.measure"])
+        self.goals.hold_when_converged = p["hold_when_converged"]
+        self.inputs.timeouts = {"base_pose": p["timeouts.base_pose"],
+                                "joint_states": p["timeouts.joint_states"]}
+        self.goals.stops = StopCriterion.per_goal(p["stop.threshold"], p["stop.hold_ticks"],
+                                                  p["stop.measure"])
         self.max_goal_distance = p["max_goal_distance"]
-        self.status_period = p["status_period"]
+        self.status.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
         if any(k.startswith("goal_twist.") for k in changes):  # all of them at start
             self.estimator = GoalTwistEstimator(p["goal_twist.window"],
@@ -311,10 +300,11 @@ class ControllerNode(Node):
                 f"frame {self.frame_id!r}; waiting for base_pose, joint_states and a goal"]
 
     # ----------------------------------------------------------------------------- inputs
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
     def _reject(self, topic: str, reason: str) -> None:
-        self.rejected[topic] += 1
-        self._last_rejection = f"{topic}: {reason}"
-        self._rejected_at = time.monotonic()
+        self.status.reject(topic, reason, time.monotonic())
         self.get_logger().warn(f"rejected {topic}: {reason}", throttle_duration_sec=1.0)
 
     def _parse(self, topic: str, msg, last_stamp: float | None, parse):
@@ -339,9 +329,10 @@ class ControllerNode(Node):
     def _take_base_pose(self, msg, parse) -> None:
         parsed = self._parse("base_pose", msg, self._base_stamp, parse)
         if parsed is not None:
-            (self._q_base, self._base_stamp), self._base_received = parsed, self.get_clock().now()
+            self._q_base, self._base_stamp = parsed
+            self.inputs.mark("base_pose", self._now())
             if self.lockstep:
-                self._lockstep_inputs.add_base(self._base_stamp, self._q_base)
+                self.gate.inputs.add_base(self._base_stamp, self._q_base)
                 self._maybe_lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
@@ -349,10 +340,10 @@ class ControllerNode(Node):
         parsed = self._parse("joint_states", msg, self._joints_stamp,
                              lambda m: joint_positions_from_msg(m, names))
         if parsed is not None:
-            (self._q_arm, self._joints_stamp), self._joints_received = (
-                parsed, self.get_clock().now())
+            self._q_arm, self._joints_stamp = parsed
+            self.inputs.mark("joint_states", self._now())
             if self.lockstep:
-                self._lockstep_inputs.add_joints(self._joints_stamp, self._q_arm)
+                self.gate.inputs.add_joints(self._joints_stamp, self._q_arm)
                 self._maybe_lockstep_tick()
 
     def _on_goal_twist(self, msg: TwistStamped) -> None:
@@ -364,14 +355,14 @@ class ControllerNode(Node):
         except InputError as exc:
             self._reject("goal_twist", str(exc))
             return
-        self._goal_twist = (linear, angular, self.get_clock().now())
+        self._goal_twist = (linear, angular, self._now())
 
     def _goal_body_twist(self, goal: np.ndarray, stamp: float) -> np.ndarray | None:
         """The goal's body twist: a fresh ``goal_twist``, else the estimate (None: fixed)."""
         estimated = self.estimator.update(goal, stamp) if self._estimate_twist else None
         if self._goal_twist is not None:
             linear, angular, received = self._goal_twist
-            age = (self.get_clock().now() - received).nanoseconds * 1e-9
+            age = self._now() - received
             if age <= self.goal_twist_timeout:
                 twist = dq.body_twist_from_velocity(goal, linear, angular)
                 return twist if np.any(twist) else None
@@ -390,12 +381,9 @@ class ControllerNode(Node):
             return
         stamp = stamp_to_seconds(msg.header.stamp)
         if stamp == 0.0:
-            stamp = self.get_clock().now().nanoseconds * 1e-9  # unstamped: as received
+            stamp = self._now()  # unstamped: as received
         twist = self._goal_body_twist(goal, stamp)
-        if self._goal is None or not dq.same_pose(goal, self._goal):
-            self._goal_count += 1
-            self._hold.reset()
-        self._goal = goal
+        self.goals.offer(goal)
         self.generator.set_goal(goal, stamp, twist)
 
     # ----------------------------------------------------------------------------- ticking
@@ -408,65 +396,54 @@ class ControllerNode(Node):
         if not self.lockstep:
             return
         while True:
-            stamp = self._lockstep_inputs.ready()
+            stamp = self.gate.inputs.ready()
             if stamp is None:
                 return
-            if self._goal is None:
+            if self.goals.goal is None:
                 self._set_mode("waiting", "no goal yet")
                 self._publish_status(stamp, None)
                 return
-            if self.hold_when_converged and self._converged_goal == self._goal_count:
+            if self.goals.holding:
                 self._publish_status(stamp, None)
                 return
-            if not self._subscribers_ready:
-                pubs = {"wheel_velocities": self.pub_wheels, "arm_joint_velocities": self.pub_arm,
-                        "end_effector_pose": self.pub_ee, "status": self.pub_status,
-                        "controller_state": self.pub_state}
-                if any(pubs[t].get_subscription_count() < n
-                       for t, n in self._wait_subscribers.items()):
-                    return  # the robot repeats this tick; nothing is lost
-                self._subscribers_ready = True
-            self._q_base, self._q_arm = self._lockstep_inputs.take(stamp)
+            if not self.gate.subscribed(self._subscribers):
+                return  # the robot repeats this tick; nothing is lost
+            self._q_base, self._q_arm = self.gate.inputs.take(stamp)
             self.loop.tick_started(time.perf_counter())
             self.tick(stamp)
 
+    def _subscribers(self, topic: str) -> int:
+        pubs = {"wheel_velocities": self.pub_wheels, "arm_joint_velocities": self.pub_arm,
+                "end_effector_pose": self.pub_ee, "status": self.pub_status,
+                "controller_state": self.pub_state}
+        return pubs[topic].get_subscription_count()
+
     def _on_timer(self) -> None:
         self.loop.tick_started(time.perf_counter())
-        now = self.get_clock().now()
-        missing = [t for t, r in (("base_pose", self._base_received),
-                                  ("joint_states", self._joints_received)) if r is None]
+        now = self._now()
+        missing = self.inputs.missing()
         if missing:  # nothing to halt from: the inputs have not started yet
             self._set_mode("waiting", "no " + " or ".join(missing) + " yet")
-            self._publish_zero(now.nanoseconds * 1e-9)
+            self._publish_zero(now)
             return
-        stale = self._stale_input(now)
+        stale = self.inputs.stale(now)
         if stale:
             self._halt(f"stale {stale}")
             return
-        if self._goal is None:
+        if self.goals.goal is None:
             self._set_mode("waiting", "no goal yet")
-            self._publish_zero(now.nanoseconds * 1e-9)
+            self._publish_zero(now)
             return
-        if self.hold_when_converged and self._converged_goal == self._goal_count:
-            self._publish_zero(now.nanoseconds * 1e-9)
+        if self.goals.holding:
+            self._publish_zero(now)
             return
-        self.tick(now.nanoseconds * 1e-9)
-
-    def _stale_input(self, now: Time) -> str | None:
-        """The input older than its timeout, if any (both have arrived once: see _on_timer)."""
-        for topic, received in (("base_pose", self._base_received),
-                                ("joint_states", self._joints_received)):
-            timeout = self.timeouts[topic]
-            if received is not None and timeout > 0 and \
-                    (now - received).nanoseconds * 1e-9 > timeout:
-                return topic
-        return None
+        self.tick(now)
 
     def tick(self, t: float) -> StepResult | None:
         """One control step at time ``t`` (s) with the latest inputs; publishes the command."""
         assert self._q_base is not None
         assert self._q_arm is not None
-        assert self._goal is not None
+        assert self.goals.goal is not None
         base = self._q_base
         if self.predictor is not None and self._base_stamp is not None:
             # The tracker's pose is from its capture time: carry it to now with what was sent.
@@ -484,10 +461,7 @@ class ControllerNode(Node):
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
             self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
-        stop = self.stops[min(max(0, self._goal_count - 1), len(self.stops) - 1)]
-        converged = self._hold.update(stop, res, self._reference.final)
-        if converged:
-            self._converged_goal = self._goal_count
+        converged = self.goals.update(res, self._reference.final)
         self._set_mode("converged" if converged else "moving", "")
         self.ticks += 1
         stamp = _stamp(t)
@@ -503,24 +477,32 @@ class ControllerNode(Node):
         goal_error = res.error_norm if self._reference.final or goal is None else \
             dq.error_norm(dq.pose_error(res.x, goal))
         self.pub_state.publish(array_msg(
-            state_vector(t, res, converged, q, self._goal_count, goal_error, self._reference),
+            state_vector(t, res, converged, q, self.goals.count, goal_error, self._reference),
             self._state_labels))
         self._publish_status(t, res)
         return res
 
     # ----------------------------------------------------------------------------- outputs
+    @property
+    def mode(self) -> str:
+        """``waiting``, ``moving``, ``converged`` or ``halted``."""
+        return self.status.mode
+
+    @property
+    def reason(self) -> str:
+        """Why the node is in its mode (empty while moving or converged)."""
+        return self.status.reason
+
     def _set_mode(self, mode: str, reason: str) -> None:
-        if (mode, reason) != (self.mode, self.reason):
-            if mode == "halted":
-                self.get_logger().warn(f"halted: {reason}")
-            self.mode, self.reason = mode, reason
+        if self.status.set(mode, reason) and mode == "halted":
+            self.get_logger().warn(f"halted: {reason}")
 
     def _halt(self, reason: str, t: float | None = None) -> None:
         if self.mode != "halted":
             self.generator.reset()  # a plan starts again from where it stands
         # _publish_zero resets the law: the robot stops, the generator starts again from rest
         self._set_mode("halted", reason)
-        self._publish_zero(self.get_clock().now().nanoseconds * 1e-9 if t is None else t)
+        self._publish_zero(self._now() if t is None else t)
 
     def publish_zero(self) -> None:
         """Publish zero wheel and joint velocities (on shutdown and when halted)."""
@@ -563,32 +545,16 @@ class ControllerNode(Node):
 
     def _publish_status(self, t: float, res: StepResult | None) -> None:
         # Diagnostics at a few Hz, as ROS's diagnostics do; controller_state has every tick.
-        key = (self.mode, self.reason, sum(self.rejected.values()))
-        if (self._status_sent is not None and key == self._status_sent[1:]
-                and 0.0 <= t - self._status_sent[0] < self.status_period):
+        if not self.status.due(t):
             return
-        self._status_sent = (t, *key)
-        level = {"moving": DiagnosticStatus.OK, "converged": DiagnosticStatus.OK,
-                 "waiting": DiagnosticStatus.WARN, "halted": DiagnosticStatus.ERROR}[self.mode]
-        if (self._rejected_at is not None and level == DiagnosticStatus.OK
-                and time.monotonic() - self._rejected_at < REJECTION_WARN_TIME):
-            level = DiagnosticStatus.WARN  # inputs are being rejected: someone should look
+        level = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[
+            self.status.level(time.monotonic())]
         status = DiagnosticStatus(level=level, name="whole_body_controller",
                                   hardware_id=self.get_fully_qualified_name(),
-                                  message=self.mode + (f": {self.reason}" if self.reason else ""))
-        values = {"mode": self.mode, "reason": self.reason, "law": self.config.law,
-                  "ticks": str(self.ticks),
-                  "rejected": ", ".join(f"{k}={v}" for k, v in sorted(self.rejected.items())),
-                  "last_rejection": self._last_rejection}
+                                  message=self.status.message)
+        values = self.status.values(self.config.law, self.ticks,
+                                    self.model.config.arm.joint_names, res)
         values.update({f"loop.{k}": f"{v:.4g}" for k, v in self.loop.summary().items()})
-        if res is not None:
-            clamped = [n for n, c in zip(self.model.config.arm.joint_names, res.clamped,
-                                         strict=True) if c]
-            values.update({"error_norm": f"{res.error_norm:.9g}", "V": f"{res.V:.9g}",
-                           "V_xi": f"{res.V_xi:.9g}", "V_log": f"{res.V_log:.9g}",
-                           "kp": f"{res.kp:.9g}",
-                           "saturation_scale": f"{res.saturation_scale:.9g}",
-                           "sigma_min": f"{res.sigma:.9g}", "clamped": ",".join(clamped)})
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = _stamp(t)

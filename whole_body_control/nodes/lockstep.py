@@ -9,9 +9,11 @@ here: the controller node feeds it what its callbacks parsed.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-__all__ = ["LockstepBuffer"]
+__all__ = ["LockstepBuffer", "LockstepGate"]
 
 
 class LockstepBuffer:
@@ -54,3 +56,33 @@ class LockstepBuffer:
     def __len__(self) -> int:
         """How many inputs are kept (both kinds)."""
         return len(self._base) + len(self._joints)
+
+
+class LockstepGate:
+    """Whether a lockstep tick may be computed: a stamp with both inputs
+    (:class:`LockstepBuffer`), and, before the first tick, every publisher a run waits for
+    matched by its subscribers (a recorder that joined: ``lockstep.wait_subscribers``)."""
+
+    def __init__(self, wait_subscribers: dict[str, int] | None = None) -> None:
+        self.inputs = LockstepBuffer()
+        #: ``{topic: subscribers}`` to wait for before the first tick.
+        self.wait_subscribers = dict(wait_subscribers or {})
+        self._subscribed = not self.wait_subscribers
+
+    @classmethod
+    def from_entries(cls, entries: list[str]) -> LockstepGate:
+        """A gate from ``TOPIC=COUNT`` entries (empty entries ignored)."""
+        wait = {}
+        for entry in entries:
+            if entry:
+                topic, _, count = entry.partition("=")
+                wait[topic.strip()] = int(count)
+        return cls(wait)
+
+    def subscribed(self, subscribers: Callable[[str], int]) -> bool:
+        """Whether the awaited subscribers are there (``subscribers(topic)``: how many a
+        publisher has matched); once they were, it stays so."""
+        if not self._subscribed:
+            self._subscribed = all(subscribers(topic) >= count
+                                   for topic, count in self.wait_subscribers.items())
+        return self._subscribed
