@@ -130,3 +130,46 @@ def test_the_readme_layout_names_every_module():
     missing += [str(p.relative_to(PACKAGE)) for p in modules()
                 if p.stem != "__init__" and p.stem not in layout]
     assert not missing, f"README's layout does not name: {missing}"
+
+
+def _api_section() -> str:
+    readme = (PACKAGE.parent / "README.md").read_text()
+    return readme.split("### The library API", 1)[1].split("\n## ", 1)[0]
+
+
+def test_the_public_api_is_the_readmes_list_and_imports_from_the_top_level():
+    import importlib
+    import re
+
+    import whole_body_control
+
+    rows = [line.split("|")[1] for line in _api_section().splitlines()
+            if line.startswith("| `")]
+    listed = {name for cell in rows for name in re.findall(r"`(\w+)`", cell)}
+    assert listed == set(whole_body_control.__all__) - {"__version__"}
+    for name in sorted(listed):
+        value = getattr(importlib.import_module("whole_body_control"), name)
+        assert value is not None, name
+    assert whole_body_control.dual_quaternion.mult is not None  # a module, as listed
+    with pytest.raises(AttributeError, match="no attribute 'simulate'"):
+        _ = whole_body_control.simulate
+
+
+def test_the_readmes_example_runs():
+    code = _api_section().split("```python", 1)[1].split("```", 1)[0]
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)
+    assert scope["step"].u_f.shape == (7,)
+    assert scope["metrics"](scope["run"])["final_error"] < 1e-3
+
+
+def test_the_old_kinematics_path_still_works_with_a_warning():
+    import importlib
+    import sys
+
+    sys.modules.pop("whole_body_control.kinematics", None)
+    with pytest.warns(DeprecationWarning, match="whole_body_control.kinematics is deprecated"):
+        old = importlib.import_module("whole_body_control.kinematics")
+    from whole_body_control import WholeBody
+
+    assert old.WholeBody is WholeBody

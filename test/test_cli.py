@@ -119,7 +119,7 @@ def test_unexpected_argument_is_refused_before_ros_starts(tmp_path):
     ("controller", "controller.kp_bar: 500.0",
      "controller.kp_bar: 500.0 is not allowed: must be > 0 and <= 100"),
     ("controller", "controller.law: banana",
-     "controller.law must be one of nonlinear, linear; got 'banana'"),
+     "controller.law: 'banana' is not allowed: one of nonlinear, linear"),
     ("controller", "stop.hold_ticks: [0]", "stop.hold_ticks: [0] is not allowed: must be >= 1"),
     ("controller", "stop.measure: [speed]", "entries are error or command"),
     ("controller", "controller.kv: fast", "controller.kv: 'fast' is not allowed: expected a "

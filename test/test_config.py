@@ -128,3 +128,63 @@ def test_a_parameter_and_the_yaml_allow_the_same_values(name, value):
     except ConfigError:
         yaml_ok = False
     assert ros_ok == yaml_ok
+
+
+def test_the_schema_names_every_field_and_every_robot_parameter_once():
+    """config/parameters.yaml is the one description of each robot.* and controller.*
+    parameter: the dataclass has exactly its controller fields, with its defaults, and the
+    default robot exactly its robot keys."""
+    from whole_body_control.config import SCHEMA, ControllerConfig, load_yaml
+
+    fields = {f"controller.{f.name}": f.default for f in dataclasses.fields(ControllerConfig)}
+    controller = {n: s for n, s in SCHEMA.items() if n.startswith("controller.")}
+    assert set(controller) == set(fields)
+    for name, spec in controller.items():
+        assert fields[name] == spec.default, name
+        assert type(fields[name]) is {"bool": bool, "double": float, "string": str}[spec.type]
+        assert spec.description, name
+    robot = load_yaml(default_config_dir() / "robot.yaml")
+    assert {n for n in SCHEMA if n.startswith("robot.")} == set(robot)
+    assert all(s.read_only for n, s in SCHEMA.items() if n.startswith("robot."))
+
+
+@pytest.mark.parametrize(("name", "value", "message"), [
+    ("controller.kv", 0.0, r"controller\.kv must be > 0"),
+    ("controller.kv", 101.0, r"controller\.kv must be <= 100"),
+    ("controller.law", "banana", r"controller\.law must be one of nonlinear, linear"),
+    ("controller.kp_adaptive", 1, r"controller\.kp_adaptive must be true or false"),
+])
+def test_a_schema_range_or_choice_refuses_in_the_dataclass_and_the_node_alike(name, value,
+                                                                              message):
+    from whole_body_control.nodes.params import config_parameters
+
+    with pytest.raises(ConfigError, match=message):
+        controller_config_from_flat({name: value})
+    spec = next(p for p in config_parameters("controller") if p.name == name)
+    with pytest.raises(ConfigError, match=name.replace(".", r"\.")):
+        spec.validate(value)
+
+
+def test_a_schema_entry_is_read_with_its_range_and_a_bad_one_is_named():
+    from whole_body_control.config import _schema_entry
+
+    spec = _schema_entry("controller.kv", {"type": "double", "default": 3, "unit": "1/s",
+                                           "range": [0.0, 7.0], "low_open": True,
+                                           "description": "a  gain\n  of the test"})
+    assert (spec.default, spec.bound.low, spec.bound.high, spec.bound.low_open) == (
+        3.0, 0.0, 7.0, True)
+    assert spec.text == "1/s, a gain of the test"
+    assert spec.check(7) == 7.0
+    with pytest.raises(ConfigError, match=r"controller\.kv must be <= 7\.0, got 8\.0"):
+        spec.check(8.0)
+    with pytest.raises(ConfigError, match=r"parameters\.yaml: controller\.kv: needs a type"):
+        _schema_entry("controller.kv", {"type": "float", "description": "x"})
+    with pytest.raises(ConfigError, match="needs a type"):
+        _schema_entry("controller.kv", {"type": "double", "description": "x", "rnage": [0, 1]})
+
+
+def test_the_generated_parameter_files_are_current():
+    """config/controller.yaml and docs/parameters.md are what the schema gives."""
+    from whole_body_control.tools import parameters
+
+    assert parameters.main(["--check"]) == 0

@@ -1,12 +1,16 @@
 """Configuration: frozen dataclasses, validation and YAML loading, without ROS.
 
 ``config/robot.yaml`` describes the robot (:class:`RobotConfig`), ``config/controller.yaml`` the
-control law (:class:`ControllerConfig`).  Both files use the same dotted names as the controller
-node's ROS parameters (``robot.arm.dh_a``, ``controller.kv``): a ROS params file is these YAML
-documents under ``<node>: ros__parameters:``, and :func:`flatten` / :func:`robot_config_from_flat`
-/ :func:`controller_config_from_flat` convert between the two forms.  Every value goes through the
-same validation whether it comes from YAML or from a runtime parameter change, and a bad value
-raises :class:`ConfigError` naming the field and the value.
+control law (:class:`ControllerConfig`).  ``config/parameters.yaml`` is the schema of both: each
+parameter's type, default, unit, range, choices, description and whether it is read-only
+(:data:`SCHEMA`), from which the dataclasses take their defaults and validation, the nodes their
+parameter declarations and ``--help``, and ``tools/parameters.py`` writes
+``config/controller.yaml`` and docs/parameters.md.  Both files use the same dotted names as the
+controller node's ROS parameters (``robot.arm.dh_a``, ``controller.kv``): a ROS params file is
+these YAML documents under ``<node>: ros__parameters:``, and :func:`flatten` /
+:func:`robot_config_from_flat` / :func:`controller_config_from_flat` convert between the two
+forms.  Every value goes through the same validation whether it comes from YAML or from a runtime
+parameter change, and a bad value raises :class:`ConfigError` naming the field and the value.
 """
 
 from __future__ import annotations
@@ -29,12 +33,14 @@ __all__ = [
     "ERROR_LOGS",
     "LAWS",
     "REFERENCE_MODES",
+    "SCHEMA",
     "TWIST_SOURCES",
     "ArmConfig",
     "BaseConfig",
     "Bound",
     "ConfigError",
     "ControllerConfig",
+    "ParameterSchema",
     "RobotConfig",
     "controller_config_from_flat",
     "default_config_dir",
@@ -45,21 +51,6 @@ __all__ = [
     "read_yaml",
     "robot_config_from_flat",
 ]
-
-LAWS = ("nonlinear", "linear")
-CLAMPING_MODES = ("modified", "original", "none")
-#: How the nonholonomic base is handled (docs/nonholonomic_mapping.md).
-#: ``auto``: the thesis's remap for direct regulation of a fixed goal, the nonholonomic Jacobian
-#: (feasible by construction) while a plan or a moving goal is tracked.
-BASE_MAPPINGS = ("auto", "nonholonomic_jacobian", "thesis_remap")
-#: ``planned``: a timed whole-body reference a differential drive can follow (planning.py);
-#: ``direct``: regulate straight to the goal, as the thesis does.
-REFERENCE_MODES = ("planned", "direct")
-#: Where q_dot_wb of (4.17) comes from in the thesis's literal remapping.
-TWIST_SOURCES = ("executed", "commanded")
-#: The translation of log x~: body frame (3.8, default) or the thesis's spatial form (3.13).
-ERROR_LOGS = ("body", "spatial")
-
 
 class ConfigError(ValueError):
     """A configuration value is missing, of the wrong shape or out of range."""
@@ -77,6 +68,51 @@ def default_config_dir() -> Path:
         if (candidate / "robot.yaml").is_file():
             return candidate
     raise ConfigError(f"cannot find the package's config/ folder near {here}")
+
+
+# ----------------------------------------------------------------------------------- YAML
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{'robot': {'arm': {'dh_a': [...]}}}`` -> ``{'robot.arm.dh_a': [...]}``."""
+    out: dict[str, Any] = {}
+    for k, v in tree.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def read_yaml(path: str | Path, what: str = "") -> Any:
+    """The YAML document in ``path``; ConfigError in one line if the file cannot be read or is
+    not YAML (with the line and column of the problem).  ``what`` names the file's role."""
+    label = f"{what} {path}".strip()
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{label}: cannot be read ({exc.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{label}: not valid YAML{where}: {problem}") from None
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping, unwrapping a ROS params file (``node: ros__parameters: ...``)."""
+    path = Path(path)
+    tree = read_yaml(path) or {}
+    if not isinstance(tree, dict):
+        raise ConfigError(f"{path} must hold a mapping at the top level")
+    if len(tree) == 1:
+        (only,) = tree.values()
+        if isinstance(only, dict) and "ros__parameters" in only:
+            tree = only["ros__parameters"]
+    elif "/**" in tree and isinstance(tree["/**"], dict):
+        tree = tree["/**"].get("ros__parameters", {})
+    return flatten(tree)
 
 
 # ----------------------------------------------------------------------------------- primitives
@@ -147,38 +183,71 @@ class Bound:
                       allow_inf=self.allow_inf)
 
 
-_POSITIVE = Bound(0.0, low_open=True)
-_GAIN = Bound(0.0, 100.0, low_open=True)
-_NON_NEGATIVE = Bound(0.0)
+#: The parameter types of the schema, as ROS names them.
+TYPES = ("bool", "int", "double", "string", "double_array", "string_array")
 
-#: The range of every number in the robot and controller configurations, by dotted name: the
-#: dataclasses validate with it and the nodes declare it as the parameters' ranges.
-BOUNDS: dict[str, Bound] = {
-    "robot.base.wheel_radius": _POSITIVE,
-    "robot.base.half_wheel_separation": _POSITIVE,
-    "robot.base.wheel_speed_max": _POSITIVE,
-    "robot.base.lookahead_distance": _POSITIVE,
-    "robot.base.wheel_acceleration_max": Bound(0.0, low_open=True, allow_inf=True),
-    "controller.period": Bound(0.0, 1.0, low_open=True),
-    "controller.kv": _GAIN,
-    "controller.kp_bar": _GAIN,
-    "controller.kp_min_ratio": _POSITIVE,
-    "controller.linear_gain": _GAIN,
-    "controller.damping": Bound(0.0, 1.0),
-    "controller.singular_region": _NON_NEGATIVE,
-    "controller.limit_tolerance": _NON_NEGATIVE,
-    "controller.base_weight": _POSITIVE,
-    "controller.joint_centering_gain": _NON_NEGATIVE,
-    "controller.plan_linear_speed": _POSITIVE,
-    "controller.plan_angular_speed": _POSITIVE,
-    "controller.plan_linear_acceleration": _POSITIVE,
-    "controller.plan_angular_acceleration": _POSITIVE,
-    "controller.plan_joint_speed": _POSITIVE,
-    "controller.plan_joint_acceleration": _POSITIVE,
-    "controller.plan_jerk_time": _POSITIVE,
-    "controller.plan_tracking_gain": _NON_NEGATIVE,
-    "controller.plan_max_reverse": _NON_NEGATIVE,
-}
+
+@dataclass(frozen=True)
+class ParameterSchema:
+    """One parameter of ``config/parameters.yaml``: what it is and which values it takes."""
+
+    name: str
+    type: str
+    description: str
+    #: the default (controller.*); None where the default robot gives it (robot.*)
+    default: Any = None
+    unit: str = ""
+    bound: Bound | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+    #: a comment placed before the parameter in the generated ``config/controller.yaml``
+    note: str = ""
+
+    def check(self, value: Any) -> Any:
+        """``value`` validated and normalised (an integer where a double is meant is a float);
+        ConfigError naming the parameter and what it allows."""
+        if self.choices is not None:
+            return _choice(self.name, value, self.choices)
+        if self.type == "bool":
+            if not isinstance(value, bool):
+                raise ConfigError(f"{self.name} must be true or false, got {value!r}")
+            return value
+        if self.type == "double":
+            return (self.bound or Bound()).check(self.name, value)
+        return value
+
+    @property
+    def text(self) -> str:
+        """The description with the unit first, as ``--help`` and the YAML comments show it."""
+        return f"{self.unit}, {self.description}" if self.unit else self.description
+
+
+def _schema_entry(name: str, entry: Mapping[str, Any]) -> ParameterSchema:
+    known = {"type", "description", "default", "unit", "range", "low_open", "allow_inf",
+             "choices", "read_only", "note"}
+    if not isinstance(entry, Mapping) or set(entry) - known or entry.get("type") not in TYPES:
+        raise ConfigError(f"parameters.yaml: {name}: needs a type ({', '.join(TYPES)}) and a "
+                          f"description, and may have {', '.join(sorted(known - {'type'}))}")
+    low, high = entry.get("range") or (None, None)
+    bound = None
+    if "range" in entry or entry.get("allow_inf"):
+        bound = Bound(low, high, bool(entry.get("low_open", False)),
+                      bool(entry.get("allow_inf", False)))
+    default = entry.get("default")
+    if entry["type"] == "double" and isinstance(default, int) and not isinstance(default, bool):
+        default = float(default)
+    choices = entry.get("choices")
+    return ParameterSchema(name, entry["type"], " ".join(str(entry["description"]).split()),
+                           default, str(entry.get("unit", "")), bound,
+                           tuple(choices) if choices else None,
+                           bool(entry.get("read_only", False)),
+                           " ".join(str(entry.get("note", "")).split()))
+
+
+def _load_schema() -> dict[str, ParameterSchema]:
+    tree = read_yaml(default_config_dir() / "parameters.yaml", "parameter schema")
+    return {f"{group}.{key}": _schema_entry(f"{group}.{key}", entry)
+            for group, entries in tree.items() for key, entry in entries.items()}
 
 
 def _check_bounds(obj: Any, prefix: str) -> None:
@@ -188,6 +257,42 @@ def _check_bounds(obj: Any, prefix: str) -> None:
         field_name = name[len(prefix):]
         if name.startswith(prefix) and "." not in field_name:
             object.__setattr__(obj, field_name, bound.check(name, getattr(obj, field_name)))
+
+
+# ----------------------------------------------------------------------------------- schema
+#: Every robot.* and controller.* parameter by dotted name, from ``config/parameters.yaml``.
+SCHEMA: dict[str, ParameterSchema] = _load_schema()
+
+
+def _choices(name: str) -> tuple[str, ...]:
+    choices = SCHEMA[name].choices
+    assert choices is not None, name
+    return choices
+
+
+LAWS = _choices("controller.law")
+CLAMPING_MODES = _choices("controller.clamping")
+#: How the nonholonomic base is handled (docs/nonholonomic_mapping.md).
+#: ``auto``: the thesis's remap for direct regulation of a fixed goal, the nonholonomic Jacobian
+#: (feasible by construction) while a plan or a moving goal is tracked.
+BASE_MAPPINGS = _choices("controller.base_mapping")
+#: ``planned``: a timed whole-body reference a differential drive can follow (planning/);
+#: ``direct``: regulate straight to the goal, as the thesis does.
+REFERENCE_MODES = _choices("controller.reference")
+#: Where q_dot_wb of (4.17) comes from in the thesis's literal remapping.
+TWIST_SOURCES = _choices("controller.twist_source")
+#: The translation of log x~: body frame (3.8, default) or the thesis's spatial form (3.13).
+ERROR_LOGS = _choices("controller.error_log")
+
+#: The range of every number in the robot and controller configurations, by dotted name (from
+#: :data:`SCHEMA`): the dataclasses validate with it and the nodes declare it.
+BOUNDS: dict[str, Bound] = {name: s.bound for name, s in SCHEMA.items()
+                            if s.type == "double" and s.bound is not None}
+
+
+def _default(field_name: str) -> Any:
+    """The schema's default of ``controller.<field_name>``."""
+    return SCHEMA[f"controller.{field_name}"].default
 
 
 # ----------------------------------------------------------------------------------- robot
@@ -327,54 +432,46 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
 # ----------------------------------------------------------------------------------- controller
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Control-law settings; see ``config/controller.yaml`` for the meaning of each field."""
+    """Control-law settings: each field's default, meaning and range are in
+    ``config/parameters.yaml`` (:data:`SCHEMA`; docs/parameters.md lists them)."""
 
-    law: str = "nonlinear"
-    period: float = 0.01
-    kv: float = 2.0
-    kp_bar: float = 4.0
-    kp_adaptive: bool = True
-    kp_min_ratio: float = 0.05
-    kp_max_ratio: float = 5.0
-    linear_gain: float = 0.5
-    damping: float = 0.02
-    singular_region: float = 0.02
-    clamping: str = "modified"
-    limit_tolerance: float = 1e-6
-    limit_lookahead: bool = True
-    base_mapping: str = "auto"
-    twist_source: str = "commanded"
-    base_weight: float = 1.0
-    joint_centering_gain: float = 0.0
-    lookahead_weighting: bool = False
-    error_log: str = "body"
-    tracking_feedforward: bool = True
-    limit_acceleration: bool = True
-    reference: str = "planned"
-    plan_linear_speed: float = 0.35
-    plan_angular_speed: float = 1.5
-    plan_linear_acceleration: float = 0.6
-    plan_angular_acceleration: float = 3.0
-    plan_joint_speed: float = 0.8
-    plan_joint_acceleration: float = 2.0
-    plan_jerk_time: float = 0.2
-    plan_tracking_gain: float = 2.0
-    plan_max_reverse: float = 0.6
+    law: str = _default("law")
+    period: float = _default("period")
+    kv: float = _default("kv")
+    kp_bar: float = _default("kp_bar")
+    kp_adaptive: bool = _default("kp_adaptive")
+    kp_min_ratio: float = _default("kp_min_ratio")
+    kp_max_ratio: float = _default("kp_max_ratio")
+    linear_gain: float = _default("linear_gain")
+    damping: float = _default("damping")
+    singular_region: float = _default("singular_region")
+    clamping: str = _default("clamping")
+    limit_tolerance: float = _default("limit_tolerance")
+    limit_lookahead: bool = _default("limit_lookahead")
+    base_mapping: str = _default("base_mapping")
+    twist_source: str = _default("twist_source")
+    base_weight: float = _default("base_weight")
+    joint_centering_gain: float = _default("joint_centering_gain")
+    lookahead_weighting: bool = _default("lookahead_weighting")
+    error_log: str = _default("error_log")
+    tracking_feedforward: bool = _default("tracking_feedforward")
+    limit_acceleration: bool = _default("limit_acceleration")
+    reference: str = _default("reference")
+    plan_linear_speed: float = _default("plan_linear_speed")
+    plan_angular_speed: float = _default("plan_angular_speed")
+    plan_linear_acceleration: float = _default("plan_linear_acceleration")
+    plan_angular_acceleration: float = _default("plan_angular_acceleration")
+    plan_joint_speed: float = _default("plan_joint_speed")
+    plan_joint_acceleration: float = _default("plan_joint_acceleration")
+    plan_jerk_time: float = _default("plan_jerk_time")
+    plan_tracking_gain: float = _default("plan_tracking_gain")
+    plan_max_reverse: float = _default("plan_max_reverse")
 
     def __post_init__(self) -> None:
-        _choice("controller.law", self.law, LAWS)
-        _choice("controller.clamping", self.clamping, CLAMPING_MODES)
-        _choice("controller.base_mapping", self.base_mapping, BASE_MAPPINGS)
-        _choice("controller.twist_source", self.twist_source, TWIST_SOURCES)
-        _choice("controller.error_log", self.error_log, ERROR_LOGS)
-        _choice("controller.reference", self.reference, REFERENCE_MODES)
-        _check_bounds(self, "controller.")
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name,
+                               SCHEMA[f"controller.{f.name}"].check(getattr(self, f.name)))
         _float("controller.kp_max_ratio", self.kp_max_ratio, low=self.kp_min_ratio)
-        for f in ("kp_adaptive", "tracking_feedforward", "lookahead_weighting",
-                  "limit_acceleration", "limit_lookahead"):
-            if not isinstance(getattr(self, f), bool):
-                raise ConfigError(f"controller.{f} must be true or false, "
-                                  f"got {getattr(self, f)!r}")
 
     def replace(self, **changes: Any) -> ControllerConfig:
         """A copy with ``changes`` applied and validated (raises :class:`ConfigError`)."""
@@ -395,51 +492,6 @@ def controller_config_from_flat(flat: Mapping[str, Any],
         if isinstance(current, float) and isinstance(v, int) and not isinstance(v, bool):
             changes[k] = float(v)
     return base.replace(**changes)
-
-
-# ----------------------------------------------------------------------------------- YAML
-def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """``{'robot': {'arm': {'dh_a': [...]}}}`` -> ``{'robot.arm.dh_a': [...]}``."""
-    out: dict[str, Any] = {}
-    for k, v in tree.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def read_yaml(path: str | Path, what: str = "") -> Any:
-    """The YAML document in ``path``; ConfigError in one line if the file cannot be read or is
-    not YAML (with the line and column of the problem).  ``what`` names the file's role."""
-    label = f"{what} {path}".strip()
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ConfigError(f"{label}: cannot be read ({exc.strerror})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{label}: not valid YAML{where}: {problem}") from None
-
-
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping, unwrapping a ROS params file (``node: ros__parameters: ...``)."""
-    path = Path(path)
-    tree = read_yaml(path) or {}
-    if not isinstance(tree, dict):
-        raise ConfigError(f"{path} must hold a mapping at the top level")
-    if len(tree) == 1:
-        (only,) = tree.values()
-        if isinstance(only, dict) and "ros__parameters" in only:
-            tree = only["ros__parameters"]
-    elif "/**" in tree and isinstance(tree["/**"], dict):
-        tree = tree["/**"].get("ros__parameters", {})
-    return flatten(tree)
 
 
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:

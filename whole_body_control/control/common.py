@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.solver import WholeBodySolver
+from whole_body_control.control.solver import SolveResult, WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
 
@@ -124,11 +124,15 @@ class ControlLaw:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         raise NotImplementedError
 
-    def _result(self, u_f: np.ndarray, q_dot: np.ndarray, x: tuple[float, ...],
-               clamped: np.ndarray, scale: float, sigma: float, t: float,
-               x_err: tuple[float, ...]) -> StepResult:
-        """Pack a tick's outcome: ``x`` the end-effector pose, ``x_err`` is ``x_ref* x`` (short
-        way)."""
+    def _result(self, solve: SolveResult, q_dot: np.ndarray, x: tuple[float, ...], t: float,
+                x_err: tuple[float, ...]) -> StepResult:
+        """Take a tick's solve (the command sent, the acceleration limit's state) and pack its
+        outcome: ``q_dot`` the holonomic command, ``x`` the end-effector pose, ``x_err`` is
+        ``x_ref* x`` (short way)."""
+        u_f = solve.u_f
+        self.solver.u_prev = u_f
+        self.solver.acceleration_scale = solve.acceleration_scale
+        self.solver.acceleration_kept = solve.acceleration_kept
         return StepResult(
             u_f=u_f,
             wheel_speeds=u_f[:2],
@@ -138,9 +142,9 @@ class ControlLaw:
             x=np.array(x),
             x_err=np.array(x_err),
             error_norm=dq.error_norm_t(x_err),
-            saturation_scale=scale,
-            clamped=clamped,
-            sigma=sigma,
+            saturation_scale=solve.scale,
+            clamped=solve.clamped,
+            sigma=solve.sigma,
             t=t,
         )
 

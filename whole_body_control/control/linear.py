@@ -20,7 +20,7 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
-from whole_body_control.control.solver import whole_body_solve_t
+from whole_body_control.control.solver import SolveResult, whole_body_solve_t
 from whole_body_control.jit import jit, named, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import whole_body_state_t
@@ -43,17 +43,10 @@ class LinearGains(NamedTuple):
 
 
 class LinearTick(NamedTuple):
-    """What :func:`linear_tick_t` returns: the solve's outcome
-    (:class:`~whole_body_control.control.solver.SolveResult`'s fields), the error ``x_ref* x``
-    (short way) and the end-effector pose."""
+    """What :func:`linear_tick_t` returns: the solve's outcome, the error ``x_ref* x`` (short
+    way) and the end-effector pose."""
 
-    u_f: np.ndarray
-    q_dot: np.ndarray
-    clamped: np.ndarray
-    scale: float
-    sigma: float
-    acceleration_scale: float
-    acceleration_kept: bool
+    solve: SolveResult
     x_err: tuple[float, ...]
     x: tuple[float, ...]
 
@@ -68,14 +61,11 @@ class LinearController(ControlLaw):
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         solver = self.solver
-        tick = named(LinearTick, _linear_tick_plain_t(
+        raw = _linear_tick_plain_t(
             np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
-            solver.u_prev, self._gains, solver.settings))
-        solver.u_prev = tick.u_f
-        solver.acceleration_scale = tick.acceleration_scale
-        solver.acceleration_kept = tick.acceleration_kept
-        return self._result(tick.u_f, tick.q_dot, tick.x, tick.clamped, tick.scale, tick.sigma,
-                            t, tick.x_err)
+            solver.u_prev, self._gains, solver.settings)
+        tick = named(LinearTick, (named(SolveResult, raw[0]), *raw[1:]))
+        return self._result(tick.solve, tick.solve.q_dot, tick.x, t, tick.x_err)
 
 
 @jit
@@ -96,15 +86,15 @@ def linear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
     M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, gains.gain, twist,
                                 gains.feedforward and moving)
     s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
-    return LinearTick(s.u_f, s.q_dot, s.clamped, s.scale, s.sigma, s.acceleration_scale,
-                      s.acceleration_kept, x_err, x)
+    return LinearTick(s, x_err, x)
 
 
 @jit
 def _linear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
                          gains_packed: np.ndarray, settings: np.ndarray) -> tuple:
     """:func:`linear_tick_t` for a Python caller (see ``_nonlinear_tick_plain_t``)."""
-    return linear_tick_t(qs, kin, ref, u_prev, gains_packed, settings)[:]
+    tick = linear_tick_t(qs, kin, ref, u_prev, gains_packed, settings)
+    return (tick.solve[:], *tick[1:])
 
 
 @jit

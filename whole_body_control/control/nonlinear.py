@@ -35,6 +35,7 @@ import numpy as np
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
 from whole_body_control.control.solver import (
+    SolveResult,
     feasible_to_holonomic_t,
     nonholonomic_t,
     whole_body_solve_t,
@@ -198,18 +199,12 @@ def nonlinear_task_t(x: tuple[float, ...], Xi: np.ndarray, x_prev: tuple[float, 
 
 
 class NonlinearTick(NamedTuple):
-    """What :func:`nonlinear_tick_t` returns: the solve's outcome
-    (:class:`~whole_body_control.control.solver.SolveResult`'s fields), the error and the law's
-    internals for the status, and this tick's pose and twist Jacobian."""
+    """What :func:`nonlinear_tick_t` returns: the solve's outcome, the generator's next state,
+    the error and the law's internals for the status, this tick's pose and twist Jacobian."""
 
-    u_f: np.ndarray
+    solve: SolveResult
     #: the generator's next state (module doc)
     q_dot: np.ndarray
-    clamped: np.ndarray
-    scale: float
-    sigma: float
-    acceleration_scale: float
-    acceleration_kept: bool
     x_err: tuple[float, ...]
     kp: float
     V: float
@@ -247,17 +242,17 @@ def nonlinear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, u_prev
     if gains.executed_twist and not nonholonomic_t(st.base_mapping, moving, planned):
         q_dot = feasible_to_holonomic_t(s.u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
     V, V_xi, V_log = lyapunov_terms_t(log_err, twist_err, gains.kp_bar)
-    return NonlinearTick(s.u_f, q_dot, s.clamped, s.scale, s.sigma, s.acceleration_scale,
-                         s.acceleration_kept, x_err, kp, V, V_xi, V_log, x, Xi)
+    return NonlinearTick(s, q_dot, x_err, kp, V, V_xi, V_log, x, Xi)
 
 
 @jit
 def _nonlinear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
                             u_prev: np.ndarray, gains_packed: np.ndarray,
                             settings: np.ndarray) -> tuple:
-    """:func:`nonlinear_tick_t` for a Python caller: numba hands a plain tuple back faster than
-    a named one, which :meth:`NonlinearController.step` names again."""
-    return nonlinear_tick_t(qs, kin, ref, prev, u_prev, gains_packed, settings)[:]
+    """:func:`nonlinear_tick_t` for a Python caller: numba hands plain tuples back faster than
+    named ones, which :meth:`NonlinearController.step` names again (``jit.named``)."""
+    tick = nonlinear_tick_t(qs, kin, ref, prev, u_prev, gains_packed, settings)
+    return (tick.solve[:], *tick[1:])
 
 
 class NonlinearController(ControlLaw):
@@ -283,17 +278,14 @@ class NonlinearController(ControlLaw):
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         x_prev, Xi_prev = self._no_prev if self._prev is None else self._prev
         solver = self.solver
-        tick = named(NonlinearTick, _nonlinear_tick_plain_t(
+        raw = _nonlinear_tick_plain_t(
             np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
             (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev), solver.u_prev,
-            self._gains, solver.settings))
-        solver.u_prev = tick.u_f
-        solver.acceleration_scale = tick.acceleration_scale
-        solver.acceleration_kept = tick.acceleration_kept
+            self._gains, solver.settings)
+        tick = named(NonlinearTick, (named(SolveResult, raw[0]), *raw[1:]))
         self._q_dot_prev = tick.q_dot
         self._prev = (tick.x, tick.Xi)
-        res = self._result(tick.u_f, tick.q_dot, tick.x, tick.clamped, tick.scale, tick.sigma,
-                           t, tick.x_err)
+        res = self._result(tick.solve, tick.q_dot, tick.x, t, tick.x_err)
         res.kp, res.V, res.V_xi, res.V_log = tick.kp, tick.V, tick.V_xi, tick.V_log
         return res
 

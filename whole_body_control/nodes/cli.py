@@ -18,6 +18,7 @@ params-file section that does not apply to a namespaced node (``controller:`` fo
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
 import sys
@@ -25,9 +26,10 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from whole_body_control.config import ConfigError
+from whole_body_control.config import SCHEMA, Bound, ConfigError, default_config_dir, load_yaml
 
-__all__ = ["BASE_POSE_SOURCES", "NodeSpec", "Param", "coerce", "fail", "params_file_sections",
+__all__ = ["BASE_POSE_SOURCES", "NodeSpec", "Param", "coerce", "config_parameters", "fail",
+           "params_file_sections",
            "ros_arguments", "section_applies", "split_arguments", "warnings_for"]
 
 
@@ -165,8 +167,6 @@ class NodeSpec:
 
     def usage(self) -> str:
         """The text ``<node> --help`` prints."""
-        from whole_body_control.nodes.params import config_parameters  # robot.yaml's defaults
-
         lines = [f"usage: {self.name} [-h] [--ros-args [-p NAME:=VALUE] [--params-file FILE] "
                  "[-r FROM:=TO] ...]", "", self.summary, ""]
         for title, topics in (("subscribes", self.subscribes), ("publishes", self.publishes)):
@@ -189,6 +189,28 @@ class NodeSpec:
         if self.examples:
             lines += ["", "examples:", *(f"  {e}" for e in self.examples)]
         return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def config_parameters(group: str) -> tuple[Param, ...]:
+    """The ``robot.*`` (read-only) or ``controller.*`` parameters, from their schema."""
+    if group not in ("robot", "controller"):
+        raise ValueError(group)
+    robot = load_yaml(default_config_dir() / "robot.yaml") if group == "robot" else {}
+    out = []
+    for name, spec in SCHEMA.items():
+        if not name.startswith(group + "."):
+            continue
+        value = robot[name] if group == "robot" else spec.default
+        if isinstance(value, tuple):
+            value = list(value)
+        if spec.type == "double_array":
+            value = [float(v) for v in value]
+        bound = spec.bound or Bound()
+        out.append(Param(name, value, spec.text, read_only=spec.read_only, low=bound.low,
+                         high=bound.high, low_open=bound.low_open, choices=spec.choices,
+                         type_name=spec.type))
+    return tuple(out)
 
 
 def _show(value: Any) -> str:

@@ -65,6 +65,7 @@ from whole_body_control.nodes.params import (
     declare,
     declare_controller_parameters,
     declare_robot_parameters,
+    node_options,
     validate_controller_change,
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
@@ -177,7 +178,7 @@ class ControllerNode(Node):
     """Whole-body controller; all math in :mod:`whole_body_control.control`."""
 
     def __init__(self, **kwargs) -> None:
-        super().__init__("controller", **kwargs)
+        super().__init__("controller", **node_options(kwargs))
         self.model = WholeBody(declare_robot_parameters(self))
         self.config: ControllerConfig = declare_controller_parameters(self)
         p = declare(self, PARAMETERS)

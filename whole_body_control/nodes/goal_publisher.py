@@ -45,7 +45,12 @@ from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.conversions import pose_msg, twist_msg
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
+from whole_body_control.nodes.params import (
+    check_sets,
+    declare,
+    declare_robot_parameters,
+    node_options,
+)
 from whole_body_control.planning import MOTIONS, GoalMotion, SampledMotion
 
 __all__ = ["PARAMETERS", "SPEC", "GoalPublisherNode", "load_goals", "main", "motion_of"]
@@ -150,7 +155,7 @@ SPEC = NodeSpec(
 class GoalPublisherNode(Node):
     """Publishes the end effector's goals: from a goals file in sequence, or ``goal.position``."""
     def __init__(self, **kwargs) -> None:
-        super().__init__("goal_publisher", **kwargs)
+        super().__init__("goal_publisher", **node_options(kwargs))
         self.model = WholeBody(declare_robot_parameters(self))
         p = declare(self, PARAMETERS)
         self.p = p

@@ -46,7 +46,12 @@ from whole_body_control.nodes.conversions import (
     transform_msgs,
 )
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
+from whole_body_control.nodes.params import (
+    check_sets,
+    declare,
+    declare_robot_parameters,
+    node_options,
+)
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
 from whole_body_control.sim.plant import KinematicPlant
 
@@ -122,7 +127,7 @@ class KinematicRobotNode(Node):
     """A kinematic mobile manipulator that executes velocity commands."""
 
     def __init__(self, **kwargs) -> None:
-        super().__init__("kinematic_robot", **kwargs)
+        super().__init__("kinematic_robot", **node_options(kwargs))
         self.model = WholeBody(declare_robot_parameters(self))
         n = self.model.n_arm
         default_q = DEFAULT_Q if n == 5 else [0.0] * (3 + n)

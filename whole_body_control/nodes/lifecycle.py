@@ -22,7 +22,6 @@ from typing import TypeVar
 
 import rclpy
 import rclpy.duration
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -37,7 +36,7 @@ from whole_body_control.nodes.cli import (
     split_arguments,
     warnings_for,
 )
-from whole_body_control.nodes.params import parameter_overrides
+from whole_body_control.nodes.params import unknown_parameters
 
 __all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
 
@@ -122,7 +121,7 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     signal.signal(signal.SIGTERM, request_stop)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except RCLError as exc:  # a malformed ROS argument (rcl prints its own error too)
+    except RuntimeError as exc:  # rcl's RCLError: a malformed ROS argument (rcl prints it too)
         return fail(prog, f"bad ROS arguments: {str(exc).split(', at ')[0]}")
     node: N | None = None
     code = 0
@@ -177,9 +176,10 @@ def _check_command_line(prog: str, argv: list[str], spec: NodeSpec | None
 def _log_start(node: Node, sections: dict[str, dict]) -> None:
     """Log what the node listens and talks on (names after remapping) and what looks wrong."""
     log = node.get_logger()
+    unknown = unknown_parameters(node)
     declared = node.list_parameters([], 0).names
     for line in warnings_for(node.get_fully_qualified_name(), node.get_name(), sections,
-                             declared, parameter_overrides(node)):
+                             declared, unknown):
         log.warn(line)
     subs = sorted({s.topic_name for s in node.subscriptions})
     pubs = sorted({p.topic_name for p in node.publishers} - {"/rosout", "/parameter_events"})

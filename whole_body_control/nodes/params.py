@@ -1,8 +1,10 @@
 """ROS parameters: one declaration per config field, with descriptions, ranges and coercion.
 
-The robot.* and controller.* defaults come from the package's ``config/robot.yaml`` and
-``config/controller.yaml`` (their comments are the parameters' descriptions), so ``ros2 run``
-with no arguments runs the default robot and ``--ros-args --params-file`` overrides any of them.
+The robot.* and controller.* parameters are declared from their schema (``config/parameters.yaml``,
+:data:`~whole_body_control.config.SCHEMA`: description, unit, range, choices, read-only), with the
+controller's defaults from it and the robot's from the default robot, ``config/robot.yaml``: so
+``ros2 run`` with no arguments runs the default robot and ``--ros-args --params-file`` overrides
+any of them.
 Geometry is read-only at runtime; controller parameters can change at runtime and go through
 the same validation as the YAML (a bad value is refused with the reason).  Each node's own
 parameters are :class:`~whole_body_control.nodes.cli.Param` lists declared by :func:`declare`.
@@ -10,12 +12,8 @@ parameters are :class:`~whole_body_control.nodes.cli.Param` lists declared by :f
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import re
 import weakref
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import (
@@ -29,24 +27,22 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from whole_body_control.config import (
-    BOUNDS,
-    Bound,
     ConfigError,
     ControllerConfig,
     RobotConfig,
     controller_config_from_flat,
-    default_config_dir,
-    flatten,
-    load_yaml,
     robot_config_from_flat,
 )
-from whole_body_control.nodes.cli import Param, coerce
+from whole_body_control.nodes.cli import Param, coerce, config_parameters
 
-__all__ = ["check_sets", "config_parameters", "declare", "declare_controller_parameters",
-           "declare_robot_parameters", "parameter_overrides", "validate_controller_change"]
+__all__ = ["check_sets", "declare", "declare_controller_parameters", "declare_robot_parameters",
+           "node_options", "overridden_parameters", "unknown_parameters",
+           "validate_controller_change"]
 
-#: The Param specs each node declared through :func:`declare` (by node, not kept alive here).
+#: The Param specs each node declared through :func:`declare`, and the values it was given at
+#: start (by node, not kept alive here).
 _SPECS: weakref.WeakKeyDictionary[Node, dict[str, Param]] = weakref.WeakKeyDictionary()
+_GIVEN: weakref.WeakKeyDictionary[Node, dict[str, Any]] = weakref.WeakKeyDictionary()
 _TYPES = {"bool": Parameter.Type.BOOL, "int": Parameter.Type.INTEGER,
           "double": Parameter.Type.DOUBLE, "string": Parameter.Type.STRING,
           "bool_array": Parameter.Type.BOOL_ARRAY, "int_array": Parameter.Type.INTEGER_ARRAY,
@@ -54,82 +50,49 @@ _TYPES = {"bool": Parameter.Type.BOOL, "int": Parameter.Type.INTEGER,
           "string_array": Parameter.Type.STRING_ARRAY}
 
 
-def yaml_comments(path: Path) -> dict[str, str]:
-    """``{dotted name: its trailing comment}`` of a YAML config file (and the comment lines
-    that continue it at the same column)."""
-    out: dict[str, str] = {}
-    stack: list[tuple[int, str]] = []
-    last: tuple[str, int] | None = None
-    for line in path.read_text().splitlines():
-        m = re.match(r"^(\s*)([A-Za-z_][\w]*):(.*)$", line)
-        if m is None:
-            c = re.match(r"^(\s*)#\s?(.*)$", line)
-            if c and last is not None and len(c.group(1)) == last[1]:
-                out[last[0]] += " " + c.group(2).strip()
-            else:
-                last = None
-            continue
-        indent, key, rest = len(m.group(1)), m.group(2), m.group(3)
-        while stack and stack[-1][0] >= indent:
-            stack.pop()
-        name = ".".join([*(k for _, k in stack), key])
-        value, _, comment = rest.partition(" #")
-        if not value.strip():
-            stack.append((indent, key))
-            last = None
-            continue
-        if comment.strip():
-            out[name] = comment.strip().lstrip("#").strip()
-            last = (name, line.index(" #") + 1)
-        else:
-            last = None
-    return out
+def node_options(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``Node`` keyword arguments for a node of this package: ``kwargs`` (a test's context and
+    overrides) with the overrides declared as given, so that :func:`declare` can read, coerce
+    and validate them through rclpy's public API before declaring each with its type."""
+    return {"automatically_declare_parameters_from_overrides": True, **kwargs}
 
 
-@functools.cache
-def config_parameters(group: str) -> tuple[Param, ...]:
-    """The ``robot.*`` (read-only) or ``controller.*`` parameters with the package defaults."""
-    if group == "robot":
-        path = default_config_dir() / "robot.yaml"
-        defaults = load_yaml(path)
-    elif group == "controller":
-        path = default_config_dir() / "controller.yaml"
-        defaults = flatten({"controller": dataclasses.asdict(ControllerConfig())})
-    else:
-        raise ValueError(group)
-    text = yaml_comments(path)
-    out = []
-    for name, value in defaults.items():
-        if isinstance(value, tuple):
-            value = list(value)
-        if isinstance(value, list) and value and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            value = [float(v) for v in value]
-        bound = BOUNDS.get(name, Bound())
-        out.append(Param(name, value, text.get(name, ""), read_only=group == "robot",
-                         low=bound.low, high=bound.high, low_open=bound.low_open))
-    return tuple(out)
+#: Parameters every rclpy node declares itself.
+_BUILTIN = frozenset({"use_sim_time", "start_type_description_service"})
 
 
-def parameter_overrides(node: Node) -> dict[str, Parameter]:
-    """The values the command line and params files give the node, declared or not."""
-    # rclpy keeps them here; there is no public accessor before a parameter is declared.
-    return node._parameter_overrides
+def overridden_parameters(node: Node) -> dict[str, Any]:
+    """``{name: value}`` the command line, params files and constructor gave ``node``, read
+    once (at the first :func:`declare`), declared or not."""
+    if node not in _GIVEN:
+        names = [n for n in node.list_parameters([], 0).names if n not in _BUILTIN]
+        _GIVEN[node] = {n: node.get_parameter(n).value for n in names}
+    return _GIVEN[node]
+
+
+def unknown_parameters(node: Node) -> list[str]:
+    """The parameters ``node`` was given that none of its :func:`declare` calls declared
+    (rcl ignores such names: a user is warned of them); undeclared again, so that, as rcl's
+    own, they do not stay on the node."""
+    specs = _SPECS.get(node, {})
+    unknown = [n for n in overridden_parameters(node) if n not in specs
+               and n not in _BUILTIN and not n.startswith("qos_overrides.")]
+    for name in unknown:
+        if node.has_parameter(name):
+            node.undeclare_parameter(name)
+    return unknown
 
 
 def declare(node: Node, specs: Iterable[Param]) -> dict[str, Any]:
-    """Declare ``specs`` on ``node``; return their values.
+    """Declare ``specs`` on ``node`` (made with :func:`node_options`); return their values.
 
     A value given on the command line or in a params file is coerced and validated first
     (:meth:`Param.validate`): ConfigError with the reason, before rclpy would raise.  Runtime
     sets are coerced the same way (a pre-set callback; the node's own callback validates).
     """
     specs = list(specs)
-    overrides = parameter_overrides(node)
+    given = overridden_parameters(node)
     for spec in specs:
-        if spec.name in overrides:
-            value = spec.validate(overrides[spec.name].value)
-            overrides[spec.name] = Parameter(spec.name, _TYPES[spec.kind()], value)
         desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only,
                                    type=_TYPES[spec.kind()].value)
         if spec.kind() == "double" and spec.low is not None and spec.high is not None:
@@ -138,10 +101,13 @@ def declare(node: Node, specs: Iterable[Param]) -> dict[str, Any]:
         elif spec.kind() == "int" and spec.low is not None and spec.high is not None:
             desc.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high),
                                                step=1)]
-        default = spec.default
-        if isinstance(default, list) and not default:
-            default = _TYPES[spec.kind()]  # declared without a value: "not set"
-        node.declare_parameter(spec.name, default, desc)
+        value = spec.default
+        if spec.name in given:
+            value = spec.validate(given[spec.name])
+            node.undeclare_parameter(spec.name)  # declared as given: now with its type
+        if isinstance(value, list) and not value:
+            value = _TYPES[spec.kind()]  # declared without a value: "not set"
+        node.declare_parameter(spec.name, value, desc, ignore_override=True)
     if node not in _SPECS:
         _SPECS[node] = {}
         node.add_pre_set_parameters_callback(lambda params: _coerce_sets(node, params))

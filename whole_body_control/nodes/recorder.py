@@ -36,7 +36,7 @@ from whole_body_control import __version__
 from whole_body_control.config import ConfigError
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import declare
+from whole_body_control.nodes.params import declare, node_options
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.records.bag_io import BagError, BagWriter
 
@@ -106,7 +106,7 @@ def get_message(msgtype: str) -> type:
 class RecorderNode(Node):
     """Records the run's topics into an MCAP bag (rosbag2 layout) and counts lost messages."""
     def __init__(self, **kwargs) -> None:
-        super().__init__("recorder", **kwargs)
+        super().__init__("recorder", **node_options(kwargs))
         p = declare(self, PARAMETERS)
         self.sequence_check: bool = p["sequence_check"]
         output = p["output"] or f"bags/run_{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"

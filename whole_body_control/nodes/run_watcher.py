@@ -12,7 +12,6 @@ from collections.abc import Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -35,7 +34,7 @@ def ros_session(args: Sequence[str]) -> RosSession:
     handlers of its own; bad ROS arguments are a ConfigError in one line."""
     try:
         rclpy.init(args=list(args), signal_handler_options=SignalHandlerOptions.NO)
-    except RCLError as exc:
+    except RuntimeError as exc:  # rcl's RCLError: malformed ROS arguments
         raise ConfigError(f"bad ROS arguments: {str(exc).split(', at ')[0]}") from None
     return RosSession()
 

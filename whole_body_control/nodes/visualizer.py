@@ -38,7 +38,12 @@ from whole_body_control.nodes.conversions import (
     pose_from_msg,
 )
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.nodes.params import check_sets, declare, declare_robot_parameters
+from whole_body_control.nodes.params import (
+    check_sets,
+    declare,
+    declare_robot_parameters,
+    node_options,
+)
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 
 __all__ = ["PARAMETERS", "SPEC", "VisualizerNode", "arm_points", "main"]
@@ -90,7 +95,7 @@ def _point(p) -> Point:
 class VisualizerNode(Node):
     """Publishes the robot, its goal and its paths as markers for RViz and Foxglove."""
     def __init__(self, **kwargs) -> None:
-        super().__init__("visualizer", **kwargs)
+        super().__init__("visualizer", **node_options(kwargs))
         self.model = WholeBody(declare_robot_parameters(self))
         self.p = declare(self, PARAMETERS)
         self._base: np.ndarray | None = None

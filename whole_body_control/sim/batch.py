@@ -170,11 +170,11 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
         ref = (x_ref, dq.conj_t(x_ref), twist, rate, moving, planned, rq[i], ru[i])
         if law == 0:
             tick = nonlinear_tick_t(q, kin, ref, prev, u_prev, gains, settings)
-            u_f, x_err, x = tick.u_f, tick.x_err, tick.x
+            u_f, x_err, x = tick.solve.u_f, tick.x_err, tick.x
             prev = (tick.x, tick.Xi, True, tick.q_dot)
         else:
             lin = linear_tick_t(q, kin, ref, u_prev, linear_gains, settings)
-            u_f, x_err, x = lin.u_f, lin.x_err, lin.x
+            u_f, x_err, x = lin.solve.u_f, lin.x_err, lin.x
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
         # The run's figures, from rest (the command before the first is zero).

@@ -56,7 +56,6 @@ __all__ = [
     "goal_set",
     "load_scenario",
     "run_scenario",
-    "sample_reachable_goals",
 ]
 
 
@@ -437,37 +436,6 @@ def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]],
     if legend:
         lines += ["", *TABLE_LEGEND]
     return "\n".join(lines)
-
-
-def sample_reachable_goals(model: WholeBody, q_start: np.ndarray, count: int, *, seed: int,
-                           distance: tuple[float, float] = (0.3, 2.5),
-                           heading_spread: float = math.pi / 6,
-                           arm_spread: float = 0.4) -> list[np.ndarray]:
-    """``count`` goal configurations (3 + n,) whose end effector is ``distance`` m from the
-    start's.
-
-    The goal's base stands in any direction (bearing uniform in [-pi, pi)) at 0.3-2.5 m, heading
-    along its bearing within ``heading_spread`` rad (where a forward drive takes it), and its arm
-    within ``arm_spread`` rad of the start's posture and inside the limits (the same inverse
-    kinematics branch: a Jacobian controller cannot switch branches without crossing a
-    singularity).  docs/nonholonomic_mapping.md measures what happens outside these spreads.
-    """
-    rng = np.random.default_rng(seed)
-    x0 = dq.translation(model.fkm(q_start))
-    out: list[np.ndarray] = []
-    margin = 0.05 * (model.q_max - model.q_min)
-    while len(out) < count:
-        r = rng.uniform(*distance)
-        bearing = rng.uniform(-math.pi, math.pi)
-        heading = bearing + rng.uniform(-heading_spread, heading_spread)
-        arm = np.clip(q_start[3:] + rng.uniform(-arm_spread, arm_spread, model.n_arm),
-                      model.q_min + margin, model.q_max - margin)
-        base = [q_start[0] + r * math.cos(bearing), q_start[1] + r * math.sin(bearing), heading]
-        q = np.concatenate((base, arm))
-        d = float(np.linalg.norm(dq.translation(model.fkm(q)) - x0))
-        if distance[0] <= d <= distance[1]:
-            out.append(q)
-    return out
 
 
 
