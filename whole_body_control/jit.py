@@ -8,9 +8,10 @@ Robotics (``make bench`` prints both).  The source is the only implementation ei
 without numba, or with ``WBC_JIT=0`` in the environment, the same functions run as plain
 Python, slower but with the same results (a test compares the two).
 
-The first call of a kernel with new argument types compiles it (about 25 s for both laws'
-step kernels on a cold cache, 2 cores; 0.3 s to load them once cached); the controller warms
-its kernels up before it ticks, and a signal during that ends it at once.
+The first call of a kernel with new argument types compiles it (tens of seconds for both laws'
+tick kernels on a cold cache, a fraction of a second to load them once cached: the README's
+table has the figures); the controller warms its kernels up before it ticks, and a signal
+during that ends it at once.
 
 Numba's cache notices when a kernel's own file changes, not when a kernel it calls from another
 file does: after editing a kernel, ``make clean-jit`` (or delete the ``*.nbi`` / ``*.nbc`` files
@@ -54,8 +55,8 @@ def pack(settings: Any) -> Any:
     structured numpy array of shape (1,) with the same field names.
 
     Kernels read it as ``settings[0].name``, as they would the NamedTuple, but numba takes it
-    for about 0.4 us where a NamedTuple of twenty fields costs about 3 us on each call from
-    Python (its type is worked out field by field every time).
+    several times faster on each call from Python (a NamedTuple's type is worked out field by
+    field every time).
     """
     import numpy as np
 

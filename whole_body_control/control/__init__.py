@@ -34,7 +34,8 @@ def warm_up(model: WholeBody, config: ControllerConfig) -> None:
     """Step both laws once, so that compiling their kernels (numba, :mod:`whole_body_control.jit`)
     or loading them from its cache happens now and not in the first control tick.
 
-    About 0.3 s with a warm cache, about 25 s on the first run after an install (2 cores).
+    A fraction of a second with a warm cache, tens of seconds on the first run after an install
+    (the README's table has the figures).
     """
     import numpy as np
 

@@ -20,7 +20,7 @@ ZERO_TWIST = np.zeros(8)
 ZERO_TWIST.setflags(write=False)
 # A plan's configuration and rates where a reference has none (read by no kernel then).  Left
 # writable, as a plan's arrays are: one compiled signature serves both (a read-only array
-# would make numba compile the tick kernels again, for half a minute, at the first planned
+# would make numba compile the tick kernels again, for tens of seconds, at the first planned
 # tick after an install).
 _NO_PLAN = np.zeros(0)
 

@@ -4,10 +4,10 @@ rclpy's own signal handler shuts the context down before ``finally`` runs, so no
 published on the way out.  Here SIGINT and SIGTERM only set a flag (raising from a signal handler
 could interrupt rclpy half-way through a wait); the executor wakes up at least every 0.1 s, sees
 the flag and leaves the loop, ``on_exit`` runs while the context is still alive (the controller
-publishes zero velocities, the recorder closes its bag), and the process exits with code 0.
-Only while the node is being built (its constructor may compile numba kernels for half a minute
-on the first start after an install) does a signal end the process at once, from the handler,
-with code 0: nothing has been published yet.
+publishes zero velocities, the recorder closes its bag), and the process exits with code 0. Only
+while the node is being built (its constructor may compile numba kernels for tens of seconds on the
+first start after an install) does a signal end the process at once, from the handler, with code 0:
+nothing has been published yet.
 """
 
 from __future__ import annotations
@@ -105,8 +105,8 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     def request_stop(signum, frame):  # a signal handler's signature
         stop.append(signum)
         if building[0]:
-            # The node is being built: its kernels may be compiling (half a minute on the first
-            # start after an install), and an exception raised here could land inside
+            # The node is being built: its kernels may be compiling (tens of seconds on the
+            # first start after an install), and an exception raised here could land inside
             # numba's LLVM callbacks.  Leave at once: nothing was sent yet, and numba writes
             # each cache file whole or not at all.
             try:
