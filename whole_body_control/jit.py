@@ -24,7 +24,7 @@ import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["JIT_ENABLED", "jit", "named", "pack"]
+__all__ = ["JIT_ENABLED", "jit", "pack"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -78,16 +78,3 @@ def pack(settings: Any) -> Any:
     # too, but as slowly as the NamedTuple).
     return out if JIT_ENABLED else out.view(np.recarray)
 
-
-T = TypeVar("T", bound=tuple)
-
-
-def named(cls: type[T], values: tuple) -> T:
-    """A kernel's result named again: ``values`` (the plain tuple a ``*_plain_t`` wrapper
-    returns) as the NamedTuple ``cls`` whose fields they are.
-
-    Compiled callers get the NamedTuple itself; a Python caller takes the plain tuple, which
-    numba hands back in about a third of the time, and names it here (``tuple.__new__``: no
-    per-field work).
-    """
-    return tuple.__new__(cls, values)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.solver import SolveResult, WholeBodySolver
+from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
 
@@ -46,9 +46,9 @@ class Reference:
     #: True when the reference moves (a twist or twist rate is set); computed, not passed.
     moving: bool = field(init=False, default=False)
     #: The reference as the laws' tick kernels take it (computed once per reference):
-    #: ``(x_ref, x_ref*, twist, twist_rate, moving, planned, q_ref, u_ref)``, the poses and
-    #: twists as plain-float 8-tuples, ``planned`` whether ``q_ref``/``u_ref`` are set (empty
-    #: arrays where not).  The kernels unpack it by these names.
+    #: ``(x_ref*, twist, twist_rate, moving, planned, q_ref, u_ref)``, the goal's conjugate and
+    #: the twists as plain-float 8-tuples, ``planned`` whether ``q_ref``/``u_ref`` are set
+    #: (empty arrays where not).  The kernels unpack it by these names.
     kernel: tuple = field(init=False, default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -57,7 +57,7 @@ class Reference:
         x_ref = tuple(np.asarray(self.x_ref, float).tolist())
         planned = self.q_ref is not None and self.u_ref is not None
         object.__setattr__(self, "kernel", (
-            x_ref, dq.conj_t(x_ref), tuple(np.asarray(self.twist, float).tolist()),
+            dq.conj_t(x_ref), tuple(np.asarray(self.twist, float).tolist()),
             tuple(np.asarray(self.twist_rate, float).tolist()), moving, planned,
             self.q_ref if planned else _NO_PLAN, self.u_ref if planned else _NO_PLAN))
 
@@ -124,15 +124,17 @@ class ControlLaw:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         raise NotImplementedError
 
-    def _result(self, solve: SolveResult, q_dot: np.ndarray, x: tuple[float, ...], t: float,
-                x_err: tuple[float, ...]) -> StepResult:
-        """Take a tick's solve (the command sent, the acceleration limit's state) and pack its
-        outcome: ``q_dot`` the holonomic command, ``x`` the end-effector pose, ``x_err`` is
-        ``x_ref* x`` (short way)."""
-        u_f = solve.u_f
+    def _result(self, solve: tuple, x: tuple[float, ...], t: float, x_err: tuple[float, ...],
+                q_dot: np.ndarray | None = None) -> StepResult:
+        """Take a tick's solve (:class:`~whole_body_control.control.solver.SolveResult`'s
+        fields, a plain tuple: the command sent, the acceleration limit's state) and pack its
+        outcome: ``x`` the end-effector pose, ``x_err`` is ``x_ref* x`` (short way), ``q_dot``
+        the holonomic command where the law's differs from the solve's."""
+        u_f, solved, clamped, scale, sigma, acceleration_scale, acceleration_kept = solve
+        q_dot = solved if q_dot is None else q_dot
         self.solver.u_prev = u_f
-        self.solver.acceleration_scale = solve.acceleration_scale
-        self.solver.acceleration_kept = solve.acceleration_kept
+        self.solver.acceleration_scale = acceleration_scale
+        self.solver.acceleration_kept = acceleration_kept
         return StepResult(
             u_f=u_f,
             wheel_speeds=u_f[:2],
@@ -142,9 +144,9 @@ class ControlLaw:
             x=np.array(x),
             x_err=np.array(x_err),
             error_norm=dq.error_norm_t(x_err),
-            saturation_scale=solve.scale,
-            clamped=solve.clamped,
-            sigma=solve.sigma,
+            saturation_scale=scale,
+            clamped=clamped,
+            sigma=sigma,
             t=t,
         )
 

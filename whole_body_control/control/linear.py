@@ -21,7 +21,7 @@ import numpy as np
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
 from whole_body_control.control.solver import SolveResult, whole_body_solve_t
-from whole_body_control.jit import jit, named, pack
+from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import whole_body_state_t
 
@@ -61,11 +61,10 @@ class LinearController(ControlLaw):
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         solver = self.solver
-        raw = _linear_tick_plain_t(
+        solve, x_err, x = _linear_tick_plain_t(
             np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
             solver.u_prev, self._gains, solver.settings)
-        tick = named(LinearTick, (named(SolveResult, raw[0]), *raw[1:]))
-        return self._result(tick.solve, tick.solve.q_dot, tick.x, t, tick.x_err)
+        return self._result(solve, x, t, x_err)
 
 
 @jit
@@ -81,7 +80,8 @@ def linear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
     :class:`~whole_body_control.control.solver.SolverSettings` packed.
     """
     gains, st = gains_packed[0], settings[0]
-    x_ref, x_ref_conj, twist, _, moving, planned, q_ref, u_ref = ref
+    x_ref_conj, twist, _, moving, planned, q_ref, u_ref = ref
+    x_ref = dq.conj_t(x_ref_conj)  # exact: a conjugate flips signs
     x, Xi = whole_body_state_t(qs, kin)
     M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, gains.gain, twist,
                                 gains.feedforward and moving)
@@ -92,7 +92,8 @@ def linear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
 @jit
 def _linear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
                          gains_packed: np.ndarray, settings: np.ndarray) -> tuple:
-    """:func:`linear_tick_t` for a Python caller (see ``_nonlinear_tick_plain_t``)."""
+    """:func:`linear_tick_t` for a Python caller, as plain tuples (see
+    ``_nonlinear_tick_plain_t``)."""
     tick = linear_tick_t(qs, kin, ref, u_prev, gains_packed, settings)
     return (tick.solve[:], *tick[1:])
 

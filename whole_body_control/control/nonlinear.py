@@ -40,7 +40,7 @@ from whole_body_control.control.solver import (
     nonholonomic_t,
     whole_body_solve_t,
 )
-from whole_body_control.jit import jit, named, pack
+from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 
@@ -230,7 +230,7 @@ def nonlinear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, u_prev
     :func:`~whole_body_control.jit.pack`-ed.
     """
     gains, st = gains_packed[0], settings[0]
-    _, x_ref_conj, twist, twist_rate, moving, planned, q_ref, u_ref = ref
+    x_ref_conj, twist, twist_rate, moving, planned, q_ref, u_ref = ref
     x_prev, Xi_prev, have_prev, q_dot_prev = prev
     x, Xi = whole_body_state_t(qs, kin)
     xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
@@ -249,8 +249,9 @@ def nonlinear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, u_prev
 def _nonlinear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
                             u_prev: np.ndarray, gains_packed: np.ndarray,
                             settings: np.ndarray) -> tuple:
-    """:func:`nonlinear_tick_t` for a Python caller: numba hands plain tuples back faster than
-    named ones, which :meth:`NonlinearController.step` names again (``jit.named``)."""
+    """:func:`nonlinear_tick_t` for a Python caller: the same fields as plain tuples (numba
+    hands those back several times faster than NamedTuples), unpacked by name by
+    :meth:`NonlinearController.step`."""
     tick = nonlinear_tick_t(qs, kin, ref, prev, u_prev, gains_packed, settings)
     return (tick.solve[:], *tick[1:])
 
@@ -278,15 +279,13 @@ class NonlinearController(ControlLaw):
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         x_prev, Xi_prev = self._no_prev if self._prev is None else self._prev
         solver = self.solver
-        raw = _nonlinear_tick_plain_t(
+        solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi = _nonlinear_tick_plain_t(
             np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
             (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev), solver.u_prev,
             self._gains, solver.settings)
-        tick = named(NonlinearTick, (named(SolveResult, raw[0]), *raw[1:]))
-        self._q_dot_prev = tick.q_dot
-        self._prev = (tick.x, tick.Xi)
-        res = self._result(tick.solve, tick.q_dot, tick.x, t, tick.x_err)
-        res.kp, res.V, res.V_xi, res.V_log = tick.kp, tick.V, tick.V_xi, tick.V_log
+        self._prev = (x, Xi)
+        res = self._result(solve, x, t, x_err, q_dot=self._q_dot_prev)
+        res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log
         return res
 
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],

@@ -75,7 +75,8 @@ class References:
         flags = np.zeros((P, 3), dtype=bool)
         x, twist, rate = np.zeros((P, 8)), np.zeros((P, 8)), np.zeros((P, 8))
         for i, r in enumerate(refs):
-            x[i], _, twist[i], rate[i], moving, planned, q, u = r.kernel
+            x_conj, twist[i], rate[i], moving, planned, q, u = r.kernel
+            x[i] = dq.conj_t(x_conj)
             if planned:
                 q_ref[i], u_ref[i] = q, u
             flags[i] = moving, planned, r.final
@@ -167,7 +168,7 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
                  rtwist[i, 5], rtwist[i, 6], rtwist[i, 7])
         rate = (rrate[i, 0], rrate[i, 1], rrate[i, 2], rrate[i, 3], rrate[i, 4], rrate[i, 5],
                 rrate[i, 6], rrate[i, 7])
-        ref = (x_ref, dq.conj_t(x_ref), twist, rate, moving, planned, rq[i], ru[i])
+        ref = (dq.conj_t(x_ref), twist, rate, moving, planned, rq[i], ru[i])
         if law == 0:
             tick = nonlinear_tick_t(q, kin, ref, prev, u_prev, gains, settings)
             u_f, x_err, x = tick.solve.u_f, tick.x_err, tick.x
