@@ -181,6 +181,8 @@ def test_a_schema_entry_is_read_with_its_range_and_a_bad_one_is_named():
         _schema_entry("controller.kv", {"type": "float", "description": "x"})
     with pytest.raises(ConfigError, match="needs a type"):
         _schema_entry("controller.kv", {"type": "double", "description": "x", "rnage": [0, 1]})
+    with pytest.raises(ConfigError, match="and a description"):
+        _schema_entry("controller.kv", {"type": "double", "default": 1.0})
 
 
 def test_the_generated_parameter_files_are_current():

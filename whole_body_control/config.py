@@ -225,7 +225,8 @@ class ParameterSchema:
 def _schema_entry(name: str, entry: Mapping[str, Any]) -> ParameterSchema:
     known = {"type", "description", "default", "unit", "range", "low_open", "allow_inf",
              "choices", "read_only", "note"}
-    if not isinstance(entry, Mapping) or set(entry) - known or entry.get("type") not in TYPES:
+    if (not isinstance(entry, Mapping) or set(entry) - known or entry.get("type") not in TYPES
+            or "description" not in entry):
         raise ConfigError(f"parameters.yaml: {name}: needs a type ({', '.join(TYPES)}) and a "
                           f"description, and may have {', '.join(sorted(known - {'type'}))}")
     low, high = entry.get("range") or (None, None)

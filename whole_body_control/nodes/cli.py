@@ -202,8 +202,6 @@ def config_parameters(group: str) -> tuple[Param, ...]:
         if not name.startswith(group + "."):
             continue
         value = robot[name] if group == "robot" else spec.default
-        if isinstance(value, tuple):
-            value = list(value)
         if spec.type == "double_array":
             value = [float(v) for v in value]
         bound = spec.bound or Bound()

@@ -76,7 +76,7 @@ def unknown_parameters(node: Node) -> list[str]:
     own, they do not stay on the node."""
     specs = _SPECS.get(node, {})
     unknown = [n for n in overridden_parameters(node) if n not in specs
-               and n not in _BUILTIN and not n.startswith("qos_overrides.")]
+               and not n.startswith("qos_overrides.")]
     for name in unknown:
         if node.has_parameter(name):
             node.undeclare_parameter(name)

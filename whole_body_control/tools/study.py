@@ -145,8 +145,7 @@ def run_case_stepwise(case: Case) -> dict[str, float]:
     else:
         traj = run_closed_loop(law, plant, [Phase(_motion(model, case).reference, stop=None,
                                                   max_time=TRACKING_TIME)])
-    m = metrics(traj)
-    return _summary(case, traj.converged_tick, {k: m[k] for k in FIGURES})
+    return _summary(case, traj.converged_tick, metrics(traj))
 
 
 def _motion(model: WholeBody, case: Case) -> GoalMotion:
