@@ -15,6 +15,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/robots",
+         glob("config/robots/*.yaml") + glob("config/robots/*.urdf") + glob("config/robots/*.xml")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],
     # Everything but ROS itself, which comes with the ROS install (or requirements.txt's PyPI
@@ -34,7 +36,9 @@ setup(
         "tqdm>=4.64",
     ],
     # study/tune --scheduler: a Dask cluster instead of the local process pool.
-    extras_require={"cluster": ["dask>=2024.1", "distributed>=2024.1"]},
+    extras_require={"cluster": ["dask>=2024.1", "distributed>=2024.1"],
+                    # robots described in MJCF (URDF needs nothing more)
+                    "mujoco": ["mujoco-core>=3.2"]},
     zip_safe=False,  # numba caches compiled kernels next to the source
     maintainer="whole_body_control maintainers",
     maintainer_email="maintainers@whole-body-control.invalid",

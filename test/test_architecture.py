@@ -21,21 +21,25 @@ ROS = {"rclpy", "std_msgs", "geometry_msgs", "sensor_msgs", "rosgraph_msgs", "di
 #: Floors, bottom up: a room may import the rooms on its own floor's list (its own included).
 ROOMS: dict[str, set[str]] = {
     "jit": set(),
-    "config": set(),
-    "model": {"config", "jit"},
-    "control": {"config", "jit", "model"},
-    "planning": {"config", "jit", "model", "control"},
-    "sim": {"config", "jit", "model", "control", "planning"},
-    "records": {"config", "jit", "model", "control", "planning", "sim"},
-    "report": {"config", "jit", "model", "control", "planning", "sim"},
-    "nodes": {"config", "jit", "model", "control", "planning", "sim", "records"},
-    "tools": {"config", "jit", "model", "control", "planning", "sim", "records", "report",
-              "nodes"},
+    "description": set(),
+    "config": {"description"},
+    "model": {"config", "description", "jit"},
+    "control": {"config", "description", "jit", "model"},
+    "planning": {"config", "description", "jit", "model", "control"},
+    "sim": {"config", "description", "jit", "model", "control", "planning"},
+    "records": {"config", "description", "jit", "model", "control", "planning", "sim"},
+    "report": {"config", "description", "jit", "model", "control", "planning", "sim"},
+    "nodes": {"config", "description", "jit", "model", "control", "planning", "sim",
+              "records"},
+    "tools": {"config", "description", "jit", "model", "control", "planning", "sim",
+              "records", "report", "nodes"},
     "kinematics": {"model"},  # the deprecated alias of model/
 }
 #: Libraries each room may import (besides the standard library).
 LIBRARIES: dict[str, set[str]] = {
     "jit": {"numba", "numpy"},
+    # URDF by the standard library's XML parser; MJCF compiled by MuJoCo (on use only).
+    "description": {"numpy", "scipy", "mujoco"},
     "config": {"numpy", "yaml"},
     "model": {"numpy"},
     "control": {"numpy"},
@@ -116,9 +120,10 @@ def test_the_scan_catches_an_upward_import_and_a_ros_package(tmp_path):
 
 
 def test_the_package_root_holds_its_face_and_few_modules():
-    """The root: ``__init__`` (the public API), config.py and jit.py (used by every room)."""
+    """The root: ``__init__`` (the public API), config.py and jit.py (used by every room), and
+    description.py (the robot's description files, which its configuration is read from)."""
     root = sorted(p.name for p in PACKAGE.glob("*.py"))
-    assert root == ["__init__.py", "config.py", "jit.py"]
+    assert root == ["__init__.py", "config.py", "description.py", "jit.py"]
 
 
 def test_the_readme_layout_names_every_module():

@@ -10,44 +10,48 @@
   </link>
   <link name="right_wheel">
     <visual><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.036" length="0.02"/></geometry><material name="wheel"/></visual>
+    <collision><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.036" length="0.02"/></geometry></collision>
   </link>
   <joint name="right_wheel_joint" type="continuous"><parent link="base_link"/><child link="right_wheel"/><origin xyz="0 -0.13 0.036" rpy="0 0 0"/><axis xyz="0 1 0"/></joint>
   <link name="left_wheel">
     <visual><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.036" length="0.02"/></geometry><material name="wheel"/></visual>
+    <collision><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.036" length="0.02"/></geometry></collision>
   </link>
   <joint name="left_wheel_joint" type="continuous"><parent link="base_link"/><child link="left_wheel"/><origin xyz="0 0.13 0.036" rpy="0 0 0"/><axis xyz="0 1 0"/></joint>
   <link name="arm_base"/>
   <joint name="arm_mount" type="fixed"><parent link="base_link"/><child link="arm_base"/><origin xyz="0.1 0 0.08" rpy="0 0 0"/></joint>
+  <link name="arm_origin"/>
+  <joint name="arm_origin_fixed" type="fixed"><parent link="arm_base"/><child link="arm_origin"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>
   <link name="arm_link_1">
     <visual><origin xyz="0 0 0.0835" rpy="0 0 0"/><geometry><cylinder radius="0.015" length="0.167"/></geometry><material name="arm"/></visual>
   </link>
-  <joint name="arm_joint_1" type="revolute"><parent link="arm_base"/><child link="arm_link_1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
+  <joint name="arm_joint_1" type="revolute"><parent link="arm_origin"/><child link="arm_link_1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1.0"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
   <link name="arm_frame_1"/>
-  <joint name="arm_frame_1_dh" type="fixed"><parent link="arm_link_1"/><child link="arm_frame_1"/><origin xyz="0 0 0.167" rpy="-1.5707963267948966 0 0"/></joint>
+  <joint name="arm_frame_1_fixed" type="fixed"><parent link="arm_link_1"/><child link="arm_frame_1"/><origin xyz="0 0 0.167" rpy="-1.5707963267948963 0 0"/></joint>
   <link name="arm_link_2">
     <visual><origin xyz="0.0795 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.015" length="0.159"/></geometry><material name="arm"/></visual>
   </link>
-  <joint name="arm_joint_2" type="revolute"><parent link="arm_frame_1"/><child link="arm_link_2"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
+  <joint name="arm_joint_2" type="revolute"><parent link="arm_frame_1"/><child link="arm_link_2"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1.0"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
   <link name="arm_frame_2"/>
-  <joint name="arm_frame_2_dh" type="fixed"><parent link="arm_link_2"/><child link="arm_frame_2"/><origin xyz="0.159 0 0" rpy="0 0 0"/></joint>
+  <joint name="arm_frame_2_fixed" type="fixed"><parent link="arm_link_2"/><child link="arm_frame_2"/><origin xyz="0.159 0 0" rpy="0 0 0"/></joint>
   <link name="arm_link_3">
     <visual><origin xyz="0.011125 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.015" length="0.02225"/></geometry><material name="arm"/></visual>
   </link>
-  <joint name="arm_joint_3" type="revolute"><parent link="arm_frame_2"/><child link="arm_link_3"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948966"/><axis xyz="0 0 1"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
+  <joint name="arm_joint_3" type="revolute"><parent link="arm_frame_2"/><child link="arm_link_3"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948963"/><axis xyz="0 0 1.0"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
   <link name="arm_frame_3"/>
-  <joint name="arm_frame_3_dh" type="fixed"><parent link="arm_link_3"/><child link="arm_frame_3"/><origin xyz="0.02225 0 0" rpy="-1.5707963267948966 0 0"/></joint>
+  <joint name="arm_frame_3_fixed" type="fixed"><parent link="arm_link_3"/><child link="arm_frame_3"/><origin xyz="0.02225 0 0" rpy="-1.5707963267948963 0 0"/></joint>
   <link name="arm_link_4">
     <visual><origin xyz="0 0 0.06125" rpy="0 0 0"/><geometry><cylinder radius="0.015" length="0.1225"/></geometry><material name="arm"/></visual>
   </link>
-  <joint name="arm_joint_4" type="revolute"><parent link="arm_frame_3"/><child link="arm_link_4"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948966"/><axis xyz="0 0 1"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
+  <joint name="arm_joint_4" type="revolute"><parent link="arm_frame_3"/><child link="arm_link_4"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948963"/><axis xyz="0 0 1.0"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
   <link name="arm_frame_4"/>
-  <joint name="arm_frame_4_dh" type="fixed"><parent link="arm_link_4"/><child link="arm_frame_4"/><origin xyz="0 0 0.1225" rpy="-1.5707963267948966 0 0"/></joint>
+  <joint name="arm_frame_4_fixed" type="fixed"><parent link="arm_link_4"/><child link="arm_frame_4"/><origin xyz="0 0 0.1225" rpy="-1.5707963267948963 0 0"/></joint>
   <link name="arm_link_5">
     <visual><origin xyz="0.085 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.015" length="0.17"/></geometry><material name="arm"/></visual>
   </link>
-  <joint name="arm_joint_5" type="revolute"><parent link="arm_frame_4"/><child link="arm_link_5"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948966"/><axis xyz="0 0 1"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
+  <joint name="arm_joint_5" type="revolute"><parent link="arm_frame_4"/><child link="arm_link_5"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948963"/><axis xyz="0 0 1.0"/><limit lower="-2.6179938779914944" upper="2.6179938779914944" velocity="3.0" effort="0"/></joint>
   <link name="arm_frame_5"/>
-  <joint name="arm_frame_5_dh" type="fixed"><parent link="arm_link_5"/><child link="arm_frame_5"/><origin xyz="0.17 0 0" rpy="0 0 0"/></joint>
+  <joint name="arm_frame_5_fixed" type="fixed"><parent link="arm_link_5"/><child link="arm_frame_5"/><origin xyz="0.17 0 0" rpy="0 0 0"/></joint>
   <link name="end_effector">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.03"/></geometry><material name="tool"/></visual>
   </link>

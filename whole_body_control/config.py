@@ -18,13 +18,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+
+from whole_body_control.description import ChainElement, DescriptionError, read_description
 
 __all__ = [
     "BASE_MAPPINGS",
@@ -50,6 +52,7 @@ __all__ = [
     "load_yaml",
     "read_yaml",
     "robot_config_from_flat",
+    "robot_config_to_flat",
 ]
 
 class ConfigError(ValueError):
@@ -299,7 +302,9 @@ def _default(field_name: str) -> Any:
 # ----------------------------------------------------------------------------------- robot
 @dataclass(frozen=True)
 class ArmConfig:
-    """A serial arm by standard DH (all revolute), lengths in metres, angles in radians."""
+    """The arm's joints and limits; a DH arm's table (all revolute), lengths in metres, angles
+    in radians.  A described robot (:attr:`RobotConfig.description`) has no DH rows (empty), and
+    its prismatic joints' limits are in m and m/s."""
 
     joint_names: tuple[str, ...]
     dh_theta: tuple[float, ...]
@@ -321,8 +326,10 @@ class ArmConfig:
         n = len(self.joint_names)
         if n < 1:
             raise ConfigError("robot.arm must have at least one joint")
-        for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha", "joint_position_min",
-                  "joint_position_max", "joint_velocity_max"):
+        dh = ("dh_theta", "dh_d", "dh_a", "dh_alpha")
+        described = not any(getattr(self, f) for f in dh)
+        for f in (*(() if described else dh), "joint_position_min", "joint_position_max",
+                  "joint_velocity_max"):
             if len(getattr(self, f)) != n:
                 raise ConfigError(f"robot.arm.{f} must have {n} entries (one per joint), "
                                   f"got {len(getattr(self, f))}")
@@ -374,12 +381,29 @@ class BaseConfig:
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """The whole robot: base, arm, and an optional tool offset after the last DH frame."""
+    """The whole robot: base, arm, and an optional tool offset after the arm's last frame.
+
+    A robot from a description (``robot.description``: a URDF or MJCF file, or URDF text) also
+    holds the path of its chain from ``base_link`` to ``tip_link`` as the description gives it
+    (:attr:`chain`), and the values its uncontrolled joints are locked at.
+    """
 
     arm: ArmConfig
     base: BaseConfig
     effector_translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     effector_rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    #: the description's file (absolute) or URDF text; empty for a DH robot
+    description: str = ""
+    base_link: str = ""
+    tip_link: str = ""
+    #: the description's path from ``base_link`` to ``tip_link``
+    chain: tuple[ChainElement, ...] = ()
+    locked_joints: tuple[tuple[str, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.description and not self.arm.dh_theta:
+            raise ConfigError("robot.arm needs a DH table (dh_theta, dh_d, dh_a, dh_alpha) or "
+                              "the robot a description (robot.description: a .urdf or MJCF file)")
 
 
 def _unit_quat(name: str, value: Any) -> tuple[float, float, float, float]:
@@ -390,8 +414,14 @@ def _unit_quat(name: str, value: Any) -> tuple[float, float, float, float]:
     return q[0] / n, q[1] / n, q[2] / n, q[3] / n
 
 
-def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
-    """Build a :class:`RobotConfig` from dotted keys (``robot.arm.dh_a`` ...), validating all."""
+def robot_config_from_flat(flat: Mapping[str, Any], base_dir: str | Path | None = None
+                           ) -> RobotConfig:
+    """Build a :class:`RobotConfig` from dotted keys (``robot.arm.dh_a`` ...), validating all.
+
+    With ``robot.description`` (a file, relative to ``base_dir`` -- the robot file's folder --
+    or URDF text), what the YAML leaves out comes from the description: the joints' position and
+    velocity limits, the wheels' radius and half separation.
+    """
 
     def get(key: str) -> Any:
         if key not in flat:
@@ -402,24 +432,44 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
     if isinstance(names, str) or not hasattr(names, "__len__"):
         raise ConfigError(f"robot.arm.joint_names must be a list of strings, got {names!r}")
     n = len(names)
+    names = _names("robot.arm.joint_names", names, n)
+    source = flat.get("robot.description", "")
+    described = _described(flat, names, source, base_dir) if source else None
+    arm_values: dict[str, Any] = {}
+    for f in ("joint_position_min", "joint_position_max", "joint_velocity_max"):
+        key = f"robot.arm.{f}"
+        if key in flat or described is None:
+            arm_values[f] = _vector(key, get(key), n, allow_inf=f != "joint_velocity_max")
+        else:
+            arm_values[f] = described[f]
+    for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha"):
+        key = f"robot.arm.{f}"
+        if described is not None:
+            if key in flat:
+                raise ConfigError(f"{key}: a robot from a description has no DH table")
+            arm_values[f] = ()
+        else:
+            arm_values[f] = _vector(key, get(key), n)
     arm = ArmConfig(
-        joint_names=_names("robot.arm.joint_names", names, n),
-        **{
-            f: _vector(f"robot.arm.{f}", get(f"robot.arm.{f}"), n)
-            for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha", "joint_position_min",
-                      "joint_position_max", "joint_velocity_max")
-        },
+        joint_names=names, **arm_values,
         joint_acceleration_max=_vector(
             "robot.arm.joint_acceleration_max",
             flat.get("robot.arm.joint_acceleration_max", (math.inf,) * n), n, allow_inf=True),
     )
+    base_values = {f: (described[f] if described is not None and f"robot.base.{f}" not in flat
+                       else get(f"robot.base.{f}"))
+                   for f in ("wheel_radius", "half_wheel_separation", "wheel_speed_max",
+                             "lookahead_distance", "wheel_joint_names", "mount_translation",
+                             "mount_rotation")
+                   if described is None or f"robot.base.{f}" in flat or f in described}
     base = BaseConfig(
-        **{f: get(f"robot.base.{f}") for f in (
-            "wheel_radius", "half_wheel_separation", "wheel_speed_max", "lookahead_distance",
-            "wheel_joint_names", "mount_translation", "mount_rotation")},
+        **base_values,
         fixed=flat.get("robot.base.fixed", False),
         wheel_acceleration_max=flat.get("robot.base.wheel_acceleration_max", math.inf),
     )
+    extra = {} if described is None else {
+        k: described[k] for k in ("description", "base_link", "tip_link", "chain",
+                                  "locked_joints")}
     return RobotConfig(
         arm=arm,
         base=base,
@@ -427,7 +477,109 @@ def robot_config_from_flat(flat: Mapping[str, Any]) -> RobotConfig:
             "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3)),
         effector_rotation=_unit_quat(
             "robot.effector.rotation", flat.get("robot.effector.rotation", (1.0, 0.0, 0.0, 0.0))),
+        **extra,
     )
+
+
+#: What a described robot's base takes when its file names none (lookahead: base_mapping
+#: thesis_remap only; the mount: the chain starts at base_link).
+_DESCRIBED_BASE_DEFAULTS = {"lookahead_distance": 0.1, "mount_translation": (0.0, 0.0, 0.0),
+                            "mount_rotation": (1.0, 0.0, 0.0, 0.0)}
+
+
+def _described(flat: Mapping[str, Any], names: tuple[str, ...], source: Any,
+               base_dir: str | Path | None) -> dict[str, Any]:
+    """What ``robot.description`` gives the robot's configuration (ConfigError naming what is
+    wrong)."""
+    if not isinstance(source, str):
+        raise ConfigError(f"robot.description must be a file name or URDF text, got {source!r}")
+    if not source.lstrip().startswith("<"):
+        path = Path(source).expanduser()
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        source = str(path.resolve())
+    try:
+        desc = read_description(source)
+        # Menagerie's convention for MJCF: the free-joint body base_link; URDF: the root link.
+        base_link = str(flat.get("robot.base_link",
+                                 "base_link" if desc.format == "mjcf" else desc.root))
+        if "robot.tip_link" not in flat:
+            raise ConfigError("robot.tip_link: a robot from a description needs the link (MJCF: "
+                              "body) its end effector sits on")
+        tip_link = str(flat["robot.tip_link"])
+        chain = desc.chain(base_link, tip_link)
+        wheel_names = _names("robot.base.wheel_joint_names",
+                             flat.get("robot.base.wheel_joint_names", ()), 2)
+        wheels = [desc.wheel(base_link, w) for w in wheel_names]
+    except DescriptionError as exc:
+        raise ConfigError(str(exc)) from None
+    locked = {k[len("robot.locked_joints."):]: _float(k, v) for k, v in flat.items()
+              if k.startswith("robot.locked_joints.")}
+    joints = _controlled(chain, names, locked, f"between {base_link!r} and {tip_link!r} in "
+                                               f"{desc.source}")
+    velocity = tuple(e.velocity for e in joints)
+    if "robot.arm.joint_velocity_max" not in flat and not all(v > 0 for v in velocity):
+        missing = [e.name for e in joints if not e.velocity > 0]
+        raise ConfigError(f"robot.arm.joint_velocity_max: {desc.source} gives no velocity limit "
+                          f"for {', '.join(missing)}; set one per joint in the robot file")
+    out: dict[str, Any] = {
+        "description": source, "base_link": base_link, "tip_link": tip_link, "chain": chain,
+        "locked_joints": tuple(sorted(locked.items())),
+        "joint_position_min": tuple(e.lower for e in joints),
+        "joint_position_max": tuple(e.upper for e in joints),
+        "joint_velocity_max": velocity, "wheel_joint_names": wheel_names,
+        **_DESCRIBED_BASE_DEFAULTS}
+    radii = [w.radius for w in wheels]
+    if all(r > 0 for r in radii):
+        out["wheel_radius"] = 0.5 * (radii[0] + radii[1])
+    elif "robot.base.wheel_radius" not in flat:
+        raise ConfigError(f"robot.base.wheel_radius: {desc.source} gives the wheels no cylinder "
+                          "or sphere collision geometry; set the radius in the robot file")
+    right, left = (np.array(w.position) for w in wheels)
+    out["half_wheel_separation"] = 0.5 * float(np.linalg.norm(left - right))
+    return out
+
+
+def _controlled(chain: Sequence[ChainElement], names: Sequence[str],
+                locked: Mapping[str, float], where: str) -> list[ChainElement]:
+    """The chain's elements of the controlled joints ``names``, checked against the movable
+    joints the chain has and the locked ones."""
+    movable = {e.name: e for e in chain if e.kind != "fixed"}
+    listed = ", ".join(movable) or "none"
+    for name in names:
+        if name not in movable:
+            raise ConfigError(f"robot.arm.joint_names: {name!r} is not a movable joint {where} "
+                              f"(those are: {listed})")
+        if name in locked:
+            raise ConfigError(f"robot.locked_joints: {name!r} is a controlled joint")
+    for name in locked:
+        if name not in movable:
+            raise ConfigError(f"robot.locked_joints: {name!r} is not a movable joint {where} "
+                              f"(those are: {listed})")
+    order = [n for n in movable if n in names]
+    if order != list(names):
+        raise ConfigError(f"robot.arm.joint_names must follow the chain from base to tip: "
+                          f"{', '.join(order)}")
+    return [movable[name] for name in names]
+
+
+def robot_config_to_flat(config: RobotConfig) -> dict[str, Any]:
+    """The dotted keys :func:`robot_config_from_flat` builds ``config`` from again (the nodes'
+    ROS parameters, a bag's record of its robot)."""
+    arm = {f.name: getattr(config.arm, f.name) for f in dataclasses.fields(config.arm)}
+    tree: dict[str, Any] = {
+        "arm": arm,
+        "base": {f.name: getattr(config.base, f.name) for f in dataclasses.fields(config.base)},
+        "effector": {"translation": config.effector_translation,
+                     "rotation": config.effector_rotation}}
+    if config.description:
+        for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha"):
+            del arm[f]
+        tree.update(description=config.description, base_link=config.base_link,
+                    tip_link=config.tip_link)
+        if config.locked_joints:
+            tree["locked_joints"] = dict(config.locked_joints)
+    return flatten({"robot": tree})
 
 
 # ----------------------------------------------------------------------------------- controller
@@ -496,8 +648,10 @@ def controller_config_from_flat(flat: Mapping[str, Any],
 
 
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:
-    """Load ``config/robot.yaml`` (the default robot when ``path`` is None)."""
-    return robot_config_from_flat(load_yaml(path or default_config_dir() / "robot.yaml"))
+    """Load ``config/robot.yaml`` (the default robot when ``path`` is None); a relative
+    ``robot.description`` is found next to the file."""
+    path = Path(path) if path is not None else default_config_dir() / "robot.yaml"
+    return robot_config_from_flat(load_yaml(path), path.resolve().parent)
 
 
 def load_controller_config(path: str | Path | None = None) -> ControllerConfig:

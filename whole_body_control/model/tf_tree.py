@@ -2,15 +2,15 @@
 
 Frames as in :mod:`whole_body_control.model.urdf`: ``world`` -> ``odom`` (static identity: the
 kinematic robot's odometry is exact) -> ``base_link`` (the base pose) -> the wheels and
-``arm_base`` -> ``arm_link_i`` (joint i's rotation, ``dh_theta`` offset included) ->
-``arm_frame_i`` (static: Tz(d) Tx(a) Rx(alpha)) -> ... -> ``end_effector`` (static tool
-offset), and ``world`` -> ``goal``.  Each transform is a unit dual quaternion of the child frame
-in the parent frame, composed with the same DH links the controller's kinematics uses.
+``arm_base`` -> ``arm_origin`` (static: the chain's first joint frame; the identity for a DH
+arm) -> ``arm_link_i`` (joint i's motion, a DH ``theta`` offset included) -> ``arm_frame_i``
+(static: the constant after it, Tz(d) Tx(a) Rx(alpha) for DH) -> ... -> ``end_effector``
+(static tool offset), and ``world`` -> ``goal``.  Each transform is a unit dual quaternion of
+the child frame in the parent frame, composed from the same chain the controller's kinematics
+uses.
 """
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +18,7 @@ import numpy.typing as npt
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.urdf import (
     ARM_BASE_FRAME,
+    ARM_ORIGIN_FRAME,
     BASE_FRAME,
     EFFECTOR_FRAME,
     WHEEL_LINKS,
@@ -35,20 +36,15 @@ WORLD_FRAME, ODOM_FRAME, GOAL_FRAME = "world", "odom", "goal"
 Transform = tuple[str, str, np.ndarray]
 
 
-def _rotation(axis: Sequence[float], angle: float) -> np.ndarray:
-    return dq.dual_quaternion_from_translation_rotation(
-        np.zeros(3), dq.rotation_quaternion(angle, np.asarray(axis, dtype=float)))
-
-
 def static_transforms(model: WholeBody) -> list[Transform]:
     """The transforms that never change: world -> odom, the mount, each DH link's constant
     part, the tool."""
     cfg = model.config
     out: list[Transform] = [(WORLD_FRAME, ODOM_FRAME, dq.IDENTITY.copy()),
-                            (BASE_FRAME, ARM_BASE_FRAME, np.array(model.x_b_m))]
+                            (BASE_FRAME, ARM_BASE_FRAME, np.array(model.x_b_m)),
+                            (ARM_BASE_FRAME, ARM_ORIGIN_FRAME, np.array(model.arm.origin))]
     for i, (link, frame) in enumerate(zip(arm_links(cfg), arm_frames(cfg), strict=True)):
-        # link(i, angle) = Rz(theta_i + angle) C_i, so C_i is link(i, -theta_i).
-        out.append((link, frame, model.arm.link(i, -cfg.arm.dh_theta[i])))
+        out.append((link, frame, model.arm.constant(i)))
     out.append((arm_frames(cfg)[-1], EFFECTOR_FRAME, np.array(model.x_n_e)))
     return out
 
@@ -69,9 +65,9 @@ def dynamic_transforms(model: WholeBody, q_in: npt.ArrayLike,
         out.append((BASE_FRAME, link, dq.dual_quaternion_from_translation_rotation(
             np.array([0.0, y, r]), dq.rotation_quaternion(float(angle),
                                                           np.array([0.0, 1.0, 0.0])))))
-    parents = [ARM_BASE_FRAME, *arm_frames(cfg)[:-1]]
+    parents = [ARM_ORIGIN_FRAME, *arm_frames(cfg)[:-1]]
     for i, (parent, link) in enumerate(zip(parents, arm_links(cfg), strict=True)):
-        out.append((parent, link, _rotation((0.0, 0.0, 1.0), cfg.arm.dh_theta[i] + q[3 + i])))
+        out.append((parent, link, model.arm.motion(i, float(q[3 + i]))))
     return out
 
 

@@ -6,13 +6,15 @@ models.  No ROS here.
 
 Frames (REP 103/105): ``base_link`` on the ground under the base's centre (x forwards), the two
 wheels (continuous joints about y, named as in ``robot.base.wheel_joint_names``), ``arm_base``
-(the arm's DH frame 0, at ``robot.base.mount_*``), then per DH joint i a revolute joint about z
-(origin: the ``dh_theta`` offset; limits: position, velocity) into ``arm_link_<i>``, whose
-fixed child ``arm_frame_<i>`` is DH frame i (standard DH: Rz(theta) Tz(d) Tx(a) Rx(alpha)), and
-``end_effector`` after the tool offset.  The arm's visuals are cylinders along d and a; the base
-is a disc with two wheels.  The forward kinematics of this URDF equals
-:meth:`WholeBody.fkm <whole_body_control.model.whole_body.WholeBody.fkm>` (a test checks
-1e-9 on seeded configurations).
+(at ``robot.base.mount_*``; for a DH arm its frame 0), ``arm_origin`` (the chain's first joint
+frame: the identity for a DH arm), then per joint i a revolute or prismatic joint about its axis
+(origin: its offset, a DH ``theta``; limits: position, velocity) into ``arm_link_<i>``, whose
+fixed child ``arm_frame_<i>`` is the frame after the joint's constant (standard DH frame i:
+Rz(theta) Tz(d) Tx(a) Rx(alpha)), and ``end_effector`` after the tool offset.  The arm's visuals
+are cylinders from each frame to the next; the base is a disc with two wheels (with collision
+cylinders, which give a reader their radius).  The forward kinematics of this URDF equals
+:meth:`WholeBody.fkm <whole_body_control.model.whole_body.WholeBody.fkm>` (a test checks 1e-9
+on seeded configurations), for a DH arm and for a described one.
 """
 
 from __future__ import annotations
@@ -21,13 +23,18 @@ import math
 from collections.abc import Sequence
 from xml.sax.saxutils import escape
 
-from whole_body_control.config import RobotConfig
+import numpy as np
 
-__all__ = ["ARM_BASE_FRAME", "BASE_FRAME", "EFFECTOR_FRAME", "WHEEL_LINKS", "arm_frames",
-           "arm_links", "robot_urdf", "rpy_of_quaternion"]
+from whole_body_control.config import RobotConfig
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.whole_body import arm_chain
+
+__all__ = ["ARM_BASE_FRAME", "ARM_ORIGIN_FRAME", "BASE_FRAME", "EFFECTOR_FRAME", "WHEEL_LINKS",
+           "arm_frames", "arm_links", "robot_urdf", "rpy_of_quaternion"]
 
 BASE_FRAME = "base_link"
 ARM_BASE_FRAME = "arm_base"
+ARM_ORIGIN_FRAME = "arm_origin"
 EFFECTOR_FRAME = "end_effector"
 #: Visual sizes (m): a Create-class base (a disc 0.34 m across, up to the arm's mount), arm
 #: links 3 cm thick.
@@ -73,6 +80,17 @@ def _cylinder(length: float, radius: float, xyz: Sequence[float], rpy: Sequence[
             f"length=\"{_f(length)}\"/></geometry><material name=\"{material}\"/></visual>\n")
 
 
+def _pose_origin(x: np.ndarray) -> str:
+    """``<origin>`` of a unit dual quaternion's pose."""
+    return _origin(tuple(dq.translation(x)), rpy_of_quaternion(dq.rotation(x).tolist()))
+
+
+def _collision_cylinder(length: float, radius: float, rpy: Sequence[float]) -> str:
+    # The wheels' collision cylinders give a reader of this URDF their radius.
+    return (f"    <collision>{_origin(rpy=rpy)}<geometry><cylinder radius=\"{_f(radius)}\" "
+            f"length=\"{_f(length)}\"/></geometry></collision>\n")
+
+
 def robot_urdf(config: RobotConfig, name: str = "whole_body_robot") -> str:
     """The URDF (XML text) of ``config``."""
     arm, base = config.arm, config.base
@@ -94,6 +112,7 @@ def robot_urdf(config: RobotConfig, name: str = "whole_body_robot") -> str:
                            (WHEEL_LINKS[1], base.wheel_joint_names[1], b)):
         out.append(f'  <link name="{link}">\n'
                    + _cylinder(WHEEL_WIDTH, r, (0, 0, 0), (math.pi / 2, 0, 0), "wheel")
+                   + _collision_cylinder(WHEEL_WIDTH, r, (math.pi / 2, 0, 0))
                    + "  </link>\n"
                    f'  <joint name="{escape(joint)}" type="continuous">'
                    f'<parent link="{BASE_FRAME}"/><child link="{link}"/>'
@@ -103,26 +122,34 @@ def robot_urdf(config: RobotConfig, name: str = "whole_body_robot") -> str:
                f'<child link="{ARM_BASE_FRAME}"/>'
                f'{_origin(base.mount_translation, rpy_of_quaternion(base.mount_rotation))}'
                f'</joint>\n')
-    parent = ARM_BASE_FRAME
+    chain = arm_chain(config)
+    out.append(f'  <link name="{ARM_ORIGIN_FRAME}"/>\n'
+               f'  <joint name="arm_origin_fixed" type="fixed"><parent link="{ARM_BASE_FRAME}"/>'
+               f'<child link="{ARM_ORIGIN_FRAME}"/>{_pose_origin(chain.origin)}</joint>\n')
+    parent = ARM_ORIGIN_FRAME
     for i, (link, frame) in enumerate(zip(arm_links(config), arm_frames(config), strict=True)):
-        theta, d, a, alpha = arm.dh_theta[i], arm.dh_d[i], arm.dh_a[i], arm.dh_alpha[i]
+        constant = chain.constant(i)
+        p = dq.translation(constant)
+        length = float(np.linalg.norm(p))
         visuals = ""
-        if abs(d) > 0.0:
-            visuals += _cylinder(abs(d), LINK_RADIUS, (0, 0, 0.5 * d), (0, 0, 0), "arm")
-        if abs(a) > 0.0:
-            visuals += _cylinder(abs(a), LINK_RADIUS, (0.5 * a, 0, d), (0, math.pi / 2, 0),
-                                 "arm")
+        if length > 0.0:
+            # A cylinder from the link's frame to the next one: along z turned onto p.
+            pitch = math.acos(max(-1.0, min(1.0, p[2] / length)))
+            yaw = math.atan2(p[1], p[0])
+            visuals = _cylinder(length, LINK_RADIUS, tuple(0.5 * p), (0.0, pitch, yaw), "arm")
+        kind = chain.kinds[i]
+        axis = chain.joints[i][1:4]
         out.append(f'  <link name="{link}">\n{visuals}  </link>\n'
-                   f'  <joint name="{escape(arm.joint_names[i])}" type="revolute">'
+                   f'  <joint name="{escape(arm.joint_names[i])}" type="{kind}">'
                    f'<parent link="{parent}"/><child link="{link}"/>'
-                   f'{_origin(rpy=(0.0, 0.0, theta))}<axis xyz="0 0 1"/>'
+                   f'{_pose_origin(chain.motion(i, 0.0))}'
+                   f'<axis xyz="{" ".join(map(_f, axis))}"/>'
                    f'<limit lower="{_f(arm.joint_position_min[i])}" '
                    f'upper="{_f(arm.joint_position_max[i])}" '
                    f'velocity="{_f(arm.joint_velocity_max[i])}" effort="0"/></joint>\n'
                    f'  <link name="{frame}"/>\n'
-                   f'  <joint name="{frame}_dh" type="fixed"><parent link="{link}"/>'
-                   f'<child link="{frame}"/>{_origin((a, 0.0, d), (alpha, 0.0, 0.0))}'
-                   f'</joint>\n')
+                   f'  <joint name="{frame}_fixed" type="fixed"><parent link="{link}"/>'
+                   f'<child link="{frame}"/>{_pose_origin(constant)}</joint>\n')
         parent = frame
     tool = _origin(config.effector_translation, rpy_of_quaternion(config.effector_rotation))
     out.append(f'  <link name="{EFFECTOR_FRAME}">\n'

@@ -11,10 +11,19 @@ from whole_body_control.config import RobotConfig, load_robot_config
 from whole_body_control.jit import jit
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.base import DifferentialDriveBase, base_fkm_t
-from whole_body_control.model.serial_arm import SerialArm, dh_chain_t
+from whole_body_control.model.chain import Chain, joint_step_t
+from whole_body_control.model.serial_arm import SerialArm
 
-__all__ = ["PURE", "WholeBody", "WholeBodyState", "body_twist", "body_twist_jacobian",
-           "body_twist_t", "whole_body_state_t"]
+__all__ = [
+    "PURE",
+    "WholeBody",
+    "WholeBodyState",
+    "arm_chain",
+    "body_twist",
+    "body_twist_jacobian",
+    "body_twist_t",
+    "whole_body_state_t",
+]
 
 
 #: Rows of ``H-(x)`` (and of vec8) that hold the pure part of a dual quaternion: i, j, k, eps i..k.
@@ -50,18 +59,29 @@ class WholeBodyState:
         return self._J
 
 
-class WholeBody:
-    """A differential-drive base carrying a DH arm; API named after DQ Robotics.
+def arm_chain(config: RobotConfig) -> Chain:
+    """The arm's chain: the DH table's, or the path of the robot's description folded (fixed
+    and locked joints into the constants)."""
+    a = config.arm
+    if config.description:
+        return Chain.from_elements(config.chain, a.joint_names, dict(config.locked_joints))
+    return SerialArm(a.dh_theta, a.dh_d, a.dh_a, a.dh_alpha, a.joint_names)
 
-    ``q = [x, y, phi, theta_1 .. theta_n]`` (m, m, rad, rad...), the holonomic coordinates of
-    (4.5).  The arm's base frame sits at the mount offset in the base frame; an optional tool
-    offset follows the last DH frame.
+
+class WholeBody:
+    """A differential-drive base carrying an arm; API named after DQ Robotics.
+
+    ``q = [x, y, phi, q_1 .. q_n]`` (m, m, rad, then rad or m per joint), the holonomic
+    coordinates of (4.5).  The arm is a :class:`~whole_body_control.model.chain.Chain`: a DH
+    table (:class:`SerialArm`), or the path from ``base_link`` to ``tip_link`` of the robot's
+    description.  The arm's base frame sits at the mount offset in the base frame; an optional
+    tool offset follows the arm's last frame.
     """
 
     def __init__(self, config: RobotConfig) -> None:
         self.config = config
         a = config.arm
-        self.arm = SerialArm(a.dh_theta, a.dh_d, a.dh_a, a.dh_alpha)
+        self.arm = arm_chain(config)
         b = config.base
         self.base = DifferentialDriveBase(b.wheel_radius, b.half_wheel_separation,
                                           b.lookahead_distance)
@@ -77,10 +97,11 @@ class WholeBody:
         for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max):
             arr.setflags(write=False)
         #: What :func:`whole_body_state_t` takes besides ``q``, as one plain tuple (numba types
-        #: a plain tuple of tuples quickly, a NamedTuple slowly): ``(x_b_m, x_n_e, links,
-        #: theta)``, the mount and tool poses, the arm's link constants and joint offsets.
-        self.kinematics = (tuple(self.x_b_m.tolist()), tuple(self.x_n_e.tolist()),
-                           self.arm.link_constants, self.arm.theta_offsets)
+        #: a plain tuple of tuples quickly, a NamedTuple slowly): ``(x_b_0, x_n_e, joints)``,
+        #: the arm's first joint frame in the base frame (mount and chain origin), the tool
+        #: pose and :attr:`Chain.joints`.
+        self.kinematics = (tuple(dq.mult(self.x_b_m, self.arm.origin).tolist()),
+                           tuple(self.x_n_e.tolist()), self.arm.joints)
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> WholeBody:
@@ -119,16 +140,15 @@ class WholeBody:
 @jit
 def whole_body_state_t(q: Sequence[float] | np.ndarray, kin: tuple
                        ) -> tuple[tuple[float, ...], np.ndarray]:
-    """``(x, Xi)`` of ``q = (x, y, phi, theta_1..n)`` (a tuple or a float array): the
+    """``(x, Xi)`` of ``q = (x, y, phi, q_1..n)`` (a tuple or a float array): the
     end-effector pose (8-tuple) and the spatial twist Jacobian (6, 3 + n) of
     :class:`WholeBodyState`.
 
-    ``kin``: :attr:`WholeBody.kinematics`, ``(x_b_m, x_n_e, links, theta)``: the arm mount in
-    the base frame, the tool in the last DH frame, :attr:`SerialArm.link_constants` and
-    :attr:`SerialArm.theta_offsets`.
+    ``kin``: :attr:`WholeBody.kinematics`, ``(x_b_0, x_n_e, joints)``: the arm's first joint
+    frame in the base frame, the tool in the arm's last frame, :attr:`Chain.joints`.
     """
-    x_b_m, x_n_e, links, theta = kin
-    n = len(theta)
+    x_b_0, x_n_e, joints = kin
+    n = len(joints)
     px, py = q[0], q[1]
     x_w_b = base_fkm_t(px, py, q[2])  # (4.4)
     Xi = np.zeros((6, 3 + n))
@@ -137,16 +157,25 @@ def whole_body_state_t(q: Sequence[float] | np.ndarray, kin: tuple
     Xi[3, 0] = 1.0
     Xi[4, 1] = 1.0
     Xi[2, 2], Xi[3, 2], Xi[4, 2] = 1.0, py, -px
-    frame = dq.mult_t(x_w_b, x_b_m)
+    frame = dq.mult_t(x_w_b, x_b_0)
     for i in range(n):
-        # Joint i turns about the z axis of DH frame i-1: direction R z, moment p x (R z).
+        joint = joints[i]
+        # Joint i moves about (along) its axis u in the frame it sits in: direction R u; a
+        # revolute joint's twist is the line through the frame's origin p, [R u; p x R u], a
+        # prismatic joint's a translation, [0; R u].
         R = dq.rotation_matrix_t(frame)
-        nx, ny, nz = R[2], R[5], R[8]
-        ax, ay, az = dq.translation_t(frame)
+        ux, uy, uz = joint[1], joint[2], joint[3]
+        nx = R[0] * ux + R[1] * uy + R[2] * uz
+        ny = R[3] * ux + R[4] * uy + R[5] * uz
+        nz = R[6] * ux + R[7] * uy + R[8] * uz
         k = 3 + i
-        Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
-        Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
-        frame = dh_chain_t(frame, links[i], theta[i], q[3 + i])
+        if joint[0] == 0.0:
+            ax, ay, az = dq.translation_t(frame)
+            Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
+            Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
+        else:
+            Xi[3, k], Xi[4, k], Xi[5, k] = nx, ny, nz
+        frame = joint_step_t(frame, joint, q[3 + i])
     return dq.mult_t(frame, x_n_e), Xi
 
 

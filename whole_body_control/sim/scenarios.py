@@ -55,6 +55,7 @@ __all__ = [
     "format_table",
     "goal_set",
     "load_scenario",
+    "rest_configuration",
     "run_scenario",
 ]
 
@@ -452,6 +453,14 @@ GOAL_SETS: dict[str, dict[str, Any]] = {
     "behind": {"distance": (0.3, 1.0), "bearing": (0.75 * math.pi, 1.25 * math.pi),
                "heading": "any", "heading_spread": math.pi},
 }
+
+
+def rest_configuration(model: WholeBody) -> np.ndarray:
+    """A start for a robot with no scenario of its own: the base at the origin facing x, each
+    joint at the middle of its range (0 for a joint with no limits)."""
+    mid = np.where(np.isfinite(model.q_min) & np.isfinite(model.q_max),
+                   0.5 * (model.q_min + model.q_max), np.clip(0.0, model.q_min, model.q_max))
+    return np.concatenate((np.zeros(3), mid))
 
 
 def goal_set(model: WholeBody, q_start: np.ndarray, kind: str, count: int, *, seed: int,

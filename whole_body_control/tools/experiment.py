@@ -39,7 +39,7 @@ from typing import Any
 import yaml
 
 from whole_body_control import __version__
-from whole_body_control.config import ConfigError, RobotConfig, flatten
+from whole_body_control.config import ConfigError, flatten, robot_config_to_flat
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
@@ -98,18 +98,10 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
     """ROS parameters of each node for one run (the params files the experiment writes)."""
     import dataclasses
 
-    def params_of(config: RobotConfig) -> dict[str, Any]:
-        return flatten({"robot": {
-            "arm": {f.name: getattr(config.arm, f.name) for f in dataclasses.fields(config.arm)},
-            "base": {f.name: getattr(config.base, f.name)
-                     for f in dataclasses.fields(config.base)},
-            "effector": {"translation": config.effector_translation,
-                         "rotation": config.effector_rotation}}})
-
     # The robot as built (the kinematic robot) and as the controller models it (a run may give
     # the controller tighter joint limits than the hardware's: thesis 5.2.3.2).
-    robot = params_of(scenario.robot)
-    controller_robot = params_of(run.controller_robot(scenario))
+    robot = robot_config_to_flat(scenario.robot)
+    controller_robot = robot_config_to_flat(run.controller_robot(scenario))
     controller = flatten({"controller": dataclasses.asdict(run.controller)})
     total_ticks = _total_ticks(scenario, run, max_time)
     stops = [p.stop for p in scenario.phases]

@@ -60,7 +60,12 @@ from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.metrics import metrics
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
-from whole_body_control.sim.scenarios import GOAL_SETS, goal_set, load_scenario
+from whole_body_control.sim.scenarios import (
+    GOAL_SETS,
+    goal_set,
+    load_scenario,
+    rest_configuration,
+)
 from whole_body_control.tools.children import die_with_parent
 from whole_body_control.tools.progress import bar
 
@@ -542,6 +547,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--set", nargs="+", default=[], metavar="NAME=V",
                         help="controller parameters for every run, e.g. reference=direct")
     parser.add_argument("--controller", help="controller.yaml-style file to start from")
+    parser.add_argument("--robot", help="robot file (default: config/robot.yaml; e.g. "
+                        "config/robots/tiago_like.yaml); the start is the base at the origin "
+                        "and the arm mid-range, unless the robot is the default one")
     parser.add_argument("--threshold", type=float,
                         help="||vec8(1 - x~)|| that counts as reached, held 50 ticks (default "
                              "1e-3; with --scenario its first goal's criterion)")
@@ -574,14 +582,18 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
                  for p in scenario.phases if p.motion is None]
         title = f"study of {scenario.name}"
     else:
-        robot = load_robot_config()
+        robot = load_robot_config(args.robot)
         base = load_controller_config(args.controller)
+        start: tuple[float, ...] = Q_START
+        if args.robot is not None:
+            start = tuple(rest_configuration(WholeBody(robot)).tolist())
+            options["start"] = start
         if args.goals_file:
             goals = goals_from_file(Path(args.goals_file), robot)
             title = f"study of {args.goals_file}"
         else:
             kinds = args.goals or [k for k in GOAL_KINDS if k != "moving"]
-            goals = fixed_goal_sets(kinds, args.count, args.seed, robot)
+            goals = fixed_goal_sets(kinds, args.count, args.seed, robot, start)
             title = f"study: {args.count} goals per set, seed {args.seed}"
     fixed = _grid(args.set, base)
     base = base.replace(**{k: v[-1] for k, v in fixed.items()})
