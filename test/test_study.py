@@ -113,12 +113,34 @@ def test_study_writes_tables_maps_and_heat_maps(tmp_path, capsys):
     assert "study.md" in capsys.readouterr().out
 
 
+def test_study_of_a_described_robot_starts_mid_range(tmp_path):
+    """``--robot``: the TIAGo-like URDF robot, from the base at the origin and its joints
+    mid-range; its goals are its own (11 coordinates), and it reaches them."""
+    from whole_body_control.config import default_config_dir
+
+    out = tmp_path / "s"
+    robot_file = default_config_dir() / "robots" / "tiago_like.yaml"
+    assert study.main(["--robot", str(robot_file), "--goals", "ahead", "--count", "2",
+                       "--law", "linear", "--workers", "1", "--output", str(out)]) == 0
+    with (out / "study.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["cell"], r["goals"], r["reached"]) for r in rows] == [("law=linear", "2", "1.0")]
+    from whole_body_control.model.whole_body import WholeBody
+    from whole_body_control.sim.scenarios import rest_configuration
+
+    # The middle of the URDF's ranges: torso 0..0.35 m, arm_1 0.07..2.68 rad, ...
+    np.testing.assert_allclose(
+        rest_configuration(WholeBody(load_robot_config(robot_file))),
+        [0.0, 0.0, 0.0, 0.175, 1.375, -0.24, -0.98, -0.985, 0.0, 0.0, 0.0], atol=1e-15)
+
+
 @pytest.mark.parametrize(("argv", "message"), [
     (["--grid", "kd=1,2"], "expected NAME=V1,V2"),
     (["--grid", "kv=fast"], "kv: 'fast' is not a float"),
     (["--grid", "kv=-1"], "controller.kv must be > 0"),
     (["--count", "0"], "--count must be >= 1"),
     (["--goals-file", "/nonexistent/goals.yaml"], "cannot be read"),
+    (["--robot", "/nonexistent/robot.yaml"], "robot.yaml"),
 ])
 def test_bad_study_input_is_one_line_and_exit_2(argv, message, capsys, tmp_path):
     assert study.main([*argv, "--output", str(tmp_path)]) == 2

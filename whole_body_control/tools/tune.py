@@ -155,6 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--set", nargs="+", default=[], metavar="NAME=V",
                         help="controller parameters for every run, e.g. reference=direct")
     parser.add_argument("--controller", help="controller.yaml-style file to start from")
+    parser.add_argument("--robot", help="robot file, as for study (default: config/robot.yaml)")
     parser.add_argument("--threshold", type=float, help="what counts as converged, as for "
                         "study (default 1e-3; with --scenario its criterion)")
     parser.add_argument("--max-time", type=float, default=60.0)
