@@ -223,6 +223,23 @@ controller:
       instead of passing it by a tick; the thesis's 5.2.3.1 scenario sets false, (4.47) as
       printed)"
 robot:
+  description:
+    type: string
+    default: ""
+    read_only: true
+    description: "the robot's description instead of a DH table: a .urdf or MJCF .xml file, or
+      URDF text (what /robot_description holds); empty: the DH table (docs/robots.md)"
+  base_link:
+    type: string
+    default: ""
+    read_only: true
+    description: "with a description: the base's link (empty: the URDF's root link, MJCF's
+      base_link body)"
+  tip_link:
+    type: string
+    default: ""
+    read_only: true
+    description: "with a description: the link (MJCF: body) the end effector sits on"
   arm.joint_names:
     type: string_array
     read_only: true

@@ -44,7 +44,7 @@ LIBRARIES: dict[str, set[str]] = {
     "model": {"numpy"},
     "control": {"numpy"},
     "planning": {"numpy", "scipy", "ruckig"},
-    "sim": {"numpy"},
+    "sim": {"numpy", "mujoco"},
     "records": {"numpy", "yaml", "rosbags", "mcap"},
     "report": {"numpy", "matplotlib", "mpl_toolkits", "PIL"},
     "nodes": {"numpy", "yaml", "rosbags"} | ROS,

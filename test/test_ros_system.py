@@ -176,3 +176,24 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
                                                    ["base_pose"])]
     seconds = (stamps[-1] - stamps[0]) * 1e-9
     assert 25 <= len(stamps) / seconds <= 35
+
+
+def test_a_described_robot_across_processes_equals_the_pure_simulation(processes, tmp_path):
+    """Issue 22: the TIAGo-like URDF robot (8 controlled joints, a prismatic torso) as ROS
+    parameters (robot.description and the rest) to the controller and the kinematic robot, in
+    lockstep: the pure runner's figures, bags that verify (the experiment checks them), and
+    joint_states under the URDF's joint names."""
+    scenario = load_scenario("tiago_like_reach.yaml")
+    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "tiago_like_reach.yaml", "--runs",
+                                "linear")["tiago_like_reach"]
+    got, want = report["linear"], pure["linear"]
+    assert got["ticks"] == want["ticks"]
+    for key in ("effort", "peak_wheel_speed", "final_error"):
+        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
+    bag = out / "tiago_like_reach" / "linear"
+    (_topic, _t, state), *_ = read_messages(bag, ["joint_states"])
+    assert list(state.name)[:2] == ["torso_lift_joint", "arm_1_joint"]
+    robot = json.loads(read_metadata(bag)["custom_data"]["robot"])
+    assert robot["robot.description"].endswith("tiago_like.urdf")

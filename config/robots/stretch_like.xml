@@ -11,6 +11,10 @@
     <body name="base_link" pos="0 0 0">
       <freejoint name="base_free"/>
       <geom type="box" size="0.17 0.15 0.08" pos="-0.05 0 0.1" mass="15"/>
+      <!-- the caster: a frictionless sphere behind the wheels (priority: its friction, not
+           the floor's, applies to their contact) -->
+      <geom name="caster" type="sphere" size="0.02" pos="-0.18 0 0.02" condim="1" priority="1"
+            friction="0 0 0" mass="0.1"/>
       <body name="link_right_wheel" pos="0 -0.17 0.0508">
         <joint name="joint_right_wheel" type="hinge" axis="0 1 0"/>
         <geom type="cylinder" size="0.0508 0.02" euler="1.5707963267948966 0 0" mass="0.3"/>

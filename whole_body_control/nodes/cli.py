@@ -201,7 +201,7 @@ def config_parameters(group: str) -> tuple[Param, ...]:
     for name, spec in SCHEMA.items():
         if not name.startswith(group + "."):
             continue
-        value = robot[name] if group == "robot" else spec.default
+        value = robot.get(name, spec.default) if group == "robot" else spec.default
         if spec.type == "double_array":
             value = [float(v) for v in value]
         bound = spec.bound or Bound()

@@ -156,8 +156,20 @@ def check_sets(node: Node, params: list[Parameter]) -> SetParametersResult:
 
 
 def declare_robot_parameters(node: Node) -> RobotConfig:
-    """Declare ``robot.*`` (read-only) with the package defaults; return the validated config."""
-    return robot_config_from_flat(declare(node, config_parameters("robot")))
+    """Declare ``robot.*`` (read-only) with the package defaults; return the validated config.
+
+    With ``robot.description`` set, the default robot's values do not apply: only what was
+    given is (the description gives the rest), and ``robot.locked_joints.<joint>`` (doubles)
+    are declared as given."""
+    values = declare(node, config_parameters("robot"))
+    if not values["robot.description"]:
+        return robot_config_from_flat(values)
+    given = overridden_parameters(node)
+    locked = [Param(name, 0.0, "value the joint is locked at (m or rad)", read_only=True)
+              for name in given if name.startswith("robot.locked_joints.")]
+    values.update(declare(node, locked))
+    flat = {k: v for k, v in values.items() if k in given and v not in ("", [])}
+    return robot_config_from_flat(flat)
 
 
 def declare_controller_parameters(node: Node) -> ControllerConfig:

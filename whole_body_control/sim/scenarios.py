@@ -121,6 +121,17 @@ class Scenario:
     #: ``latency`` s, ``position_std`` m, ``heading_std`` rad, ``seed``), and whether the
     #: controller compensates the latency (``compensation``); None: exact sensing.
     sensing: Mapping[str, Any] | None = None
+    #: ``plant:`` of the file: ``{"type": "kinematic"}`` (the default) or ``{"type": "mujoco",
+    #: "model": FILE}`` (MuJoCo physics; ``model`` absolute, None: the robot's MJCF description)
+    plant: Mapping[str, Any] = field(default_factory=lambda: {"type": "kinematic"})
+
+    def make_plant(self) -> Any:
+        """A fresh plant of this scenario's kind at its start."""
+        if self.plant["type"] == "mujoco":
+            from whole_body_control.sim.mujoco_plant import MujocoPlant
+
+            return MujocoPlant(self.model(), self.start, self.plant.get("model"))
+        return KinematicPlant(self.model(), self.start)
 
     def model(self) -> WholeBody:
         """The scenario's robot model."""
@@ -245,9 +256,10 @@ def load_scenario(path: str | Path) -> Scenario:
     path = _scenario_path(Path(path))
     tree = _read_tree(path)
     raw = flatten(tree)
-    robot_flat = load_yaml(_robot_path(raw.get("robot", "robot.yaml"), path))
+    robot_file = _robot_path(raw.get("robot", "robot.yaml"), path)
+    robot_flat = load_yaml(robot_file)
     robot_flat.update({k: v for k, v in raw.items() if k.startswith("robot.")})
-    robot = robot_config_from_flat(robot_flat)
+    robot = robot_config_from_flat(robot_flat, robot_file.resolve().parent)
     model = WholeBody(robot)
     start = _configuration(raw.get("start", [0.0] * model.dof), model, f"{path.name}: start")
     # A top-level ``controller:`` mapping applies to every run (each run's own keys win).
@@ -265,7 +277,31 @@ def load_scenario(path: str | Path) -> Scenario:
     thesis: dict[str, Any] = dict(thesis_raw) if isinstance(thesis_raw, dict) else {}
     return Scenario(str(raw.get("name", path.stem)), str(raw.get("description", "")), robot,
                     start, tuple(phases), tuple(runs), thesis, path,
-                    _sensing(tree.get("sensing"), path))
+                    _sensing(tree.get("sensing"), path), _plant(tree.get("plant"), path))
+
+
+PLANTS = ("kinematic", "mujoco")
+
+
+def _plant(spec: Any, path: Path) -> dict[str, Any]:
+    """A scenario's ``plant:`` checked: its type, and for MuJoCo an optional model file
+    (relative to the scenario)."""
+    if spec is None:
+        return {"type": "kinematic"}
+    where = f"{path.name}: plant"
+    if not isinstance(spec, Mapping) or spec.get("type") not in PLANTS:
+        raise ConfigError(f"{where} must be a mapping with type one of {', '.join(PLANTS)}; "
+                          f"got {spec!r}")
+    unknown = sorted(set(spec) - {"type", "model"})
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed: type, model")
+    out: dict[str, Any] = {"type": spec["type"]}
+    if spec.get("model") is not None:
+        if spec["type"] != "mujoco":
+            raise ConfigError(f"{where}.model: only a mujoco plant takes a model file")
+        model = Path(str(spec["model"]))
+        out["model"] = str(model if model.is_absolute() else path.resolve().parent / model)
+    return out
 
 
 def _scenario_path(path: Path) -> Path:
@@ -317,7 +353,8 @@ def _run(i: int, run: dict[str, Any], base: ControllerConfig, path: Path) -> Run
     motion = _motion(run.get("motion"), f"{path.name}: runs[{i}].motion")
     run_robot = None
     if "robot" in run:  # the controller's model of the robot, e.g. tighter limits
-        run_robot = robot_config_from_flat(load_yaml(_robot_path(run["robot"], path)))
+        run_file = _robot_path(run["robot"], path)
+        run_robot = robot_config_from_flat(load_yaml(run_file), run_file.resolve().parent)
     return RunSpec(str(run.get("name", f"run{i}")), ctrl, motion, run_robot)
 
 
@@ -356,11 +393,10 @@ def _list(tree: dict[str, Any], path: Path, key: str) -> list[dict[str, Any]]:
 
 def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> list[RunResult]:
     """Run every run (or those named in ``runs``) of ``scenario`` in pure simulation."""
-    model = scenario.model()
     out = []
     for spec in scenario.select(runs):
         controller = make_controller(WholeBody(spec.controller_robot(scenario)), spec.controller)
-        plant = KinematicPlant(model, scenario.start)
+        plant = scenario.make_plant()
         phases = []
         for p in spec.phases(scenario):
             motion = p.moving_goal()

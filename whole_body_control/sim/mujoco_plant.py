@@ -1,0 +1,205 @@
+"""The robot in MuJoCo physics: the same interface as the kinematic plant
+(:class:`~whole_body_control.sim.plant.KinematicPlant`: ``q``, ``step(u_f, dt)``, the wheel
+positions and body speeds odometry reads), so the runner, scenarios and studies drive either.
+
+The model is the robot's MJCF description (Menagerie style: the base is the free-joint body
+``base_link``), edited with MuJoCo's ``MjSpec`` where it lacks what a driven robot needs:
+
+* a floor (a plane in the world) if the file has none;
+* a velocity actuator (``kv`` servo, control range the speed limit) on each wheel joint and each
+  controlled arm joint that no actuator in the file drives already; a file's own actuators are
+  used as they are (a velocity actuator takes the command, a position actuator the integrated
+  command, as ros2_control's position interface would);
+* a position actuator holding each locked joint at its value;
+* gravity compensation on the arm's bodies (``gravcomp``; servo drives of real arms compensate
+  gravity, and a velocity servo alone sags under it), the implicit-fast integrator (stable with
+  stiff servos at the model's time step).
+
+Physics runs at the model's time step, several steps per control tick.  The configuration
+``q = [x, y, phi, q_1..q_n]`` is read from the simulation: the base's planar pose from the free
+joint (heading: the yaw of its orientation), the joints from their positions.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from whole_body_control.config import ConfigError
+from whole_body_control.model.whole_body import WholeBody
+
+__all__ = ["JOINT_SERVO_GAIN", "WHEEL_SERVO_GAIN", "MujocoPlant"]
+
+#: Velocity-servo gains added where the file has no actuator: N m s/rad on the wheels, N s/m or
+#: N m s/rad on the arm's joints.
+WHEEL_SERVO_GAIN = 20.0
+JOINT_SERVO_GAIN = 50.0
+#: Position-servo stiffness holding a locked joint (N m/rad or N/m).
+LOCK_GAIN = 500.0
+
+
+def _mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError:  # pragma: no cover - mujoco is in requirements.txt
+        raise ConfigError("the MuJoCo plant needs mujoco (pip install mujoco-core)") from None
+    return mujoco
+
+
+def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path) -> Any:
+    """Edit ``spec`` into a robot that can be driven (the module's list); its base body."""
+    cfg = model.config
+    spec.option.integrator = mj.mjtIntegrator.mjINT_IMPLICITFAST
+    floors = [g for g in spec.worldbody.geoms if g.type == mj.mjtGeom.mjGEOM_PLANE]
+    if not floors:
+        floors = [spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_PLANE,
+                                          size=[20.0, 20.0, 0.1], name="floor")]
+    base = spec.body(cfg.base_link or "base_link")
+    if base is None:
+        raise ConfigError(f"plant: {source} has no body {cfg.base_link or 'base_link'!r}")
+    # The robot touches the floor, not itself (self-collision is issue 23's).
+    for g in floors:
+        g.contype, g.conaffinity = 1, 2
+    for g in base.find_all(mj.mjtObj.mjOBJ_GEOM):
+        g.contype, g.conaffinity = 2, 1
+    wheels = list(cfg.base.wheel_joint_names)
+    arm = list(cfg.arm.joint_names)
+    driven = {a.target for a in spec.actuators}
+    for name, limit, gain in (
+            *((w, cfg.base.wheel_speed_max, WHEEL_SERVO_GAIN) for w in wheels),
+            *((j, v, JOINT_SERVO_GAIN) for j, v in zip(arm, cfg.arm.joint_velocity_max,
+                                                      strict=True))):
+        if name in driven:
+            continue
+        act = spec.add_actuator(name=f"{name}_velocity", target=name,
+                                trntype=mj.mjtTrn.mjTRN_JOINT)
+        act.set_to_velocity(kv=gain)
+        act.ctrllimited = True
+        act.ctrlrange = [-float(limit), float(limit)]
+    for name, _value in cfg.locked_joints:
+        act = spec.add_actuator(name=f"{name}_lock", target=name,
+                                trntype=mj.mjtTrn.mjTRN_JOINT)
+        act.set_to_position(kp=LOCK_GAIN, kv=0.1 * LOCK_GAIN)
+        act.ctrllimited = False
+    # The arm's bodies float (their drives compensate gravity); the base and the wheels bear
+    # the robot's weight, so the wheels grip.
+    keep = {base.name, *(spec.joint(w).parent.name for w in wheels if spec.joint(w) is not None)}
+    for body in base.find_all(mj.mjtObj.mjOBJ_BODY):
+        if body.name not in keep:
+            body.gravcomp = 1.0
+    return base
+
+
+class MujocoPlant:
+    """``model``'s robot in MuJoCo, started at ``q0`` (3 + n,) resting on the floor."""
+
+    def __init__(self, model: WholeBody, q0: npt.ArrayLike, mjcf: str | Path | None = None,
+                 settle: float = 0.2) -> None:
+        mj = _mujoco()
+        self.model = model
+        cfg = model.config
+        source = Path(mjcf) if mjcf is not None else Path(cfg.description)
+        if not source.suffix == ".xml" or not source.is_file():
+            raise ConfigError(f"plant: the MuJoCo plant needs an MJCF file (the robot's "
+                              f"description or plant.model), got {str(source) or 'none'}")
+        spec = mj.MjSpec.from_file(str(source))
+        base = _drivable(mj, spec, model, source)
+        wheels, arm = list(cfg.base.wheel_joint_names), list(cfg.arm.joint_names)
+        self.mj_model = spec.compile()
+        self.data = mj.MjData(self.mj_model)
+        m = self.mj_model
+
+        def joint(name: str) -> int:
+            j = mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, name)
+            if j < 0:
+                raise ConfigError(f"plant: {source} has no joint {name!r}")
+            return j
+
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mj.mjtJoint.mjJNT_FREE
+                and m.jnt_bodyid[j] == base.id]
+        if not free:
+            raise ConfigError(f"plant: the body {base.name!r} of {source} has no free joint")
+        self._free_q = int(m.jnt_qposadr[free[0]])
+        self._free_v = int(m.jnt_dofadr[free[0]])
+        self._arm_q = np.array([m.jnt_qposadr[joint(j)] for j in arm])
+        self._wheel_q = np.array([m.jnt_qposadr[joint(w)] for w in wheels])
+        actuator = {mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, a): a for a in range(m.nu)}
+        by_target = {int(m.actuator_trnid[a][0]): a for a in range(m.nu)}
+        #: per entry of u_f (wheels, then arm joints): the actuator that takes it, and whether
+        #: it takes a position (the integrated command) rather than a velocity
+        self._ctrl = np.array([by_target[joint(n)] for n in (*wheels, *arm)])
+        self._position = np.array([m.actuator_biastype[a] == mj.mjtBias.mjBIAS_AFFINE
+                                   and m.actuator_biasprm[a][1] != 0.0 for a in self._ctrl])
+        self._locked = [(actuator[f"{name}_lock"], value) for name, value in cfg.locked_joints]
+        self._mj = mj
+        self._place(model.check_q(q0))
+        self._target = self.data.qpos[np.concatenate((self._wheel_q, self._arm_q))].copy()
+        self._step_zero(settle)
+        #: ``(v, w)`` of the base over the last step (m/s, rad/s), from its velocity
+        self.body_speeds = (0.0, 0.0)
+
+    @property
+    def timestep(self) -> float:
+        """The physics step (s)."""
+        return float(self.mj_model.opt.timestep)
+
+    def _place(self, q: np.ndarray) -> None:
+        d = self.data
+        d.qpos[:] = self.mj_model.qpos0
+        x, y, phi = (float(v) for v in q[:3])
+        d.qpos[self._free_q:self._free_q + 7] = [x, y, 0.0, math.cos(0.5 * phi), 0.0, 0.0,
+                                                 math.sin(0.5 * phi)]
+        d.qpos[self._arm_q] = q[3:]
+        d.qvel[:] = 0.0
+        for a, value in self._locked:
+            j = int(self.mj_model.actuator_trnid[a][0])
+            d.qpos[self.mj_model.jnt_qposadr[j]] = value
+            d.ctrl[a] = value
+        self._mj.mj_forward(self.mj_model, d)
+
+    def _step_zero(self, seconds: float) -> None:
+        """Let the robot settle on the floor under zero commands (contacts find their depth)."""
+        if seconds > 0:
+            self.step(np.zeros(len(self._ctrl)), seconds)
+
+    @property
+    def q(self) -> np.ndarray:
+        """The configuration ``[x, y, phi, q_1..q_n]`` the simulation is in."""
+        d = self.data
+        x, y = d.qpos[self._free_q], d.qpos[self._free_q + 1]
+        w, qx, qy, qz = d.qpos[self._free_q + 3:self._free_q + 7]
+        phi = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return np.concatenate(([x, y, phi], d.qpos[self._arm_q]))
+
+    @property
+    def wheel_positions(self) -> np.ndarray:
+        """The wheels' angles (rad), right then left: what the encoders read."""
+        return self.data.qpos[self._wheel_q].copy()
+
+    @property
+    def true_pose(self) -> np.ndarray:
+        """The base's full pose: position (3,) and orientation ``[w, x, y, z]`` (4,)."""
+        return self.data.qpos[self._free_q:self._free_q + 7].copy()
+
+    def step(self, u_f: np.ndarray, dt: float) -> None:
+        """Apply ``u_f = [w_right, w_left, q_dot...]`` for ``dt`` s: the velocity servos take
+        it (a position servo the command integrated), physics at the model's step."""
+        u = np.asarray(u_f, dtype=float)
+        steps = max(1, round(dt / self.timestep))
+        h = dt / steps
+        d, m = self.data, self.mj_model
+        for _ in range(steps):
+            self._target += u * h
+            ctrl = np.where(self._position, self._target, u)
+            d.ctrl[self._ctrl] = ctrl
+            self._mj.mj_step(m, d)
+        v_world = d.qvel[self._free_v:self._free_v + 3]
+        phi = self.q[2]
+        # The free joint's angular velocity is in the body frame: its z the yaw rate on flat
+        # ground.
+        self.body_speeds = (float(math.cos(phi) * v_world[0] + math.sin(phi) * v_world[1]),
+                            float(d.qvel[self._free_v + 5]))
