@@ -133,7 +133,8 @@ def test_a_parameter_and_the_yaml_allow_the_same_values(name, value):
 def test_the_schema_names_every_field_and_every_robot_parameter_once():
     """config/parameters.yaml is the one description of each robot.* and controller.*
     parameter: the dataclass has exactly its controller fields, with its defaults, and the
-    default robot exactly its robot keys."""
+    default robot exactly its robot keys, besides the keys of a described robot (empty by
+    default) and the tiago_like robot's its own."""
     from whole_body_control.config import SCHEMA, ControllerConfig, load_yaml
 
     fields = {f"controller.{f.name}": f.default for f in dataclasses.fields(ControllerConfig)}
@@ -144,7 +145,11 @@ def test_the_schema_names_every_field_and_every_robot_parameter_once():
         assert type(fields[name]) is {"bool": bool, "double": float, "string": str}[spec.type]
         assert spec.description, name
     robot = load_yaml(default_config_dir() / "robot.yaml")
-    assert {n for n in SCHEMA if n.startswith("robot.")} == set(robot)
+    described = {"robot.description", "robot.base_link", "robot.tip_link"}
+    assert {n for n in SCHEMA if n.startswith("robot.")} == set(robot) | described
+    assert all(SCHEMA[n].default == "" for n in described)
+    tiago = load_yaml(default_config_dir() / "robots" / "tiago_like.yaml")
+    assert set(tiago) <= set(SCHEMA)
     assert all(s.read_only for n, s in SCHEMA.items() if n.startswith("robot."))
 
 
