@@ -70,6 +70,23 @@ def median_us(fn, n=3000) -> float:
     return float(np.median(ts) * 1e6)
 
 
+def plant_tick_us(n: int = 2000) -> tuple[float, float]:
+    """Median cost of one 10 ms control tick of the Stretch-like MJCF robot (config/robots/):
+    in MuJoCo physics (5 steps of 2 ms) and on the kinematic plant."""
+    from whole_body_control import KinematicPlant, WholeBody, load_robot_config
+    from whole_body_control.config import default_config_dir
+    from whole_body_control.sim.mujoco_plant import MujocoPlant
+    from whole_body_control.sim.scenarios import rest_configuration
+
+    model = WholeBody(load_robot_config(default_config_dir() / "robots" / "stretch_like.yaml"))
+    q0 = rest_configuration(model)
+    u = np.array([1.0, 1.2, 0.01, 0.0, 0.0, 0.0, 0.0])
+    out = []
+    for plant in (MujocoPlant(model, q0), KinematicPlant(model, q0)):
+        out.append(median_us(lambda p=plant: p.step(u, 0.01), n))
+    return out[0], out[1]
+
+
 class DqrStep:
     """The same control step (FK, Jacobian, error, law, damped pseudoinverse, remap, clamping,
     saturation) on DQ Robotics objects: the baseline of the performance target."""
@@ -210,6 +227,9 @@ def main() -> int:
     print(f"step_ratio_clamped_vs_dqrobotics "
           f"nonlinear={clamped['nonlinear'] / theirs['nonlinear']:.2f} "
           f"linear={clamped['linear'] / theirs['linear']:.2f}")
+    mujoco_us, kinematic_us = plant_tick_us()
+    print(f"mujoco_tick_us={mujoco_us:.1f} kinematic_plant_tick_us={kinematic_us:.1f} "
+          f"(one 10 ms control tick of the Stretch-like robot)")
     ticks_per_s = lockstep_rate()
     print(f"lockstep_ticks_per_s={ticks_per_s:.0f}")
     p50, p99 = roundtrip_us(3000)

@@ -192,11 +192,16 @@ class MujocoPlant:
         steps = max(1, round(dt / self.timestep))
         h = dt / steps
         d, m = self.data, self.mj_model
-        for _ in range(steps):
-            self._target += u * h
-            ctrl = np.where(self._position, self._target, u)
-            d.ctrl[self._ctrl] = ctrl
-            self._mj.mj_step(m, d)
+        if not self._position.any():
+            # Velocity servos only: the command holds over the tick, MuJoCo steps it whole.
+            self._target += u * dt
+            d.ctrl[self._ctrl] = u
+            self._mj.mj_step(m, d, steps)
+        else:
+            for _ in range(steps):  # a position servo follows the integrated command
+                self._target += u * h
+                d.ctrl[self._ctrl] = np.where(self._position, self._target, u)
+                self._mj.mj_step(m, d)
         v_world = d.qvel[self._free_v:self._free_v + 3]
         phi = self.q[2]
         # The free joint's angular velocity is in the body frame: its z the yaw rate on flat
