@@ -479,6 +479,30 @@ def test_scenario_errors_are_one_line_and_exit_2_in_every_tool(tool, goal, stop,
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize(("change", "expected"), [
+    (("runs:", "controler: {kv: 4.0}\nruns:"),
+     "unknown key 'controler' (did you mean 'controller'?); allowed: name, description"),
+    (("    max_time: 1.0", "    max_tme: 1.0"),
+     "phases[0]: unknown key 'max_tme' (did you mean 'max_time'?)"),
+    (("  - goal:", "  - lable: x\n    goal:"),
+     "phases[0]: unknown key 'lable' (did you mean 'label'?)"),
+    (("  - name: a", "  - name: a\n    contoller: {kv: 1.0}"),
+     "runs[0]: unknown key 'contoller' (did you mean 'controller'?)"),
+])
+def test_a_misspelt_scenario_key_is_refused_not_ignored(change, expected, tmp_path, capsys):
+    """Issue 24 item 4: a top-level ``controler:`` ran with other numbers and exit 0; phase
+    keys ``max_tme:``, ``lable:`` too.  Now each is named, with the key meant."""
+    from whole_body_control.tools import simulate
+
+    path = tmp_path / "careless.yaml"
+    path.write_text(SCENARIO.replace("GOAL", GOAL).replace("STOP", "{threshold: 0.01}")
+                    .replace(*change))
+    assert simulate.main([str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert expected in err, err
+
+
 def test_a_scenarios_robot_file_is_found_next_to_it_first(tmp_path):
     from whole_body_control.sim.scenarios import load_scenario
 

@@ -313,3 +313,15 @@ def test_goal_publisher_reads_its_motions(model, tmp_path):
                      "moving: {kind: spiral}\n")
     with pytest.raises(ConfigError, match=r"moving\.kind must be one of line, circle"):
         load_goals(goals, model)
+
+
+def test_a_goals_file_with_a_misspelt_key_names_what_it_needs(model, tmp_path):
+    """Issue 24 item 4: ``postion:`` printed a bare ``'position'``."""
+    from whole_body_control.config import ConfigError
+    from whole_body_control.nodes.goal_publisher import load_goals
+
+    path = tmp_path / "goals.yaml"
+    path.write_text("goals:\n  - {postion: [1.0, 0.5, 0.3], orientation: [1, 0, 0, 0]}\n")
+    with pytest.raises(ConfigError, match=r"goals\[0\] needs configuration, or position and "
+                                          r"orientation; it has 'postion', 'orientation'"):
+        load_goals(path, model)

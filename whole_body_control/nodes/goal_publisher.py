@@ -64,6 +64,11 @@ def load_goals(path: str | Path, model: WholeBody) -> tuple[list[np.ndarray], di
         raise ConfigError(f"cannot read goals file {path}: {exc}") from exc
     goals = []
     for i, g in enumerate(tree.get("goals", [])):
+        if not isinstance(g, dict) or not ("configuration" in g or {"position",
+                                                                    "orientation"} <= set(g)):
+            keys = ", ".join(map(repr, g)) if isinstance(g, dict) else repr(g)
+            raise ConfigError(f"{path}: goals[{i}] needs configuration, or position and "
+                              f"orientation; it has {keys}")
         try:
             if "configuration" in g:
                 goals.append(model.fkm(model.check_q(g["configuration"])))

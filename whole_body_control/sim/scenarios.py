@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -207,6 +207,22 @@ def _configuration(value: Any, model: WholeBody, where: str) -> np.ndarray:
 
 
 _STOP_KEYS = {"threshold": float, "hold_ticks": int, "measure": str}
+#: The keys a scenario file, a phase and a run may have (scenarios/README.md).
+_SCENARIO_KEYS = ("name", "description", "robot", "start", "phases", "runs", "controller",
+                  "sensing", "plant", "thesis")
+_PHASE_KEYS = ("label", "goal", "stop", "max_time", "motion")
+_RUN_KEYS = ("name", "controller", "motion", "robot")
+
+
+def _check_keys(spec: Mapping[str, Any], allowed: Iterable[str], where: str) -> None:
+    """ConfigError naming a key of ``spec`` not in ``allowed`` (and the likely one meant)."""
+    allowed = list(allowed)
+    for key in spec:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            raise ConfigError(f"{where}: unknown key {key!r}"
+                              + (f" (did you mean {close[0]!r}?)" if close else "")
+                              + f"; allowed: {', '.join(allowed)}")
 
 
 def _stop_criterion(spec: Any, where: str) -> StopCriterion | None:
@@ -215,12 +231,7 @@ def _stop_criterion(spec: Any, where: str) -> StopCriterion | None:
         return None
     if not isinstance(spec, Mapping):
         raise ConfigError(f"{where} must be a mapping of {', '.join(_STOP_KEYS)}; got {spec!r}")
-    for key in spec:
-        if key not in _STOP_KEYS:
-            close = difflib.get_close_matches(str(key), list(_STOP_KEYS), n=1)
-            raise ConfigError(f"{where}: unknown key {key!r}"
-                              + (f" (did you mean {close[0]!r}?)" if close else "")
-                              + f"; allowed: {', '.join(_STOP_KEYS)}")
+    _check_keys(spec, _STOP_KEYS, where)
     try:
         threshold = float(spec.get("threshold", DEFAULT_STOP.threshold))
         hold = spec.get("hold_ticks", DEFAULT_STOP.hold_ticks)
@@ -255,6 +266,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = _scenario_path(Path(path))
     tree = _read_tree(path)
+    # Dotted robot.* and controller.* keys override the robot file and the controller.
+    _check_keys({k: v for k, v in tree.items()
+                 if not str(k).startswith(("robot.", "controller."))}, _SCENARIO_KEYS, path.name)
     raw = flatten(tree)
     robot_file = _robot_path(raw.get("robot", "robot.yaml"), path)
     robot_flat = load_yaml(robot_file)
@@ -330,6 +344,7 @@ def _phases(phases_raw: list[dict[str, Any]], model: WholeBody, path: Path) -> l
         where = f"{path.name}: phases[{i}]"
         if not isinstance(ph, Mapping):
             raise ConfigError(f"{where} must be a mapping; got {ph!r}")
+        _check_keys(ph, _PHASE_KEYS, where)
         motion = _motion(ph.get("motion"), f"{where}.motion")
         if motion is not None and i != len(phases_raw) - 1:
             raise ConfigError(f"{where}.motion: only the last phase's goal can move")
@@ -345,6 +360,7 @@ def _phases(phases_raw: list[dict[str, Any]], model: WholeBody, path: Path) -> l
 
 def _run(i: int, run: dict[str, Any], base: ControllerConfig, path: Path) -> RunSpec:
     """``runs[i]``: its controller on top of the scenario's, its motion, its robot model."""
+    _check_keys(run, _RUN_KEYS, f"{path.name}: runs[{i}]")
     try:
         ctrl = controller_config_from_flat(flatten({"controller": run.get("controller", {})}),
                                            base)
