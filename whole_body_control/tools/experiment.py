@@ -422,6 +422,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for name in args.scenarios:
             scenario = load_scenario(name)
+            if scenario.plant["type"] != "kinematic":
+                raise ConfigError(f"{scenario.name}: plant {scenario.plant['type']} has no node "
+                                  "yet (the mujoco_robot node is issue 22's); `simulate` runs "
+                                  "it in pure simulation")
             results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
                                      runs=args.runs, topics=args.topics,
                                      max_time=args.max_time, report=not args.no_report)

@@ -572,6 +572,10 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
     options: dict[str, Any] = {"threshold": args.threshold or 1e-3, "max_time": args.max_time}
     if args.scenario:
         scenario = load_scenario(args.scenario)
+        if scenario.plant["type"] != "kinematic":
+            raise ConfigError(f"--scenario: {scenario.name}'s plant is "
+                              f"{scenario.plant['type']}; study runs the compiled kinematic "
+                              "loop only (`simulate` runs physics)")
         robot, base = scenario.robot, scenario.runs[0].controller
         options["start"] = tuple(float(v) for v in scenario.start)
         stop = scenario.phases[0].stop
