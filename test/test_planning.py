@@ -325,3 +325,42 @@ def test_a_goals_file_with_a_misspelt_key_names_what_it_needs(model, tmp_path):
     with pytest.raises(ConfigError, match=r"goals\[0\] needs configuration, or position and "
                                           r"orientation; it has 'postion', 'orientation'"):
         load_goals(path, model)
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_an_unreachable_goal_stops_the_robot_at_the_nearest_pose(model, law):
+    """Issue 24 item 1: goal_pose (1.0, 0.5, 10.0) drove the robot for over 40 s, wheels up to
+    12.4 rad/s, a full turn of the base.  Now the plan's end -- the nearest pose within the joint
+    limits -- is what the robot regulates to: it stops there, and the generator says how near
+    that is (the node reports it)."""
+    from whole_body_control.planning import ReferenceGenerator
+    from whole_body_control.planning.references import UNREACHABLE_ERROR
+
+    x_goal = dq.dual_quaternion_from_translation_rotation(np.array([1.0, 0.5, 10.0]),
+                                                          np.array([1.0, 0.0, 0.0, 0.0]))
+    config = load_controller_config().replace(law=law)
+    generator = ReferenceGenerator(model, config)
+    generator.set_goal(x_goal, 0.0)
+    generator.reference(Q_START, 0.0)
+    assert generator.unreachable is not None
+    assert generator.unreachable > 0.5  # 9.6 m too high, whatever the arm does
+    traj = run_closed_loop(make_controller(model, config), KinematicPlant(model, Q_START),
+                           x_goal, max_time=40.0)
+    u = np.asarray(traj.u_f)
+    q = np.asarray(traj.q)
+    # It settles at the nearest pose (the stop criterion holds there, 1e-4 for 50 ticks) in
+    # about 11 s, its commands fading (1.2e-3 rad/s at the end; 9.7 at their peak): not
+    # driving on for ever.
+    assert traj.converged_tick is not None
+    assert len(u) < 1500
+    assert np.abs(u[-1]).max() < 1e-2
+    assert abs(q[-1, 2] - Q_START[2]) < math.pi  # no full turn of the base
+    # Where it stopped is the plan's end, the nearest pose the inverse kinematics found.
+    x_end = model.fkm(q[-1])
+    assert dq.error_norm(dq.pose_error(x_end, x_goal)) == pytest.approx(generator.unreachable,
+                                                                        rel=1e-3)
+    # A reachable goal is not flagged.
+    generator.set_goal(model.fkm(Q_START + 0.1), 1.0)
+    generator.reference(Q_START, 1.0)
+    assert generator.unreachable is None
+    assert UNREACHABLE_ERROR == 1e-3

@@ -356,6 +356,35 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
     assert dq.error_norm(dq.pose_error(ref.x_ref, controller.generator.goal)) > 0.0
 
 
+def test_a_goal_in_another_frame_is_refused_with_the_frame_it_needs(graph):
+    """Issue 24 item 3: a goal with ``frame_id: map`` was used as if in ``world``."""
+    controller, _helper, executor, pubs, _received = graph
+    wait_for(lambda: pubs["goal_pose"].get_subscription_count() > 0, 10, "discovery",
+             poll=lambda: executor.spin_once(timeout_sec=0.01))
+    msg = pose(x=0.8, z=0.3)
+    msg.header.frame_id = "map"
+    pubs["goal_pose"].publish(msg)
+    spin_until(executor, lambda: controller.status.rejected["goal_pose"] == 1, 10,
+               "the rejection")
+    assert "goal_pose is in frame 'map'" in controller.status.last_rejection
+    assert "'world'" in controller.status.last_rejection
+    assert controller.generator.goal is None  # nothing taken from it
+
+
+def test_an_unreachable_goal_is_reported_and_the_nearest_pose_taken(graph):
+    """Issue 24 item 1: goal_pose (1.0, 0.5, 10.0) was driven to for ever, status ``moving``,
+    nothing logged.  The status now says the goal cannot be reached and how near the robot
+    goes."""
+    controller, helper, executor, pubs, _received = graph
+    goal = dq.dual_quaternion_from_translation_rotation(np.array([1.0, 0.5, 10.0]),
+                                                        np.array([1.0, 0.0, 0.0, 0.0]))
+    wait_for(lambda: controller.reason.startswith("goal unreachable"), 20,
+             "the unreachable goal's status", poll=lambda: _feed(executor, helper, pubs,
+                                                                 goal=goal))
+    assert "the nearest pose is" in controller.reason
+    assert controller.generator.unreachable > 0.5
+
+
 def test_goal_twist_is_estimated_from_goal_stamps(graph):
     """A tracked goal moving at 0.1 m/s, sampled at 30 Hz: the controller estimates its twist."""
     from builtin_interfaces.msg import Time as TimeMsg

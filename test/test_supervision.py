@@ -131,3 +131,25 @@ def test_the_lockstep_gate_waits_for_its_subscribers_once():
     counts["status"] = 0  # a subscriber left after the run started: no stall mid-run
     assert gate.subscribed(counts.get)
     assert LockstepGate.from_entries([""]).subscribed(lambda topic: 0)
+
+
+def test_progress_watch_says_stuck_once_the_error_stops_falling():
+    """Issue 24 item 1: a goal the robot stalls short of (it backed off and stopped at 0.042)
+    was reported as ``moving`` for ever."""
+    from whole_body_control.nodes.supervision import ProgressWatch
+
+    watch = ProgressWatch(period=5.0)
+    # While the plan runs nothing is judged, however flat the error.
+    assert all(watch.update(t, 0.5, final=False) == "" for t in np.arange(0.0, 20.0, 0.5))
+    # Falling by a tenth every 4 s: never stuck.
+    assert all(watch.update(20.0 + t, 0.5 * 0.85 ** (t / 4.0), final=True) == ""
+               for t in np.arange(0.0, 40.0, 0.5))
+    # Flat from 60 s on (0.042, as in the issue): stuck 5 s later, with the same words after.
+    said = [(t, watch.update(t, 0.042, final=True)) for t in np.arange(60.0, 70.0, 0.5)]
+    first = next(t for t, reason in said if reason)
+    assert first == 65.0
+    assert {reason for t, reason in said if t >= first} == {
+        "stuck: the error has not fallen by 10% in 5 s"}
+    watch.restart()  # a new goal
+    assert watch.update(71.0, 0.042, final=True) == ""
+    assert ProgressWatch(period=0.0).update(100.0, 1.0, final=True) == ""  # turned off

@@ -37,9 +37,7 @@ def warm_up(model: WholeBody, config: ControllerConfig) -> None:
     A fraction of a second with a warm cache, tens of seconds on the first run after an install
     (the README's table has the figures).
     """
-    import numpy as np
-
-    q = np.concatenate((np.zeros(3), 0.5 * (model.q_min + model.q_max)))
+    q = model.rest_configuration()
     goal = Reference(model.fkm(q + 0.1))
     for law in ("nonlinear", "linear"):
         make_controller(model, config.replace(law=law)).step(q, goal)

@@ -127,6 +127,15 @@ class WholeBody:
         """Whole-body pose Jacobian ``J_wb`` (4.7), shape (8, 3 + n)."""
         return self.state(q).J
 
+    def rest_configuration(self) -> np.ndarray:
+        """The base at the origin facing x, each joint at the middle of its range (0 for a
+        joint with no limits): a start for a robot with no scenario of its own."""
+        lo, hi = self.q_min, self.q_max
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        mid = np.where(finite, 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)),
+                       np.clip(0.0, lo, hi))
+        return np.concatenate((np.zeros(3), mid))
+
     def check_q(self, q: object) -> np.ndarray:
         """``q`` as a float array of shape (3 + n,), or ValueError naming the actual shape."""
         arr = np.asarray(q, dtype=float)

@@ -69,7 +69,12 @@ from whole_body_control.nodes.params import (
     validate_controller_change,
 )
 from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
-from whole_body_control.nodes.supervision import GoalSequence, InputFreshness, ModeStatus
+from whole_body_control.nodes.supervision import (
+    GoalSequence,
+    InputFreshness,
+    ModeStatus,
+    ProgressWatch,
+)
 from whole_body_control.nodes.timing import LoopStats
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
@@ -123,6 +128,8 @@ PARAMETERS = (
                                              "matched subscribers (a recorder that joined)",
           read_only=True, check=_entries(_wait_entry)),
     Param("max_goal_distance", 20.0, "m: goals farther from the base are rejected", low=0.0),
+    Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
+          "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
     Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
           read_only=True),
     Param("reliable_inputs", False, "reliable base_pose/joint_states readers in real time too "
@@ -183,9 +190,11 @@ class ControllerNode(Node):
         self.config: ControllerConfig = declare_controller_parameters(self)
         p = declare(self, PARAMETERS)
         self.frame_id: str = p["frame_id"]
+        self._warned_frameless_goal = False
         self.lockstep: bool = p["lockstep"]
         self.gate = LockstepGate.from_entries(p["lockstep.wait_subscribers"])
         self.status = ModeStatus(p["status_period"])
+        self.progress = ProgressWatch(p["stuck_time"])
         self.goals = GoalSequence([])
         self.inputs = InputFreshness({"base_pose": 0.0, "joint_states": 0.0})
         self.p: dict = {}
@@ -371,6 +380,15 @@ class ControllerNode(Node):
 
     def _on_goal(self, msg: PoseStamped) -> None:
         try:
+            frame = msg.header.frame_id
+            if frame not in ("", self.frame_id):
+                raise InputError(f"goal_pose is in frame {frame!r}; this controller works in "
+                                 f"{self.frame_id!r} (its frame_id parameter) and has no "
+                                 "transforms: send the goal in that frame")
+            if not frame and not self._warned_frameless_goal:
+                self._warned_frameless_goal = True
+                self.get_logger().warning(f"goal_pose without a frame_id: taken in "
+                                          f"{self.frame_id!r} (said once)")
             goal = pose_from_msg(msg)
             if self._q_base is not None:
                 d = float(np.linalg.norm(dq.translation(goal)[:2] - self._q_base[:2]))
@@ -385,7 +403,8 @@ class ControllerNode(Node):
             stamp = self._now()  # unstamped: as received
         twist = self._goal_body_twist(goal, stamp)
         self.goals.offer(goal)
-        self.generator.set_goal(goal, stamp, twist)
+        if self.generator.set_goal(goal, stamp, twist):
+            self.progress.restart()
 
     # ----------------------------------------------------------------------------- ticking
     def _maybe_lockstep_tick(self) -> None:
@@ -463,7 +482,16 @@ class ControllerNode(Node):
             self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
         converged = self.goals.update(res, self._reference.final)
-        self._set_mode("converged" if converged else "moving", "")
+        reason = ""
+        if converged:
+            self.progress.restart()
+        else:
+            reason = self.progress.update(t, res.error_norm, self._reference.final)
+        if self.generator.unreachable is not None:
+            reason = (f"goal unreachable within the joint limits: the nearest pose is "
+                      f"{self.generator.unreachable:.3g} from it (||vec8(1 - x~)||); going "
+                      "there")
+        self._set_mode("converged" if converged else "moving", reason)
         self.ticks += 1
         stamp = _stamp(t)
         self.pub_wheels.publish(array_msg(res.wheel_speeds))
@@ -495,8 +523,9 @@ class ControllerNode(Node):
         return self.status.reason
 
     def _set_mode(self, mode: str, reason: str) -> None:
-        if self.status.set(mode, reason) and mode == "halted":
-            self.get_logger().warn(f"halted: {reason}")
+        if self.status.set(mode, reason) and (mode == "halted" or reason.startswith(
+                ("stuck", "goal unreachable"))):
+            self.get_logger().warn(f"{mode}: {reason}")
 
     def _halt(self, reason: str, t: float | None = None) -> None:
         if self.mode != "halted":

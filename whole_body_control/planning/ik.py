@@ -96,7 +96,9 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     """
     from scipy.optimize import least_squares
 
-    margin = LIMIT_MARGIN * (model.q_max - model.q_min)
+    # A joint without limits (continuous) has no margin.
+    span = model.q_max - model.q_min
+    margin = LIMIT_MARGIN * np.where(np.isfinite(span), span, 0.0)
     lo = np.concatenate((np.full(3, -np.inf), model.q_min + margin))
     hi = np.concatenate((np.full(3, np.inf), model.q_max - margin))
     arm0 = np.clip(np.asarray(posture, dtype=float), lo[3:], hi[3:])

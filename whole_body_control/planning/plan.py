@@ -37,6 +37,9 @@ class WholeBodyPlan:
         self.model = model
         self.q_start = np.array(q_start, dtype=float)
         self.q_goal = np.array(q_goal, dtype=float)
+        #: ``||vec8(1 - x~)||`` between the goal and where the plan ends
+        #: (:func:`plan_whole_body`: the inverse kinematics' error; 0 for a given ``q_goal``)
+        self.ik_error = 0.0
         c = config
         lin_acc, ang_acc, joint_acc = plan_accelerations(model, c)
         lin_jerk = lin_acc / c.plan_jerk_time
@@ -168,11 +171,13 @@ def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
                     ) -> WholeBodyPlan:
     """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
     ik = solve_ik(model, x_goal, q_start[3:] if posture is None else posture)
-    return WholeBodyPlan(model, q_start, ik.q, config)
+    plan = WholeBodyPlan(model, q_start, ik.q, config)
+    plan.ik_error = ik.error
+    return plan
 
 
 def warm_up(model: WholeBody, config: ControllerConfig) -> None:
     """Plan once (imports scipy and Ruckig, fills caches) so that a node's first plan does
     not stall its first tick."""
-    q = np.concatenate((np.zeros(3), 0.5 * (model.q_min + model.q_max)))
+    q = model.rest_configuration()
     plan_whole_body(model, q, model.fkm(q + 0.1), config).reference(0.1)

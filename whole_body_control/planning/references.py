@@ -11,11 +11,15 @@ from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning.plan import WholeBodyPlan, plan_whole_body
 
-__all__ = ["REPLAN_TOLERANCE", "ReferenceGenerator"]
+__all__ = ["REPLAN_TOLERANCE", "UNREACHABLE_ERROR", "ReferenceGenerator"]
 
 #: A fixed goal that moves less than this (||vec8(1 - x~)||, about 1 cm or 1 degree) keeps the
 #: current plan: a ceiling tracker's noise does not make the controller replan every frame.
 REPLAN_TOLERANCE = 0.01
+#: A goal the inverse kinematics misses by more than this (||vec8(1 - x~)||) cannot be reached
+#: within the joint limits: the plan's end, the nearest pose, is regulated to instead (the
+#: robot stops there, not driving on for ever).  A reachable goal's is below 1e-9.
+UNREACHABLE_ERROR = 1e-3
 
 
 class ReferenceGenerator:
@@ -40,6 +44,9 @@ class ReferenceGenerator:
         self._goal_time = 0.0
         #: How many plans were made (a node reports it).
         self.plans = 0
+        #: The current plan's goal cannot be reached: how near the plan comes
+        #: (||vec8(1 - x~)||), None when it can (or nothing is planned).
+        self.unreachable: float | None = None
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """New settings; a change of reference mode or of the plan's limits plans anew."""
@@ -71,6 +78,7 @@ class ReferenceGenerator:
             return True
         self.goal = x_goal
         self._goal_time = t
+        self.unreachable = None
         self._twist = np.asarray(twist, dtype=float) if moving else None
         self._static = None
         if not moving:
@@ -97,6 +105,8 @@ class ReferenceGenerator:
             return self._static
         if self._replan or self.plan is None:
             self.plan = plan_whole_body(self.model, q, self.goal, self.config)
+            self.unreachable = (self.plan.ik_error if self.plan.ik_error > UNREACHABLE_ERROR
+                                else None)
             self.planned_goal = self.goal
             self._plan_start = t
             self._replan = False
@@ -105,7 +115,9 @@ class ReferenceGenerator:
         if s >= self.plan.duration:
             if self._static is None:
                 q_goal = self.plan.q_goal
-                self._static = Reference(self.goal, ZERO_TWIST, ZERO_TWIST, q_ref=q_goal,
+                # An unreachable goal: the nearest pose, where the plan ends.
+                target = self.goal if self.unreachable is None else self.model.fkm(q_goal)
+                self._static = Reference(target, ZERO_TWIST, ZERO_TWIST, q_ref=q_goal,
                                          u_ref=np.zeros(self.model.dof - 1))
             return self._static
         return self.plan.reference(s)

@@ -508,11 +508,9 @@ GOAL_SETS: dict[str, dict[str, Any]] = {
 
 
 def rest_configuration(model: WholeBody) -> np.ndarray:
-    """A start for a robot with no scenario of its own: the base at the origin facing x, each
-    joint at the middle of its range (0 for a joint with no limits)."""
-    mid = np.where(np.isfinite(model.q_min) & np.isfinite(model.q_max),
-                   0.5 * (model.q_min + model.q_max), np.clip(0.0, model.q_min, model.q_max))
-    return np.concatenate((np.zeros(3), mid))
+    """A start for a robot with no scenario of its own
+    (:meth:`WholeBody.rest_configuration`)."""
+    return model.rest_configuration()
 
 
 def goal_set(model: WholeBody, q_start: np.ndarray, kind: str, count: int, *, seed: int,
@@ -529,7 +527,8 @@ def goal_set(model: WholeBody, q_start: np.ndarray, kind: str, count: int, *, se
     spec = GOAL_SETS[kind]
     rng = np.random.default_rng(seed)
     x0, y0, phi0 = (float(v) for v in q_start[:3])
-    margin = 0.05 * (model.q_max - model.q_min)
+    span = model.q_max - model.q_min
+    margin = 0.05 * np.where(np.isfinite(span), span, 0.0)
     out: list[np.ndarray] = []
     for _ in range(count):
         r = rng.uniform(*spec["distance"])
