@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from whole_body_control.records.bag_io import read_metadata
 
 pytestmark = pytest.mark.ros
 TS = get_typestore(Stores.ROS2_JAZZY)
+REPO = Path(__file__).resolve().parents[1]
 
 
 def third_party_bag(path, n=50):
@@ -77,6 +79,45 @@ def test_broken_input_gives_a_clear_error(processes, tmp_path, case):
     assert proc.returncode == 2
     assert out.startswith("replay: ")
     assert "Traceback" not in out
+
+
+def test_a_listener_up_before_the_replay_gets_every_message(processes, tmp_path):
+    """Issue 24 item 2: replay published before subscribers matched (170 of 300 base_pose
+    messages, once 0 of 1001 at --rate 5), and --wait-for-subscribers waited its full 30 s when
+    some topic had no subscriber.  A reference bag of six topics, one of them listened to, at
+    --rate 5: every message of it, the first one first; with --wait-for-subscribers 1 too,
+    without waiting for the five nobody listens to."""
+    import time
+
+    from geometry_msgs.msg import PoseStamped
+
+    from whole_body_control.records.bag_io import read_messages
+
+    bag = REPO / "bags" / "thesis_comparison" / "linear"
+    recorded = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                for _topic, _t, m in read_messages(bag, ["base_pose"])]
+    for extra in ([], ["--wait-for-subscribers", "1"]):
+        with private_node("listener") as (node, ex):
+            got: list[int] = []
+
+            def take(m, got=got):
+                got.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+
+            node.create_subscription(PoseStamped, "/base_pose", take,
+                                     QoSProfile(depth=5000,
+                                                reliability=ReliabilityPolicy.RELIABLE))
+            start = time.monotonic()
+            proc = processes.start("replay", [sys.executable, "-m",
+                                              "whole_body_control.nodes.replay", str(bag),
+                                              "--rate", "5", *extra])
+            wait_for(lambda p=proc: p.poll() is not None, 60, "replay to end",
+                     poll=lambda: ex.spin_once(timeout_sec=0.01))
+            # The listener's queue (one callback per spin) is emptied before judging.
+            wait_for(lambda got=got: len(got) >= len(recorded), 20, "the queued messages",
+                     poll=lambda: ex.spin_once(timeout_sec=0.01))
+            assert proc.returncode == 0
+            assert got == recorded, (len(got), len(recorded), extra)
+            assert time.monotonic() - start < 25.0  # not the 30 s timeout
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import rclpy
 import rclpy.duration
@@ -75,7 +76,9 @@ def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     parser.add_argument("--tolerance", type=float, default=1e-9,
                         help="largest allowed command difference for --verify (rad/s)")
     parser.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
-                        help="start once every topic has N matched subscribers (max 30 s)")
+                        help="start once some topic has N matched subscribers (max 30 s); "
+                             "without it, replay still waits for the subscribers already "
+                             "discovered to match (up to 3 s)")
     args = parser.parse_args(argv)
     if not args.rate > 0:
         parser.error("--rate must be > 0")
@@ -101,6 +104,40 @@ def published_name(recorded: str, remaps: dict[str, str]) -> str:
     return recorded.lstrip("/")
 
 
+#: s: discovery is given at least this long, and a graph that has not changed for
+#: :data:`SETTLE_TIME` at most :data:`DISCOVERY_TIME` before the first message goes out.
+MIN_DISCOVERY_TIME, SETTLE_TIME, DISCOVERY_TIME = 1.0, 1.0, 5.0
+#: s: the longest ``--wait-for-subscribers`` waits.
+SUBSCRIBER_TIMEOUT = 30.0
+
+
+def wait_for_matches(node: Node, publishers: Sequence[Any], wanted: int) -> None:
+    """Wait until every subscriber the graph knows of on each topic has matched its publisher,
+    and the graph (its nodes, the topics' subscribers) has settled (:data:`SETTLE_TIME`): a
+    listener that was up before the replay gets the first message too.  (Discovery of another
+    process took 1.6 s on a loaded machine here: its node shows first, then its readers.)
+    ``wanted`` > 0 (``--wait-for-subscribers``): also until some topic has ``wanted`` matched
+    subscribers (at most :data:`SUBSCRIBER_TIMEOUT`); a topic nobody subscribes to is not
+    waited for."""
+    start = time.monotonic()
+    last_change, last = start, None
+    limit = SUBSCRIBER_TIMEOUT if wanted else DISCOVERY_TIME
+    while (now := time.monotonic()) - start < limit:
+        matched = [p.get_subscription_count() for p in publishers]
+        known = [node.count_subscribers(p.topic_name) for p in publishers]
+        state = (tuple(matched), tuple(known), tuple(sorted(node.get_node_names())))
+        if state != last:
+            last, last_change = state, now
+        settled = (now - start >= MIN_DISCOVERY_TIME and now - last_change >= SETTLE_TIME
+                   and all(m >= k for m, k in zip(matched, known, strict=True)))
+        if settled and (not wanted or max(matched, default=0) >= wanted):
+            return
+        rclpy.spin_once(node, timeout_sec=0.05)
+    if wanted:
+        node.get_logger().warning(f"--wait-for-subscribers {wanted}: no topic has {wanted} "
+                                  f"subscribers after {SUBSCRIBER_TIMEOUT:g} s; replaying")
+
+
 def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
     """Publish the bag once; returns the number of messages sent."""
     remap = dict(r.split(":=", 1) for r in args.remap)
@@ -122,10 +159,7 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
             pubs[c.id] = node.create_publisher(cls, published_name(c.topic, remap),
                                                RELIABLE_DEEP)
         everyone = [*pubs.values(), *([clock_pub] if clock_pub is not None else [])]
-        deadline = time.monotonic() + 30.0
-        while args.wait_for_subscribers and time.monotonic() < deadline and any(
-                p.get_subscription_count() < args.wait_for_subscribers for p in everyone):
-            rclpy.spin_once(node, timeout_sec=0.05)
+        wait_for_matches(node, everyone, args.wait_for_subscribers)
         start_ns = reader.start_time + int(args.start_offset * 1e9)
         wall0 = time.monotonic()
         for conn, t_ns, raw in reader.messages(connections=conns, start=start_ns):
