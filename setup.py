@@ -49,6 +49,7 @@ setup(
         "console_scripts": [
             "controller = whole_body_control.nodes.controller:main",
             "kinematic_robot = whole_body_control.nodes.kinematic_robot:main",
+            "mujoco_robot = whole_body_control.nodes.mujoco_robot:main",
             "goal_publisher = whole_body_control.nodes.goal_publisher:main",
             "recorder = whole_body_control.nodes.recorder:main",
             "visualizer = whole_body_control.nodes.visualizer:main",

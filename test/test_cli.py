@@ -42,8 +42,8 @@ BIN = Path(sys.executable).parent
 #: Every console script setup.py installs (so that a new one cannot miss these checks).
 EXECUTABLES = tuple(re.findall(r'"(\w+) = whole_body_control\.[\w.]+:main"',
                                (Path(__file__).resolve().parents[1] / "setup.py").read_text()))
-NODE_MODULES = {"controller", "kinematic_robot", "goal_publisher", "recorder", "replay",
-                "experiment", "visualizer"}
+NODE_MODULES = {"controller", "kinematic_robot", "mujoco_robot", "goal_publisher", "recorder",
+                "replay", "experiment", "visualizer"}
 
 
 def command(name: str) -> list[str]:
@@ -85,7 +85,8 @@ def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):
     text = proc.stdout
     assert text.startswith("usage:"), text[:200]
     assert "example" in text.lower()
-    if name in ("controller", "kinematic_robot", "goal_publisher", "recorder", "visualizer"):
+    if name in ("controller", "kinematic_robot", "mujoco_robot", "goal_publisher", "recorder",
+                "visualizer"):
         assert "parameters" in text
         assert ("publishes" in text or "subscribes" in text)
         assert "read-only" in text

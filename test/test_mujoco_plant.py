@@ -82,16 +82,14 @@ def test_a_plant_that_cannot_be_built_is_named(tmp_path):
         load_scenario(bad)
 
 
-def test_tools_without_physics_refuse_a_mujoco_scenario(tmp_path, capsys, ros_domain):
-    """experiment (no mujoco_robot node yet) and study (the compiled kinematic loop) say so in
-    one line instead of running the kinematic plant in its place."""
-    from whole_body_control.tools import experiment, study
+def test_study_refuses_a_mujoco_scenario_in_one_line(tmp_path, capsys):
+    """study's loop is the compiled kinematic one: it says so rather than run the kinematic
+    plant in the scenario's place (experiment runs it with the mujoco_robot node:
+    test_ros_system)."""
+    from whole_body_control.tools import study
 
     assert study.main(["--scenario", "stretch_like_physics.yaml", "--output",
                        str(tmp_path / "s")]) == 2
-    assert "study runs the compiled kinematic loop only" in capsys.readouterr().err
-    assert experiment.main(["stretch_like_physics.yaml", "--output", str(tmp_path / "e")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
-    assert "plant mujoco has no node yet" in err
-    assert not (tmp_path / "e").exists()
+    assert "study runs the compiled kinematic loop only" in err

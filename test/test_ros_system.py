@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 import numpy as np
@@ -197,3 +198,28 @@ def test_a_described_robot_across_processes_equals_the_pure_simulation(processes
     assert list(state.name)[:2] == ["torso_lift_joint", "arm_1_joint"]
     robot = json.loads(read_metadata(bag)["custom_data"]["robot"])
     assert robot["robot.description"].endswith("tiago_like.urdf")
+
+
+def test_a_mujoco_scenario_across_processes_equals_the_pure_simulation(processes, tmp_path):
+    """Issue 22: ``plant: {type: mujoco}`` runs the mujoco_robot node; in lockstep the
+    physics, the controller and the recorder across processes give the pure run's figures (to
+    1e-9: MuJoCo is deterministic for the same commands), and the bag verifies (the
+    experiment checks it); odometry from the encoders drifts from the true pose."""
+    scenario = load_scenario("stretch_like_physics.yaml")
+    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
+    out = tmp_path / "exp"
+    report = run_experiment_cli(processes, out, "stretch_like_physics.yaml", "--runs",
+                                "linear")["stretch_like_physics"]
+    got, want = report["linear"], pure["linear"]
+    assert got["ticks"] == want["ticks"]
+    for key in ("effort", "peak_wheel_speed", "final_error"):
+        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
+    assert got["final_error"] < 1e-3
+    bag = out / "stretch_like_physics" / "linear"
+    poses = [m.pose.position for _t, _s, m in read_messages(bag, ["base_pose"])]
+    odom = [m.pose.pose.position for _t, _s, m in read_messages(bag, ["odom"])]
+    drift = max(math.hypot(a.x - b.x, a.y - b.y) for a, b in zip(poses, odom, strict=True))
+    # 0.35 m measured (sum of |dx|, |dy|) over the run's turns and drives: the wheels touch the
+    # floor at their edges and scrub while turning, so odometry is not the truth; a sign or
+    # unit error in the dead reckoning would put it metres off.
+    assert 1e-3 < drift < 1.0

@@ -23,6 +23,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import sys
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -66,8 +67,9 @@ __all__ = ["DEFAULT_Q", "PARAMETERS", "SPEC", "KinematicRobotNode", "main"]
 DEFAULT_Q = [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3]
 
 PARAMETERS = (
-    Param("initial_configuration", [], "[x, y, phi, theta_1..n] at start (m, rad); default "
-          f"{DEFAULT_Q} for a 5-joint arm, zeros otherwise", read_only=True,
+    Param("initial_configuration", [], "[x, y, phi, q_1..n] at start (m, rad); default "
+          f"{DEFAULT_Q} for a 5-joint DH arm, the joints mid-range for a described robot, "
+          "zeros otherwise", read_only=True,
           type_name="double_array"),
     Param("period", 0.01, "s, integration step (and tick of lockstep time)", read_only=True,
           low=1e-4, high=1.0),
@@ -124,23 +126,35 @@ SPEC = NodeSpec(
 
 
 class KinematicRobotNode(Node):
-    """A kinematic mobile manipulator that executes velocity commands."""
+    """A kinematic mobile manipulator that executes velocity commands.
+
+    A subclass with another plant (:mod:`whole_body_control.nodes.mujoco_robot`) sets
+    :attr:`NODE_NAME` and :attr:`PARAMETERS` and overrides :meth:`make_plant` and
+    :meth:`odometry`."""
+
+    NODE_NAME = "kinematic_robot"
+    PARAMETERS: tuple[Param, ...] = PARAMETERS
 
     def __init__(self, **kwargs) -> None:
-        super().__init__("kinematic_robot", **node_options(kwargs))
+        super().__init__(self.NODE_NAME, **node_options(kwargs))
         self.model = WholeBody(declare_robot_parameters(self))
         n = self.model.n_arm
-        default_q = DEFAULT_Q if n == 5 else [0.0] * (3 + n)
+        if self.model.config.description:  # a described robot: its joints mid-range
+            default_q = self.model.rest_configuration().tolist()
+        else:
+            default_q = DEFAULT_Q if n == 5 else [0.0] * (3 + n)
         p = declare(self, [dataclasses.replace(s, default=default_q)
-                           if s.name == "initial_configuration" else s for s in PARAMETERS])
+                           if s.name == "initial_configuration" else s
+                           for s in self.PARAMETERS])
+        self.p = p
         q0 = p["initial_configuration"]
         try:
-            self.plant = KinematicPlant(self.model, q0)  # checks the configuration
+            self.model.check_q(q0)
         except ValueError:
             raise ConfigError(f"initial_configuration: {q0!r} is not allowed: needs {3 + n} "
-                              f"entries [x, y, phi, theta_1..theta_{n}] (m, rad), all finite"
+                              f"entries [x, y, phi, q_1..q_{n}] (m, rad), all finite"
                               ) from None
-        self.p = p
+        self.plant = self.make_plant(np.asarray(q0, dtype=float))
         self.period = float(p["period"])
         self.lockstep = bool(p["lockstep"])
         self.rng = np.random.default_rng(int(p["seed"]))
@@ -183,6 +197,16 @@ class KinematicRobotNode(Node):
         else:
             self.create_timer(self.period, self._realtime_step, clock=self._wall)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def make_plant(self, q0: np.ndarray) -> Any:
+        """The plant the node drives, at ``q0``: the kinematic plant."""
+        return KinematicPlant(self.model, q0)
+
+    def odometry(self) -> tuple[np.ndarray, float, float]:
+        """What ``odom`` reports: the planar pose ``[x, y, phi]`` and the body speeds ``(v,
+        w)``; the kinematic plant's wheels never slip, so its odometry is its true pose."""
+        v, w = self.plant.body_speeds
+        return self.plant.q[:3], v, w
 
     def _on_set_parameters(self, params):
         """Runtime changes of the noise, delay, rate, timeouts and frame take effect at once;
@@ -276,10 +300,10 @@ class KinematicRobotNode(Node):
             pose[:2] += self.rng.normal(0.0, float(self.p["noise.position_std"]), 2)
             pose[2] += self.rng.normal(0.0, float(self.p["noise.heading_std"]))
         pose_msg = base_pose_msg(pose, stamp, self.p["frame_id"])
-        # Wheel odometry: the true pose (no tracker noise or delay), every step, twist in the
-        # body frame: the last step's.
-        v, w = self.plant.body_speeds
-        self.pub_odom.publish(odometry_msg(q[:3], v, w, stamp, self.p["odom_frame_id"],
+        # Wheel odometry (no tracker noise or delay), every step, twist in the body frame: the
+        # last step's.
+        odom_pose, v, w = self.odometry()
+        self.pub_odom.publish(odometry_msg(odom_pose, v, w, stamp, self.p["odom_frame_id"],
                                            self.p["base_frame_id"]))
         self.pub_joints.publish(joints)
         if self.pub_tf is not None:

@@ -4,6 +4,7 @@
                [--topics TOPIC ...] [--max-time S] [--no-report]
 
 For each run it starts ``recorder``, ``controller``, ``goal_publisher`` and ``kinematic_robot``
+(``mujoco_robot`` for a scenario with ``plant: {type: mujoco}``)
 as their own processes (no ``launch``), waits for the run to end (the last goal's stop criterion,
 or the scenario's time), stops every process (SIGINT, then SIGKILL after a grace period; also on
 Ctrl-C), and writes ``DIR/<scenario>/<run>/`` (the bag), ``DIR/<scenario>/report/`` (tables and
@@ -126,10 +127,12 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                        "stop.threshold": [s.threshold if s else 0.0 for s in stops],
                        "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
                        "stop.measure": [s.measure if s else "error" for s in stops]},
-        "kinematic_robot": {**robot, "initial_configuration": [float(v) for v in scenario.start],
-                            "period": run.controller.period, "lockstep": lockstep,
-                            "lockstep.subscribers": 2, "lockstep.max_ticks": total_ticks,
-                            **_tracker_params(scenario)},
+        robot_node(scenario): {
+            **robot, "initial_configuration": [float(v) for v in scenario.start],
+            "period": run.controller.period, "lockstep": lockstep, "lockstep.subscribers": 2,
+            "lockstep.max_ticks": total_ticks, **_tracker_params(scenario),
+            **({"model": scenario.plant.get("model", "")}
+               if scenario.plant["type"] == "mujoco" else {})},
         # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
         # stays off /clock, whose message every tick would slow the loop.
         "goal_publisher": {**robot, "goals_file": str(goals_file),
@@ -188,6 +191,12 @@ class _progress:
             self._bar.set_postfix_str(f"error {error:.2e}", refresh=False)
             self._bar.update(ticks - self._shown)
             self._shown = ticks
+
+
+def robot_node(scenario: Scenario) -> str:
+    """The node that stands in for the robot: ``kinematic_robot``, or ``mujoco_robot`` for a
+    scenario with ``plant: {type: mujoco}``."""
+    return "mujoco_robot" if scenario.plant["type"] == "mujoco" else "kinematic_robot"
 
 
 def _start(module: str, params_file: Path, log: Path) -> subprocess.Popen:
@@ -256,7 +265,7 @@ def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], wor
     watcher = RunWatcher(len(scenario.phases))
     procs: list[subprocess.Popen] = []
     try:
-        for module in ("recorder", "controller", "goal_publisher", "kinematic_robot"):
+        for module in ("recorder", "controller", "goal_publisher", robot_node(scenario)):
             procs.append(_start(module, files[module], work / f"{module}.log"))
         max_ticks = _total_ticks(scenario, run, max_time)
         # The status comes every status_period (sim time), so the last one can show up to that
@@ -422,10 +431,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for name in args.scenarios:
             scenario = load_scenario(name)
-            if scenario.plant["type"] != "kinematic":
-                raise ConfigError(f"{scenario.name}: plant {scenario.plant['type']} has no node "
-                                  "yet (the mujoco_robot node is issue 22's); `simulate` runs "
-                                  "it in pure simulation")
             results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
                                      runs=args.runs, topics=args.topics,
                                      max_time=args.max_time, report=not args.no_report)

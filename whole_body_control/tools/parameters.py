@@ -89,6 +89,7 @@ def parameters_markdown() -> str:
         controller,
         goal_publisher,
         kinematic_robot,
+        mujoco_robot,
         recorder,
         visualizer,
     )
@@ -110,7 +111,8 @@ def parameters_markdown() -> str:
         lines += _table((s.name, s.default if group == "controller" else robot_defaults[s.name],
                          s.unit, _allowed(s), s.description, s.read_only) for s in specs)
         lines.append("")
-    for module in (controller, kinematic_robot, goal_publisher, recorder, visualizer):
+    for module in (controller, kinematic_robot, mujoco_robot, goal_publisher, recorder,
+                   visualizer):
         spec = module.SPEC
         lines += [f"## `{spec.name}`'s own parameters", ""]
         lines += _table((p.name, p.default, "", _param_allowed(p), p.description, p.read_only)
