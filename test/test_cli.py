@@ -176,6 +176,21 @@ def _controller(context_args: list[str]):
     return ControllerNode(context=context), context
 
 
+def test_a_slow_warm_up_says_what_it_is_doing(monkeypatch, capfd, ros_domain):
+    """Issue 24 item 5: after an install the controller printed nothing for 47.6 s while
+    numba compiled.  A warm-up longer than WARM_UP_NOTICE (2 s) says what it does, and when it
+    is done (the notice made immediate here: a cold cache takes a minute)."""
+    from whole_body_control.nodes import controller as controller_module
+
+    monkeypatch.setattr(controller_module, "WARM_UP_NOTICE", 0.0)
+    node, context = _controller([])
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+    err = capfd.readouterr().err
+    assert "compiling the control kernels (the first start after an install" in err
+    assert "control kernels ready after" in err
+
+
 def test_integers_for_doubles_and_scalars_for_lists_are_accepted(tmp_path, ros_domain):
     f = params_file(tmp_path, "controller", "controller.kv: 1\nstop.threshold: 0.04\n"
                                             "timeouts.base_pose: 2")

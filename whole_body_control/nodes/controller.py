@@ -82,6 +82,9 @@ from whole_body_control.records.state_layout import state_labels, state_vector
 from whole_body_control.sim.runner import StopCriterion
 from whole_body_control.sim.sensing import BasePosePredictor
 
+#: s of warm-up after which the controller says it is compiling.
+WARM_UP_NOTICE = 2.0
+
 __all__ = ["PARAMETERS", "SPEC", "ControllerNode", "main"]
 
 
@@ -203,9 +206,7 @@ class ControllerNode(Node):
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
         self._goal_twist: tuple[np.ndarray, np.ndarray, float] | None = None  # lin, ang, recv
-        warm_up(self.model, self.config)  # compiled kernels ready before the first tick
-        if not self.model.config.base.fixed:
-            warm_up_planner(self.model, self.config)  # and the planner's libraries
+        self._warm_up()
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -244,6 +245,27 @@ class ControllerNode(Node):
                                                                  self._on_timer)
 
     # ----------------------------------------------------------------------------- parameters
+    def _warm_up(self) -> None:
+        """Compile (or load) the kernels and the planner's libraries before the first tick; on
+        a cold cache, which takes tens of seconds, say so rather than stay silent."""
+        import threading
+
+        started = time.perf_counter()
+        notice = threading.Timer(WARM_UP_NOTICE, lambda: self.get_logger().info(
+            "compiling the control kernels (the first start after an install or an update "
+            "takes up to a minute; later starts load them from the cache in under a second)"))
+        notice.daemon = True
+        notice.start()
+        try:
+            warm_up(self.model, self.config)  # compiled kernels ready before the first tick
+            if not self.model.config.base.fixed:
+                warm_up_planner(self.model, self.config)  # and the planner's libraries
+        finally:
+            notice.cancel()
+        took = time.perf_counter() - started
+        if took > WARM_UP_NOTICE:
+            self.get_logger().info(f"control kernels ready after {took:.1f} s (cached now)")
+
     def _check_parameters(self, params: list[Parameter]) -> SetParametersResult:
         """Validate a runtime change (the on-set callback: it can refuse, and changes nothing)."""
         result = check_sets(self, params)
