@@ -356,6 +356,25 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
     assert dq.error_norm(dq.pose_error(ref.x_ref, controller.generator.goal)) > 0.0
 
 
+def test_inputs_that_turn_invalid_halt_with_the_reason_named(graph):
+    """Issue 24 item 7: NaN in joint_states halted with "stale joint_states" as if they had
+    stopped; the halt now says why they count as stale."""
+    controller, helper, executor, pubs, _received = graph
+    goal = WholeBody.from_yaml().fkm(np.array([0.3, 0.0, 0.0, *Q0]))
+    wait_for(lambda: controller.mode == "moving", 20, "moving",
+             poll=lambda: _feed(executor, helper, pubs, goal=goal))
+
+    def nan_joints():
+        executor.spin_once(timeout_sec=0.01)
+        now = helper.get_clock().now().to_msg()
+        pubs["base_pose"].publish(pose(stamp=now))
+        pubs["joint_states"].publish(joints(positions=[math.nan, *Q0[1:]], stamp=now))
+
+    wait_for(lambda: controller.mode == "halted", 20, "the halt", poll=nan_joints)
+    assert controller.reason.startswith("stale joint_states (its messages are refused: ")
+    assert "finite" in controller.reason or "nan" in controller.reason.lower()
+
+
 def test_a_goal_in_another_frame_is_refused_with_the_frame_it_needs(graph):
     """Issue 24 item 3: a goal with ``frame_id: map`` was used as if in ``world``."""
     controller, _helper, executor, pubs, _received = graph

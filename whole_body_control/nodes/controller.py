@@ -200,6 +200,8 @@ class ControllerNode(Node):
         self.progress = ProgressWatch(p["stuck_time"])
         self.goals = GoalSequence([])
         self.inputs = InputFreshness({"base_pose": 0.0, "joint_states": 0.0})
+        #: per input, when (node clock) and why its last message was refused
+        self._refused: dict[str, tuple[float, str]] = {}
         self.p: dict = {}
         self.predictor: BasePosePredictor | None = None
         self._apply(p)
@@ -337,6 +339,7 @@ class ControllerNode(Node):
 
     def _reject(self, topic: str, reason: str) -> None:
         self.status.reject(topic, reason, time.monotonic())
+        self._refused[topic] = (self._now(), reason)
         self.get_logger().warn(f"rejected {topic}: {reason}", throttle_duration_sec=1.0)
 
     def _parse(self, topic: str, msg, last_stamp: float | None, parse):
@@ -470,7 +473,13 @@ class ControllerNode(Node):
             return
         stale = self.inputs.stale(now)
         if stale:
-            self._halt(f"stale {stale}")
+            # Messages that come but are refused (NaN positions) leave the input stale too:
+            # the reason names the refusal.
+            when, why = self._refused.get(stale, (None, ""))
+            received = self.inputs.received[stale]
+            refused = (f" (its messages are refused: {why})" if when is not None
+                       and received is not None and when > received else "")
+            self._halt(f"stale {stale}{refused}")
             return
         if self.goals.goal is None:
             self._set_mode("waiting", "no goal yet")
