@@ -136,15 +136,14 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
                                                                 tmp_path):
     """Issue 11 item 4 across processes, in real time: the kinematic robot publishes its base
     pose at 30 Hz and 50 ms late; the controller, at 100 Hz, carries each pose to the tick and
-    holds the moving goal (the circle) from 15 s on.  Real time on a busy machine (issue 24
-    item 6) guarantees the stream and a bounded error, not its exact size: alone the median is
-    4e-5 and the 90th percentile under 3e-3; in a loaded CI run the median was 2.2e-3, the 90th
-    percentile 5.1e-3, the worst 6.6e-3 (a late timer of the robot, which integrates a fixed
-    step, shows as a lag the feedback then removes).  So: half the ticks below 5e-3, 90 % below
-    1e-2, none above 2e-2.  The compensation's own accuracy is an exact claim and is judged where
-    runs are exact (test_sensing: the pure runner with the same tracker).  Without noise: the
-    bag records the pose the controller saw, so with noise its error would be the tracker's
-    noise, not the robot's."""
+    holds the moving goal (the circle) from 15 s on: half the ticks below 1e-3, 90 % below 1e-2,
+    none above 2e-2.  On a busy machine (issue 24 item 6) this failed twice on CI (median 2.2e-3,
+    90th percentile 1.7e-2): the kinematic robot integrated a fixed step per timer call, so each
+    late timer left it behind the wall clock and the moving goal ran away from it.  It now
+    integrates the time that passed; with two busy loops on both cores beside the test: median
+    3.5e-6, 90th percentile 1.2e-5, worst 3.3e-5.  Without noise: the bag records the pose the
+    controller saw, so with noise its error would be the tracker's noise, not the robot's (the
+    pure test measures that)."""
     import yaml
 
     from whole_body_control.config import default_config_dir
@@ -169,7 +168,7 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
         rows.append(np.asarray(msg.data))
     states = np.array(rows)
     late = states[states[:, 0] >= states[0, 0] + 15.0, labels.index("goal_error")]
-    assert np.percentile(late, 50) < 5e-3, np.percentile(late, [50, 90, 99])
+    assert np.percentile(late, 50) < 1e-3, np.percentile(late, [50, 90, 99])
     assert np.percentile(late, 90) < 1e-2, np.percentile(late, [50, 90, 99])
     assert m["max_error_after_15s"] < 2e-2, m
     # The robot really sent a tracker's stream: about 30 base poses a second, not 100.

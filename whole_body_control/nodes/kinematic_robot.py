@@ -7,7 +7,9 @@ frame, as the ceiling tracker would), ``odom`` (nav_msgs/Odometry: the true pose
 the last step's twist in the body frame ``base_link``, covariances set, every step, at the same
 stamps) and ``joint_states`` (arm and wheel joints).
 
-* Real time (default): a timer at ``1 / period`` on the wall clock; commands older than
+* Real time (default): a timer at ``1 / period`` on the wall clock, each step integrating the
+  wall time since the last (at most 5 periods: a late timer does not slow the robot down
+  against the clock); commands older than
   ``command_timeout`` count as zero (the robot stops); optional measurement noise, delay,
   dropouts and a frame rate (``base_pose_rate``) on ``base_pose`` stand in for the tracker
   (stamped at capture time, as a tracker stamps its frames).
@@ -62,6 +64,9 @@ except ImportError:
     TFMessage = None
 
 __all__ = ["DEFAULT_Q", "PARAMETERS", "SPEC", "KinematicRobotNode", "main"]
+
+#: Real time: the longest step (in periods) a late timer integrates at once.
+MAX_STEP_PERIODS = 5
 
 #: [x, y, phi, theta_1..theta_5] at start for the default 5-joint arm (the thesis's start).
 DEFAULT_Q = [0.0, 0.0, 0.0, 0.0, 0.1, -1.5, -1.3, 1.3]
@@ -156,6 +161,9 @@ class KinematicRobotNode(Node):
                               ) from None
         self.plant = self.make_plant(np.asarray(q0, dtype=float))
         self.period = float(p["period"])
+        #: s the plant was last stepped by (real time: the wall time that passed)
+        self.last_dt = self.period
+        self._last_step: Any = None
         self.lockstep = bool(p["lockstep"])
         self.rng = np.random.default_rng(int(p["seed"]))
         self._delayed: collections.deque = collections.deque()
@@ -281,7 +289,15 @@ class KinematicRobotNode(Node):
         u = np.concatenate((self._wheels, self._arm))
         if age > float(self.p["command_timeout"]):
             u = np.zeros_like(u)  # stale commands: stop
-        self.plant.step(u, self.period)
+        # The time that really passed: a late timer on a busy machine must not slow the robot
+        # down against the wall clock (a fixed step made it lag, and a moving goal ran away
+        # from it); capped, so a stalled process does not leap.
+        now = self._wall.now()
+        elapsed = self.period if self._last_step is None else (
+            now - self._last_step).nanoseconds * 1e-9
+        self._last_step = now
+        self.last_dt = min(max(elapsed, 0.0), MAX_STEP_PERIODS * self.period)
+        self.plant.step(u, self.last_dt)
         self.tick += 1
         self._publish_state()
 

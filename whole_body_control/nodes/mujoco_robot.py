@@ -69,12 +69,12 @@ class MujocoRobotNode(KinematicRobotNode):
         """Dead reckoning from the wheel encoders since the last step."""
         wheels = self.plant.wheel_positions
         if not np.array_equal(wheels, self._encoders):
-            turned = (wheels - self._encoders) / self.period
+            turned = (wheels - self._encoders) / self.last_dt
             b = self.model.config.base
             v, w = body_speeds_t(float(turned[0]), float(turned[1]), b.wheel_radius,
                                  b.half_wheel_separation)
             x, y, phi = (float(c) for c in self._odom)
-            self._odom = np.array(unicycle_step_t(x, y, phi, v, w, self.period))
+            self._odom = np.array(unicycle_step_t(x, y, phi, v, w, self.last_dt))
             self._odom_speeds = (v, w)
             self._encoders = wheels
         return self._odom.copy(), *self._odom_speeds
