@@ -191,10 +191,13 @@ def _flat(**changes):
      r"no joint 'caster_joint'"),
     ({"robot.arm.dh_a": [0.1]}, r"has no DH table"),
     ({"robot.description": "missing.urdf"}, r"no file .*missing.urdf"),
+    ({"robot.tip_link": None}, r"robot.tip_link: a robot from a description needs the link"),
+    ({"robot.base.wheel_speed_max": None}, r"missing robot parameter robot.base.wheel_speed_max"),
 ])
 def test_a_bad_description_or_key_is_named(changes, message):
+    flat = {k: v for k, v in _flat(**changes).items() if v is not None}  # None: key left out
     with pytest.raises(ConfigError, match=message):
-        robot_config_from_flat(_flat(**changes), ROBOTS)
+        robot_config_from_flat(flat, ROBOTS)
 
 
 def test_urdf_text_and_faults_in_it(tmp_path):

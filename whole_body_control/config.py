@@ -457,11 +457,10 @@ def robot_config_from_flat(flat: Mapping[str, Any], base_dir: str | Path | None 
             flat.get("robot.arm.joint_acceleration_max", (math.inf,) * n), n, allow_inf=True),
     )
     base_values = {f: (described[f] if described is not None and f"robot.base.{f}" not in flat
-                       else get(f"robot.base.{f}"))
+                       and f in described else get(f"robot.base.{f}"))
                    for f in ("wheel_radius", "half_wheel_separation", "wheel_speed_max",
                              "lookahead_distance", "wheel_joint_names", "mount_translation",
-                             "mount_rotation")
-                   if described is None or f"robot.base.{f}" in flat or f in described}
+                             "mount_rotation")}
     base = BaseConfig(
         **base_values,
         fixed=flat.get("robot.base.fixed", False),
