@@ -390,17 +390,33 @@ def test_a_goal_in_another_frame_is_refused_with_the_frame_it_needs(graph):
     assert controller.generator.goal is None  # nothing taken from it
 
 
-def test_an_unreachable_goal_is_reported_and_the_nearest_pose_taken(graph):
+def test_an_unreachable_goal_is_refused_and_the_robot_stays_still(graph):
     """Issue 24 item 1: goal_pose (1.0, 0.5, 10.0) was driven to for ever, status ``moving``,
-    nothing logged.  The status now says the goal cannot be reached and how near the robot
-    goes."""
-    controller, helper, executor, pubs, _received = graph
-    goal = dq.dual_quaternion_from_translation_rotation(np.array([1.0, 0.5, 10.0]),
-                                                        np.array([1.0, 0.0, 0.0, 0.0]))
-    wait_for(lambda: controller.reason.startswith("goal unreachable"), 20,
-             "the unreachable goal's status", poll=lambda: _feed(executor, helper, pubs,
-                                                                 goal=goal))
+    nothing logged.  By default it is refused before the robot moves (zero commands, the
+    status says why) until another goal comes; with ``unreachable: nearest`` the robot goes to
+    the nearest pose within the joint limits instead, and the status says how near that is."""
+    from rclpy.parameter import Parameter
+
+    controller, helper, executor, pubs, received = graph
+    up = dq.dual_quaternion_from_translation_rotation(np.array([1.0, 0.5, 10.0]),
+                                                      np.array([1.0, 0.0, 0.0, 0.0]))
+    wait_for(lambda: controller.reason.startswith("goal refused: unreachable"), 20,
+             "the refusal", poll=lambda: _feed(executor, helper, pubs, goal=up))
+    assert controller.mode == "waiting"
     assert "the nearest pose is" in controller.reason
+    sent = len(received["wheel_velocities"])
+    for _ in range(30):  # the same goal again: still refused, still still
+        _feed(executor, helper, pubs, goal=up)
+    assert controller.mode == "waiting"
+    assert received["wheel_velocities"][sent - 1:]
+    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"][sent - 1:])
+    assert controller.set_parameters([Parameter("unreachable", value="nearest")])[0].successful
+    higher = dq.dual_quaternion_from_translation_rotation(np.array([1.0, 0.5, 9.0]),
+                                                          np.array([1.0, 0.0, 0.0, 0.0]))
+    wait_for(lambda: controller.reason.startswith("goal unreachable"), 20, "the nearest pose",
+             poll=lambda: _feed(executor, helper, pubs, goal=higher))
+    assert controller.mode == "moving"
+    assert "going there" in controller.reason
     assert controller.generator.unreachable > 0.5
 
 

@@ -153,3 +153,17 @@ def test_progress_watch_says_stuck_once_the_error_stops_falling():
     watch.restart()  # a new goal
     assert watch.update(71.0, 0.042, final=True) == ""
     assert ProgressWatch(period=0.0).update(100.0, 1.0, final=True) == ""  # turned off
+
+
+def test_a_refused_goal_holds_until_another_goal_comes():
+    model = WholeBody.from_yaml()
+    goals = GoalSequence([StopCriterion(1e-4, 50)])
+    first, second = model.fkm(Q), model.fkm(Q + 0.1)
+    goals.offer(first)
+    assert not goals.holding
+    goals.refuse()
+    assert goals.holding
+    goals.offer(first)  # the same pose again: still refused
+    assert goals.holding
+    goals.offer(second)
+    assert not goals.holding

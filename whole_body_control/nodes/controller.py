@@ -131,6 +131,11 @@ PARAMETERS = (
                                              "matched subscribers (a recorder that joined)",
           read_only=True, check=_entries(_wait_entry)),
     Param("max_goal_distance", 20.0, "m: goals farther from the base are rejected", low=0.0),
+    Param("unreachable", "refuse", "a goal the inverse kinematics cannot reach within the joint "
+          "limits: refuse (the robot stays still until another goal) | nearest (go to the "
+          "nearest pose and stop there)", choices=("refuse", "nearest")),
+    Param("unreachable_tolerance", 1e-3, "||vec8(1 - x~)|| the nearest pose may miss a goal by "
+          "before the goal counts as unreachable", low=0.0),
     Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
           "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
     Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
@@ -207,6 +212,7 @@ class ControllerNode(Node):
         self._apply(p)
         self.law = make_controller(self.model, self.config)
         self.generator = ReferenceGenerator(self.model, self.config)
+        self.generator.unreachable_tolerance = p["unreachable_tolerance"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, float] | None = None  # lin, ang, recv
         self._warm_up()
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
@@ -307,6 +313,9 @@ class ControllerNode(Node):
         self.goals.stops = StopCriterion.per_goal(p["stop.threshold"], p["stop.hold_ticks"],
                                                   p["stop.measure"])
         self.max_goal_distance = p["max_goal_distance"]
+        self.refuse_unreachable = p["unreachable"] == "refuse"
+        if hasattr(self, "generator"):
+            self.generator.unreachable_tolerance = p["unreachable_tolerance"]
         self.status.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
         if any(k.startswith("goal_twist.") for k in changes):  # all of them at start
@@ -512,16 +521,24 @@ class ControllerNode(Node):
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
             self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
+        unreachable = self.generator.unreachable
+        if unreachable is not None and self.refuse_unreachable:
+            # Refused before the robot moves: it stays still until another goal comes.
+            self.goals.refuse()
+            self._set_mode("waiting", f"goal refused: unreachable within the joint limits (the "
+                                      f"nearest pose is {unreachable:.3g} from it, "
+                                      "||vec8(1 - x~)||); send another goal")
+            self._publish_zero(t)
+            return None
         converged = self.goals.update(res, self._reference.final)
         reason = ""
         if converged:
             self.progress.restart()
         else:
             reason = self.progress.update(t, res.error_norm, self._reference.final)
-        if self.generator.unreachable is not None:
+        if unreachable is not None:
             reason = (f"goal unreachable within the joint limits: the nearest pose is "
-                      f"{self.generator.unreachable:.3g} from it (||vec8(1 - x~)||); going "
-                      "there")
+                      f"{unreachable:.3g} from it (||vec8(1 - x~)||); going there")
         self._set_mode("converged" if converged else "moving", reason)
         self.ticks += 1
         stamp = _stamp(t)
@@ -555,7 +572,7 @@ class ControllerNode(Node):
 
     def _set_mode(self, mode: str, reason: str) -> None:
         if self.status.set(mode, reason) and (mode == "halted" or reason.startswith(
-                ("stuck", "goal unreachable"))):
+                ("stuck", "goal unreachable", "goal refused"))):
             self.get_logger().warn(f"{mode}: {reason}")
 
     def _halt(self, reason: str, t: float | None = None) -> None:

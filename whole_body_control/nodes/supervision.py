@@ -143,6 +143,7 @@ class GoalSequence:
         self.goal: np.ndarray | None = None
         self.count = 0
         self._converged = -1  # the count of the goal that converged last
+        self._refused = -1  # the count of the goal that was refused
         self._hold = HoldCounter()
 
     def offer(self, goal: np.ndarray) -> bool:
@@ -167,10 +168,16 @@ class GoalSequence:
             self._converged = self.count
         return converged
 
+    def refuse(self) -> None:
+        """The current goal cannot be reached: hold still until another goal comes."""
+        self._refused = self.count
+
     @property
     def holding(self) -> bool:
-        """Whether the node holds still: converged to this goal, with ``hold_when_converged``."""
-        return self.hold_when_converged and self._converged == self.count
+        """Whether the node holds still: the current goal was refused, or converged to with
+        ``hold_when_converged``."""
+        return self._refused == self.count or (self.hold_when_converged
+                                               and self._converged == self.count)
 
 
 class InputFreshness:

@@ -47,6 +47,8 @@ class ReferenceGenerator:
         #: The current plan's goal cannot be reached: how near the plan comes
         #: (||vec8(1 - x~)||), None when it can (or nothing is planned).
         self.unreachable: float | None = None
+        #: ||vec8(1 - x~)|| a plan may miss its goal by before the goal counts as unreachable
+        self.unreachable_tolerance = UNREACHABLE_ERROR
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """New settings; a change of reference mode or of the plan's limits plans anew."""
@@ -105,8 +107,8 @@ class ReferenceGenerator:
             return self._static
         if self._replan or self.plan is None:
             self.plan = plan_whole_body(self.model, q, self.goal, self.config)
-            self.unreachable = (self.plan.ik_error if self.plan.ik_error > UNREACHABLE_ERROR
-                                else None)
+            self.unreachable = (self.plan.ik_error
+                                if self.plan.ik_error > self.unreachable_tolerance else None)
             self.planned_goal = self.goal
             self._plan_start = t
             self._replan = False
