@@ -420,6 +420,29 @@ def test_an_unreachable_goal_is_refused_and_the_robot_stays_still(graph):
     assert controller.generator.unreachable > 0.5
 
 
+def test_a_robot_that_makes_no_progress_is_reported_stuck_and_can_be_stopped(graph):
+    """Issue 24 item 1: a robot stalled short of its goal (error 0.042) stayed ``moving``.
+    Here the inputs never change, so once the plan has ended the error cannot fall: after
+    ``stuck_time`` the status says stuck; with ``stuck_action: stop`` the robot holds still."""
+    from rclpy.parameter import Parameter
+
+    controller, helper, executor, pubs, received = graph
+    assert all(r.successful for r in controller.set_parameters(
+        [Parameter("stuck_time", value=0.5), Parameter("stuck_action", value="stop")]))
+    goal = WholeBody.from_yaml().fkm(np.array([0.2, 0.0, 0.0, *Q0]))
+    wait_for(lambda: controller.reason.startswith("stopped (stuck: the error has not fallen"),
+             30, "the stop", poll=lambda: _feed(executor, helper, pubs, goal=goal))
+    assert controller.mode == "waiting"
+    assert "error " in controller.reason
+    for _ in range(10):  # what was in flight before the stop arrives
+        _feed(executor, helper, pubs, goal=goal)
+    sent = len(received["wheel_velocities"])
+    for _ in range(20):
+        _feed(executor, helper, pubs, goal=goal)
+    assert len(received["wheel_velocities"]) > sent
+    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"][sent:])
+
+
 def test_goal_twist_is_estimated_from_goal_stamps(graph):
     """A tracked goal moving at 0.1 m/s, sampled at 30 Hz: the controller estimates its twist."""
     from builtin_interfaces.msg import Time as TimeMsg

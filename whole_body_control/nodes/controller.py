@@ -138,6 +138,8 @@ PARAMETERS = (
           "before the goal counts as unreachable", low=0.0),
     Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
           "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
+    Param("stuck_action", "continue", "once stuck: continue (keep trying) | stop (hold still "
+          "until another goal)", choices=("continue", "stop")),
     Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
           read_only=True),
     Param("reliable_inputs", False, "reliable base_pose/joint_states readers in real time too "
@@ -314,6 +316,7 @@ class ControllerNode(Node):
                                                   p["stop.measure"])
         self.max_goal_distance = p["max_goal_distance"]
         self.refuse_unreachable = p["unreachable"] == "refuse"
+        self.stop_when_stuck = p["stuck_action"] == "stop"
         if hasattr(self, "generator"):
             self.generator.unreachable_tolerance = p["unreachable_tolerance"]
         self.status.status_period = p["status_period"]
@@ -536,6 +539,12 @@ class ControllerNode(Node):
             self.progress.restart()
         else:
             reason = self.progress.update(t, res.error_norm, self._reference.final)
+            if reason and self.stop_when_stuck:
+                self.goals.refuse()
+                self._set_mode("waiting", f"stopped ({reason}, error {res.error_norm:.3g}); "
+                                          "send another goal")
+                self._publish_zero(t)
+                return None
         if unreachable is not None:
             reason = (f"goal unreachable within the joint limits: the nearest pose is "
                       f"{unreachable:.3g} from it (||vec8(1 - x~)||); going there")
@@ -572,7 +581,7 @@ class ControllerNode(Node):
 
     def _set_mode(self, mode: str, reason: str) -> None:
         if self.status.set(mode, reason) and (mode == "halted" or reason.startswith(
-                ("stuck", "goal unreachable", "goal refused"))):
+                ("stuck", "stopped (stuck", "goal unreachable", "goal refused"))):
             self.get_logger().warn(f"{mode}: {reason}")
 
     def _halt(self, reason: str, t: float | None = None) -> None:
