@@ -91,3 +91,28 @@ def test_report_refuses_an_output_that_is_a_file(capsys, tmp_path):
     assert "Traceback" not in err
     assert f"report: --output {existing} is a file" in err
     assert existing.read_text() == "keep me"
+
+
+def test_report_of_a_runs_folder_skips_its_report_and_puts_the_thesis_ratio_right(
+        capsys, tmp_path):
+    """Issue 24 item 7: ``report bags/thesis_comparison/*/*.mcap`` (linear first in the glob)
+    printed "effort ratio linear / nonlinear: 1.2982 (thesis Table 5.1: 0.5293)", and the
+    README's ``report out/demo_*/thesis_comparison/*`` exited 2 on the report/ folder the
+    experiment had written there."""
+    import shutil
+
+    from whole_body_control.tools import report
+
+    runs = tmp_path / "thesis_comparison"
+    for name in ("linear", "nonlinear"):
+        shutil.copytree(Path(__file__).resolve().parents[1] / "bags" / "thesis_comparison" / name,
+                        runs / name)
+    (runs / "report").mkdir()
+    (runs / "report" / "report.md").write_text("# an earlier report\n")
+    out = tmp_path / "out"
+    args = [str(runs / "linear"), str(runs / "nonlinear"), str(runs / "report")]
+    assert report.main([*args, "--output", str(out), "--no-animation"]) == 0
+    assert f"skipping {runs / 'report'}: a report, not a bag" in capsys.readouterr().err
+    md = (out / "report.md").read_text()
+    assert "effort ratio nonlinear / linear: " in md
+    assert "effort ratio linear / nonlinear" not in md

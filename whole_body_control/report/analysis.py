@@ -232,6 +232,8 @@ def write_report(runs: Mapping[str, Trajectory], model, out: Path, title: str,
         csv.append(name + "," + ",".join(repr(float(m.get(c, float("nan"))))
                                          for c in REPORT_COLUMNS))
     names = list(rows)
+    if {"nonlinear", "linear"} <= set(names):  # the thesis's ratio, whatever the bags' order
+        names = ["nonlinear", "linear"]
     if len(names) >= 2 and rows[names[1]].get("effort"):
         ratio = rows[names[0]]["effort"] / rows[names[1]]["effort"]
         md += ["", f"effort ratio {names[0]} / {names[1]}: {ratio:.4f}"

@@ -62,9 +62,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     runs, model = {}, None
     scenarios: set[str] = set()
+    bags = []
+    for bag in args.bags:
+        # The report folder experiment writes beside its bags (`report DIR/*` meets it).
+        if Path(bag).is_dir() and (Path(bag) / "report.md").is_file() and not any(
+                Path(bag).glob("*.mcap")):
+            print(f"report: skipping {bag}: a report, not a bag", file=sys.stderr)
+            continue
+        bags.append(bag)
+    if not bags:
+        print("report: no bags among the arguments", file=sys.stderr)
+        return 2
     try:
-        for i, bag in enumerate(args.bags, 1):
-            print(f"[{i}/{len(args.bags)}] reading {bag}", file=sys.stderr, flush=True)
+        for i, bag in enumerate(bags, 1):
+            print(f"[{i}/{len(bags)}] reading {bag}", file=sys.stderr, flush=True)
             custom = read_metadata(bag)["custom_data"]
             robot = robot_config_from_bag(custom)
             period = json.loads(custom["gains"])["period"] if "gains" in custom else 0.01
