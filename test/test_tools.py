@@ -116,3 +116,21 @@ def test_report_of_a_runs_folder_skips_its_report_and_puts_the_thesis_ratio_righ
     md = (out / "report.md").read_text()
     assert "effort ratio nonlinear / linear: " in md
     assert "effort ratio linear / nonlinear" not in md
+
+
+def test_a_second_experiment_into_the_same_output_stops_before_it_starts(capsys, tmp_path):
+    """Issue 24 item 7: a second ``experiment thesis_gains.yaml`` exited 2 ("kv1_kp0.6 exists
+    already") after it had started its session; now before anything starts, in one line."""
+    import time
+
+    from whole_body_control.tools import experiment
+
+    out = tmp_path / "exp"
+    (out / "thesis_gains" / "kv2_kp1.4").mkdir(parents=True)  # a bag of an earlier run
+    t0 = time.monotonic()
+    assert experiment.main(["thesis_gains.yaml", "--output", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "kv2_kp1.4 exists already (bags are never overwritten)" in err
+    assert time.monotonic() - t0 < 10.0  # no run was started
+    assert sorted(p.name for p in (out / "thesis_gains").iterdir()) == ["kv2_kp1.4"]

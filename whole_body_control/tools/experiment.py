@@ -420,6 +420,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                                          f"{', '.join(missing)} needed (report and --verify "
                                          f"use them)"))
     out = Path(args.output)
+    # Every scenario and run checked, and every bag's place free, before anything starts.
+    try:
+        scenarios = [load_scenario(name) for name in args.scenarios]
+        for scenario in scenarios:
+            taken = [out / scenario.name / r.name for r in scenario.select(args.runs)
+                     if (out / scenario.name / r.name).exists()]
+            if taken:
+                raise ConfigError(f"{taken[0]} exists already (bags are never overwritten); "
+                                  "choose another --output")
+    except ConfigError as exc:
+        print(f"experiment: {exc}", file=sys.stderr)
+        return 2
     signals = _StopOnSignals()
     try:
         session = ros_session(["experiment", *ros_args])
@@ -429,8 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     report: dict[str, Any] = {}
     try:
-        for name in args.scenarios:
-            scenario = load_scenario(name)
+        for scenario in scenarios:
             results = run_experiment(scenario, out, lockstep=args.clock == "lockstep",
                                      runs=args.runs, topics=args.topics,
                                      max_time=args.max_time, report=not args.no_report)
