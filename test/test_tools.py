@@ -134,3 +134,12 @@ def test_a_second_experiment_into_the_same_output_stops_before_it_starts(capsys,
     assert "kv2_kp1.4 exists already (bags are never overwritten)" in err
     assert time.monotonic() - t0 < 10.0  # no run was started
     assert sorted(p.name for p in (out / "thesis_gains").iterdir()) == ["kv2_kp1.4"]
+
+
+def test_simulate_names_a_json_folder_that_does_not_exist_before_it_runs(capsys):
+    """Issue 24 item 7: a traceback after the whole run before."""
+    from whole_body_control.tools import simulate
+
+    assert simulate.main(["thesis_comparison.yaml", "--json", "/nonexistent/dir/m.json"]) == 2
+    err = capsys.readouterr().err
+    assert err == "simulate: --json /nonexistent/dir/m.json: its folder does not exist\n"

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from collections.abc import Sequence
 
 from whole_body_control.config import ConfigError
@@ -34,6 +35,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="scenario files or names in config/scenarios/")
     parser.add_argument("--json", help="also write the metrics to this JSON file")
     args = parser.parse_args(argv)
+    if args.json and not Path(args.json).resolve().parent.is_dir():
+        # Said now, not after the whole run (it was a traceback then).
+        print(f"simulate: --json {args.json}: its folder does not exist", file=sys.stderr)
+        return 2
     report = {}
     for name in args.scenarios:
         try:
