@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 from collections.abc import Sequence
+from pathlib import Path
 
 from whole_body_control.config import ConfigError
 from whole_body_control.sim.scenarios import (
