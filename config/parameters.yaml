@@ -9,7 +9,7 @@
 # they apply: default (controller.*: the robot.* defaults are the default robot,
 # config/robot.yaml), unit, range [low, high] (either may be null; low_open: low itself is not
 # allowed; allow_inf: inf is allowed), choices, read_only, note (a comment placed before the
-# entry in the generated file).
+# entry in the generated file), law (the one law it applies to).
 controller:
   law:
     type: string
@@ -24,6 +24,7 @@ controller:
     low_open: true
     description: "control period T of (4.18); the node ticks at 1 / period"
   kv:
+    law: nonlinear
     type: double
     default: 2.0
     unit: 1/s
@@ -37,6 +38,7 @@ controller:
       (-0.5/s) left 2e-3 (docs/reaching_and_tracking.md).  The thesis's comparison gains (kv
       0.5, k̄p 0.6) are in config/scenarios/thesis_comparison.yaml.
   kp_bar:
+    law: nonlinear
     type: double
     default: 4.0
     unit: 1/s^2
@@ -44,16 +46,19 @@ controller:
     low_open: true
     description: "stiffness k̄p of the Lyapunov function (4.29)"
   kp_adaptive:
+    law: nonlinear
     type: bool
     default: true
     description: "kp = k̄p A1/A2 (4.39), k̄p where A2 = 0 (4.44); false: kp = k̄p"
   kp_min_ratio:
+    law: nonlinear
     type: double
     default: 0.05
     range: [0.0, null]
     low_open: true
     description: "lower bound of kp / k̄p: A1/A2 changes sign with the spatial log"
   kp_max_ratio:
+    law: nonlinear
     type: double
     default: 5.0
     range: [0.0, null]
@@ -150,6 +155,7 @@ controller:
     description: "longest drive planned backwards (a longer one turns round: reversing, the
       base's heading is unstable under an end-effector task, docs/reaching_and_tracking.md)"
   linear_gain:
+    law: linear
     type: double
     default: 0.5
     unit: 1/s

@@ -255,3 +255,18 @@ def test_the_workers_of_a_killed_study_stop_with_it(tmp_path):
         study_proc.wait()
     wait_for(lambda: all(_gone(p) for p in workers), 5, "the workers to stop with the study",
              poll=lambda: time.sleep(0.05))
+
+
+def test_a_grid_of_parameters_one_law_ignores_says_so(capsys):
+    """Issue 24 item 7: ``--law nonlinear linear --grid kv=1,2 kp_bar=1,4`` printed four
+    identical linear rows without saying kv and kp_bar do not apply to it."""
+    args = study._parser().parse_args(["--law", "nonlinear", "linear", "--grid", "kv=1,2",
+                                       "kp_bar=1,4", "--goals", "ahead", "--count", "1"])
+    study.build_cases(args)
+    err = capsys.readouterr().err
+    assert ("study: kv, kp_bar do not apply to the linear law: its cells differ only in the "
+            "other parameters") in err
+    assert "nonlinear law" not in err
+    assert study.law_notes(["nonlinear"], ["linear_gain", "damping"]) == [
+        "linear_gain does not apply to the nonlinear law: its cells differ only in the other "
+        "parameters"]

@@ -205,6 +205,8 @@ class ParameterSchema:
     read_only: bool = False
     #: a comment placed before the parameter in the generated ``config/controller.yaml``
     note: str = ""
+    #: the law it applies to (``law: nonlinear`` in the schema); empty: every law
+    law: str = ""
 
     def check(self, value: Any) -> Any:
         """``value`` validated and normalised (an integer where a double is meant is a float);
@@ -227,7 +229,7 @@ class ParameterSchema:
 
 def _schema_entry(name: str, entry: Mapping[str, Any]) -> ParameterSchema:
     known = {"type", "description", "default", "unit", "range", "low_open", "allow_inf",
-             "choices", "read_only", "note"}
+             "choices", "read_only", "note", "law"}
     if (not isinstance(entry, Mapping) or set(entry) - known or entry.get("type") not in TYPES
             or "description" not in entry):
         raise ConfigError(f"parameters.yaml: {name}: needs a type ({', '.join(TYPES)}) and a "
@@ -245,7 +247,8 @@ def _schema_entry(name: str, entry: Mapping[str, Any]) -> ParameterSchema:
                            default, str(entry.get("unit", "")), bound,
                            tuple(choices) if choices else None,
                            bool(entry.get("read_only", False)),
-                           " ".join(str(entry.get("note", "")).split()))
+                           " ".join(str(entry.get("note", "")).split()),
+                           str(entry.get("law", "")))
 
 
 def _load_schema() -> dict[str, ParameterSchema]:

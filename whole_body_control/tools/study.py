@@ -601,8 +601,25 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
             title = f"study: {args.count} goals per set, seed {args.seed}"
     fixed = _grid(args.set, base)
     base = base.replace(**{k: v[-1] for k, v in fixed.items()})
-    cells = grid_cells(args.law, _grid(args.grid, base))
+    grid = _grid(args.grid, base)
+    for note in law_notes(args.law or [base.law], [*grid, *fixed]):
+        print(f"study: {note}", file=sys.stderr)
+    cells = grid_cells(args.law, grid)
     return cases_for(goals, cells, base, robot, **options), title
+
+
+def law_notes(laws: Sequence[str], names: Sequence[str]) -> list[str]:
+    """Which of the parameters ``names`` do not apply to which of ``laws`` (the schema's
+    ``law:``): their cells repeat the same runs for that law."""
+    from whole_body_control.config import SCHEMA
+
+    out = []
+    for law in laws:
+        idle = [n for n in names if SCHEMA[f"controller.{n}"].law not in ("", law)]
+        if idle:
+            out.append(f"{', '.join(idle)} {'does' if len(idle) == 1 else 'do'} not apply to "
+                       f"the {law} law: its cells differ only in the other parameters")
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
