@@ -179,9 +179,22 @@ def test_tune_match_linear_gives_the_linear_laws_convergence_within_5_percent():
     assert linear["reached"] == tuned["reached"] == 1.0
     assert abs(tuned["time"] - linear["time"]) <= 0.05 * linear["time"]
     assert tuned["effort"] == pytest.approx(result.effort)
-    snippet = tune.snippet(result, "a test")
+    snippet = tune.snippet(result, "a test", tune.tuned_under(base, result.settings))
     assert "      law: nonlinear" in snippet
     assert f"      kp_bar: {result.settings['kp_bar']:.6g}" in snippet
+    # Issue 24 item 7: the scenario's settings the gains were tuned under come with them, read
+    # as the controller node reads a params file.
+    import yaml
+
+    from whole_body_control.config import controller_config_from_flat, flatten
+
+    tree = yaml.safe_load(snippet)["controller"]["ros__parameters"]
+    got = controller_config_from_flat(flatten(tree))
+    assert base.reference == "direct"
+    assert got.reference == "direct"
+    assert got.limit_acceleration == base.limit_acceleration
+    assert (got.kv, got.kp_bar) == pytest.approx((result.settings["kv"],
+                                                  result.settings["kp_bar"]), rel=1e-5)
 
 
 def test_tune_says_when_no_gain_meets_the_target(capsys):

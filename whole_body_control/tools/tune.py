@@ -20,16 +20,17 @@ median effort against the target's.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
 
-from whole_body_control.config import BOUNDS, ConfigError
+from whole_body_control.config import BOUNDS, ConfigError, ControllerConfig
 from whole_body_control.tools.study import GOAL_KINDS, Case, build_cases, replace_cell, run_cases
 
 __all__ = ["TuneResult", "main", "median_time", "tune"]
@@ -114,8 +115,10 @@ def tune(cases: Sequence[Case], *, law: str, target: float | None = None,
                       len(seen))
 
 
-def snippet(result: TuneResult, what: str) -> str:
-    """The result as a params file for the controller node, with what it was tuned for."""
+def snippet(result: TuneResult, what: str, under: dict[str, Any] | None = None) -> str:
+    """The result as a params file for the controller node, with what it was tuned for;
+    ``under``: the settings it was tuned under that are not the defaults (a scenario's
+    ``reference: direct``, a ``--set``), which the gains need beside them."""
     lines = [f"# tune: {result.law} for {what}",
              f"# median time {result.time:.4g} s (target {result.target:.4g} s), "
              f"median effort {result.effort:.4g}"
@@ -126,7 +129,27 @@ def snippet(result: TuneResult, what: str) -> str:
              "controller:", "  ros__parameters:", "    controller:",
              f"      law: {result.law}"]
     lines += [f"      {k}: {v:.6g}" for k, v in result.settings.items()]
+    if under:
+        lines.append("      # tuned under these, which the gains above need:")
+        lines += [f"      {k}: {_yaml_value(v)}" for k, v in sorted(under.items())]
     return "\n".join(lines)
+
+
+def _yaml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def tuned_under(config: ControllerConfig, tuned: Iterable[str]) -> dict[str, Any]:
+    """``config``'s settings that differ from the package's defaults, but the law and the
+    tuned gains."""
+    default = ControllerConfig()
+    skip = {"law", *tuned}
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config)
+            if f.name not in skip and getattr(config, f.name) != getattr(default, f.name)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -177,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"({args.count} per set, seed {args.seed})"
     what = (f"the convergence of {args.match}" if args.match else f"{args.time:g} s") + \
         f" on {where}"
-    print(snippet(result, what))
+    print(snippet(result, what, tuned_under(cases[0].controller, result.settings)))
     return 0
 
 
