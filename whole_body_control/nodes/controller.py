@@ -618,9 +618,9 @@ class ControllerNode(Node):
         self.pub_path.publish(path_msg(plan.end_effector_path(), stamp, self.frame_id))
         self.pub_base_path.publish(path_msg(plan.base_path(), stamp, self.frame_id))
         self.get_logger().info(
-            f"planned {plan.duration:.1f} s: " + ", ".join(
+            f"planned {plan.duration:.1f} s: " + (", ".join(
                 f"{p.kind} {p.amount:+.2f} {'rad' if p.kind == 'turn' else 'm'}"
-                for p in plan.pieces))
+                for p in plan.pieces) or "the arm alone, the base stays"))
 
     def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
         msg = TwistStamped()

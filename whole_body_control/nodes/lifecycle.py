@@ -183,7 +183,8 @@ def _log_start(node: Node, sections: dict[str, dict]) -> None:
         log.warn(line)
     subs = sorted({s.topic_name for s in node.subscriptions})
     pubs = sorted({p.topic_name for p in node.publishers} - {"/rosout", "/parameter_events"})
-    log.info(f"subscribes {', '.join(subs) or 'nothing'}; publishes {', '.join(pubs)}")
+    log.info(f"subscribes {', '.join(subs) or 'nothing'}; "
+             f"publishes {', '.join(pubs) or 'nothing'}")
     describe = getattr(node, "describe", None)
     if describe is not None:
         for line in describe():
