@@ -272,6 +272,34 @@ def test_goal_twist_estimator_tells_motion_from_noise_and_jumps(model):
     assert np.linalg.norm(angular) < 1e-9
 
 
+def test_goal_twist_estimator_keeps_a_bounded_fit_at_motion_capture_rates(model):
+    """Issue 25 item 2: a goal at 1 kHz made the estimator fit 500 samples per message (the
+    loop fell to 0.4 Hz).  It keeps at most SAMPLES_PER_WINDOW (25) per window; a 1 kHz
+    stream of a gliding goal gives the speed a 30 Hz one does, a fixed one (1 mm noise) stays
+    fixed, and a jump still starts a new goal."""
+    from whole_body_control.planning import GoalTwistEstimator
+
+    rng = np.random.default_rng(4)
+    x0 = model.fkm(Q_START)
+
+    def at(p):
+        return dq.mult(dq.dual_quaternion_from_translation_rotation(
+            np.asarray(p, float), np.array([1.0, 0, 0, 0])), x0)
+
+    est = GoalTwistEstimator()
+    for k in range(3000):  # 3 s at 1 kHz, gliding at 0.1 m/s along x
+        twist = est.update(at([0.1 * k / 1000.0, 0.0, 0.0]), k / 1000.0)
+        assert est.sample_count <= GoalTwistEstimator.SAMPLES_PER_WINDOW + 1
+    assert twist is not None
+    linear, _angular = dq.velocity_from_body_twist(at([0.3, 0.0, 0.0]), twist)
+    assert linear == pytest.approx([0.1, 0.0, 0.0], abs=0.005)
+    est.reset()
+    flags = [est.update(at(rng.normal(0.0, 0.001, 3)), k / 1000.0) for k in range(2000)]
+    assert all(f is None for f in flags[500:])
+    assert est.update(at([0.5, 0.0, 0.0]), 2.05) is None  # the next goal: a jump
+    assert est.sample_count == 1
+
+
 def test_sampled_motion_interpolates_its_samples(model):
     from whole_body_control.planning import SampledMotion
 

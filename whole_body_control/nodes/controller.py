@@ -201,6 +201,7 @@ class ControllerNode(Node):
         p = declare(self, PARAMETERS)
         self.frame_id: str = p["frame_id"]
         self._warned_frameless_goal = False
+        self._last_goal_key: tuple | None = None
         self.lockstep: bool = p["lockstep"]
         self.gate = LockstepGate.from_entries(p["lockstep.wait_subscribers"])
         self.status = ModeStatus(p["status_period"])
@@ -416,6 +417,15 @@ class ControllerNode(Node):
         return estimated
 
     def _on_goal(self, msg: PoseStamped) -> None:
+        pos, ori = msg.pose.position, msg.pose.orientation
+        key = (msg.header.frame_id, pos.x, pos.y, pos.z, ori.w, ori.x, ori.y, ori.z)
+        if key == self._last_goal_key and self._goal_twist is None:
+            # The same goal again (a tracked object at rest, a goal topic at motion-capture
+            # rates): a comparison, and the twist estimate fed at its own pace.
+            stamp = stamp_to_seconds(msg.header.stamp) or self._now()
+            if self._estimate_twist and self.generator.goal is not None:
+                self.estimator.update(self.generator.goal, stamp)
+            return
         try:
             frame = msg.header.frame_id
             if frame not in ("", self.frame_id):
@@ -442,6 +452,9 @@ class ControllerNode(Node):
         self.goals.offer(goal)
         if self.generator.set_goal(goal, stamp, twist):
             self.progress.restart()
+        # A repeat of this message is a comparison -- unless the goal moves (its twist must
+        # come with each sample).
+        self._last_goal_key = key if twist is None else None
 
     # ----------------------------------------------------------------------------- ticking
     def _maybe_lockstep_tick(self) -> None:

@@ -172,6 +172,11 @@ class GoalTwistEstimator:
     from it.
     """
 
+    #: Samples the fit keeps per window at most: goals faster than that (motion capture at
+    #: 300 Hz to 1 kHz) cost a comparison of stamps, not a fit over hundreds of samples, which
+    #: starved the control loop (issue 25: 38 Hz with a goal at 300 Hz, 0.4 Hz at 1 kHz).
+    SAMPLES_PER_WINDOW = 25
+
     def __init__(self, window: float = 0.5, min_speed: float = 0.02, min_rate: float = 0.05,
                  max_speed: float = 1.0, max_rate: float = 3.0) -> None:
         self.window = window
@@ -192,7 +197,9 @@ class GoalTwistEstimator:
         if self._samples:
             x_prev, t_prev = self._samples[-1]
             dt = t - t_prev
-            if dt <= 0.0:
+            if dt < self.window / self.SAMPLES_PER_WINDOW:
+                # Denser than the fit needs (or not later): the estimate stands; a jump to a
+                # new goal shows at the next sample kept, window / SAMPLES_PER_WINDOW s later.
                 return self._moving()
             step = 2.0 * dq.dq_log_body(dq.pose_error(x, x_prev)) / dt
             if (np.linalg.norm(step[5:8]) > self.max_speed
@@ -208,6 +215,11 @@ class GoalTwistEstimator:
         tc = times - times.mean()
         self.twist = (tc @ (disp - disp.mean(axis=0))) / float(tc @ tc)
         return self._moving()
+
+    @property
+    def sample_count(self) -> int:
+        """How many samples the fit holds (at most :data:`SAMPLES_PER_WINDOW` + 1)."""
+        return len(self._samples)
 
     def _moving(self) -> np.ndarray | None:
         w, v = self.twist[1:4], self.twist[5:8]
