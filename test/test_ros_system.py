@@ -215,10 +215,17 @@ def test_a_mujoco_scenario_across_processes_equals_the_pure_simulation(processes
         assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
     assert got["final_error"] < 1e-3
     bag = out / "stretch_like_physics" / "linear"
-    poses = [m.pose.position for _t, _s, m in read_messages(bag, ["base_pose"])]
-    odom = [m.pose.pose.position for _t, _s, m in read_messages(bag, ["odom"])]
-    drift = max(math.hypot(a.x - b.x, a.y - b.y) for a, b in zip(poses, odom, strict=True))
-    # 0.35 m measured (sum of |dx|, |dy|) over the run's turns and drives: the wheels touch the
-    # floor at their edges and scrub while turning, so odometry is not the truth; a sign or
-    # unit error in the dead reckoning would put it metres off.
+    def by_stamp(topic, pose_of):
+        return {(m.header.stamp.sec, m.header.stamp.nanosec): pose_of(m).position
+                for _topic, _t, m in read_messages(bag, [topic])}
+
+    poses = by_stamp("base_pose", lambda m: m.pose)
+    odom = by_stamp("odom", lambda m: m.pose.pose)
+    common = sorted(set(poses) & set(odom))  # a tick's true pose beside its odometry
+    assert len(common) > 0.9 * len(poses)
+    drift = max(math.hypot(poses[k].x - odom[k].x, poses[k].y - odom[k].y) for k in common)
+    # 0.29 m measured over the run's turns and drives: the wheels touch the floor at their
+    # edges and scrub while turning, so odometry is not the truth; a sign or unit error in the
+    # dead reckoning would put it metres off.  (Paired by stamp: a bag may end with one topic's
+    # last message and not the other's.)
     assert 1e-3 < drift < 1.0
