@@ -78,7 +78,7 @@ def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     parser.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                         help="start once some topic has N matched subscribers (max 30 s); "
                              "without it, replay still waits for the subscribers already "
-                             "discovered to match (up to 3 s)")
+                             "discovered to match (up to 5 s, best effort)")
     args = parser.parse_args(argv)
     if not args.rate > 0:
         parser.error("--rate must be > 0")
