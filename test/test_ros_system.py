@@ -178,21 +178,26 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
     assert 25 <= len(stamps) / seconds <= 35
 
 
+def _linear_run_equals_the_pure_one(processes, tmp_path, name):
+    """Scenario ``name``'s linear run across processes in lockstep has the pure run's ticks,
+    effort, peak wheel speed and final error (1e-9); its bag and figures."""
+    scenario = load_scenario(f"{name}.yaml")
+    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
+    out = tmp_path / "exp"
+    got = run_experiment_cli(processes, out, f"{name}.yaml", "--runs", "linear")[name]["linear"]
+    want = pure["linear"]
+    assert got["ticks"] == want["ticks"]
+    for key in ("effort", "peak_wheel_speed", "final_error"):
+        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
+    return out / name / "linear", got
+
+
 def test_a_described_robot_across_processes_equals_the_pure_simulation(processes, tmp_path):
     """Issue 22: the TIAGo-like URDF robot (8 controlled joints, a prismatic torso) as ROS
     parameters (robot.description and the rest) to the controller and the kinematic robot, in
     lockstep: the pure runner's figures, bags that verify (the experiment checks them), and
     joint_states under the URDF's joint names."""
-    scenario = load_scenario("tiago_like_reach.yaml")
-    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
-    out = tmp_path / "exp"
-    report = run_experiment_cli(processes, out, "tiago_like_reach.yaml", "--runs",
-                                "linear")["tiago_like_reach"]
-    got, want = report["linear"], pure["linear"]
-    assert got["ticks"] == want["ticks"]
-    for key in ("effort", "peak_wheel_speed", "final_error"):
-        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
-    bag = out / "tiago_like_reach" / "linear"
+    bag, _got = _linear_run_equals_the_pure_one(processes, tmp_path, "tiago_like_reach")
     (_topic, _t, state), *_ = read_messages(bag, ["joint_states"])
     assert list(state.name)[:2] == ["torso_lift_joint", "arm_1_joint"]
     robot = json.loads(read_metadata(bag)["custom_data"]["robot"])
@@ -204,17 +209,8 @@ def test_a_mujoco_scenario_across_processes_equals_the_pure_simulation(processes
     physics, the controller and the recorder across processes give the pure run's figures (to
     1e-9: MuJoCo is deterministic for the same commands), and the bag verifies (the
     experiment checks it); odometry from the encoders drifts from the true pose."""
-    scenario = load_scenario("stretch_like_physics.yaml")
-    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
-    out = tmp_path / "exp"
-    report = run_experiment_cli(processes, out, "stretch_like_physics.yaml", "--runs",
-                                "linear")["stretch_like_physics"]
-    got, want = report["linear"], pure["linear"]
-    assert got["ticks"] == want["ticks"]
-    for key in ("effort", "peak_wheel_speed", "final_error"):
-        assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
+    bag, got = _linear_run_equals_the_pure_one(processes, tmp_path, "stretch_like_physics")
     assert got["final_error"] < 1e-3
-    bag = out / "stretch_like_physics" / "linear"
     def by_stamp(topic, pose_of):
         return {(m.header.stamp.sec, m.header.stamp.nanosec): pose_of(m).position
                 for _topic, _t, m in read_messages(bag, [topic])}
