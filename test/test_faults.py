@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,9 +75,19 @@ def test_killed_controller_stops_the_robot_and_a_restart_resumes(processes, list
     processes.node("goal_publisher", "-p", f"goals_file:={goals}")
     controller = processes.node("controller", name="controller1", ok_codes=(-9,))
     wait_for(lambda: listener.moved_since(0) > 0.02, 30, "motion", poll=listener.spin)
+    # The planner's worker process (issue 25) is the controller's child ...
+    children = Path(f"/proc/{controller.pid}/task/{controller.pid}/children")
+    workers = [int(p) for p in children.read_text().split()]
+    assert len(workers) == 1
+    assert "whole_body_control.planning.worker_main" in Path(
+        f"/proc/{workers[0]}/cmdline").read_text()
     killed = time.time()
     controller.send_signal(signal.SIGKILL)  # no chance to send a zero command
     controller.wait(timeout=10)
+    # ... and leaves with it, though it could not be told: its socket closed.
+    wait_for(lambda: not Path(f"/proc/{workers[0]}").exists()
+             or "Z" in Path(f"/proc/{workers[0]}/stat").read_text().split()[2], 10,
+             "the worker's exit", poll=listener.spin)
     # The robot's command timeout is 0.5 s: from 1 s after the kill it stands still.
     wait_for(lambda: listener.poses and listener.poses[-1][0] > killed + 2.0, 10, "2 s",
              poll=listener.spin)

@@ -392,3 +392,100 @@ def test_an_unreachable_goal_stops_the_robot_at_the_nearest_pose(model, law):
     generator.reference(Q_START, 1.0)
     assert generator.unreachable is None
     assert UNREACHABLE_ERROR == 1e-3
+
+
+def _answer(gen, q, t, period=0.01, limit=60.0):
+    """Tick ``gen`` (background) at ``q`` every ``period`` until its plan comes; the references
+    of the ticks while it was made."""
+    import time
+
+    waited = []
+    deadline = time.monotonic() + limit
+    while True:
+        ref = gen.reference(q, t)
+        if not gen.planning:
+            return waited, ref, t
+        waited.append(ref)
+        assert time.monotonic() < deadline, "no plan from the worker"
+        time.sleep(period)
+        t += period
+
+
+def test_a_background_plan_is_the_plan_made_in_the_tick_and_nothing_waits_for_it(model, goals):
+    """Issue 25 item 1: in real time the plan is made in a worker process while the ticks go
+    on.  Until it comes, the tick's reference holds the pose the robot was at (never counted as
+    the goal); then it is the same plan the tick would have made itself (same end configuration
+    and timing), started at the tick it came; a second goal while the first plan is followed
+    keeps that plan's reference until the new one comes."""
+    cfg = load_controller_config()
+    gen = ReferenceGenerator(model, cfg, background=True)
+    try:
+        x_goal = model.fkm(goals[1])
+        gen.set_goal(x_goal, 0.0)
+        waited, first, t = _answer(gen, Q_START, 0.0)
+        # The worker starts with the generator and warms up: the first plan waits for it.
+        assert waited
+        for ref in waited:
+            assert not ref.final
+            np.testing.assert_allclose(ref.x_ref, model.fkm(Q_START), atol=1e-12)
+            np.testing.assert_array_equal(ref.q_ref, Q_START)
+            np.testing.assert_array_equal(ref.u_ref, 0.0)
+        assert gen.holding_still is False
+        here = plan_whole_body(model, Q_START, x_goal, cfg)
+        np.testing.assert_allclose(gen.plan.q_goal, here.q_goal, atol=1e-12)
+        assert gen.plan.duration == pytest.approx(here.duration, abs=1e-12)
+        np.testing.assert_allclose(first.x_ref, here.reference(0.0).x_ref, atol=1e-12)
+        # A new goal half-way: the first plan goes on until the second comes.
+        t_mid = t + 0.5 * gen.plan.duration
+        old = gen.plan
+        gen.set_goal(model.fkm(goals[2]), t_mid)
+        q_mid = old.sample(t_mid - t)[0]
+        meanwhile = gen.reference(q_mid, t_mid)
+        assert gen.planning
+        np.testing.assert_allclose(meanwhile.x_ref, old.reference(t_mid - t).x_ref, atol=1e-12)
+        _waited, _ref, _t = _answer(gen, q_mid, t_mid)
+        assert gen.plan is not old
+        np.testing.assert_allclose(gen.plan.q_start, q_mid, atol=1e-12)
+        assert gen.plans == 2
+    finally:
+        gen.close()
+
+
+def test_a_background_plan_over_its_budget_is_given_up_and_the_goal_refused(model, goals):
+    """Issue 25 item 3: a plan that takes longer than the budget is abandoned (its worker
+    killed and started again), the goal refused with the reason, the reference holding still;
+    the next goal is planned again."""
+    cfg = load_controller_config()
+    gen = ReferenceGenerator(model, cfg, background=True)
+    try:
+        gen.set_goal(model.fkm(goals[0]), 0.0)
+        _answer(gen, Q_START, 0.0)
+        gen.budget = 1e-4  # no inverse kinematics is this fast
+        gen.set_goal(model.fkm(goals[3]), 10.0)
+        _waited, ref, _t = _answer(gen, Q_START, 10.0)
+        assert gen.refused is not None
+        assert "planning budget" in gen.refused
+        assert gen.holding_still
+        assert not ref.final
+        np.testing.assert_allclose(ref.x_ref, model.fkm(Q_START), atol=1e-12)
+        assert gen.plans == 1
+        gen.budget = 0.0
+        gen.set_goal(model.fkm(goals[4]), 20.0)
+        assert gen.refused is None
+        _answer(gen, Q_START, 20.0)
+        assert gen.plans == 2
+        assert gen.refused is None
+    finally:
+        gen.close()
+
+
+def test_display_paths_are_the_plan_sampled(model, goals):
+    """The paths a node publishes are the plan's own samples (vectorised: the same numbers)."""
+    plan = plan_whole_body(model, Q_START, model.fkm(goals[1]), load_controller_config())
+    step = plan.display_step
+    times = np.append(np.arange(0.0, plan.duration, step), plan.duration)
+    assert len(times) <= 41
+    np.testing.assert_array_equal(plan.base_path(step),
+                                  [plan.sample(s)[0][:3] for s in times])
+    np.testing.assert_allclose(plan.end_effector_path(step),
+                               [model.fkm(plan.sample(s)[0]) for s in times], atol=1e-15)

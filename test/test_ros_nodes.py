@@ -124,10 +124,12 @@ def test_moves_towards_the_goal_then_halts_when_input_goes_stale(graph):
     received["wheel_velocities"].clear()
     spin_until(executor, lambda: controller.mode == "halted", 5, "halted")
     assert controller.reason == "stale base_pose"
+    # Drop what was still queued before the halt: commands arrive in order, so from the first
+    # zero on, every command is sent halted.
+    spin_until(executor, lambda: [0.0, 0.0] in received["wheel_velocities"], 5, "a zero")
+    received["wheel_velocities"].clear()
     spin_until(executor, lambda: len(received["wheel_velocities"]) > 3, 5, "commands")
-    received["wheel_velocities"].clear()  # drop what was still queued before the halt
-    spin_until(executor, lambda: len(received["wheel_velocities"]) > 3, 5, "commands")
-    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"])
+    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"]), received["wheel_velocities"]
     # Fresh input: it resumes by itself, ramping up from zero within the wheels' acceleration
     # limit (the halt sent zero at once; the release is rate-limited).
     received["wheel_velocities"].clear()
@@ -418,6 +420,40 @@ def test_an_unreachable_goal_is_refused_and_the_robot_stays_still(graph):
     assert controller.mode == "moving"
     assert "going there" in controller.reason
     assert controller.generator.unreachable > 0.5
+
+
+def test_the_loop_keeps_publishing_while_a_plan_is_made_and_a_slow_plan_is_given_up(graph):
+    """Issue 25: in real time a goal is planned beside the loop.  The first plan here is slow
+    (the planner's worker process is still starting): the controller goes on publishing
+    commands at its period, zero (it holds still: nothing to follow yet), status "planning the
+    new goal", then follows the plan.  A plan over ``planning_budget`` is given up: the goal is
+    refused with the reason and the robot holds still."""
+    from rclpy.parameter import Parameter
+
+    controller, helper, executor, pubs, received = graph
+    model = WholeBody.from_yaml()
+    goal = model.fkm(np.array([0.6, 0.2, 0.3, *Q0]))
+    wait_for(lambda: controller.generator.planning, 20, "planning",
+             poll=lambda: _feed(executor, helper, pubs, goal=goal))
+    assert controller.reason.startswith("planning the new goal")
+    received["wheel_velocities"].clear()
+    while_planning = 0
+    deadline = time.monotonic() + 60.0
+    while controller.generator.planning and time.monotonic() < deadline:
+        _feed(executor, helper, pubs)
+        while_planning = len(received["wheel_velocities"])
+    assert not controller.generator.planning
+    assert while_planning >= 3, while_planning  # the loop went on while the plan was made
+    assert all(v == [0.0, 0.0] for v in received["wheel_velocities"][:while_planning])
+    wait_for(lambda: any(abs(v[0]) > 1e-4 for v in received["wheel_velocities"]), 20,
+             "the plan followed", poll=lambda: _feed(executor, helper, pubs))
+    assert controller.set_parameters([Parameter("planning_budget", value=1e-4)])[0].successful
+    other = model.fkm(np.array([-0.5, 0.4, 1.0, *Q0]))
+    wait_for(lambda: controller.reason.startswith("goal refused: planning took longer"), 20,
+             "the refusal", poll=lambda: _feed(executor, helper, pubs, goal=other))
+    assert controller.mode == "waiting"
+    assert "planning budget (0.0001 s)" in controller.reason
+    spin_until(executor, lambda: [0.0, 0.0] in received["wheel_velocities"][-3:], 5, "a zero")
 
 
 def test_a_robot_that_makes_no_progress_is_reported_stuck_and_can_be_stopped(graph):

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import rclpy
@@ -68,7 +68,7 @@ from whole_body_control.nodes.params import (
     node_options,
     validate_controller_change,
 )
-from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
+from whole_body_control.nodes.qos import RELIABLE_DEEP, goal_qos, stream_qos
 from whole_body_control.nodes.supervision import (
     GoalSequence,
     InputFreshness,
@@ -136,6 +136,10 @@ PARAMETERS = (
           "nearest pose and stop there)", choices=("refuse", "nearest")),
     Param("unreachable_tolerance", 1e-3, "||vec8(1 - x~)|| the nearest pose may miss a goal by "
           "before the goal counts as unreachable", low=0.0),
+    Param("planning_budget", 1.0, "s (wall clock) a new goal's plan may take in real time; "
+          "it is made beside the loop, which keeps ticking on the current plan (or holds "
+          "still), and a slower one is abandoned and the goal refused (0: no limit; lockstep "
+          "plans inside the tick and always waits)", low=0.0),
     Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
           "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
     Param("stuck_action", "continue", "once stuck: continue (keep trying) | stop (hold still "
@@ -214,7 +218,10 @@ class ControllerNode(Node):
         self.predictor: BasePosePredictor | None = None
         self._apply(p)
         self.law = make_controller(self.model, self.config)
-        self.generator = ReferenceGenerator(self.model, self.config)
+        # Real time plans beside the loop, lockstep inside the tick (deterministic runs).
+        self.generator = ReferenceGenerator(self.model, self.config,
+                                            background=not self.lockstep,
+                                            budget=p["planning_budget"])
         self.generator.unreachable_tolerance = p["unreachable_tolerance"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, float] | None = None  # lin, ang, recv
         self._warm_up()
@@ -228,6 +235,7 @@ class ControllerNode(Node):
         self._base_stamp: float | None = None
         self._joints_stamp: float | None = None
         self._reference: Reference | None = None  # the last tick's
+        self._plan_outputs: Iterator[None] | None = None  # the plan's messages still to send
         self.ticks = 0
 
         qos = stream_qos(lockstep=self.lockstep, reliable=p["reliable_inputs"])
@@ -236,9 +244,10 @@ class ControllerNode(Node):
             self.create_subscription(Odometry, "odom", self._on_odom, qos)
         else:
             self.create_subscription(PoseStamped, "base_pose", self._on_base_pose, qos)
-        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, RELIABLE_DEEP)
+        goals = goal_qos(lockstep=self.lockstep)
+        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, goals)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
-        self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, RELIABLE_DEEP)
+        self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, goals)
         out = RELIABLE_DEEP
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
@@ -320,6 +329,7 @@ class ControllerNode(Node):
         self.stop_when_stuck = p["stuck_action"] == "stop"
         if hasattr(self, "generator"):
             self.generator.unreachable_tolerance = p["unreachable_tolerance"]
+            self.generator.budget = p["planning_budget"]
         self.status.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
         if any(k.startswith("goal_twist.") for k in changes):  # all of them at start
@@ -528,22 +538,21 @@ class ControllerNode(Node):
         try:
             plans = self.generator.plans
             self._reference = self.generator.reference(q, t)
-            if self.generator.plans != plans:
-                self._publish_plan(_stamp(t))
-            res = self.law.step(q, self._reference, t)
-            if not np.isfinite(res.u_f).all():
+            new_plan = self.generator.plans != plans
+            # At rest with no plan yet to follow (or the goal given up): still, exactly.
+            still = self.generator.refused is not None or (
+                self.generator.holding_still and not np.any(self.law.solver.u_prev))
+            res = None if still else self.law.step(q, self._reference, t)
+            if res is not None and not np.isfinite(res.u_f).all():
                 raise FloatingPointError(f"non-finite command {res.u_f}")
         except (FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
             self.get_logger().error(f"control step failed: {exc}", throttle_duration_sec=1.0)
             self._halt(f"control step failed: {exc}", t)  # zero sent, the law reset
             return None
-        unreachable = self.generator.unreachable
-        if unreachable is not None and self.refuse_unreachable:
-            # Refused before the robot moves: it stays still until another goal comes.
-            self.goals.refuse()
-            self._set_mode("waiting", f"goal refused: unreachable within the joint limits (the "
-                                      f"nearest pose is {unreachable:.3g} from it, "
-                                      "||vec8(1 - x~)||); send another goal")
+        if self._refused_goal(t):
+            return None
+        if res is None:
+            self._set_mode("moving", "planning the new goal (holding still)")
             self._publish_zero(t)
             return None
         converged = self.goals.update(res, self._reference.final)
@@ -558,15 +567,13 @@ class ControllerNode(Node):
                                           "send another goal")
                 self._publish_zero(t)
                 return None
-        if unreachable is not None:
-            reason = (f"goal unreachable within the joint limits: the nearest pose is "
-                      f"{unreachable:.3g} from it (||vec8(1 - x~)||); going there")
-        self._set_mode("converged" if converged else "moving", reason)
+        self._set_mode("converged" if converged else "moving", self._moving_reason(reason))
         self.ticks += 1
         stamp = _stamp(t)
         self.pub_wheels.publish(array_msg(res.wheel_speeds))
         self.pub_arm.publish(array_msg(res.arm_rates))
         self.loop.tick_done(time.perf_counter())
+        self._send_plan_part(new_plan, stamp)
         if self.predictor is not None:
             self.predictor.command(t, float(res.base_twist[0]), float(res.base_twist[1]))
         if self.pub_cmd_vel is not None:
@@ -580,6 +587,43 @@ class ControllerNode(Node):
             self._state_labels))
         self._publish_status(t, res)
         return res
+
+    def _moving_reason(self, reason: str) -> str:
+        """The status reason while moving: a plan being made, a goal gone to though it cannot
+        be reached, else ``reason`` (stuck, or nothing)."""
+        g = self.generator
+        if g.planning:
+            return "planning the new goal (" + (
+                "holding still)" if g.holding_still else "following the last plan)")
+        if g.unreachable is not None:
+            return (f"goal unreachable within the joint limits: the nearest pose is "
+                    f"{g.unreachable:.3g} from it (||vec8(1 - x~)||); going there")
+        return reason
+
+    def _send_plan_part(self, new_plan: bool, stamp) -> None:
+        """After the commands, a part of the plan's messages a tick (a path message takes
+        milliseconds to build)."""
+        if new_plan:
+            self._plan_outputs = self._publish_plan(stamp)
+        if self._plan_outputs is not None and next(self._plan_outputs, None) is None:
+            self._plan_outputs = None
+
+    def _refused_goal(self, t: float) -> bool:
+        """Whether the goal is refused at this tick (zero sent, held until another goal): its
+        plan took longer than ``planning_budget``, or it is unreachable and ``unreachable`` is
+        ``refuse`` (then before the robot moves)."""
+        g = self.generator
+        if g.refused is not None:
+            why = g.refused
+        elif g.unreachable is not None and self.refuse_unreachable:
+            why = (f"unreachable within the joint limits (the nearest pose is "
+                   f"{g.unreachable:.3g} from it, ||vec8(1 - x~)||)")
+        else:
+            return False
+        self.goals.refuse()
+        self._set_mode("waiting", f"goal refused: {why}; send another goal")
+        self._publish_zero(t)
+        return True
 
     # ----------------------------------------------------------------------------- outputs
     @property
@@ -611,8 +655,14 @@ class ControllerNode(Node):
         if self.pub_cmd_vel is not None:
             self._publish_cmd_vel(np.zeros(2), self.get_clock().now().to_msg())
 
+    def destroy_node(self) -> None:
+        """Also ends the planner's worker process."""
+        self.generator.close()
+        super().destroy_node()
+
     def stop_robot(self) -> None:
         """Shutdown: zero velocities (``run_node`` then waits until subscribers have them)."""
+        self.generator.close()  # a plan being made is dropped
         if not rclpy.ok():
             return
         self.publish_zero()
@@ -624,16 +674,21 @@ class ControllerNode(Node):
             self.predictor.command(t, 0.0, 0.0)
         self._publish_status(t, None)
 
-    def _publish_plan(self, stamp) -> None:
+    def _publish_plan(self, stamp) -> Iterator[None]:
+        """The new plan's paths and log line, one part each time the generator is advanced
+        (the tick calls it once per tick, after its commands)."""
         plan = self.generator.plan
         if plan is None:
             return
-        self.pub_path.publish(path_msg(plan.end_effector_path(), stamp, self.frame_id))
-        self.pub_base_path.publish(path_msg(plan.base_path(), stamp, self.frame_id))
+        step = plan.display_step  # what the planner's worker computed
         self.get_logger().info(
             f"planned {plan.duration:.1f} s: " + (", ".join(
                 f"{p.kind} {p.amount:+.2f} {'rad' if p.kind == 'turn' else 'm'}"
                 for p in plan.pieces) or "the arm alone, the base stays"))
+        self.pub_path.publish(path_msg(plan.end_effector_path(step), stamp, self.frame_id))
+        yield
+        self.pub_base_path.publish(path_msg(plan.base_path(step), stamp, self.frame_id))
+        yield
 
     def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
         msg = TwistStamped()
@@ -666,7 +721,12 @@ _stamp = seconds_to_stamp
 
 def main(args: list[str] | None = None) -> int:
     """Console script; ``controller --ros-args --params-file FILE`` and remapping work."""
-    return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot, spec=SPEC)
+    # Lockstep: the events executor (its low cost per callback bounds the lockstep rate).
+    # Real time: the single-threaded one, which runs a due timer first in every wait, so inputs
+    # at thousands of messages a second never queue ahead of the tick (the events executor runs
+    # callbacks in arrival order: at 3 kHz per input the loop fell from 100 Hz to 14 Hz).
+    return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot, spec=SPEC,
+                    executor_kind=lambda node: "events" if node.lockstep else "single")
 
 
 if __name__ == "__main__":

@@ -5,13 +5,17 @@ holds every later sample back until a lost one is repaired, which with Fast DDS'
 heartbeat can take seconds: the controller then halts on "stale" input that was on its way.  So
 in real time the readers of base_pose, joint_states and the commands are best effort (they match
 reliable writers; nothing else changes).  Lockstep and bag replay need every tick: reliable, deep.
+
+Goals are reliable (a goal sent once must arrive) but in real time only the newest is kept: a
+goal topic at motion-capture rates (a tracked object, 120-3000 Hz) then costs the controller
+one goal per callback it gets to, not a queue that grows while it ticks (issue 25).
 """
 
 from __future__ import annotations
 
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["RELIABLE_DEEP", "stream_qos"]
+__all__ = ["RELIABLE_DEEP", "goal_qos", "stream_qos"]
 
 #: Every message, even from a bag replayed faster than real time.
 RELIABLE_DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -23,3 +27,12 @@ def stream_qos(*, lockstep: bool, reliable: bool) -> QoSProfile:
         return RELIABLE_DEEP
     return QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def goal_qos(*, lockstep: bool) -> QoSProfile:
+    """Reader QoS of ``goal_pose`` and ``goal_twist``: every goal in lockstep, the newest in
+    real time (module doc)."""
+    if lockstep:
+        return RELIABLE_DEEP
+    return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE)

@@ -15,13 +15,16 @@ from whole_body_control.control.common import Reference
 from whole_body_control.jit import jit
 from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
 from whole_body_control.planning.base_paths import base_pieces
-from whole_body_control.planning.ik import solve_ik
+from whole_body_control.planning.ik import IKResult, solve_ik
 from whole_body_control.planning.timing import plan_accelerations, profile
 
-__all__ = ["WholeBodyPlan", "plan_rows_t", "plan_whole_body", "warm_up"]
+__all__ = ["WholeBodyPlan", "plan_from_ik", "plan_rows_t", "plan_whole_body", "warm_up"]
 
 #: Step (s) of the central difference that gives the plan's twist rate.
 RATE_STEP = 1e-4
+#: Poses at most in a published plan path (:attr:`WholeBodyPlan.display_step`): a path
+#: message costs about 20 us a pose to build, on the control thread.
+DISPLAY_POSES = 40
 
 
 class WholeBodyPlan:
@@ -67,6 +70,7 @@ class WholeBodyPlan:
                              goal=self.q_goal[3:])
         #: Seconds from the plan's start to rest at ``q_goal``.
         self.duration = max(t, self._arm.duration)
+        self._paths: dict[tuple[str, float], np.ndarray] = {}
 
     def sample(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, q_dot, u)`` at ``s`` seconds: configuration (3 + n,), holonomic rates (3 + n,)
@@ -134,15 +138,33 @@ class WholeBodyPlan:
                                      h + np.minimum(h, times), self.model.kinematics)
         return x, twist, rate, q, u
 
+    @property
+    def display_step(self) -> float:
+        """s between the poses of a published path: 0.05, longer for a plan that would need
+        more than :data:`DISPLAY_POSES` of them."""
+        return max(0.05, self.duration / (DISPLAY_POSES - 1))
+
+    def keep_paths(self, paths: dict[tuple[str, float], np.ndarray]) -> None:
+        """Paths computed elsewhere (the planner's worker process), by ``(kind, step)``."""
+        self._paths.update(paths)
+
     def base_path(self, step: float = 0.05) -> np.ndarray:
         """Base poses ``[x, y, phi]`` (k, 3) every ``step`` seconds, for display."""
-        times = np.append(np.arange(0.0, self.duration, step), self.duration)
-        return np.array([self.sample(s)[0][:3] for s in times])
+        return self._path("base", step)
 
     def end_effector_path(self, step: float = 0.05) -> np.ndarray:
         """End-effector poses (k, 8) every ``step`` seconds, for display."""
-        times = np.append(np.arange(0.0, self.duration, step), self.duration)
-        return np.array([self.model.fkm(self.sample(s)[0]) for s in times])
+        return self._path("end_effector", step)
+
+    def _path(self, kind: str, step: float) -> np.ndarray:
+        # Computed once, vectorised (a node publishes them, the runner records them).
+        key = (kind, step)
+        if key not in self._paths:
+            times = np.append(np.arange(0.0, self.duration, step), self.duration)
+            q = self.samples(times)[0]
+            self._paths[key] = (q[:, :3] if kind == "base"
+                                else np.array([self.model.fkm(row) for row in q]))
+        return self._paths[key]
 
 
 @jit
@@ -170,7 +192,14 @@ def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
                     config: ControllerConfig, posture: Sequence[float] | None = None
                     ) -> WholeBodyPlan:
     """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
-    ik = solve_ik(model, x_goal, q_start[3:] if posture is None else posture)
+    return plan_from_ik(model, q_start, solve_ik(
+        model, x_goal, q_start[3:] if posture is None else posture), config)
+
+
+def plan_from_ik(model: WholeBody, q_start: np.ndarray, ik: IKResult,
+                 config: ControllerConfig) -> WholeBodyPlan:
+    """The plan from ``q_start`` to the inverse kinematics' configuration ``ik`` (its timing:
+    a tenth of a millisecond; the inverse kinematics is the plan's cost)."""
     plan = WholeBodyPlan(model, q_start, ik.q, config)
     plan.ik_error = ik.error
     return plan

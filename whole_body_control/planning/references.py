@@ -9,7 +9,8 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
-from whole_body_control.planning.plan import WholeBodyPlan, plan_whole_body
+from whole_body_control.planning.plan import WholeBodyPlan, plan_from_ik, plan_whole_body
+from whole_body_control.planning.worker import PlanJob, PlanWorker
 
 __all__ = ["REPLAN_TOLERANCE", "UNREACHABLE_ERROR", "ReferenceGenerator"]
 
@@ -30,7 +31,8 @@ class ReferenceGenerator:
     stopped), makes the next tick plan from the configuration it is at.
     """
 
-    def __init__(self, model: WholeBody, config: ControllerConfig) -> None:
+    def __init__(self, model: WholeBody, config: ControllerConfig, *, background: bool = False,
+                 budget: float = 0.0) -> None:
         self.model = model
         self.config = config
         self.goal: np.ndarray | None = None
@@ -49,6 +51,23 @@ class ReferenceGenerator:
         self.unreachable: float | None = None
         #: ||vec8(1 - x~)|| a plan may miss its goal by before the goal counts as unreachable
         self.unreachable_tolerance = UNREACHABLE_ERROR
+        #: Plan in a worker process (the real-time node, :mod:`.worker`): a tick never waits
+        #: for a plan; until it is ready the robot follows the plan it was on, or holds where
+        #: it was.  Started at once, so that it is ready when the first goal comes.
+        self.background = background
+        #: s of wall-clock time a background plan may take before it is abandoned and the goal
+        #: given up (:attr:`refused`); 0: no limit.  Synchronous planning (lockstep, the
+        #: runners) always waits: their runs are the same on any machine.
+        self.budget = budget
+        #: Why the current goal was given up (its plan took longer than :attr:`budget`), or None.
+        self.refused: str | None = None
+        self._worker: PlanWorker | None = (PlanWorker(model.config, config)
+                                            if background else None)
+        self._job: PlanJob | None = None
+        #: Whether the robot follows ``plan`` (False after a halt or while tracking a moving
+        #: goal: a background plan's wait then holds the pose the robot was at).
+        self._following = False
+        self._hold: Reference | None = None
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """New settings; a change of reference mode or of the plan's limits plans anew."""
@@ -59,6 +78,35 @@ class ReferenceGenerator:
     def reset(self) -> None:
         """The robot stopped (halt): plan again from where it is at the next tick."""
         self._replan = True
+        self._following = False
+        self._hold = None
+        self._cancel_job()  # asked for before the robot stopped
+
+    def _cancel_job(self, kill: bool = False) -> None:
+        if self._job is not None and self._worker is not None:
+            if kill:
+                self._worker.abandon()  # killed: it stops computing
+            else:
+                self._worker.forget()
+        self._job = None
+
+    def close(self) -> None:
+        """Stop a background plan and its worker (the node's shutdown)."""
+        if self._worker is not None:
+            self._worker.close()
+            self._worker = None
+        self._job = None
+
+    @property
+    def planning(self) -> bool:
+        """Whether a background plan is being made (the tick follows the hold reference)."""
+        return self._job is not None
+
+    @property
+    def holding_still(self) -> bool:
+        """Whether the tick's reference is the pose the robot was at: a plan is being made (or
+        was given up) and there is no plan to follow meanwhile."""
+        return (self._job is not None or self.refused is not None) and not self._following
 
     def set_goal(self, x_goal: np.ndarray, t: float, twist: np.ndarray | None = None) -> bool:
         """A goal pose (8,) valid at ``t`` (s), moving with body ``twist`` (8,) if given.
@@ -81,9 +129,14 @@ class ReferenceGenerator:
         self.goal = x_goal
         self._goal_time = t
         self.unreachable = None
+        self.refused = None
         self._twist = np.asarray(twist, dtype=float) if moving else None
         self._static = None
-        if not moving:
+        if moving:
+            self._following = False  # the reference is the goal's own, not the plan's
+            self._hold = None
+            self._cancel_job()
+        else:
             self._replan = True
         return True
 
@@ -105,14 +158,14 @@ class ReferenceGenerator:
             if self._static is None:
                 self._static = Reference(self.goal)
             return self._static
-        if self._replan or self.plan is None:
-            self.plan = plan_whole_body(self.model, q, self.goal, self.config)
-            self.unreachable = (self.plan.ik_error
-                                if self.plan.ik_error > self.unreachable_tolerance else None)
-            self.planned_goal = self.goal
-            self._plan_start = t
+        if self.background:
+            waiting = self._background(q, t)
+            if waiting is not None:
+                return waiting
+        elif self._replan or self.plan is None:
+            self._take(plan_whole_body(self.model, q, self.goal, self.config), self.goal, t)
             self._replan = False
-            self.plans += 1
+        assert self.plan is not None
         s = t - self._plan_start
         if s >= self.plan.duration:
             if self._static is None:
@@ -123,3 +176,68 @@ class ReferenceGenerator:
                                          u_ref=np.zeros(self.model.dof - 1))
             return self._static
         return self.plan.reference(s)
+
+    def _take(self, plan: WholeBodyPlan, goal: np.ndarray, t: float) -> None:
+        """Follow ``plan`` (made for ``goal``) from the tick at ``t``."""
+        self.plan = plan
+        self.unreachable = plan.ik_error if plan.ik_error > self.unreachable_tolerance else None
+        self.planned_goal = goal
+        self._plan_start = t
+        self._static = None
+        self._hold = None
+        self._following = True
+        self.plans += 1
+
+    def _background(self, q: np.ndarray, t: float) -> Reference | None:
+        """Background planning at the tick at ``t``: take up a finished plan, give up one over
+        the budget, ask for one for a new goal.  The reference to follow while a plan is being
+        made, or None when the current plan applies."""
+        assert self.goal is not None
+        if self._worker is None:
+            self._worker = PlanWorker(self.model.config, self.config)
+        job = self._job
+        answered = job is not None and self._worker.poll()
+        # The time the plan took (answered), or has taken so far (the worker's start excluded).
+        spent = 0.0 if job is None else job.seconds if answered else (
+            job.elapsed() if self._worker.ready else 0.0)
+        if job is not None and 0.0 < self.budget < spent:
+            self._cancel_job(kill=not answered)  # still running: killed
+            self._replan = False  # given up: nothing is planned until another goal
+            self.refused = (f"planning took longer than the planning budget "
+                            f"({self.budget:g} s)")
+            self._following = False
+            return self._holding(q)
+        if job is not None and answered:
+            self._job = None
+            if isinstance(job.answer, BaseException):
+                raise job.answer  # the planner's error is the tick's, as when planned here
+            assert job.answer is not None
+            ik, paths = job.answer
+            plan = plan_from_ik(self.model, job.q_start, ik, job.config)
+            plan.keep_paths(paths)
+            self._take(plan, job.goal, t)
+            # A newer goal that came meanwhile (_replan set again) is asked for now; the
+            # finished plan is followed until its answer comes.
+            if not self._replan:
+                return None
+        if self.refused is not None:
+            return self._holding(q)
+        if self._job is None and (self._replan or self.plan is None):
+            # One at a time: a goal that comes while one is solved waits for it.
+            self._job = self._worker.submit(self.goal, q, t, self.config)
+            self._replan = False
+        return self._holding(q, t) if self._job is not None else None
+
+    def _holding(self, q: np.ndarray, t: float | None = None) -> Reference:
+        """While a plan is made: the plan being followed (its end held, not counted as the
+        goal), else the pose the robot was at when the plan was asked for."""
+        if self._following and self.plan is not None and t is not None:
+            s = t - self._plan_start
+            if s < self.plan.duration:
+                return self.plan.reference(s)
+        if self._hold is None:
+            at = self.plan.q_goal if self._following and self.plan is not None else q
+            self._hold = Reference(self.model.fkm(at), ZERO_TWIST, ZERO_TWIST,
+                                   q_ref=np.array(at, dtype=float),
+                                   u_ref=np.zeros(self.model.dof - 1), final=False)
+        return self._hold

@@ -1,0 +1,186 @@
+"""Plans made off the control loop: the inverse kinematics in a worker process (issue 25).
+
+A plan's cost is its inverse kinematics (tens of milliseconds) and the forward kinematics of
+its display paths (up to ten); its timing takes a tenth of a millisecond.  The controller node
+in real time hands a goal to a :class:`PlanWorker` and keeps ticking
+(:class:`~whole_body_control.planning.references.ReferenceGenerator` with ``background=True``);
+at the first tick after the answer came the plan is timed again from it (the same plan, made
+in a tenth of a millisecond) and followed.
+
+A process, not a thread: the solver is Python around short compiled and LAPACK calls, and a
+thread running it takes the interpreter from the loop at every one of the loop's own releases
+of it (measured: gaps of 30-55 ms between commands at 100 Hz, against 10 ms).  A process also
+makes a planning budget real: an answer that is late is not waited for, and the process is
+killed and started again, so it costs no more CPU.  It is started at once (building the model
+and loading the compiled kernels takes about a second, before the first goal) and ends with
+its parent: it leaves when its socket closes, which a parent killed with SIGKILL closes too.
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import sys
+import time
+from multiprocessing.connection import Connection
+
+import numpy as np
+
+from whole_body_control.config import ControllerConfig, RobotConfig
+
+__all__ = ["PlanJob", "PlanWorker", "serve"]
+
+
+class PlanJob:
+    """One inverse kinematics being solved: for ``goal`` from ``q_start``, asked for at the
+    tick at ``t``."""
+
+    def __init__(self, number: int, goal: np.ndarray, q_start: np.ndarray, t: float,
+                 config: ControllerConfig) -> None:
+        self.number = number
+        self.config = config
+        self.goal = goal
+        self.q_start = q_start
+        self.t = t
+        self.started = time.perf_counter()
+        #: ``(IKResult, paths)`` (:func:`serve`) or the planner's exception, once it came.
+        self.answer: tuple | BaseException | None = None
+        #: s the worker spent on it (known with the answer).
+        self.seconds = 0.0
+
+    def elapsed(self) -> float:
+        """Wall-clock seconds since the plan was asked for."""
+        return time.perf_counter() - self.started
+
+
+class PlanWorker:
+    """A process that plans one goal at a time for ``robot`` (warmed up on ``config``)."""
+
+    def __init__(self, robot: RobotConfig, config: ControllerConfig) -> None:
+        self.robot = robot
+        self.config = config  # the warm-up's; each job carries its own
+        self._process: subprocess.Popen | None = None
+        self._conn: Connection | None = None
+        self._number = 0
+        self._job: PlanJob | None = None
+        #: Whether the process has built its model (a job's time counts from then).
+        self.ready = False
+        self.start()
+
+    def start(self) -> None:
+        """Start the process (it builds the model and warms its kernels up)."""
+        # A fresh interpreter on one end of a socket pair: no fork of a process with DDS
+        # threads, and no re-import of the caller's main module (multiprocessing's spawn).
+        ours, theirs = socket.socketpair()
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "whole_body_control.planning.worker_main",
+             str(theirs.fileno())],
+            pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
+        theirs.close()
+        self._conn = Connection(ours.detach())
+        self._conn.send((self.robot, self.config))
+        self.ready = False
+
+    def submit(self, goal: np.ndarray, q_start: np.ndarray, t: float,
+               config: ControllerConfig) -> PlanJob:
+        """Ask for the plan to ``goal`` from ``q_start`` under ``config``."""
+        if self._process is None or self._process.poll() is not None:
+            self.start()
+        assert self._conn is not None
+        self._number += 1
+        job = PlanJob(self._number, np.array(goal, dtype=float),
+                      np.array(q_start, dtype=float), t, config)
+        self._job = job
+        self._conn.send((job.number, job.goal, job.q_start, config))
+        self.poll()  # a ready message waiting: the job's time counts from now
+        return job
+
+    def poll(self) -> bool:
+        """Whether the current job has its answer (:attr:`PlanJob.answer`); never blocks."""
+        job, conn = self._job, self._conn
+        if conn is None:
+            return False
+        if job is not None and job.answer is not None:
+            return True
+        try:
+            while conn.poll():
+                number, answer, seconds = conn.recv()
+                if number == 0:  # the process is ready: a waiting job's time starts now
+                    self.ready = True
+                    if job is not None:
+                        job.started = time.perf_counter()
+                elif job is not None and number == job.number:
+                    job.answer, job.seconds = answer, seconds
+        except (EOFError, OSError):
+            code = None if self._process is None else self._process.poll()
+            if job is not None:  # the tick raises it: the node halts, the next plan restarts it
+                job.answer = ValueError(f"the planner's worker process ended (exit code {code})"
+                                        "; it starts again for the next plan")
+            self._process = None
+        return job is not None and job.answer is not None
+
+    def forget(self) -> None:
+        """Drop the current job: its answer, when it comes, is not taken (the process finishes
+        it first; a goal's inverse kinematics takes tens of milliseconds)."""
+        self._job = None
+
+    def abandon(self) -> None:
+        """Give up the current job: the process is killed (it stops computing) and started
+        again for the next goal."""
+        self._job = None
+        self.close()
+        self.start()
+
+    def close(self) -> None:
+        """End the process."""
+        if self._conn is not None:
+            self._conn.close()  # it leaves when its end of the pipe closes
+            self._conn = None
+        if self._process is not None:
+            if self._process.poll() is None:
+                self._process.kill()
+            self._process.wait(timeout=5.0)
+            self._process = None
+
+
+def serve(conn: Connection) -> None:
+    """The worker process: build the model, then answer jobs until the pipe closes.
+
+    An answer is ``(IKResult, paths)``: the inverse kinematics, and the plan's display paths
+    (``{(kind, step): array}``, :meth:`~whole_body_control.planning.plan.WholeBodyPlan.
+    keep_paths`) -- forward kinematics of every pose, milliseconds the tick need not spend.
+    """
+    from whole_body_control.model.whole_body import WholeBody
+    from whole_body_control.planning.ik import solve_ik
+    from whole_body_control.planning.plan import plan_from_ik, warm_up
+
+    # Ctrl-C reaches the whole process group: the node handles it, and its pipe closing ends
+    # this process.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        robot, config = conn.recv()
+    except (EOFError, OSError):
+        return
+    model = WholeBody(robot)
+    warm_up(model, config)  # compile or load the kernels, import Ruckig
+    conn.send((0, None, 0.0))  # ready
+    while True:
+        try:
+            number, goal, q_start, config = conn.recv()
+        except (EOFError, OSError):
+            return  # the node ended (or was killed: its end of the pipe closed)
+        started = time.perf_counter()
+        try:
+            ik = solve_ik(model, goal, q_start[3:])
+            plan = plan_from_ik(model, q_start, ik, config)
+            step = plan.display_step
+            answer: tuple | BaseException = (ik, {
+                ("base", step): plan.base_path(step),
+                ("end_effector", step): plan.end_effector_path(step)})
+        except Exception as exc:  # the node's tick raises it, as if it had planned itself
+            answer = exc
+        try:
+            conn.send((number, answer, time.perf_counter() - started))
+        except OSError:
+            return
