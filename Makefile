@@ -67,6 +67,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 	$(BIN)/python bench/realtime_jitter.py --rate 100
 	$(BIN)/python bench/realtime_jitter.py --rate 500
+	$(BIN)/python bench/goal_stream.py
 	$(BIN)/python bench/recorder_throughput.py
 
 # The committed reference bags (bags/): the thesis's three scenarios in lockstep, each run cut

@@ -9,7 +9,8 @@ sent at rest (the first, and those after a refusal) and away from any goal.
 
 ``goal_flood_command_hz``: no robot; a publisher process sends ``base_pose``, ``joint_states``
 and ``goal_pose`` each at RATE Hz (the goal fixed, or wobbling 1 mm) into the controller; the
-listener counts the commands it sends a second, with their p99 period.
+listener counts the commands it sends a second, with their p99 period; with the controller's
+default executor (events) and with ``executor: single``.
 
     python bench/goal_stream.py [--goals 25] [--every 1.2] [--flood-rates 1000 3000]
 """
@@ -130,11 +131,12 @@ def goal_gaps(goals: int, every: float) -> dict[str, float]:
             "calm_p99": float(np.percentile(calm, 99)), "calm_max": float(calm.max())}
 
 
-def goal_flood(rate: float, seconds: float, wobble: float) -> tuple[float, float, float]:
+def goal_flood(rate: float, seconds: float, wobble: float,
+               executor: str) -> tuple[float, float, float]:
     """(commands per second, p99 period in ms, inputs sent per second and topic) with
     ``base_pose``, ``joint_states`` and ``goal_pose`` each at ``rate`` Hz from a publisher
     process of their own (this one only listens)."""
-    procs = [_node("controller"),
+    procs = [_node("controller", "-p", f"executor:={executor}"),
              popen([sys.executable, __file__, "--publish", str(rate), str(wobble),
                     str(seconds + 6.0)], stdout=subprocess.PIPE, text=True)]
     node = rclpy.create_node("goal_flood_listener")
@@ -222,10 +224,12 @@ def main() -> int:
                   f"max={g['from_rest_max']:.1f}; away from goals p99={g['calm_p99']:.1f} "
                   f"max={g['calm_max']:.1f})")
         for rate in args.flood_rates:
-            for wobble in (0.0, 1e-3):
-                hz, p99, sent = goal_flood(rate, args.flood_seconds, wobble)
-                print(f"goal_flood_command_hz={hz:.1f} inputs_hz={rate:g} (sent {sent:.0f}) "
-                      f"goal={'wobbling 1 mm' if wobble else 'fixed'} p99_period_ms={p99:.1f}")
+            for executor in ("events", "single"):
+                for wobble in (0.0, 1e-3):
+                    hz, p99, sent = goal_flood(rate, args.flood_seconds, wobble, executor)
+                    print(f"goal_flood_command_hz={hz:.1f} inputs_hz={rate:g} (sent {sent:.0f})"
+                          f" goal={'wobbling 1 mm' if wobble else 'fixed'} executor={executor}"
+                          f" p99_period_ms={p99:.1f}")
     finally:
         rclpy.try_shutdown()
     return 0

@@ -15,6 +15,12 @@ Goals go through :class:`~whole_body_control.planning.ReferenceGenerator`: with
 a moving goal (a ``goal_twist`` received within ``goal_twist.timeout``, or a twist estimated from
 successive ``goal_pose`` stamps) is tracked with feed-forward, its pose extrapolated to each tick.
 
+In real time a new goal is planned in a worker process (:mod:`whole_body_control.planning.
+worker`) while the loop keeps ticking on the plan it follows, or holds still; the plan is taken
+up at the first tick after it is ready, and one over ``planning_budget`` is given up (the goal
+refused).  Only the newest ``goal_pose`` is kept (``executor: single`` also keeps inputs
+at several kHz from starving the tick).  Lockstep plans inside the tick (deterministic runs).
+
 Modes: ``waiting`` (no goal or no inputs yet), ``moving``, ``converged`` (the stop criterion
 holds), ``halted`` (stale or invalid input, or an error in the law; zero velocities are sent).
 In ``lockstep`` mode (experiments on sim time) a tick is computed when base pose and joint states
@@ -144,6 +150,11 @@ PARAMETERS = (
           "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
     Param("stuck_action", "continue", "once stuck: continue (keep trying) | stop (hold still "
           "until another goal)", choices=("continue", "stop")),
+    Param("executor", "events", "real time: events (rclpy's events executor: callbacks in "
+          "arrival order, least overhead) | single (the single-threaded executor: a due tick "
+          "runs before queued inputs, so inputs at several kHz do not starve it, but tracking a "
+          "moving goal was 1000x less accurate in a test); lockstep always uses events",
+          read_only=True, choices=("events", "single")),
     Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
           read_only=True),
     Param("reliable_inputs", False, "reliable base_pose/joint_states readers in real time too "
@@ -235,7 +246,7 @@ class ControllerNode(Node):
         self._base_stamp: float | None = None
         self._joints_stamp: float | None = None
         self._reference: Reference | None = None  # the last tick's
-        self._plan_outputs: Iterator[None] | None = None  # the plan's messages still to send
+        self._plan_outputs: Iterator[bool] | None = None  # the plan's messages still to send
         self.ticks = 0
 
         qos = stream_qos(lockstep=self.lockstep, reliable=p["reliable_inputs"])
@@ -605,8 +616,12 @@ class ControllerNode(Node):
         milliseconds to build)."""
         if new_plan:
             self._plan_outputs = self._publish_plan(stamp)
-        if self._plan_outputs is not None and next(self._plan_outputs, None) is None:
-            self._plan_outputs = None
+            if self.lockstep:  # no deadline: all at the plan's tick, as the bag has always had
+                for _sent in self._plan_outputs:
+                    pass
+                self._plan_outputs = None
+        if self._plan_outputs is not None and not next(self._plan_outputs, False):
+            self._plan_outputs = None  # all sent
 
     def _refused_goal(self, t: float) -> bool:
         """Whether the goal is refused at this tick (zero sent, held until another goal): its
@@ -674,7 +689,7 @@ class ControllerNode(Node):
             self.predictor.command(t, 0.0, 0.0)
         self._publish_status(t, None)
 
-    def _publish_plan(self, stamp) -> Iterator[None]:
+    def _publish_plan(self, stamp) -> Iterator[bool]:
         """The new plan's paths and log line, one part each time the generator is advanced
         (the tick calls it once per tick, after its commands)."""
         plan = self.generator.plan
@@ -686,9 +701,9 @@ class ControllerNode(Node):
                 f"{p.kind} {p.amount:+.2f} {'rad' if p.kind == 'turn' else 'm'}"
                 for p in plan.pieces) or "the arm alone, the base stays"))
         self.pub_path.publish(path_msg(plan.end_effector_path(step), stamp, self.frame_id))
-        yield
+        yield True
         self.pub_base_path.publish(path_msg(plan.base_path(step), stamp, self.frame_id))
-        yield
+        yield True
 
     def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
         msg = TwistStamped()
@@ -721,12 +736,10 @@ _stamp = seconds_to_stamp
 
 def main(args: list[str] | None = None) -> int:
     """Console script; ``controller --ros-args --params-file FILE`` and remapping work."""
-    # Lockstep: the events executor (its low cost per callback bounds the lockstep rate).
-    # Real time: the single-threaded one, which runs a due timer first in every wait, so inputs
-    # at thousands of messages a second never queue ahead of the tick (the events executor runs
-    # callbacks in arrival order: at 3 kHz per input the loop fell from 100 Hz to 14 Hz).
+    # The events executor by default (low cost per callback: it bounds the lockstep rate);
+    # ``executor: single`` in real time runs a due timer before the messages waiting.
     return run_node(ControllerNode, args, on_exit=ControllerNode.stop_robot, spec=SPEC,
-                    executor_kind=lambda node: "events" if node.lockstep else "single")
+                    executor_kind=lambda node: "events" if node.lockstep else node.p["executor"])
 
 
 if __name__ == "__main__":
