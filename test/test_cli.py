@@ -40,7 +40,7 @@ Q_ARM = [0.0, 0.1, -1.5, -1.3, 1.3]
 BAGS = REPO / "bags" / "thesis_comparison"
 BIN = Path(sys.executable).parent
 #: Every console script setup.py installs (so that a new one cannot miss these checks).
-EXECUTABLES = tuple(re.findall(r'"(\w+) = whole_body_control\.[\w.]+:main"',
+EXECUTABLES = tuple(re.findall(r'"(\w+) = whole_body_control\.tools\.entry:\w+"',
                                (Path(__file__).resolve().parents[1] / "setup.py").read_text()))
 NODE_MODULES = {"controller", "kinematic_robot", "mujoco_robot", "goal_publisher", "recorder",
                 "replay", "experiment", "visualizer"}
@@ -73,6 +73,43 @@ def params_file(tmp: Path, node: str, body: str, name: str = "params.yaml") -> P
     path.write_text(f"{node}:\n  ros__parameters:\n" + "".join(
         f"    {line}\n" for line in body.splitlines()))
     return path
+
+
+def test_every_console_script_runs_its_programs_main():
+    """setup.py's console scripts are tools/entry.py's, one per program, each the
+    main() of the module it names."""
+    import importlib
+
+    from whole_body_control.tools import entry
+
+    pairs = re.findall(r'"(\w+) = whole_body_control\.tools\.entry:(\w+)"',
+                       (REPO / "setup.py").read_text())
+    assert len(pairs) == 15
+    assert all(script == function for script, function in pairs)
+    assert sorted(entry.SCRIPTS) == sorted(EXECUTABLES)
+    for name, module in entry.SCRIPTS.items():
+        assert callable(getattr(entry, name))
+        assert callable(importlib.import_module(module).main), module
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.3, 0.6])
+def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
+    """Issue 24 item 7: Ctrl-C in a node's first 0.3 s printed a 20-line traceback from the
+    middle of an import.  Through the console scripts' entry, at any moment of the start: no
+    traceback, exit code 0 (or the default SIGINT death before Python is up)."""
+    code = ("import sys; from whole_body_control.tools.entry import controller; "
+            "sys.exit(controller())")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, stdin=subprocess.DEVNULL)
+    try:
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "Traceback" not in out, out
+    assert proc.returncode in (0, -signal.SIGINT), (proc.returncode, out)
 
 
 # ----------------------------------------------------------------------------- --help (item 3)

@@ -1,0 +1,51 @@
+"""The console scripts' entry points (``setup.py``; ``ros2 run whole_body_control NAME`` and
+``.venv/bin/NAME`` land here).
+
+Each imports its program only when run, inside a ``try``: Ctrl-C during those imports (rclpy,
+numpy, the cached numba kernels: a second or more) then ends the program quietly, as Ctrl-C does
+once it runs, with code 0 (nothing had started), instead of a 20-line traceback from the middle
+of an import (issue 24).  This module and its package import nothing heavy.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+__all__ = ["SCRIPTS"]
+
+#: Console script name -> the module whose ``main()`` it runs.
+SCRIPTS = {
+    "controller": "whole_body_control.nodes.controller",
+    "kinematic_robot": "whole_body_control.nodes.kinematic_robot",
+    "mujoco_robot": "whole_body_control.nodes.mujoco_robot",
+    "goal_publisher": "whole_body_control.nodes.goal_publisher",
+    "recorder": "whole_body_control.nodes.recorder",
+    "visualizer": "whole_body_control.nodes.visualizer",
+    "replay": "whole_body_control.nodes.replay",
+    "experiment": "whole_body_control.tools.experiment",
+    "simulate": "whole_body_control.tools.simulate",
+    "study": "whole_body_control.tools.study",
+    "tune": "whole_body_control.tools.tune",
+    "repair_bag": "whole_body_control.tools.repair_bag",
+    "report": "whole_body_control.tools.report",
+    "urdf": "whole_body_control.tools.urdf",
+    "add_tf": "whole_body_control.tools.add_tf",
+}
+
+
+def _entry(module: str) -> Callable[[], int]:
+    def run() -> int:
+        try:
+            main = importlib.import_module(module).main
+        except KeyboardInterrupt:
+            return 0
+        return main()
+
+    run.__name__ = module.rpartition(".")[2]
+    run.__doc__ = f"``{module}.main()``, imported when run (module doc)."
+    return run
+
+
+for _name, _module in SCRIPTS.items():
+    globals()[_name] = _entry(_module)
