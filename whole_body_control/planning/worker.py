@@ -12,7 +12,7 @@ thread running it takes the interpreter from the loop at every one of the loop's
 of it (measured: gaps of 30-55 ms between commands at 100 Hz, against 10 ms).  A process also
 makes a planning budget real: an answer that is late is not waited for, and the process is
 killed and started again, so it costs no more CPU.  It is started at once (building the model
-and loading the compiled kernels takes about a second, before the first goal) and ends with
+and loading the compiled kernels takes one to two seconds, before the first goal) and ends with
 its parent: it leaves when its socket closes, which a parent killed with SIGKILL closes too.
 """
 
@@ -33,7 +33,7 @@ __all__ = ["PlanJob", "PlanWorker", "serve"]
 
 
 class PlanJob:
-    """One inverse kinematics being solved: for ``goal`` from ``q_start``, asked for at the
+    """One plan being made: for ``goal`` from ``q_start`` under ``config``, asked for at the
     tick at ``t``."""
 
     def __init__(self, number: int, goal: np.ndarray, q_start: np.ndarray, t: float,
