@@ -1,12 +1,13 @@
 """The compiled kernels (numba) and the same source run as plain Python (``WBC_JIT=0``) agree.
 
 ``python test/test_jit.py OUT.npz`` runs :func:`closed_loop_commands` and saves them; the test
-runs it in a child with ``WBC_JIT=0`` and compares with its own, compiled, run.
+runs it in two children, compiled and with ``WBC_JIT=0``, and compares their runs.
 """
 
 from __future__ import annotations
 
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -104,15 +105,30 @@ def test_direct_planned_and_moving_references_share_the_compiled_tick():
         assert set(kernel.signatures) == before, law
 
 
+def _blas_pinned_env(**changes: str) -> dict[str, str]:
+    """The environment for a child run with OpenBLAS's kernels pinned on x86.
+
+    The compiled kernels call LAPACK through scipy's OpenBLAS (numba binds
+    ``scipy.linalg.cython_lapack``), the plain-Python ones through numpy's: two builds of
+    OpenBLAS that pick their kernels for the CPU at load time.  On an AVX-512 machine they picked
+    different ones, and the runs parted by 7e-11 after 200 ticks (rounding in the 6 x 6 solve,
+    grown by the loop).  Both children use the same kernels (``OPENBLAS_CORETYPE``), so the test
+    compares the two paths through our source, not two BLAS builds."""
+    env = dict(os.environ, **changes)
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        env["OPENBLAS_CORETYPE"] = "Haswell"
+    return env
+
+
 def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
-    out = tmp_path / "plain.npz"
-    env = dict(os.environ, WBC_JIT="0")
-    subprocess.run([sys.executable, str(Path(__file__)), str(out)], env=env, check=True,
-                   timeout=600)
-    plain = np.load(out)
-    compiled = closed_loop_commands()
-    assert set(compiled) == set(plain.files) == {*CASES, "batch_nonlinear", "batch_linear"}
-    for name in compiled:
+    runs = {}
+    for name, jit in (("compiled", "1"), ("plain", "0")):
+        runs[name] = tmp_path / f"{name}.npz"
+        subprocess.run([sys.executable, str(Path(__file__)), str(runs[name])],
+                       env=_blas_pinned_env(WBC_JIT=jit), check=True, timeout=600)
+    compiled, plain = np.load(runs["compiled"]), np.load(runs["plain"])
+    assert set(compiled.files) == set(plain.files) == {*CASES, "batch_nonlinear", "batch_linear"}
+    for name in compiled.files:
         assert compiled[name].shape == plain[name].shape, name
         assert len(plain[name]) >= 300, name
         # Same source, same IEEE operations in the same order: equal to rounding, in practice
