@@ -54,6 +54,7 @@ setup(
             "recorder = whole_body_control.tools.entry:recorder",
             "visualizer = whole_body_control.tools.entry:visualizer",
             "replay = whole_body_control.tools.entry:replay",
+            "param = whole_body_control.tools.entry:param",
             "experiment = whole_body_control.tools.entry:experiment",
             "simulate = whole_body_control.tools.entry:simulate",
             "study = whole_body_control.tools.entry:study",

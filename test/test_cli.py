@@ -43,7 +43,7 @@ BIN = Path(sys.executable).parent
 EXECUTABLES = tuple(re.findall(r'"(\w+) = whole_body_control\.tools\.entry:\w+"',
                                (Path(__file__).resolve().parents[1] / "setup.py").read_text()))
 NODE_MODULES = {"controller", "kinematic_robot", "mujoco_robot", "goal_publisher", "recorder",
-                "replay", "experiment", "visualizer"}
+                "replay", "experiment", "visualizer", "param"}
 
 
 def command(name: str) -> list[str]:
@@ -84,7 +84,7 @@ def test_every_console_script_runs_its_programs_main():
 
     pairs = re.findall(r'"(\w+) = whole_body_control\.tools\.entry:(\w+)"',
                        (REPO / "setup.py").read_text())
-    assert len(pairs) == 15
+    assert len(pairs) == 16
     assert all(script == function for script, function in pairs)
     assert sorted(entry.SCRIPTS) == sorted(EXECUTABLES)
     for name, module in entry.SCRIPTS.items():
@@ -341,6 +341,43 @@ def test_runtime_parameter_changes_take_effect_or_are_refused_with_a_reason(ros_
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_param_reads_and_changes_a_running_nodes_parameter_without_the_ros2_cli(processes,
+                                                                                 tmp_path):
+    """Issue 24 item 7: the .venv has no ``ros2 param``; ``param`` does its get and set across
+    processes, and a value the node refuses prints the node's own reason (exit 1)."""
+    processes.node("controller", "-r", "__ns:=/r2")
+
+    def param(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+        return run("param", *args, cwd=tmp_path, timeout=timeout + 30.0)
+
+    done = param("set", "/r2/controller", "controller.kv", "2", "--timeout", "60")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert done.stdout.strip() == "/r2/controller: controller.kv = 2"
+    assert param("get", "/r2/controller", "controller.kv").stdout.strip() == "2.0"
+    refused = param("set", "/r2/controller", "controller.kv", "-1")
+    assert refused.returncode == 1
+    line = one_line(refused)
+    assert line.startswith("param: /r2/controller refused controller.kv = -1: "), line
+    assert "controller.kv" in line.split(": ", 2)[2], line  # the node's reason names it
+    assert param("get", "/r2/controller", "controller.kv").stdout.strip() == "2.0"
+    assert param("set", "/r2/controller", "controller.law", "linear").returncode == 0
+    assert param("get", "/r2/controller", "controller.law").stdout.strip() == "linear"
+    assert param("set", "/r2/controller", "stop.threshold", "[1, 0.5]").returncode == 0
+    assert param("get", "/r2/controller", "stop.threshold").stdout.strip() == "[1.0, 0.5]"
+    missing = param("get", "/r2/controller", "controller.kvv")
+    assert missing.returncode == 1
+    assert one_line(missing) == "param: /r2/controller has no parameter controller.kvv"
+    nobody = param("get", "/nobody", "x", "--timeout", "1", timeout=1.0)
+    assert nobody.returncode == 1
+    assert one_line(nobody).startswith("param: no node /nobody answered within 1 s")
+    bad = param("set", "/r2/controller", "controller.kv", "[1,")
+    assert bad.returncode == 2
+    assert "is not YAML" in one_line(bad)
+    usage = param("set", "/r2/controller", "controller.kv")
+    assert usage.returncode == 2
+    assert "set needs a VALUE" in usage.stderr
 
 
 def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):

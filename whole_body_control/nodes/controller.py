@@ -202,6 +202,7 @@ SPEC = NodeSpec(
         "controller --ros-args -p controller.law:=linear",
         "controller --ros-args --params-file my_robot.yaml -r __ns:=/robot1",
         "ros2 param set /controller controller.kv 1.5   # at runtime, validated",
+        "param set /controller controller.kv 1.5        # the same from the .venv (no ros2 CLI)",
     ),
 )
 

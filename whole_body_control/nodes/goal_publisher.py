@@ -153,6 +153,7 @@ SPEC = NodeSpec(
         "goal_publisher --ros-args -p goals_file:=goals.yaml",
         "goal_publisher --ros-args -p \"goal.position:=[1.0, 0.5, 0.3]\"",
         "ros2 param set /goal_publisher goal.position \"[0.8, -0.4, 0.3]\"   # a new goal",
+        "param set /goal_publisher goal.position \"[0.8, -0.4, 0.3]\"        # from the .venv",
     ),
 )
 
@@ -224,8 +225,8 @@ class GoalPublisherNode(Node):
         """The start-up lines: which goals, from where."""
         if not self.goals:
             return ["no goal configured: publishing nothing until goal.position is set "
-                    "(ros2 param set /goal_publisher goal.position \"[x, y, z]\") or the node "
-                    "is started with goals_file"]
+                    "(ros2 param set /goal_publisher goal.position \"[x, y, z]\"; from the .venv: "
+                    "param set ...) or the node is started with goals_file"]
         lines = [f"{len(self.goals)} goal(s) from {self.source}"
                  + (f", the last moving ({self.moving.get('kind', 'velocity')})"
                     if self.moving else "")]

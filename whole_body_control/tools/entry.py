@@ -23,6 +23,7 @@ SCRIPTS = {
     "recorder": "whole_body_control.nodes.recorder",
     "visualizer": "whole_body_control.nodes.visualizer",
     "replay": "whole_body_control.nodes.replay",
+    "param": "whole_body_control.nodes.param",
     "experiment": "whole_body_control.tools.experiment",
     "simulate": "whole_body_control.tools.simulate",
     "study": "whole_body_control.tools.study",

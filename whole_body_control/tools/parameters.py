@@ -100,8 +100,9 @@ def parameters_markdown() -> str:
              "Generated from `config/parameters.yaml` (the robot.* and controller.* schema) and "
              "each node's", "`PARAMETERS` by `python -m whole_body_control.tools.parameters "
              "--write`; the test suite", "checks it is current.  Every node prints the same with "
-             "`--help`.  A runtime change", "(`ros2 param set`, or `Node.set_parameters` from "
-             "Python) goes through the same validation", "as a params file; read-only ones are "
+             "`--help`.  A runtime change", "(`ros2 param set`; in the `.venv`, which has no "
+             "`ros2` command, `param set NODE NAME VALUE`;", "or `Node.set_parameters` from "
+             "Python) goes through the same validation as a params file;", "read-only ones are "
              "fixed at start.", ""]
     for group, title in (("controller", "Control law: `controller.*`"),
                          ("robot", "Robot: `robot.*` (defaults: the default robot, "
