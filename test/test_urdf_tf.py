@@ -152,15 +152,27 @@ def test_an_experiment_bag_shows_the_robot(tmp_path, ros_domain):
 def test_add_tf_adds_the_robot_to_an_existing_bag_in_place(tmp_path, capsys):
     import shutil
 
+    import yaml
+
     from whole_body_control.nodes import replay
     from whole_body_control.records.bag_io import read_metadata
     from whole_body_control.tools import add_tf
 
     bag = tmp_path / "nonlinear"
     shutil.copytree(REPO / "bags" / "thesis_comparison" / "nonlinear", bag)
+    # As rosbag2 records it: the file named NAME_0.mcap, the distribution that recorded it.
+    (bag / "nonlinear.mcap").rename(bag / "nonlinear_0.mcap")
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("nonlinear.mcap", "nonlinear_0.mcap")
+                    .replace("ros_distro: rosbags", "ros_distro: jazzy"))
     before = read_metadata(bag)
     assert add_tf.main([str(bag)]) == 0
     after = read_metadata(bag)
+    info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+    assert info["ros_distro"] == "jazzy"  # it recorded the run; add_tf only added frames
+    assert info["relative_file_paths"] == ["nonlinear_0.mcap"]
+    assert [f["path"] for f in info["files"]] == ["nonlinear_0.mcap"]
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "nonlinear_0.mcap"]
     joints = before["topics"]["/joint_states"]["count"]
     goals = before["topics"]["/goal_pose"]["count"]
     assert after["topics"]["/tf"]["count"] == joints + goals

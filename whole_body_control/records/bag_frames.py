@@ -113,12 +113,39 @@ def add_robot_frames(bag: str | Path, output: str | Path | None = None) -> dict[
     except BaseException:
         shutil.rmtree(work if work is not None else dst, ignore_errors=True)
         raise
+    _keep_origin(src, dst)
     if work is not None:  # the new bag takes the old one's place
         old = work / f"{src.name}.old"
         src.rename(old)
         dst.rename(src)
         shutil.rmtree(work)
     return counts
+
+
+def _keep_origin(src: Path, dst: Path) -> None:
+    """``dst``, the bag written from ``src`` with frames added, keeps what says where ``src``
+    came from: its ``ros_distro`` (the distribution that recorded it, not the writer's
+    ``rosbags``) and, written in place, the name of its one storage file (rosbag2 names it
+    ``NAME_0.mcap``, the writer after the folder), so that nothing pointing at the file breaks."""
+    import yaml
+
+    old_meta, new_meta = src / "metadata.yaml", dst / "metadata.yaml"
+    if not (old_meta.is_file() and new_meta.is_file()):
+        return  # a lone .mcap file: nothing names it but itself
+    key = "rosbag2_bagfile_information"
+    old, tree = yaml.safe_load(old_meta.read_text())[key], yaml.safe_load(new_meta.read_text())
+    new = tree[key]
+    if "ros_distro" in old:
+        new["ros_distro"] = old["ros_distro"]
+    old_files, new_files = old.get("relative_file_paths", []), new["relative_file_paths"]
+    if dst.name == src.name and len(old_files) == len(new_files) == 1 \
+            and old_files[0] != new_files[0]:
+        (dst / new_files[0]).rename(dst / old_files[0])
+        new["relative_file_paths"] = [old_files[0]]
+        for entry in new.get("files", []):
+            if entry.get("path") == new_files[0]:
+                entry["path"] = old_files[0]
+    new_meta.write_text(yaml.safe_dump(tree, sort_keys=False))
 
 
 class _BasePoses:
