@@ -53,7 +53,7 @@ test-jazzy: $(STAMP_JAZZY)
 	$(VENV_JAZZY)/bin/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check whole_body_control test bench
+	$(BIN)/ruff check whole_body_control test bench launch
 	$(BIN)/mypy
 
 clean: clean-jit

@@ -18,6 +18,7 @@ setup(
         ("share/" + package_name + "/config/robots",
          glob("config/robots/*.yaml") + glob("config/robots/*.urdf") + glob("config/robots/*.xml")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     # Everything but ROS itself, which comes with the ROS install (or requirements.txt's PyPI
     # wheels), so that colcon on a ROS machine is not disturbed.  The lower bounds are what

@@ -380,6 +380,43 @@ def test_param_reads_and_changes_a_running_nodes_parameter_without_the_ros2_cli(
     assert "set needs a VALUE" in usage.stderr
 
 
+def test_the_launch_file_starts_installed_executables_with_the_arguments_it_documents():
+    """Issue 24 item 7: a launch file for users who have ``ros2 launch``.  ``launch`` is not
+    installed here, so it is checked by parsing: its arguments and defaults are the ones its
+    doc lists, it starts only executables setup.py installs, imports nothing but launch, and
+    setup.py installs it where ``ros2 launch`` looks."""
+    import ast
+
+    path = REPO / "launch" / "whole_body_control.launch.py"
+    tree = ast.parse(path.read_text())
+    functions = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)]
+    declared = {c.args[0].value: next(k.value.value for k in c.keywords
+                                      if k.arg == "default_value")
+                for c in calls if c.func.id == "DeclareLaunchArgument"}
+    assert declared == {"robot": "kinematic", "params_file": "", "goals_file": "",
+                        "namespace": ""}
+    doc = ast.get_docstring(tree) or ""
+    for name in declared:
+        assert f"\n  {name} " in doc, name
+    robots = next(ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
+                  and any(isinstance(t, ast.Name) and t.id == "ROBOTS" for t in n.targets))
+    assert set(robots) == {"kinematic", "mujoco", "none"}
+    robot_doc = doc.split("\n  robot ")[1].split("\n  params_file ")[0]
+    for robot in robots:
+        assert f"{robot} (" in robot_doc, robot
+    started = {k.value.value for c in calls if c.func.id == "Node" for k in c.keywords
+               if k.arg == "executable" and isinstance(k.value, ast.Constant)}
+    started |= {v for v in robots.values() if v}
+    assert started == {"controller", "kinematic_robot", "mujoco_robot", "goal_publisher"}
+    assert started <= set(EXECUTABLES)
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert {m.split(".")[0] for m in imported} == {"launch", "launch_ros"}
+    assert '("share/" + package_name + "/launch", glob("launch/*.launch.py"))' in (
+        REPO / "setup.py").read_text()
+
+
 def test_kinematic_robot_and_goal_publisher_runtime_parameters(ros_domain):
     from whole_body_control.model.dual_quaternion import translation
     from whole_body_control.nodes.goal_publisher import GoalPublisherNode
