@@ -791,3 +791,19 @@ def test_the_suite_keeps_the_working_tree_clean_after_help(tmp_path):
     after = subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True,
                            text=True).stdout
     assert after == before
+
+
+def test_a_moving_goals_table_says_there_is_no_stop_not_nan(capsys):
+    """Issue 24 item 7: a moving goal has no stop criterion; its table showed ``nan``."""
+    from whole_body_control.tools import simulate
+
+    assert simulate.main(["moving_goal.yaml"]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out.lower()
+    head = next(line for line in out.splitlines() if line.startswith("| run |"))
+    row = next(line for line in out.splitlines() if line.startswith("| nonlinear_line |"))
+    cells = dict(zip((c.strip() for c in head.strip("|").split("|")),
+                     (c.strip() for c in row.strip("|").split("|")), strict=True))
+    assert cells["ticks to stop"] == "—"
+    assert cells["ticks run"] == "3000"
+    assert "— : no stop criterion (a moving goal)" in out

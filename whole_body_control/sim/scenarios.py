@@ -432,7 +432,8 @@ TABLE_LEGEND = (
     "ticks to 0.04: first tick from which ‖vec8(1 − x̃)‖ stays below 0.04, the thesis's "
     "real-robot criterion; the figure to compare with the thesis's iterations (thesis ticks).",
     "ticks to stop: first tick from which the error stays below the scenario's stop threshold; "
-    "ticks run: until that held for its hold ticks (or the time limit), the run's length.",
+    "ticks run: until that held for its hold ticks (or the time limit), the run's length; "
+    "— : no stop criterion (a moving goal).",
     "effort: √∫‖u_f‖² dt over the run, u_f = [ω_r, ω_l, θ̇₁..θ̇ₙ] in rad/s (Table 5.1); "
     "peak wheel: largest |ω| (rad/s); peak 1st s: largest ‖u_f‖ in the first second.",
     "peak accel, peak jerk: largest |du_f/dt|, |d²u_f/dt²| of any wheel or joint, from rest "
@@ -450,6 +451,11 @@ def _not_reached(key: str, m: Mapping[str, Any]) -> str:
     below = (m.get("converged", 1.0) == 1.0 if threshold[key] is None
              else m.get("final_error", 0.0) < threshold[key])
     return "" if below else f"> {m['ticks']:.0f}"
+
+
+def _cell(form: str, value: float) -> str:
+    """A figure, or ``—`` where the run has none (no stop criterion: a moving goal)."""
+    return "—" if math.isnan(value) else form.format(value)
 
 
 def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]],
@@ -477,7 +483,7 @@ def format_table(scenario: Scenario, results: Sequence[Mapping[str, Any]],
         m = r["metrics"]
         th = thesis.get(r["name"], {}) if isinstance(thesis.get(r["name"], {}), Mapping) else {}
         cells = [str(th.get(c[0][1:], "")) if c[0].startswith("@")
-                 else _not_reached(c[0], m) or c[2].format(m.get(c[0], math.nan))
+                 else _not_reached(c[0], m) or _cell(c[2], m.get(c[0], math.nan))
                  for c in cols]
         lines.append(f"| {r['name']} | " + " | ".join(cells) + " |")
     if "nonlinear" in {r["name"] for r in results} and "linear" in {r["name"] for r in results}:
