@@ -807,3 +807,22 @@ def test_a_moving_goals_table_says_there_is_no_stop_not_nan(capsys):
     assert cells["ticks to stop"] == "—"
     assert cells["ticks run"] == "3000"
     assert "— : no stop criterion (a moving goal)" in out
+
+
+def test_a_progress_bar_shows_no_time_left_until_its_rate_means_something():
+    """Issue 24 item 7: the first estimate read ``<15:57:04`` for a run of a minute (the rate of
+    the start, while nodes came up).  The time left shows once 2 % of the work is done and 3 s
+    have passed, then it is the work left at the rate so far."""
+    import io
+
+    from whole_body_control.tools.progress import Bar
+
+    progress = Bar(total=1000, file=io.StringIO(), desc="run", unit="tick")
+    progress.update(1)
+    assert "[00:00<?, " in str(progress)
+    progress.start_t -= 10.0  # 10 s later, 10 of 1000: still too early
+    progress.update(9)
+    assert "<?, " in str(progress)
+    progress.update(490)  # half done in 10 s: 10 s left
+    assert "[00:10<00:10, " in str(progress)
+    progress.close()
