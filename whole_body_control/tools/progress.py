@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import shutil
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, MutableMapping
 from typing import Any
 
 from tqdm import tqdm
@@ -33,7 +33,7 @@ class Bar(tqdm):
         super().__init__(*args, **kwargs)
 
     @property
-    def format_dict(self) -> dict[str, Any]:
+    def format_dict(self) -> MutableMapping[str, Any]:
         """tqdm's fields, and ``eta``: the time left, or ``?`` this early."""
         d = super().format_dict
         total, n, elapsed = d.get("total"), d.get("n", 0), d.get("elapsed", 0.0)
