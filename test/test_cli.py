@@ -545,6 +545,11 @@ def test_verify_refuses_bags_it_cannot_recompute_with_the_reason(tmp_path, capsy
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "records no controller settings" in err
+    changed = _copy_bag(mcap, tmp_path / "changed", {**custom, "settings_changed": "true"})
+    assert replay.main([str(changed), "--verify"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "settings changed during the run" in err
 
 
 def test_replay_remaps_relative_names_and_follows_ros_remapping(processes, tmp_path):

@@ -180,6 +180,73 @@ def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_
     assert replay.main([str(bad), "--verify"]) == 1
 
 
+def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
+    """Issue 24 item 7: ``replay --verify`` refused the recorder's bags ("records no controller
+    settings").  The controller publishes its settings (latched) and the recorder keeps them in
+    the bag's custom_data, so a lockstep run started by hand, without experiment, verifies."""
+    import json
+
+    from whole_body_control.nodes import replay
+
+    bag = tmp_path / "by_hand"
+    ticks = 300
+    processes.node("recorder", "-p", f"output:={bag}", "-p", "use_sim_time:=true",
+                   "-p", "sequence_check:=false")
+    processes.node("goal_publisher", "-p", "goal.position:=[0.8, -0.3, 0.3]")
+    processes.node("controller", "-p", "lockstep:=true", "-p", "use_sim_time:=true",
+                   "-p", "controller.kv:=1.5",  # not the default: the bag must say so
+                   "-p", "lockstep.wait_subscribers:=[wheel_velocities=2, "
+                         "arm_joint_velocities=2, controller_state=1]")
+    robot = processes.node("kinematic_robot", "-p", "lockstep:=true",
+                           "-p", "lockstep.subscribers:=2",
+                           "-p", f"lockstep.max_ticks:={ticks}")
+    with private_node("clock_listener") as (node, ex):
+        now = [0.0]
+        node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(
+            0, m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+        wait_for(lambda: now[0] >= (ticks - 1) * 0.01, 120, f"{ticks} ticks",
+                 poll=lambda: ex.spin_once(timeout_sec=0.05))
+    for proc in reversed(processes.children):  # the recorder last: it takes what is queued
+        processes.stop(proc[1])
+    assert robot.returncode == 0
+    custom = read_metadata(bag)["custom_data"]
+    assert json.loads(custom["gains"])["kv"] == 1.5
+    assert custom["clock"] == "lockstep"
+    assert replay.main([str(bag), "--verify"]) == 0
+
+
+def test_the_recorder_keeps_the_first_settings_and_marks_a_change(processes, tmp_path):
+    """The recorder's custom_data takes the controller's first settings message (where its
+    parameters gave none) and marks a later, different one, which verify then refuses."""
+    import json
+
+    from rclpy.qos import DurabilityPolicy
+    from std_msgs.msg import String
+
+    bag = tmp_path / "settings"
+    recorder = processes.node("recorder", "-p", f"output:={bag}",
+                              "-p", "topics:=[controller_settings]",
+                              "-p", "custom_data:=[clock=given]")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    with private_node("settings_publisher") as (node, ex):
+        pub = node.create_publisher(String, "controller_settings", latched)
+        first = {"gains": json.dumps({"kv": 1.5}), "robot": "{}", "clock": "lockstep"}
+        pub.publish(String(data=json.dumps(first)))
+        wait_for(lambda: pub.get_subscription_count() > 0, 30, "the recorder",
+                 poll=lambda: ex.spin_once(timeout_sec=0.05))
+        pub.wait_for_all_acked()
+        pub.publish(String(data=json.dumps({**first, "gains": json.dumps({"kv": 2.0})})))
+        pub.wait_for_all_acked()
+        processes.stop(recorder)
+    custom = read_metadata(bag)["custom_data"]
+    assert json.loads(custom["gains"]) == {"kv": 1.5}
+    assert custom["clock"] == "given"  # what the parameters gave stays
+    assert custom["settings_changed"] == "true"
+    assert read_metadata(bag)["topics"]["/controller_settings"]["count"] == 2
+    assert "settings changed during the recording" in processes.log("recorder")
+
+
 def test_report_of_recorded_runs(recorded_run, tmp_path):
     from whole_body_control.tools import report
 

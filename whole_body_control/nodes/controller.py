@@ -30,6 +30,7 @@ runs are identical; otherwise a timer ticks at ``1 / controller.period`` on the 
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -44,7 +45,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
@@ -84,6 +85,7 @@ from whole_body_control.nodes.supervision import (
 from whole_body_control.nodes.timing import LoopStats
 from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
+from whole_body_control.records.bag_io import SETTINGS_TOPIC, settings_custom_data
 from whole_body_control.records.state_layout import state_labels, state_vector
 from whole_body_control.sim.runner import StopCriterion
 from whole_body_control.sim.sensing import BasePosePredictor
@@ -194,6 +196,8 @@ SPEC = NodeSpec(
         ("controller_state", "std_msgs/Float64MultiArray", "every tick, labelled entries"),
         ("planned_path", "nav_msgs/Path", "end-effector plan (latched)"),
         ("planned_base_path", "nav_msgs/Path", "base plan (latched)"),
+        (SETTINGS_TOPIC, "std_msgs/String", "the settings as JSON, for replay --verify "
+                                            "(latched, again on each change)"),
         ("cmd_vel", "geometry_msgs/TwistStamped", "with publish_cmd_vel only"),
     ),
     parameters=PARAMETERS,
@@ -272,6 +276,8 @@ class ControllerNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_path = self.create_publisher(Path, "planned_path", latched)
         self.pub_base_path = self.create_publisher(Path, "planned_base_path", latched)
+        self.pub_settings = self.create_publisher(String, SETTINGS_TOPIC, latched)
+        self._publish_settings()
         self._state_labels = state_labels(self.model.config.arm.joint_names)
         self.timer = None if self.lockstep else self.create_timer(self.config.period,
                                                                  self._on_timer)
@@ -326,6 +332,13 @@ class ControllerNode(Node):
             self.law.reconfigure(new)
         self.generator.reconfigure(new)
         self.config = new
+        self._publish_settings()
+
+    def _publish_settings(self) -> None:
+        """The settings a run was computed with (latched: a recorder started later gets them
+        too, and with them ``replay --verify`` recomputes the run)."""
+        self.pub_settings.publish(String(data=json.dumps(settings_custom_data(
+            self.config, self.model.config, lockstep=self.lockstep), sort_keys=True)))
 
     def _apply(self, changes: dict) -> None:
         """Take the node's own parameters (at start and on every accepted runtime change)."""

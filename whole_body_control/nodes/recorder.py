@@ -38,7 +38,7 @@ from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import declare, node_options
 from whole_body_control.nodes.qos import RELIABLE_DEEP
-from whole_body_control.records.bag_io import BagError, BagWriter
+from whole_body_control.records.bag_io import SETTINGS_TOPIC, BagError, BagWriter
 
 __all__ = ["DEFAULT_TOPICS", "PARAMETERS", "SPEC", "RecorderNode", "main"]
 
@@ -55,10 +55,11 @@ DEFAULT_TOPICS = {
     "goal_twist": "geometry_msgs/msg/TwistStamped",
     "planned_path": "nav_msgs/msg/Path",
     "planned_base_path": "nav_msgs/msg/Path",
+    SETTINGS_TOPIC: "std_msgs/msg/String",
 }
 #: Published once per change and latched (transient local): read the same way, so that a
 #: recorder that matched after the publication still gets the last one.
-LATCHED_TOPICS = ("planned_path", "planned_base_path")
+LATCHED_TOPICS = ("planned_path", "planned_base_path", SETTINGS_TOPIC)
 _LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -121,6 +122,9 @@ class RecorderNode(Node):
         except BagError as exc:
             raise ConfigError(f"output: {exc}") from None
         self.output = output
+        self._given = set(custom)  # custom_data the parameters gave: kept as given
+        self._settings: str | None = None  # the controller's first settings message
+        self._settings_changed = False
         self._pending = {}
         self.dropped: dict[str, int] = {}
         self._spans: dict[str, list[int]] = {}
@@ -144,11 +148,18 @@ class RecorderNode(Node):
         self.dropped[resolved] = 0
         self._single_publisher[resolved] = False
 
+        settings = topic == SETTINGS_TOPIC or resolved.endswith("/" + SETTINGS_TOPIC)
+
+        def write(name: str, t: int, data: bytes) -> None:
+            self.bag.write(name, t, data)
+            if settings:
+                self._take_settings(data)
+
         def on_message(data: bytes) -> None:
-            self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
+            write(resolved, self.get_clock().now().nanoseconds, data)
 
         def record_checked(data: bytes, info: dict) -> None:
-            self.bag.write(resolved, self.get_clock().now().nanoseconds, data)
+            write(resolved, self.get_clock().now().nanoseconds, data)
             seq = info.get("publication_sequence_number")
             if seq is not None and self._single_publisher[resolved]:
                 self._sequence(resolved, seq)
@@ -180,6 +191,30 @@ class RecorderNode(Node):
             msg_class, topic, callback,
             _LATCHED_QOS if topic in LATCHED_TOPICS else RELIABLE_DEEP, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))]
+
+    def _take_settings(self, data: bytes) -> None:
+        """The controller's settings go into ``custom_data`` too (where the parameters gave
+        none), so that ``replay --verify`` can recompute a run recorded by hand; a change during
+        the run is marked (``settings_changed``), and verify then refuses the bag."""
+        from rclpy.serialization import deserialize_message
+        from std_msgs.msg import String
+
+        text = deserialize_message(data, String).data
+        if self._settings is None:
+            try:
+                entries = json.loads(text)
+            except ValueError:
+                self.get_logger().warn(f"{SETTINGS_TOPIC}: not JSON, not kept in custom_data")
+                return
+            self._settings = text
+            for key, value in entries.items():
+                if key not in self._given:
+                    self.bag.set_custom_data(str(key), str(value))
+        elif text != self._settings and not self._settings_changed:
+            self._settings_changed = True
+            self.bag.set_custom_data("settings_changed", "true")
+            self.get_logger().warn("the controller's settings changed during the recording: "
+                                   "replay --verify recomputes runs with one setting only")
 
     def _sequence(self, topic: str, seq: int) -> None:
         """Missing = the sequence numbers spanned so far minus the messages received.

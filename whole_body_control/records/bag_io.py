@@ -9,6 +9,7 @@ deserializes a bag; :func:`trajectory_from_bag` rebuilds the controller's per-ti
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Iterable, Iterator, Mapping
@@ -28,14 +29,20 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 
-from whole_body_control.config import RobotConfig, load_robot_config, robot_config_from_flat
+from whole_body_control.config import (
+    ControllerConfig,
+    RobotConfig,
+    load_robot_config,
+    robot_config_from_flat,
+    robot_config_to_flat,
+)
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.records.state_layout import fields_of
 from whole_body_control.sim.runner import Trajectory
 
 __all__ = ["BagError", "BagWriter", "arm_configuration", "base_configuration", "pose_of",
-           "read_messages", "read_metadata", "repair_bag", "robot_config_from_bag", "stamp_ns",
-           "trajectory_from_bag", "trajectory_from_streams"]
+           "read_messages", "read_metadata", "repair_bag", "robot_config_from_bag",
+           "settings_custom_data", "stamp_ns", "trajectory_from_bag", "trajectory_from_streams"]
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -197,6 +204,21 @@ def _bag_information(path: Path) -> dict[str, Any]:
         except Exception:  # a truncated file has no summary: no metadata
             continue
     return {}
+
+
+#: The controller's settings as ``custom_data`` entries (JSON of :func:`settings_custom_data`),
+#: published by the controller (latched) so that a recorder started by hand records them too.
+SETTINGS_TOPIC = "controller_settings"
+
+
+def settings_custom_data(controller: ControllerConfig, robot: RobotConfig, *,
+                         lockstep: bool) -> dict[str, str]:
+    """What a bag's ``custom_data`` records of the controller that ran, from which ``replay
+    --verify`` recomputes its ticks: its settings (``gains``), the robot as it models it
+    (``robot``, flat parameters) and its ``clock`` (``lockstep`` or ``realtime``)."""
+    return {"gains": json.dumps(dataclasses.asdict(controller), sort_keys=True),
+            "robot": json.dumps(robot_config_to_flat(robot), sort_keys=True),
+            "clock": "lockstep" if lockstep else "realtime"}
 
 
 def robot_config_from_bag(custom: Mapping[str, str]) -> RobotConfig:

@@ -81,7 +81,11 @@ def controller_config_from_bag(custom: dict[str, str], path: str | Path = "bag"
     """
     if "gains" not in custom:
         raise BagError(f"{path}: records no controller settings (custom_data 'gains'), so its "
-                       "ticks cannot be recomputed; bags that experiment writes have them")
+                       "ticks cannot be recomputed; bags that experiment writes have them, and "
+                       "so do the recorder's when it records controller_settings")
+    if custom.get("settings_changed") == "true":
+        raise BagError(f"{path}: the controller's settings changed during the run "
+                       "(controller_settings), so its ticks cannot be recomputed with one")
     gains = json.loads(custom["gains"])
     gains.setdefault("reference", "direct")
     gains.setdefault("limit_acceleration", False)  # nor did they limit acceleration

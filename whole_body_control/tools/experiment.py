@@ -46,7 +46,12 @@ from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.nodes.run_watcher import RunWatcher, ros_session
 from whole_body_control.records.bag_frames import add_robot_frames
-from whole_body_control.records.bag_io import BagError, read_metadata, trajectory_from_bag
+from whole_body_control.records.bag_io import (
+    BagError,
+    read_metadata,
+    settings_custom_data,
+    trajectory_from_bag,
+)
 from whole_body_control.records.verify import verify_bag
 from whole_body_control.report.analysis import write_report
 from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
@@ -145,9 +150,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                      "sequence_check": not lockstep,
                      "custom_data": [
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
-            f"gains={json.dumps(dataclasses.asdict(run.controller), sort_keys=True)}",
-            f"robot={json.dumps(controller_robot, sort_keys=True)}",
-            f"clock={'lockstep' if lockstep else 'realtime'}",
+            *(f"{k}={v}" for k, v in settings_custom_data(
+                run.controller, run.controller_robot(scenario), lockstep=lockstep).items()),
             f"package_version={__version__}"]},
     }
 
