@@ -20,6 +20,7 @@ $(STAMP): requirements.txt requirements-dev.txt setup.py
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements-dev.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m whole_body_control.tools.precompile
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -47,6 +48,7 @@ $(STAMP_JAZZY): requirements-jazzy.txt setup.py
 	$(VENV_JAZZY)/bin/python -m pip install --quiet --upgrade pip
 	$(VENV_JAZZY)/bin/python -m pip install --quiet -r requirements-jazzy.txt
 	$(VENV_JAZZY)/bin/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(VENV_JAZZY)/bin/python -m whole_body_control.tools.precompile
 	touch $(STAMP_JAZZY)
 
 test-jazzy: $(STAMP_JAZZY)

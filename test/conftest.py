@@ -41,18 +41,9 @@ def pytest_sessionstart(session):
     """Compile the numba kernels (or load them from the cache) before the first test: a node a
     test starts then finds them cached, as on a robot after its first start, instead of
     compiling for half a minute inside the test's time limits (a fresh clone's first run)."""
-    from whole_body_control.config import load_controller_config
-    from whole_body_control.control import warm_up
-    from whole_body_control.planning import warm_up as warm_up_planner
-    from whole_body_control.sim.batch import simulate
+    from whole_body_control.tools.precompile import precompile
 
-    model = WholeBody.from_yaml()
-    config = load_controller_config()
-    warm_up(model, config)
-    warm_up_planner(model, config)
-    for law in ("nonlinear", "linear"):
-        simulate(model, config.replace(law=law), Q_START, model.fkm(Q_START + 0.1),
-                 max_time=0.05)
+    precompile()
 
 
 def pytest_collection_modifyitems(items):

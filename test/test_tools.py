@@ -143,3 +143,20 @@ def test_simulate_names_a_json_folder_that_does_not_exist_before_it_runs(capsys)
     assert simulate.main(["thesis_comparison.yaml", "--json", "/nonexistent/dir/m.json"]) == 2
     err = capsys.readouterr().err
     assert err == "simulate: --json /nonexistent/dir/m.json: its folder does not exist\n"
+
+
+def test_precompile_fills_the_kernel_cache_and_says_so_without_numba(tmp_path):
+    """Issue 24 item 5: ``make venv`` compiles the kernels at install time (this command), so a
+    first controller start loads them from the cache; without numba it has nothing to do."""
+    import os
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "whole_body_control.tools.precompile"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("precompile: control kernels compiled or loaded"), done.stdout
+    plain = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path,
+                           env=dict(os.environ, WBC_JIT="0"))
+    assert plain.returncode == 0, plain.stderr
+    assert "nothing to compile" in plain.stdout
