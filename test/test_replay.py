@@ -269,7 +269,9 @@ def test_report_of_recorded_runs(recorded_run, tmp_path):
 def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
         recorded_run, processes, tmp_path):
     """The recorded inputs and /clock drive a fresh controller (sim time, lockstep) to the same
-    commands the recorded run sent."""
+    commands the recorded run sent.  At twice the recorded pace: at five times it failed once on
+    a machine loaded well beyond two busy cores (the controller fell behind the replay by more
+    than its readers' 1000 messages, so the oldest were overwritten)."""
     import json
 
     import yaml
@@ -297,7 +299,7 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
         wait_for(lambda: node.count_publishers("wheel_velocities") > 0, 30, "the controller",
                  poll=lambda: ex.spin_once(timeout_sec=0.01))
         processes.start("replay", [sys.executable, "-m", "whole_body_control.nodes.replay",
-                                   str(recorded_run), "--clock", "--rate", "5",
+                                   str(recorded_run), "--clock", "--rate", "2",
                                    "--topics", "base_pose", "joint_states", "goal_pose",
                                    "--wait-for-subscribers", "1"])
         n = len(recorded) - 1  # the recorded run ended with its shutdown zero command
