@@ -270,8 +270,9 @@ def test_replaying_a_lockstep_bag_into_a_controller_reproduces_its_commands(
         recorded_run, processes, tmp_path):
     """The recorded inputs and /clock drive a fresh controller (sim time, lockstep) to the same
     commands the recorded run sent.  At twice the recorded pace: at five times it failed once on
-    a machine loaded well beyond two busy cores (the controller fell behind the replay by more
-    than its readers' 1000 messages, so the oldest were overwritten)."""
+    a machine loaded well beyond two busy cores: 1860 commands never came in 120 s, most likely
+    because the controller fell more than its readers' 1000 messages behind the replay and the
+    oldest were overwritten (not confirmed)."""
     import json
 
     import yaml
