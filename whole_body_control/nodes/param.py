@@ -35,7 +35,7 @@ examples:
   param set /controller controller.law linear
   param set /goal_publisher goal.position "[0.8, -0.4, 0.3]"
   param get /controller controller.kp_bar
-  param get /r1/controller controller.kv --ros-args -r __ns:=/r1
+  param get /robot1/controller controller.kv --timeout 30   # a node in a namespace
 """
 
 

@@ -133,8 +133,10 @@ def _keep_origin(src: Path, dst: Path) -> None:
     if not (old_meta.is_file() and new_meta.is_file()):
         return  # a lone .mcap file: nothing names it but itself
     key = "rosbag2_bagfile_information"
-    old, tree = yaml.safe_load(old_meta.read_text())[key], yaml.safe_load(new_meta.read_text())
-    new = tree[key]
+    old_tree = yaml.safe_load(old_meta.read_text())
+    old = old_tree.get(key, {}) if isinstance(old_tree, dict) else {}
+    tree = yaml.safe_load(new_meta.read_text())
+    new = tree[key]  # rosbags writes it
     if "ros_distro" in old:
         new["ros_distro"] = old["ros_distro"]
     old_files, new_files = old.get("relative_file_paths", []), new["relative_file_paths"]
