@@ -27,6 +27,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
+from whole_body_control.nodes.cli import split_arguments
+
 __all__ = ["main"]
 
 _EPILOG = """\
@@ -40,11 +42,7 @@ examples:
 
 
 def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
-    argv = list(argv)
-    ros_args: list[str] = []
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
+    argv, ros_args = split_arguments(["param", *argv])
     parser = argparse.ArgumentParser(
         prog="param", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_EPILOG)

@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
+from whole_body_control.nodes.cli import split_arguments
 from whole_body_control.nodes.conversions import seconds_to_stamp
 from whole_body_control.nodes.qos import RELIABLE_DEEP
 from whole_body_control.records.bag_io import BagError, read_metadata
@@ -53,11 +54,7 @@ def _message_class(msgtype: str) -> type:
 
 
 def _parse(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
-    argv = list(argv)
-    ros_args: list[str] = []
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
+    argv, ros_args = split_arguments(["replay", *argv])
     parser = argparse.ArgumentParser(
         prog="replay", description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_EPILOG)
