@@ -1,5 +1,5 @@
 # make demo | make test | make bench.  Each target creates .venv on first use.
-# make test-fast: the core and the pure tools (no ROS, nothing slow), well under a minute.
+# make test-fast: the core and the pure tools (no ROS, nothing slow), a few minutes.
 # make test-jazzy: the suite again on the versions a ROS 2 Jazzy user has (.venv-jazzy).
 PYTHON ?= $(shell command -v python3.11 || command -v python3.12 || command -v python3)
 VENV := .venv
