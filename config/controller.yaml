@@ -43,6 +43,12 @@ controller:
   plan_max_reverse: 0.6           # m, longest drive planned backwards (a longer one turns round:
                                   # reversing, the base's heading is unstable under an end-effector
                                   # task, docs/reaching_and_tracking.md)
+  plan_replan_time: 3.0           # s, once a plan has ended, an error above 1e-3 that has not
+                                  # fallen by a tenth for this long plans again from where the
+                                  # robot is (at most 3 times per goal; 0: never): a nonholonomic
+                                  # base left off its plan (by slip, servo lag, or the arm's
+                                  # limits) cannot close a lateral error by feedback
+                                  # (docs/physics.md)
   # Linear law (4.46).
   linear_gain: 0.5                # 1/s, K = linear_gain * I of the linear law (4.46), the thesis's
                                   # K = 0.5 I

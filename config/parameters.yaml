@@ -154,6 +154,15 @@ controller:
     range: [0.0, null]
     description: "longest drive planned backwards (a longer one turns round: reversing, the
       base's heading is unstable under an end-effector task, docs/reaching_and_tracking.md)"
+  plan_replan_time:
+    type: double
+    default: 3.0
+    unit: s
+    range: [0.0, null]
+    description: "once a plan has ended, an error above 1e-3 that has not fallen by a tenth
+      for this long plans again from where the robot is (at most 3 times per goal; 0: never):
+      a nonholonomic base left off its plan (by slip, servo lag, or the arm's limits) cannot
+      close a lateral error by feedback (docs/physics.md)"
   linear_gain:
     law: linear
     type: double

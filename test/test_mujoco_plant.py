@@ -1,7 +1,10 @@
-"""The MuJoCo plant (issue 22 item 2, pure simulation): the Stretch-like MJCF robot with
-velocity servos on its wheels and joints, driven as the kinematic plant is."""
+"""The MuJoCo plant (issue 22 items 2 and 3, pure simulation): robots from their MJCF or URDF
+(or a DH robot's own URDF) with velocity servos on their wheels and joints, driven as the
+kinematic plant is, and what physics does to the controller (docs/physics.md)."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -71,8 +74,8 @@ def test_both_laws_reach_a_goal_in_physics():
 
 def test_a_plant_that_cannot_be_built_is_named(tmp_path):
     urdf_robot = WholeBody(load_robot_config(ROBOTS / "tiago_like.yaml"))
-    with pytest.raises(ConfigError, match=r"needs an MJCF file"):
-        MujocoPlant(urdf_robot, rest_configuration(urdf_robot))
+    with pytest.raises(ConfigError, match=r"the model must be an MJCF file \(.xml\)"):
+        MujocoPlant(urdf_robot, rest_configuration(urdf_robot), ROBOTS / "tiago_like.urdf")
     bad = tmp_path / "bad.yaml"
     bad.write_text((default_config_dir() / "scenarios" / "stretch_like_physics.yaml").read_text()
                    .replace("plant: {type: mujoco}", "plant: {type: gazebo}")
@@ -82,14 +85,152 @@ def test_a_plant_that_cannot_be_built_is_named(tmp_path):
         load_scenario(bad)
 
 
-def test_study_refuses_a_mujoco_scenario_in_one_line(tmp_path, capsys):
-    """study's loop is the compiled kinematic one: it says so rather than run the kinematic
-    plant in the scenario's place (experiment runs it with the mujoco_robot node:
-    test_ros_system)."""
+def test_study_runs_a_mujoco_scenario_and_refuses_a_plant_it_does_not_bring(tmp_path, capsys):
+    """study runs a physics scenario's goals stepwise in MuJoCo (the compiled loop holds the
+    kinematic plant); --plant against a scenario's own plant is refused in one line."""
     from whole_body_control.tools import study
 
-    assert study.main(["--scenario", "stretch_like_physics.yaml", "--output",
-                       str(tmp_path / "s")]) == 2
+    out = tmp_path / "s"
+    assert study.main(["--scenario", "stretch_like_physics.yaml", "--law", "linear",
+                       "--output", str(out)]) == 0
+    table = (out / "study.md").read_text()
+    assert "| law=linear | 2 | 100 % |" in table  # the goal ahead, the one beside
+    capsys.readouterr()
+    assert study.main(["--scenario", "thesis_comparison.yaml", "--plant", "mujoco",
+                       "--output", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
-    assert "study runs the compiled kinematic loop only" in err
+    assert "thesis_comparison's plant is kinematic" in err
+
+
+def _robot(name):
+    return WholeBody(load_robot_config(None if name == "dh" else ROBOTS / f"{name}.yaml"))
+
+
+#: The robots the plant builds: the DH robot (its own URDF), two URDFs, one MJCF.
+PHYSICS_ROBOTS = ["dh", "default_from_urdf", "tiago_like", "stretch_like"]
+
+
+@pytest.mark.parametrize("name", PHYSICS_ROBOTS)
+def test_mujocos_body_poses_are_the_controllers_kinematics(name):
+    """The model MuJoCo compiled (a URDF through MuJoCo's own reader, with the free base and
+    casters added) puts the tip body where the controller's chain puts the end effector, to
+    1e-9, at seeded configurations with the base anywhere."""
+    from whole_body_control.model import dual_quaternion as dq
+    from whole_body_control.model.urdf import EFFECTOR_FRAME
+
+    model = _robot(name)
+    plant = MujocoPlant(model, rest_configuration(model), settle=0.0)
+    tip = plant.mj_model.body(model.config.tip_link or EFFECTOR_FRAME).id
+    rng = np.random.default_rng(22)
+    lo, hi = model.q_min, model.q_max
+    for _ in range(10):
+        q = np.concatenate((rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, 1),
+                            rng.uniform(np.maximum(lo, -3), np.minimum(hi, 3))))
+        plant._place(q)
+        x = model.fkm(q)
+        np.testing.assert_allclose(plant.data.xpos[tip], dq.translation(x), atol=1e-9)
+        r = dq.rotation(x)
+        quat = plant.data.xquat[tip] * np.sign(np.dot(plant.data.xquat[tip], r))
+        np.testing.assert_allclose(quat, r, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["dh", "stretch_like"])
+def test_the_base_rolls_as_its_wheels_turn_while_they_accelerate(name):
+    """The right wheel ramped at 12 rad/s^2 to 3 rad/s, the left held: the base turns as far as
+    its wheels roll (r / 2b of the turned angle) within 10 %.  Without the rotor inertia the
+    plant adds (a light wheel's velocity servo stiffer than the 2 ms step resolves) it turned
+    80 % further."""
+    model = _robot(name)
+    plant = MujocoPlant(model, rest_configuration(model))
+    u = np.zeros(2 + model.n_arm)
+    turned = 0.0
+    for k in range(55):
+        u[0] = min(0.12 * k, 3.0)
+        plant.step(u, 0.01)
+        turned += u[0] * 0.01
+    b = model.config.base
+    expected = turned * b.wheel_radius / (2 * b.half_wheel_separation)
+    assert plant.q[2] == pytest.approx(expected, rel=0.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["dh", "tiago_like", "stretch_like"])
+def test_seeded_goals_are_reached_in_physics(name):
+    """The first goal of each seeded set (ahead, any heading, behind; seed 2026, the study's)
+    reached in MuJoCo within 60 s with the default settings, the kinematic plant's
+    (docs/physics.md has the 50-goal sets)."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.tools.study import Case, fixed_goal_sets, run_case
+
+    model = _robot(name)
+    start = tuple(rest_configuration(model).tolist())
+    config = ControllerConfig()
+    for kind, goal in fixed_goal_sets(("ahead", "any-heading", "behind"), 1, 2026,
+                                      model.config, start):
+        result = run_case(Case(controller=config, robot=model.config, start=start,
+                               plant="mujoco", group=kind, **goal))
+        assert result["reached"] == 1.0, (name, kind, result["final_error"])
+        assert result["peak_wheel_speed"] <= model.config.base.wheel_speed_max + 1e-9
+
+
+def test_replanning_reaches_a_goal_physics_left_the_robot_off():
+    """Stretch-like's third any-heading goal of the study's set (seed 2027): without replanning
+    (plan_replan_time 0) the plan ends with the base off it in physics and feedback alone
+    stalls (the error stays above 1e-2 for the whole 60 s); the default 3 s plans again from
+    where the robot is and reaches it."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.sim.scenarios import goal_set
+    from whole_body_control.tools.study import Case, run_case
+
+    model = _robot("stretch_like")
+    start = rest_configuration(model)
+    q_goal = goal_set(model, start, "any-heading", 3, seed=2027)[2]
+    case = Case(goal=tuple(model.fkm(q_goal).tolist()),
+                controller=ControllerConfig(plan_replan_time=0.0), robot=model.config,
+                start=tuple(start.tolist()), plant="mujoco")
+    stalled = run_case(case)
+    assert stalled["reached"] == 0.0
+    assert stalled["final_error"] > 1e-2
+    replanned = run_case(replace(case, controller=ControllerConfig()))  # the default: 3 s
+    assert replanned["reached"] == 1.0
+
+
+def test_a_controller_on_odometry_reaches_what_it_believes_and_misses_by_the_drift():
+    """The base pose from wheel odometry (sensing: {source: odom}, the node's
+    base_pose_source: odom): the controller converges on the pose it believes, and the true
+    end effector ends off the goal by what the wheels slipped (docs/physics.md's table)."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.control import make_controller
+    from whole_body_control.model import dual_quaternion as dq
+    from whole_body_control.sim.runner import run_closed_loop
+    from whole_body_control.sim.scenarios import goal_set
+
+    model = _robot("tiago_like")
+    start = rest_configuration(model)
+    goal = model.fkm(goal_set(model, start, "any-heading", 1, seed=2026)[0])
+    plant = MujocoPlant(model, start)
+    traj = run_closed_loop(make_controller(model, ControllerConfig()), plant, goal,
+                           max_time=30.0, odometry=True)
+    believed = np.concatenate((plant.odometry_pose, plant.q[3:]))
+    assert dq.error_norm(dq.pose_error(model.fkm(believed), goal)) < 1e-3
+    slipped = np.hypot(*(plant.odometry_pose - plant.q[:3])[:2])
+    assert slipped > 5e-3
+    assert traj.goal_error[-1] > 1e-3  # the trajectory's error is the true one
+    assert dq.error_norm(dq.pose_error(model.fkm(plant.q), goal)) > 1e-3
+
+
+def test_a_scenario_takes_its_base_pose_from_odometry_or_a_tracker_not_both(tmp_path):
+    text = (default_config_dir() / "scenarios" / "stretch_like_physics.yaml").read_text() \
+        .replace("robot: robots/", f"robot: {ROBOTS}/")
+    odom = tmp_path / "odom.yaml"
+    odom.write_text(text + "sensing: {source: odom}\n")
+    assert load_scenario(odom).odometry
+    both = tmp_path / "both.yaml"
+    both.write_text(text + "sensing: {source: odom, rate: 30.0}\n")
+    with pytest.raises(ConfigError, match=r"source: odom takes no tracker keys \(rate\)"):
+        load_scenario(both)
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text(text + "sensing: {source: gps}\n")
+    with pytest.raises(ConfigError, match=r"sensing.source must be tracker or odom"):
+        load_scenario(wrong)

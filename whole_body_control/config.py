@@ -621,6 +621,7 @@ class ControllerConfig:
     plan_jerk_time: float = _default("plan_jerk_time")
     plan_tracking_gain: float = _default("plan_tracking_gain")
     plan_max_reverse: float = _default("plan_max_reverse")
+    plan_replan_time: float = _default("plan_replan_time")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

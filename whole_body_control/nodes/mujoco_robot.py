@@ -17,13 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from whole_body_control.model.base import body_speeds_t
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.kinematic_robot import PARAMETERS as KINEMATIC_PARAMETERS
 from whole_body_control.nodes.kinematic_robot import SPEC as KINEMATIC_SPEC
 from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
 from whole_body_control.nodes.lifecycle import run_node
-from whole_body_control.sim.sensing import unicycle_step_t
 
 __all__ = ["PARAMETERS", "SPEC", "MujocoRobotNode", "main"]
 
@@ -59,25 +57,11 @@ class MujocoRobotNode(KinematicRobotNode):
         from whole_body_control.sim.mujoco_plant import MujocoPlant
 
         model = self.p["model"] or None
-        plant = MujocoPlant(self.model, q0, model)
-        self._odom = plant.q[:3].copy()
-        self._encoders = plant.wheel_positions
-        self._odom_speeds = (0.0, 0.0)
-        return plant
+        return MujocoPlant(self.model, q0, model)
 
     def odometry(self) -> tuple[np.ndarray, float, float]:
-        """Dead reckoning from the wheel encoders since the last step."""
-        wheels = self.plant.wheel_positions
-        if not np.array_equal(wheels, self._encoders):
-            turned = (wheels - self._encoders) / self.last_dt
-            b = self.model.config.base
-            v, w = body_speeds_t(float(turned[0]), float(turned[1]), b.wheel_radius,
-                                 b.half_wheel_separation)
-            x, y, phi = (float(c) for c in self._odom)
-            self._odom = np.array(unicycle_step_t(x, y, phi, v, w, self.last_dt))
-            self._odom_speeds = (v, w)
-            self._encoders = wheels
-        return self._odom.copy(), *self._odom_speeds
+        """Dead reckoning from the wheel encoders (the plant integrates them each step)."""
+        return self.plant.odometry_pose.copy(), *self.plant.odometry_speeds
 
 
 def main(args: list[str] | None = None) -> int:

@@ -12,7 +12,8 @@ from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning.plan import WholeBodyPlan, plan_from_ik, plan_whole_body
 from whole_body_control.planning.worker import PlanJob, PlanWorker
 
-__all__ = ["REPLAN_TOLERANCE", "UNREACHABLE_ERROR", "ReferenceGenerator"]
+__all__ = ["MAX_REPLANS", "REPLAN_TOLERANCE", "STALL_ERROR", "UNREACHABLE_ERROR",
+           "ReferenceGenerator"]
 
 #: A fixed goal that moves less than this (||vec8(1 - x~)||, about 1 cm or 1 degree) keeps the
 #: current plan: a ceiling tracker's noise does not make the controller replan every frame.
@@ -21,6 +22,11 @@ REPLAN_TOLERANCE = 0.01
 #: within the joint limits: the plan's end, the nearest pose, is regulated to instead (the
 #: robot stops there, not driving on for ever).  A reachable goal's is below 1e-9.
 UNREACHABLE_ERROR = 1e-3
+#: ``plan_replan_time``: once a plan has ended, an error above this (||vec8(1 - x~)||, the
+#: convergence threshold) that has not fallen by a tenth for that long plans again from where
+#: the robot is, at most :data:`MAX_REPLANS` times per goal.
+STALL_ERROR = 1e-3
+MAX_REPLANS = 3
 
 
 class ReferenceGenerator:
@@ -68,6 +74,11 @@ class ReferenceGenerator:
         #: goal: a background plan's wait then holds the pose the robot was at).
         self._following = False
         self._hold: Reference | None = None
+        #: Plans made again for the current goal because the error stalled after its plan
+        #: (``plan_replan_time``); the stall watch: since when, and the least error since.
+        self.replans = 0
+        self._stall_since: float | None = None
+        self._stall_best = np.inf
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """New settings; a change of reference mode or of the plan's limits plans anew."""
@@ -128,6 +139,7 @@ class ReferenceGenerator:
             return True
         self.goal = x_goal
         self._goal_time = t
+        self.replans = 0
         self.unreachable = None
         self.refused = None
         self._twist = np.asarray(twist, dtype=float) if moving else None
@@ -174,8 +186,31 @@ class ReferenceGenerator:
                 target = self.goal if self.unreachable is None else self.model.fkm(q_goal)
                 self._static = Reference(target, ZERO_TWIST, ZERO_TWIST, q_ref=q_goal,
                                          u_ref=np.zeros(self.model.dof - 1))
+                self._stall_since, self._stall_best = None, np.inf
+            if self._stalled(q, t):
+                self.replans += 1
+                self._replan = True  # the next tick plans from where the robot is
             return self._static
         return self.plan.reference(s)
+
+    def _stalled(self, q: np.ndarray, t: float) -> bool:
+        """Whether the error to the end of the plan (above :data:`STALL_ERROR`) has not fallen
+        by a tenth for ``plan_replan_time`` s, and a replan is still allowed."""
+        period = self.config.plan_replan_time
+        if period <= 0.0 or self.replans >= MAX_REPLANS or self._job is not None:
+            return False
+        assert self._static is not None
+        error = dq.error_norm(dq.pose_error(self.model.fkm(q), self._static.x_ref))
+        if error <= STALL_ERROR:
+            self._stall_since = None
+            return False
+        if self._stall_since is None or error < 0.9 * self._stall_best:
+            self._stall_since, self._stall_best = t, min(error, self._stall_best)
+            return False
+        if t - self._stall_since < period:
+            return False
+        self._stall_since, self._stall_best = None, np.inf
+        return True
 
     def _take(self, plan: WholeBodyPlan, goal: np.ndarray, t: float) -> None:
         """Follow ``plan`` (made for ``goal``) from the tick at ``t``."""

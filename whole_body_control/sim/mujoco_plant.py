@@ -3,7 +3,18 @@
 positions and body speeds odometry reads), so the runner, scenarios and studies drive either.
 
 The model is the robot's MJCF description (Menagerie style: the base is the free-joint body
-``base_link``), edited with MuJoCo's ``MjSpec`` where it lacks what a driven robot needs:
+``base_link``), or its URDF compiled by MuJoCo (a DH robot's own URDF,
+:func:`~whole_body_control.model.urdf.robot_urdf`, when it has no description), edited with
+MuJoCo's ``MjSpec`` where it lacks what a driven robot needs.  A URDF first gets what it lacks
+for physics (documented estimates, docs/physics.md):
+
+* a free joint on ``base_link`` (a URDF's root is fixed to the world);
+* masses where a link has no ``<inertial>``: its collision geometry (else its visual
+  geometry) at :data:`DENSITY`, and at least 10 g;
+* two frictionless casters (spheres, front and back on the base's centre line, half the wheel
+  separation from the axle), which a URDF of a differential-drive base leaves out.
+
+Then every model gets:
 
 * a floor (a plane in the world) if the file has none;
 * a velocity actuator (``kv`` servo, control range the speed limit) on each wheel joint and each
@@ -11,6 +22,10 @@ The model is the robot's MJCF description (Menagerie style: the base is the free
   used as they are (a velocity actuator takes the command, a position actuator the integrated
   command, as ros2_control's position interface would);
 * a position actuator holding each locked joint at its value;
+* a rotor inertia (``armature``, :data:`ARMATURE`) on each driven joint that has none: the
+  reflected inertia of a geared motor.  Without it a velocity servo on a light wheel is stiffer
+  than the 2 ms step resolves: the base turned and drove 80 % further than its wheels rolled
+  while they accelerated (docs/physics.md), and half the goals were missed;
 * gravity compensation on the arm's bodies (``gravcomp``; servo drives of real arms compensate
   gravity, and a velocity servo alone sags under it), the implicit-fast integrator (stable with
   stiff servos at the model's time step).
@@ -30,14 +45,23 @@ import numpy as np
 import numpy.typing as npt
 
 from whole_body_control.config import ConfigError
+from whole_body_control.model.base import body_speeds_t
 from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.sim.sensing import unicycle_step_t
 
-__all__ = ["JOINT_SERVO_GAIN", "WHEEL_SERVO_GAIN", "MujocoPlant"]
+__all__ = ["ARMATURE", "JOINT_SERVO_GAIN", "WHEEL_SERVO_GAIN", "MujocoPlant"]
 
 #: Velocity-servo gains added where the file has no actuator: N m s/rad on the wheels, N s/m or
 #: N m s/rad on the arm's joints.
 WHEEL_SERVO_GAIN = 20.0
 JOINT_SERVO_GAIN = 50.0
+#: Rotor inertia (kg m^2, or kg on a prismatic joint) given to a driven joint whose file has
+#: none: a geared motor's reflected inertia, of the order of a small robot's wheel drives.
+ARMATURE = 0.05
+#: Density (kg/m^3) of a URDF link's geometry where the link has no <inertial>: solid plastic.
+DENSITY = 1000.0
+#: Radius of the casters added to a URDF robot (m).
+CASTER_RADIUS = 0.015
 #: Position-servo stiffness holding a locked joint (N m/rad or N/m).
 LOCK_GAIN = 500.0
 
@@ -50,8 +74,45 @@ def _mujoco() -> Any:
     return mujoco
 
 
-def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path) -> Any:
-    """Edit ``spec`` into a robot that can be driven (the module's list); its base body."""
+def _urdf_spec(mj: Any, text: str, model: WholeBody) -> Any:
+    """A URDF compiled by MuJoCo into a spec with a free base, masses and casters (module doc)."""
+    cfg = model.config
+    # MuJoCo folds fixed joints away and drops visual geometry by default: the tip link and the
+    # links' shapes (their mass) are needed.
+    compiler = ('<mujoco><compiler discardvisual="false" fusestatic="false" '
+                'strippath="false" balanceinertia="true"/></mujoco>')
+    head = text.find(">", text.find("<robot"))
+    if text.find("<robot") < 0 or head < 0:
+        raise ConfigError("plant: the robot's URDF has no <robot> element")
+    try:
+        spec = mj.MjSpec.from_string(text[:head + 1] + compiler + text[head + 1:])
+    except ValueError as exc:
+        raise ConfigError(f"plant: MuJoCo cannot read the robot's URDF: {exc}") from None
+    base = spec.body(cfg.base_link or "base_link")
+    if base is None:
+        raise ConfigError(f"plant: the URDF has no link {cfg.base_link or 'base_link'!r}")
+    base.add_freejoint()
+    for body in (base, *base.find_all(mj.mjtObj.mjOBJ_BODY)):
+        # MuJoCo gives a link's collision geometry its mass, its visual geometry none: a link
+        # with only visual geometry (the arm's links) gets it from that.
+        if body.mass == 0.0 and not any(g.density > 0.0 for g in body.geoms):
+            for g in body.geoms:
+                g.density = DENSITY
+    spec.compiler.inertiafromgeom = mj.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
+    spec.compiler.boundmass = 0.01
+    spec.compiler.boundinertia = 1e-6
+    b = cfg.base.half_wheel_separation
+    for name, x in (("caster_front", b), ("caster_back", -b)):
+        base.add_geom(name=name, type=mj.mjtGeom.mjGEOM_SPHERE, size=[CASTER_RADIUS, 0, 0],
+                      pos=[x, 0.0, CASTER_RADIUS], friction=[0.0, 0.0, 0.0], condim=1,
+                      priority=1, mass=0.05)
+    return spec
+
+
+def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path,
+              wheel_gain: float = WHEEL_SERVO_GAIN, force_limit: float | None = None) -> Any:
+    """Edit ``spec`` into a robot that can be driven (the module's list); its base body.
+    ``wheel_gain`` and ``force_limit`` (N m, None: none): the wheel servos added."""
     cfg = model.config
     spec.option.integrator = mj.mjtIntegrator.mjINT_IMPLICITFAST
     floors = [g for g in spec.worldbody.geoms if g.type == mj.mjtGeom.mjGEOM_PLANE]
@@ -70,9 +131,12 @@ def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path) -> Any:
     arm = list(cfg.arm.joint_names)
     driven = {a.target for a in spec.actuators}
     for name, limit, gain in (
-            *((w, cfg.base.wheel_speed_max, WHEEL_SERVO_GAIN) for w in wheels),
+            *((w, cfg.base.wheel_speed_max, wheel_gain) for w in wheels),
             *((j, v, JOINT_SERVO_GAIN) for j, v in zip(arm, cfg.arm.joint_velocity_max,
                                                       strict=True))):
+        joint = spec.joint(name)
+        if joint is not None and joint.armature == 0.0:
+            joint.armature = ARMATURE
         if name in driven:
             continue
         act = spec.add_actuator(name=f"{name}_velocity", target=name,
@@ -80,6 +144,9 @@ def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path) -> Any:
         act.set_to_velocity(kv=gain)
         act.ctrllimited = True
         act.ctrlrange = [-float(limit), float(limit)]
+        if force_limit is not None and name in wheels:
+            act.forcelimited = True
+            act.forcerange = [-float(force_limit), float(force_limit)]
     for name, _value in cfg.locked_joints:
         act = spec.add_actuator(name=f"{name}_lock", target=name,
                                 trntype=mj.mjtTrn.mjTRN_JOINT)
@@ -95,19 +162,21 @@ def _drivable(mj: Any, spec: Any, model: WholeBody, source: Path) -> Any:
 
 
 class MujocoPlant:
-    """``model``'s robot in MuJoCo, started at ``q0`` (3 + n,) resting on the floor."""
+    """``model``'s robot in MuJoCo, started at ``q0`` (3 + n,) resting on the floor.
+
+    ``mjcf``: another MJCF file of the robot; ``settle``: seconds of zero commands first;
+    ``wheel_gain`` (N m s/rad) and ``force_limit`` (N m, None: unlimited): the wheel servos the
+    plant adds (the servo-stability measurement of docs/physics.md varies them).
+    """
 
     def __init__(self, model: WholeBody, q0: npt.ArrayLike, mjcf: str | Path | None = None,
-                 settle: float = 0.2) -> None:
+                 settle: float = 0.2, *, wheel_gain: float = WHEEL_SERVO_GAIN,
+                 force_limit: float | None = None) -> None:
         mj = _mujoco()
         self.model = model
         cfg = model.config
-        source = Path(mjcf) if mjcf is not None else Path(cfg.description)
-        if not source.suffix == ".xml" or not source.is_file():
-            raise ConfigError(f"plant: the MuJoCo plant needs an MJCF file (the robot's "
-                              f"description or plant.model), got {str(source) or 'none'}")
-        spec = mj.MjSpec.from_file(str(source))
-        base = _drivable(mj, spec, model, source)
+        spec, source = self._spec(mj, model, mjcf)
+        base = _drivable(mj, spec, model, source, wheel_gain, force_limit)
         wheels, arm = list(cfg.base.wheel_joint_names), list(cfg.arm.joint_names)
         self.mj_model = spec.compile()
         self.data = mj.MjData(self.mj_model)
@@ -141,6 +210,43 @@ class MujocoPlant:
         self._step_zero(settle)
         #: ``(v, w)`` of the base over the last step (m/s, rad/s), from its velocity
         self.body_speeds = (0.0, 0.0)
+        #: Wheel odometry: ``[x, y, phi]`` dead-reckoned from the wheel encoders from where the
+        #: robot settled (it drifts from :attr:`q` where the wheels slip), and ``(v, w)`` over
+        #: the last step
+        self.odometry_pose = self.q[:3].copy()
+        self.odometry_speeds = (0.0, 0.0)
+        self._encoders = self.wheel_positions
+        #: the largest |force| each actuator has applied (N m or N), wheels then arm joints
+        self.peak_force = np.zeros(len(self._ctrl))
+        #: physics steps taken, and those in which some actuator sat at its force range
+        self.steps = 0
+        self.steps_at_force_range = 0
+        m = self.mj_model
+        self._force_cap = np.where(m.actuator_forcelimited[self._ctrl].astype(bool),
+                                   np.abs(m.actuator_forcerange[self._ctrl]).min(axis=1),
+                                   np.inf)
+
+    @staticmethod
+    def _spec(mj: Any, model: WholeBody, mjcf: str | Path | None) -> tuple[Any, Path]:
+        """The spec to edit, and what it was read from: ``mjcf``, else the robot's description
+        (MJCF, or URDF compiled), else a DH robot's own URDF."""
+        cfg = model.config
+        if mjcf is not None:
+            source = Path(mjcf)
+            if source.suffix != ".xml" or not source.is_file():
+                raise ConfigError(f"plant: the model must be an MJCF file (.xml), got {source}")
+            return mj.MjSpec.from_file(str(source)), source
+        text = cfg.description
+        if not text:
+            from whole_body_control.model.urdf import robot_urdf
+
+            return _urdf_spec(mj, robot_urdf(cfg), model), Path("the robot's URDF")
+        if text.lstrip().startswith("<"):
+            return _urdf_spec(mj, text, model), Path("the robot's URDF")
+        source = Path(text)
+        if source.suffix == ".xml":
+            return mj.MjSpec.from_file(str(source)), source
+        return _urdf_spec(mj, source.read_text(), model), source
 
     @property
     def timestep(self) -> float:
@@ -196,15 +302,40 @@ class MujocoPlant:
             # Velocity servos only: the command holds over the tick, MuJoCo steps it whole.
             self._target += u * dt
             d.ctrl[self._ctrl] = u
-            self._mj.mj_step(m, d, steps)
+            for _ in range(steps):
+                self._mj.mj_step(m, d)
+                self._track_force()
         else:
             for _ in range(steps):  # a position servo follows the integrated command
                 self._target += u * h
                 d.ctrl[self._ctrl] = np.where(self._position, self._target, u)
                 self._mj.mj_step(m, d)
+                self._track_force()
+        self._dead_reckon(dt)
         v_world = d.qvel[self._free_v:self._free_v + 3]
         phi = self.q[2]
         # The free joint's angular velocity is in the body frame: its z the yaw rate on flat
         # ground.
         self.body_speeds = (float(math.cos(phi) * v_world[0] + math.sin(phi) * v_world[1]),
                             float(d.qvel[self._free_v + 5]))
+
+    def _track_force(self) -> None:
+        if hasattr(self, "peak_force"):  # not while settling
+            force = np.abs(self.data.actuator_force[self._ctrl])
+            np.maximum(self.peak_force, force, out=self.peak_force)
+            self.steps += 1
+            self.steps_at_force_range += bool(np.any(force >= self._force_cap - 1e-9))
+
+    def _dead_reckon(self, dt: float) -> None:
+        """Odometry: the wheels' turn over the step as the unicycle the controller models."""
+        if not hasattr(self, "_encoders"):
+            return  # settling: odometry starts where the robot rests
+        wheels = self.wheel_positions
+        turned = (wheels - self._encoders) / dt
+        b = self.model.config.base
+        v, w = body_speeds_t(float(turned[0]), float(turned[1]), b.wheel_radius,
+                             b.half_wheel_separation)
+        x, y, phi = (float(c) for c in self.odometry_pose)
+        self.odometry_pose = np.array(unicycle_step_t(x, y, phi, v, w, dt))
+        self.odometry_speeds = (v, w)
+        self._encoders = wheels

@@ -5,7 +5,7 @@ wraps the same plant, so multi-process experiments and pure runs share its math 
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -15,7 +15,25 @@ from whole_body_control.model.base import body_speeds_t
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.sim.sensing import unicycle_step_t
 
-__all__ = ["KinematicPlant", "PlantLimits", "plant_step_t"]
+__all__ = ["KinematicPlant", "Plant", "PlantLimits", "plant_step_t"]
+
+
+class Plant(Protocol):
+    """What the runner drives: :class:`KinematicPlant`, or MuJoCo physics
+    (:class:`~whole_body_control.sim.mujoco_plant.MujocoPlant`)."""
+
+    model: WholeBody
+
+    @property
+    def q(self) -> np.ndarray:
+        """The true configuration ``[x, y, phi, q_1..q_n]``."""
+
+    @property
+    def odometry_pose(self) -> np.ndarray:
+        """``[x, y, phi]`` as wheel odometry has it."""
+
+    def step(self, u_f: np.ndarray, dt: float) -> None:
+        """Apply ``u_f = [w_right, w_left, q_dot...]`` for ``dt`` s."""
 
 
 class KinematicPlant:
@@ -40,6 +58,11 @@ class KinematicPlant:
                                             self.limits)
         self.body_speeds = (v, w)
         self.wheel_positions += wheels * dt
+
+    @property
+    def odometry_pose(self) -> np.ndarray:
+        """Wheel odometry ``[x, y, phi]``: its wheels never slip, so the true pose."""
+        return self.q[:3].copy()
 
 
 class PlantLimits(NamedTuple):

@@ -13,7 +13,7 @@ import numpy as np
 from whole_body_control.control import Controller, Reference, StepResult
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.planning import ReferenceGenerator
-from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.plant import Plant
 from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
 
 __all__ = ["DEFAULT_STOP", "HoldCounter", "Phase", "StopCriterion", "Trajectory",
@@ -167,11 +167,12 @@ def _reference(phase: Phase, generator: ReferenceGenerator, q_seen: np.ndarray, 
     return ref
 
 
-def run_closed_loop(controller: Controller, plant: KinematicPlant,
+def run_closed_loop(controller: Controller, plant: Plant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
                     stop: StopCriterion | None = DEFAULT_STOP,
                     tracker: TrackerModel | None = None,
-                    predictor: BasePosePredictor | None = None) -> Trajectory:
+                    predictor: BasePosePredictor | None = None,
+                    odometry: bool = False) -> Trajectory:
     """Run ``controller`` on ``plant`` through the phases of ``goal``; record every tick.
 
     ``goal`` is a fixed pose (8,) -- one phase with ``stop`` and ``max_time`` -- or a sequence
@@ -181,7 +182,9 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
     controller's ``reference`` mode (planned or direct), as in the node; a moving phase's
     references are used as they are.  With a ``tracker`` the controller sees the base pose as a
     ceiling tracker delivers it (rate, latency, noise; the arm joints stay exact), compensated
-    by ``predictor`` if given; the trajectory records the true configuration.
+    by ``predictor`` if given; with ``odometry`` it sees the base where the plant's wheel
+    odometry puts it (``base_pose_source: odom``; in physics it drifts where the wheels slip).
+    The trajectory records the true configuration.
     """
     if isinstance(goal, np.ndarray) or (len(goal) == 8 and not isinstance(goal[0], Phase)):
         phases: Sequence[Phase] = [Phase(dq.check_unit_dual_quaternion(goal, "goal"), stop,
@@ -202,12 +205,14 @@ def run_closed_loop(controller: Controller, plant: KinematicPlant,
             t = k * T
             q = plant.q.copy()
             q_seen = q if tracker is None else _sensed(q, t, tracker, predictor)
+            if odometry:
+                q_seen = np.concatenate((plant.odometry_pose, q[3:]))
             ref = _reference(phase, generator, q_seen, t, traj)
             res = controller.step(q_seen, ref, t)
             if predictor is not None:
                 v, w = plant.model.base.body_speeds(*res.u_f[:2].tolist())
                 predictor.command(t, float(v), float(w))
-            if tracker is not None:
+            if tracker is not None or odometry:
                 res.x = plant.model.fkm(q)  # the trajectory records the truth
                 res.error_norm = dq.error_norm(dq.pose_error(res.x, ref.x_ref))
             traj.append(q, ref.x_ref, res)

@@ -149,9 +149,16 @@ class Scenario:
                               f"{', '.join(known)}")
         return tuple(r for r in self.runs if r.name in names)
 
+    @property
+    def odometry(self) -> bool:
+        """Whether the controller sees the base through wheel odometry (``sensing: {source:
+        odom}``, the node's ``base_pose_source: odom``)."""
+        return (self.sensing or {}).get("source") == "odom"
+
     def tracker(self) -> tuple[TrackerModel | None, BasePosePredictor | None]:
-        """A fresh tracker model and predictor for one run (None, None: exact sensing)."""
-        if not self.sensing:
+        """A fresh tracker model and predictor for one run (None, None: exact sensing, or the
+        base pose from odometry)."""
+        if not self.sensing or self.odometry:
             return None, None
         s = self.sensing
         tracker = TrackerModel(float(s.get("rate", 30.0)), float(s.get("latency", 0.05)),
@@ -374,7 +381,8 @@ def _run(i: int, run: dict[str, Any], base: ControllerConfig, path: Path) -> Run
     return RunSpec(str(run.get("name", f"run{i}")), ctrl, motion, run_robot)
 
 
-_SENSING_KEYS = {"rate", "latency", "position_std", "heading_std", "seed", "compensation"}
+_SENSING_KEYS = {"rate", "latency", "position_std", "heading_std", "seed", "compensation",
+                 "source"}
 
 
 def _sensing(sensing: Any, path: Path) -> dict[str, Any] | None:
@@ -384,6 +392,13 @@ def _sensing(sensing: Any, path: Path) -> dict[str, Any] | None:
     if not isinstance(sensing, dict) or set(sensing) - _SENSING_KEYS:
         raise ConfigError(f"{path.name}: sensing must be a mapping of "
                           f"{', '.join(sorted(_SENSING_KEYS))}; got {sensing!r}")
+    source = sensing.get("source", "tracker")
+    if source not in ("tracker", "odom"):
+        raise ConfigError(f"{path.name}: sensing.source must be tracker or odom; got {source!r}")
+    if source == "odom" and set(sensing) != {"source"}:
+        raise ConfigError(f"{path.name}: sensing with source: odom takes no tracker keys "
+                          f"({', '.join(sorted(set(sensing) - {'source'}))}): the base pose is "
+                          "the wheel odometry's")
     return sensing
 
 def _positive(value: Any, where: str) -> float:
@@ -419,7 +434,8 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
             phases.append(Phase(p.goal if motion is None else motion.reference, p.stop,
                                 p.max_time))
         tracker, predictor = scenario.tracker()
-        traj = run_closed_loop(controller, plant, phases, tracker=tracker, predictor=predictor)
+        traj = run_closed_loop(controller, plant, phases, tracker=tracker, predictor=predictor,
+                               odometry=scenario.odometry)
         m = metrics(traj, scenario.phases[-1].stop)
         for i, tick in enumerate(traj.phase_converged):
             m[f"phase{i}_converged_tick"] = float("nan") if tick is None else float(tick)

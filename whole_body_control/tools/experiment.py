@@ -126,6 +126,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                        "lockstep": lockstep,
                        "latency_compensation": bool((scenario.sensing or {}).get(
                            "compensation", True)),
+                       "base_pose_source": "odom" if scenario.odometry else "base_pose",
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
                        "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
                        if lockstep else [""],
@@ -160,7 +161,7 @@ def _tracker_params(scenario: Scenario) -> dict[str, Any]:
     """The kinematic robot's stand-in for a scenario's ``sensing:`` (real time only: in
     lockstep the robot publishes exact poses)."""
     s = scenario.sensing or {}
-    if not s:
+    if not s or scenario.odometry:
         return {}
     return {"base_pose_rate": float(s.get("rate", 30.0)), "delay": float(s.get("latency", 0.05)),
             "noise.position_std": float(s.get("position_std", 0.0)),

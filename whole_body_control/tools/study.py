@@ -58,7 +58,7 @@ from whole_body_control.planning import GoalMotion
 from whole_body_control.report.analysis import save_figure
 from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.metrics import metrics
-from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.plant import KinematicPlant, Plant
 from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
 from whole_body_control.sim.scenarios import (
     GOAL_SETS,
@@ -107,6 +107,10 @@ class Case:
     #: the set or scenario the goal comes from, and the grid cell (for the tables)
     group: str = ""
     cell: tuple[tuple[str, Any], ...] = ()
+    #: ``kinematic`` (the compiled loop) or ``mujoco`` (physics, :func:`run_case_stepwise`),
+    #: and the MuJoCo model file (None: the robot's MJCF description)
+    plant: str = "kinematic"
+    plant_model: str | None = None
 
 
 @functools.lru_cache(maxsize=8)
@@ -119,7 +123,12 @@ def run_case(case: Case) -> dict[str, float]:
     summary (seconds, rad/s, rad/s^2; NaN where a figure does not apply): ``reached``,
     ``ticks`` and ``time`` to converge, ``effort`` (Table 5.1), ``peak_command`` (max
     ||u_f||), ``peak_wheel_speed``, ``peak_acceleration``, ``final_error``,
-    ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``."""
+    ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``.  A case in MuJoCo
+    physics runs stepwise (:func:`run_case_stepwise`): the compiled loop has the kinematic
+    plant inside; so does a fixed goal the compiled loop misses while ``plan_replan_time``
+    is on (the compiled loop cannot plan again)."""
+    if case.plant != "kinematic":
+        return run_case_stepwise(case)
     model = _model(case.robot)
     start = np.array(case.start)
     if case.motion is None:
@@ -127,21 +136,35 @@ def run_case(case: Case) -> dict[str, float]:
         run = simulate(model, case.controller, start, np.array(case.goal),
                        max_time=case.max_time, stop=StopCriterion(case.threshold,
                                                                   case.hold_ticks))
+        if run.converged_tick is None and _replans(case.controller):
+            # The compiled loop follows the first plan only; a goal it misses is run again
+            # stepwise, where a stalled error plans anew (plan_replan_time), as in the node.
+            return run_case_stepwise(case)
     else:
         run = simulate(model, case.controller, start, _motion(model, case).reference,
                        max_time=TRACKING_TIME, stop=None)
     return _summary(case, run.converged_tick, run.summary)
 
 
+def _replans(config: ControllerConfig) -> bool:
+    return config.plan_replan_time > 0.0 and config.reference == "planned"
+
+
 def run_case_stepwise(case: Case) -> dict[str, float]:
     """:func:`run_case` through the single-run runner
     (:func:`~whole_body_control.sim.runner.run_closed_loop`, the controller's Python step each
     tick, as the node runs it) and :func:`~whole_body_control.sim.metrics.metrics` on its
-    trajectory: the same summary, computed independently, and slower."""
+    trajectory: the same summary, computed independently, and slower.  On the case's plant
+    (the kinematic one, or MuJoCo physics)."""
     model = _model(case.robot)
     start = np.array(case.start)
     law = make_controller(model, case.controller)
-    plant = KinematicPlant(model, start)
+    if case.plant == "mujoco":
+        from whole_body_control.sim.mujoco_plant import MujocoPlant
+
+        plant: Plant = MujocoPlant(model, start, case.plant_model)
+    else:
+        plant = KinematicPlant(model, start)
     if case.motion is None:
         assert case.goal is not None
         stop = StopCriterion(case.threshold, case.hold_ticks)
@@ -550,6 +573,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--robot", help="robot file (default: config/robot.yaml; e.g. "
                         "config/robots/tiago_like.yaml); the start is the base at the origin "
                         "and the arm mid-range, unless the robot is the default one")
+    parser.add_argument("--plant", choices=("kinematic", "mujoco"),
+                        help="kinematic (default: the compiled loop) or mujoco (physics, the "
+                             "robot's MJCF description; each run stepwise, slower)")
     parser.add_argument("--threshold", type=float,
                         help="||vec8(1 - x~)|| that counts as reached, held 50 ticks (default "
                              "1e-3; with --scenario its first goal's criterion)")
@@ -572,10 +598,11 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
     options: dict[str, Any] = {"threshold": args.threshold or 1e-3, "max_time": args.max_time}
     if args.scenario:
         scenario = load_scenario(args.scenario)
-        if scenario.plant["type"] != "kinematic":
-            raise ConfigError(f"--scenario: {scenario.name}'s plant is "
-                              f"{scenario.plant['type']}; study runs the compiled kinematic "
-                              "loop only (`simulate` runs physics)")
+        if args.plant is not None and args.plant != scenario.plant["type"]:
+            raise ConfigError(f"--plant {args.plant}: {scenario.name}'s plant is "
+                              f"{scenario.plant['type']} (a scenario brings its plant)")
+        options["plant"] = scenario.plant["type"]
+        options["plant_model"] = scenario.plant.get("model")
         robot, base = scenario.robot, scenario.runs[0].controller
         options["start"] = tuple(float(v) for v in scenario.start)
         stop = scenario.phases[0].stop
@@ -588,6 +615,9 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
     else:
         robot = load_robot_config(args.robot)
         base = load_controller_config(args.controller)
+        options["plant"] = args.plant or "kinematic"
+        if options["plant"] == "mujoco":
+            _check_mujoco(robot)
         start: tuple[float, ...] = Q_START
         if args.robot is not None:
             start = tuple(rest_configuration(WholeBody(robot)).tolist())
@@ -606,6 +636,14 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
         print(f"study: {note}", file=sys.stderr)
     cells = grid_cells(args.law, grid)
     return cases_for(goals, cells, base, robot, **options), title
+
+
+def _check_mujoco(robot: RobotConfig) -> None:
+    """Refuse, before any run, a robot the MuJoCo plant cannot build."""
+    from whole_body_control.sim.mujoco_plant import MujocoPlant
+
+    model = WholeBody(robot)
+    MujocoPlant(model, rest_configuration(model), settle=0.0)
 
 
 def law_notes(laws: Sequence[str], names: Sequence[str]) -> list[str]:

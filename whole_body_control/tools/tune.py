@@ -179,6 +179,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="controller parameters for every run, e.g. reference=direct")
     parser.add_argument("--controller", help="controller.yaml-style file to start from")
     parser.add_argument("--robot", help="robot file, as for study (default: config/robot.yaml)")
+    parser.add_argument("--plant", choices=("kinematic", "mujoco"),
+                        help="as for study: kinematic (default) or mujoco (physics, slower)")
     parser.add_argument("--threshold", type=float, help="what counts as converged, as for "
                         "study (default 1e-3; with --scenario its criterion)")
     parser.add_argument("--max-time", type=float, default=60.0)
