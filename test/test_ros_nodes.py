@@ -498,3 +498,71 @@ def test_goal_twist_is_estimated_from_goal_stamps(graph):
     twist = controller.estimator.twist
     linear, _ = dq.velocity_from_body_twist(controller.generator.goal, twist)
     assert linear == pytest.approx([0.1, 0.0, 0.0], abs=0.01)
+
+
+def test_the_ros2_control_params_file_drives_diff_drive_and_joint_group_controllers(
+        ros_domain, monkeypatch):
+    """config/ros2_control.yaml with the remaps docs/ros2_control.md lists: the base command
+    goes out as TwistStamped on the diff_drive_controller's cmd_vel (stamped now, in the base's
+    frame), the arm's as one Float64MultiArray in the JointGroupVelocityController's joint
+    order; joint_states in any order, with joints the controller does not drive, is read by
+    name; and when joint_states stops, both commands go to zero (the timeout a
+    JointGroupVelocityController lacks)."""
+    from geometry_msgs.msg import TwistStamped
+
+    monkeypatch.chdir(REPO)  # the file's robot.description is relative to where it starts
+    args = ["--ros-args", "--params-file", str(REPO / "config" / "ros2_control.yaml"),
+            "-r", "cmd_vel:=/diff_drive_controller/cmd_vel",
+            "-r", "arm_joint_velocities:=/arm_velocity_controller/commands",
+            "-r", "base_pose:=/tracker/pose"]
+    with node_with_helper(ControllerNode, args) as (controller, helper, executor):
+        model = controller.model
+        arm = list(model.config.arm.joint_names)
+        assert len(arm) == 8
+        got: dict[str, list] = {"cmd_vel": [], "arm": []}
+        helper.create_subscription(TwistStamped, "/diff_drive_controller/cmd_vel",
+                                   got["cmd_vel"].append, 50)
+        helper.create_subscription(Float64MultiArray, "/arm_velocity_controller/commands",
+                                   lambda m: got["arm"].append(list(m.data)), 50)
+        tracker = helper.create_publisher(PoseStamped, "/tracker/pose", 10)
+        states = helper.create_publisher(JointState, "/joint_states", 10)
+        goals = helper.create_publisher(PoseStamped, "goal_pose", 10)
+        q = model.rest_configuration()
+        # joint_states as a ros2_control joint_state_broadcaster sends it: every joint, in its
+        # own order.
+        extra = {"wheel_left_joint": 1.0, "head_1_joint": 0.0, "wheel_right_joint": -2.0,
+                 "gripper_left_finger_joint": 0.02}
+        by_name = {**dict(zip(arm, q[3:].tolist(), strict=True)), **extra}
+        order = sorted(by_name, reverse=True)
+        p, r = dq.pose_from_dual_quaternion(model.fkm(q + np.r_[0.6, 0.2, 0.1, np.zeros(8)]))
+        feeding = {"joint_states": True}
+
+        def feed():
+            executor.spin_once(timeout_sec=0.01)
+            now = helper.get_clock().now().to_msg()
+            tracker.publish(pose(*q[:2], 0.0, math.cos(q[2] / 2), 0, 0, math.sin(q[2] / 2),
+                                 stamp=now))
+            if feeding["joint_states"]:
+                states.publish(joints(order, [by_name[n] for n in order], stamp=now))
+            goals.publish(pose(*p, *r, stamp=now))
+
+        wait_for(lambda: any(abs(m.twist.angular.z) + abs(m.twist.linear.x) > 1e-4
+                             for m in got["cmd_vel"]), 20, "a base command", poll=feed)
+        np.testing.assert_array_equal(controller._q_arm, q[3:])  # read by name
+        last = got["cmd_vel"][-1]
+        assert last.header.frame_id == "base_link"
+        sent = rclpy.time.Time.from_msg(last.header.stamp)
+        assert abs((helper.get_clock().now() - sent).nanoseconds) < 1e9
+        assert got["arm"]
+        assert all(len(v) == 8 for v in got["arm"])
+        # joint_states stops: the controller halts and both commands go to zero.
+        feeding["joint_states"] = False
+        wait_for(lambda: controller.mode == "halted", 5, "halted", poll=feed)
+        assert controller.reason == "stale joint_states"
+        got["cmd_vel"].clear()
+        got["arm"].clear()
+        wait_for(lambda: len(got["cmd_vel"]) > 3 and len(got["arm"]) > 3, 5,
+                 "commands while halted", poll=feed)
+        assert all(m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0
+                   for m in got["cmd_vel"][1:])
+        assert all(v == [0.0] * 8 for v in got["arm"][1:])

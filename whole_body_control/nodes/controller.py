@@ -722,7 +722,7 @@ class ControllerNode(Node):
     def _publish_cmd_vel(self, vw: np.ndarray, stamp) -> None:
         msg = TwistStamped()
         msg.header.stamp = stamp
-        msg.header.frame_id = "base_link"
+        msg.header.frame_id = self.model.config.base_link or "base_link"
         msg.twist.linear.x, msg.twist.angular.z = float(vw[0]), float(vw[1])
         if self.pub_cmd_vel is not None:
             self.pub_cmd_vel.publish(msg)
