@@ -15,6 +15,7 @@ from whole_body_control.sim.mujoco_plant import MujocoPlant
 from whole_body_control.sim.scenarios import load_scenario, rest_configuration, run_scenario
 
 ROBOTS = default_config_dir() / "robots"
+REPO = default_config_dir().parent
 
 
 @pytest.fixture(scope="module")
@@ -234,3 +235,29 @@ def test_a_scenario_takes_its_base_pose_from_odometry_or_a_tracker_not_both(tmp_
     wrong.write_text(text + "sensing: {source: gps}\n")
     with pytest.raises(ConfigError, match=r"sensing.source must be tracker or odom"):
         load_scenario(wrong)
+
+
+def test_a_urdf_whose_base_link_is_at_the_axle_stands_on_its_wheels_and_casters():
+    """Many URDFs put base_link at the wheels' axle, not on the floor: the plant stands the
+    base that high, with the casters it adds on the floor, and it rests where it was put."""
+    from whole_body_control.config import robot_config_from_flat
+
+    dh = load_robot_config(None)
+    text = (REPO / "urdf" / "whole_body_robot.urdf").read_text()
+    assert text.count(" 0.036\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/>") == 2  # wheel joints
+    text = text.replace(" 0.036\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/>",
+                        " 0\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/>")
+    model = WholeBody(robot_config_from_flat({
+        "robot.description": text, "robot.tip_link": "end_effector",
+        "robot.arm.joint_names": list(dh.arm.joint_names),
+        "robot.base.wheel_joint_names": ["right_wheel_joint", "left_wheel_joint"],
+        "robot.base.wheel_speed_max": 13.9, "robot.base.wheel_acceleration_max": 25.0}))
+    q0 = rest_configuration(model)
+    plant = MujocoPlant(model, q0)
+    for _ in range(100):
+        plant.step(np.zeros(2 + model.n_arm), 0.01)
+    np.testing.assert_allclose(plant.q, q0, atol=1e-4)
+    assert plant.true_pose[2] == pytest.approx(model.config.base.wheel_radius, abs=1e-3)
+    touching = {plant.mj_model.geom(g).name for c in plant.data.contact[:plant.data.ncon]
+                for g in (c.geom1, c.geom2)}
+    assert {"caster_front", "caster_back"} <= touching

@@ -102,10 +102,15 @@ def _urdf_spec(mj: Any, text: str, model: WholeBody) -> Any:
     spec.compiler.boundmass = 0.01
     spec.compiler.boundinertia = 1e-6
     b = cfg.base.half_wheel_separation
+    # The floor in base_link's frame: a wheel's radius below its axle (the wheel links hang
+    # off the base).
+    axles = [spec.joint(w).parent.pos[2] for w in cfg.base.wheel_joint_names
+             if spec.joint(w) is not None]
+    floor = float(np.mean(axles)) - cfg.base.wheel_radius if axles else 0.0
     for name, x in (("caster_front", b), ("caster_back", -b)):
         base.add_geom(name=name, type=mj.mjtGeom.mjGEOM_SPHERE, size=[CASTER_RADIUS, 0, 0],
-                      pos=[x, 0.0, CASTER_RADIUS], friction=[0.0, 0.0, 0.0], condim=1,
-                      priority=1, mass=0.05)
+                      pos=[x, 0.0, floor + CASTER_RADIUS], friction=[0.0, 0.0, 0.0],
+                      condim=1, priority=1, mass=0.05)
     return spec
 
 
@@ -205,6 +210,7 @@ class MujocoPlant:
                                    and m.actuator_biasprm[a][1] != 0.0 for a in self._ctrl])
         self._locked = [(actuator[f"{name}_lock"], value) for name, value in cfg.locked_joints]
         self._mj = mj
+        self._height = self._base_height([m.jnt_bodyid[joint(w)] for w in wheels])
         self._place(model.check_q(q0))
         self._target = self.data.qpos[np.concatenate((self._wheel_q, self._arm_q))].copy()
         self._step_zero(settle)
@@ -253,12 +259,22 @@ class MujocoPlant:
         """The physics step (s)."""
         return float(self.mj_model.opt.timestep)
 
+    def _base_height(self, wheel_bodies: list[int]) -> float:
+        """How high ``base_link`` stands when the wheels touch the floor (0 when its origin is
+        on the floor, as in these robots; a URDF's base_link is often at the axle)."""
+        d = self.data
+        d.qpos[:] = self.mj_model.qpos0
+        d.qpos[self._free_q:self._free_q + 7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        self._mj.mj_kinematics(self.mj_model, d)
+        axle = float(np.mean(d.xpos[wheel_bodies, 2]))
+        return self.model.config.base.wheel_radius - axle
+
     def _place(self, q: np.ndarray) -> None:
         d = self.data
         d.qpos[:] = self.mj_model.qpos0
         x, y, phi = (float(v) for v in q[:3])
-        d.qpos[self._free_q:self._free_q + 7] = [x, y, 0.0, math.cos(0.5 * phi), 0.0, 0.0,
-                                                 math.sin(0.5 * phi)]
+        d.qpos[self._free_q:self._free_q + 7] = [x, y, self._height, math.cos(0.5 * phi), 0.0,
+                                                 0.0, math.sin(0.5 * phi)]
         d.qpos[self._arm_q] = q[3:]
         d.qvel[:] = 0.0
         for a, value in self._locked:
