@@ -197,7 +197,7 @@ def test_replanning_reaches_a_goal_physics_left_the_robot_off():
     assert replanned["reached"] == 1.0
 
 
-def test_a_controller_on_odometry_reaches_what_it_believes_and_misses_by_the_drift():
+def test_a_controller_on_odometry_reaches_what_it_believes_and_misses_by_the_drift(tmp_path):
     """The base pose from wheel odometry (sensing: {source: odom}, the node's
     base_pose_source: odom): the controller converges on the pose it believes, and the true
     end effector ends off the goal by what the wheels slipped (docs/physics.md's table)."""
@@ -219,6 +219,17 @@ def test_a_controller_on_odometry_reaches_what_it_believes_and_misses_by_the_dri
     assert slipped > 5e-3
     assert traj.goal_error[-1] > 1e-3  # the trajectory's error is the true one
     assert dq.error_norm(dq.pose_error(model.fkm(plant.q), goal)) > 1e-3
+    # The run keeps where the controller saw the base beside the truth, and its animation
+    # draws both.
+    assert len(traj.q_seen) == len(traj.q)
+    assert np.hypot(*(traj.q_seen[-1] - traj.q[-1][:3])[:2]) > 5e-3
+    from PIL import Image
+
+    from whole_body_control.report.animation import animate_run
+
+    gif = animate_run(traj, model, tmp_path / "odom.gif", "odometry", max_frames=4)
+    with Image.open(gif) as image:
+        assert image.n_frames == 4
 
 
 def test_a_scenario_takes_its_base_pose_from_odometry_or_a_tracker_not_both(tmp_path):

@@ -1,6 +1,7 @@
 """Runs as moving pictures: an animated GIF of a recorded or simulated run (matplotlib, Agg).
 
-Each frame shows the robot from above and in 3D -- the base, the arm's links through every DH
+Each frame shows the robot from above and in 3D -- the base (and, where the controller saw
+it elsewhere -- a tracker, wheel odometry -- where it saw it), the arm's links through every DH
 frame (:func:`whole_body_control.model.tf_tree.frame_poses`, the controller's kinematics), the end
 effector's and the goal's frames, the planned and the driven paths -- beside the error to the
 goal (log scale) and the commands, with the time.  GIF, written by Pillow (which matplotlib
@@ -102,6 +103,10 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     for p in traj.planned_paths:
         top.plot(np.asarray(p)[:, 0], np.asarray(p)[:, 1], "-", color="0.6", lw=3, alpha=0.3)
     base_path, = top.plot([], [], "--", color="0.3", lw=1, label="base")
+    # Where the controller saw the base, when that was not the truth (tracker, odometry).
+    seen = np.asarray(traj.q_seen).reshape(-1, 3)  # (0, 3) when it saw the truth
+    seen_path, = top.plot([], [], "-", color="tab:purple", lw=1, alpha=0.8,
+                          label="base as the controller saw it" if len(seen) else None)
     ee_path, = top.plot([], [], "-", color="tab:blue", lw=1.2, label="end effector")
     base_disc = plt.Circle((0, 0), 0.17, color="0.35", alpha=0.5)
     top.add_patch(base_disc)
@@ -156,6 +161,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
         c = chain[i]
         qk = q[k]
         base_path.set_data(q[: k + 1, 0], q[: k + 1, 1])
+        seen_path.set_data(seen[: k + 1, 0], seen[: k + 1, 1])
         shown = ee_ticks <= k
         ee_path.set_data(ee[shown, 0], ee[shown, 1])
         base_disc.center = (qk[0], qk[1])
@@ -177,8 +183,8 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
 
     # Blitting: the axes, ticks and full curves are drawn once; each frame restores them and
     # draws only the moving artists (a full redraw per frame took 0.2 s, mostly tick labels).
-    moving = [base_path, ee_path, base_disc, heading, arm_top, goal_top, arm3d, base3d, ee3d,
-              goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock]
+    moving = [base_path, seen_path, ee_path, base_disc, heading, arm_top, goal_top, arm3d,
+              base3d, ee3d, goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock]
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas

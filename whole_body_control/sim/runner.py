@@ -101,6 +101,9 @@ class Trajectory:
     #: plan made (``reference: planned``), for the report.
     planned_base_paths: list[np.ndarray] = field(default_factory=list)
     planned_paths: list[np.ndarray] = field(default_factory=list)
+    #: Where the controller saw the base ``[x, y, phi]`` each tick, when that is not the truth
+    #: (a tracker's late, noisy pose, or wheel odometry); empty when it saw the truth.
+    q_seen: list[np.ndarray] = field(default_factory=list)
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
         """Record one tick: the configuration, the reference and the step's result."""
@@ -213,6 +216,7 @@ def run_closed_loop(controller: Controller, plant: Plant,
                 v, w = plant.model.base.body_speeds(*res.u_f[:2].tolist())
                 predictor.command(t, float(v), float(w))
             if tracker is not None or odometry:
+                traj.q_seen.append(q_seen[:3].copy())
                 res.x = plant.model.fkm(q)  # the trajectory records the truth
                 res.error_norm = dq.error_norm(dq.pose_error(res.x, ref.x_ref))
             traj.append(q, ref.x_ref, res)
