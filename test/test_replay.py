@@ -215,6 +215,44 @@ def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
     assert replay.main([str(bag), "--verify"]) == 0
 
 
+def test_the_recorder_keeps_the_first_settings_and_marks_a_change(processes, tmp_path):
+    """The recorder's custom_data takes the controller's first settings message (where its
+    parameters gave none) and marks a later, different one, which verify then refuses.  Each
+    step waits for the recorder's own word (its start line, its warning), not for discovery
+    alone: on the Jazzy venv a subscription count seen before the recorder had started once
+    had it stopped while still starting (an empty bag folder, an empty log)."""
+    import json
+
+    from rclpy.qos import DurabilityPolicy
+    from std_msgs.msg import String
+
+    bag = tmp_path / "settings"
+    recorder = processes.node("recorder", "-p", f"output:={bag}",
+                              "-p", "topics:=[controller_settings]",
+                              "-p", "custom_data:=[clock=given]")
+    wait_for(lambda: "recording 1 topics" in processes.log("recorder"), 120,
+             "the recorder's start")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    with private_node("settings_publisher") as (node, ex):
+        pub = node.create_publisher(String, "controller_settings", latched)
+        first = {"gains": json.dumps({"kv": 1.5}), "robot": "{}", "clock": "lockstep"}
+        pub.publish(String(data=json.dumps(first)))
+        wait_for(lambda: pub.get_subscription_count() > 0, 30, "the recorder",
+                 poll=lambda: ex.spin_once(timeout_sec=0.05))
+        pub.wait_for_all_acked()
+        pub.publish(String(data=json.dumps({**first, "gains": json.dumps({"kv": 2.0})})))
+        pub.wait_for_all_acked()
+        wait_for(lambda: "settings changed during the recording" in processes.log("recorder"),
+                 30, "the recorder's warning", poll=lambda: ex.spin_once(timeout_sec=0.05))
+    assert processes.stop(recorder) == 0
+    custom = read_metadata(bag)["custom_data"]
+    assert json.loads(custom["gains"]) == {"kv": 1.5}
+    assert custom["clock"] == "given"  # what the parameters gave stays
+    assert custom["settings_changed"] == "true"
+    assert read_metadata(bag)["topics"]["/controller_settings"]["count"] == 2
+
+
 def test_report_of_recorded_runs(recorded_run, tmp_path):
     from whole_body_control.tools import report
 
