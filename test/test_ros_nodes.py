@@ -468,6 +468,7 @@ def test_a_robot_that_makes_no_progress_is_reported_stuck_and_can_be_stopped(gra
     goal = WholeBody.from_yaml().fkm(np.array([0.2, 0.0, 0.0, *Q0]))
     wait_for(lambda: controller.reason.startswith("stopped (stuck: the error has not fallen"),
              30, "the stop", poll=lambda: _feed(executor, helper, pubs, goal=goal))
+    assert "in 0.5 s" in controller.reason  # the runtime stuck_time (it kept 10 s once)
     assert controller.mode == "waiting"
     assert "error " in controller.reason
     for _ in range(10):  # what was in flight before the stop arrives

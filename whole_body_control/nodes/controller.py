@@ -355,6 +355,8 @@ class ControllerNode(Node):
         if hasattr(self, "generator"):
             self.generator.unreachable_tolerance = p["unreachable_tolerance"]
             self.generator.budget = p["planning_budget"]
+        if hasattr(self, "progress"):  # a runtime change of stuck_time applies at once
+            self.progress.period = p["stuck_time"]
         self.status.status_period = p["status_period"]
         self.goal_twist_timeout = p["goal_twist.timeout"]
         if any(k.startswith("goal_twist.") for k in changes):  # all of them at start
