@@ -213,7 +213,9 @@ class MujocoPlant:
         self._height = self._base_height([m.jnt_bodyid[joint(w)] for w in wheels])
         self._place(model.check_q(q0))
         self._target = self.data.qpos[np.concatenate((self._wheel_q, self._arm_q))].copy()
+        self._settling = True  # no odometry, no force figures while the robot settles
         self._step_zero(settle)
+        self._settling = False
         #: ``(v, w)`` of the base over the last step (m/s, rad/s), from its velocity
         self.body_speeds = (0.0, 0.0)
         #: Wheel odometry: ``[x, y, phi]`` dead-reckoned from the wheel encoders from where the
@@ -336,7 +338,7 @@ class MujocoPlant:
                             float(d.qvel[self._free_v + 5]))
 
     def _track_force(self) -> None:
-        if hasattr(self, "peak_force"):  # not while settling
+        if not self._settling:
             force = np.abs(self.data.actuator_force[self._ctrl])
             np.maximum(self.peak_force, force, out=self.peak_force)
             self.steps += 1
@@ -344,8 +346,8 @@ class MujocoPlant:
 
     def _dead_reckon(self, dt: float) -> None:
         """Odometry: the wheels' turn over the step as the unicycle the controller models."""
-        if not hasattr(self, "_encoders"):
-            return  # settling: odometry starts where the robot rests
+        if self._settling:
+            return  # odometry starts where the robot rests
         wheels = self.wheel_positions
         turned = (wheels - self._encoders) / dt
         b = self.model.config.base
