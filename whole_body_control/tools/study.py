@@ -1,8 +1,8 @@
 """``study``: a controller on many goals at once, crossed with a grid of its parameters.
 
     study [--goals KIND ... | --scenario S | --goals-file F] [--count N] [--seed S]
-          [--law LAW ...] [--grid NAME=V1,V2 ...] [--set NAME=V ...] [--output DIR]
-          [--scheduler ADDRESS] [--workers N]
+          [--law LAW ...] [--grid NAME=V1,V2 ...] [--set NAME=V ...] [--plant P]
+          [--output DIR] [--scheduler ADDRESS] [--workers N]
 
 Goals come from seeded sets by kind (``ahead``, ``any-heading``, ``behind``: goal
 configurations around the robot, :func:`~whole_body_control.sim.scenarios.goal_set`; ``moving``:
@@ -12,7 +12,10 @@ every cell of the grid (laws x parameter values) in the compiled closed loop
 (:func:`~whole_body_control.sim.batch.simulate`: the same kernels the controller node's step runs,
 and the same trajectory as the single-run runner, tick for tick), one run per goal and cell,
 each reduced to a summary: nothing of a run's trajectory is kept, so a study's memory does not
-grow with its length.
+grow with its length.  With ``--plant mujoco`` (or a MuJoCo scenario) each run is MuJoCo
+physics instead, stepped by the single-run runner (docs/physics.md); a fixed goal the compiled
+loop misses while ``plan_replan_time`` is on runs again that way too, since only the stepwise
+runner plans again.
 
 A fixed goal counts as reached when ``||vec8(1 - x~)||`` stays below ``--threshold`` (default
 1e-3) for 50 ticks within ``--max-time`` (default 60 s); a moving goal when its largest error
@@ -108,7 +111,7 @@ class Case:
     group: str = ""
     cell: tuple[tuple[str, Any], ...] = ()
     #: ``kinematic`` (the compiled loop) or ``mujoco`` (physics, :func:`run_case_stepwise`),
-    #: and the MuJoCo model file (None: the robot's MJCF description)
+    #: and the MuJoCo model file (None: the robot's MJCF or URDF, or a DH robot's own URDF)
     plant: str = "kinematic"
     plant_model: str | None = None
 
@@ -574,8 +577,9 @@ def _parser() -> argparse.ArgumentParser:
                         "config/robots/tiago_like.yaml); the start is the base at the origin "
                         "and the arm mid-range, unless the robot is the default one")
     parser.add_argument("--plant", choices=("kinematic", "mujoco"),
-                        help="kinematic (default: the compiled loop) or mujoco (physics, the "
-                             "robot's MJCF description; each run stepwise, slower)")
+                        help="kinematic (default: the compiled loop) or mujoco (MuJoCo physics "
+                             "of the robot's MJCF or URDF; each run stepwise, slower; "
+                             "docs/physics.md)")
     parser.add_argument("--threshold", type=float,
                         help="||vec8(1 - x~)|| that counts as reached, held 50 ticks (default "
                              "1e-3; with --scenario its first goal's criterion)")
