@@ -228,3 +228,40 @@ def test_a_mujoco_scenario_across_processes_equals_the_pure_simulation(processes
     # dead reckoning would put it metres off.  (Paired by stamp: a bag may end with one topic's
     # last message and not the other's.)
     assert 1e-3 < drift < 1.0
+
+
+def test_a_controller_on_odometry_across_processes_records_and_verifies(processes, tmp_path):
+    """``sensing: {source: odom}``: experiment runs the controller with ``base_pose_source:
+    odom`` on the mujoco_robot's wheel encoders (the robot starts its lockstep on that
+    subscription: it waited for base_pose's for ever once); the bag says where the controller
+    took its base pose from, and verify recomputes the run from the recorded odometry (from
+    base_pose it differed by 0.07 rad/s)."""
+    from whole_body_control.config import default_config_dir
+    from whole_body_control.records.verify import verify_bag
+
+    scenario = tmp_path / "odom_physics.yaml"
+    scenario.write_text(f"""
+name: odom_physics
+robot: {default_config_dir() / "robots" / "stretch_like.yaml"}
+plant: {{type: mujoco}}
+sensing: {{source: odom}}
+start: [0.0, 0.0, 0.0, 0.5, 0.25, 1.125, -0.505, 0.0]
+phases:
+  - goal: {{configuration: [0.9, 0.3, 0.3, 0.7, 0.35, 1.0, -0.3, 0.2]}}
+    stop: {{threshold: 1.0e-3, hold_ticks: 50}}
+    max_time: 20.0
+runs:
+  - {{name: linear, controller: {{law: linear}}}}
+""")
+    out = tmp_path / "exp"
+    got = run_experiment_cli(processes, out, str(scenario))["odom_physics"]["linear"]
+    assert got["final_error"] < 1e-3  # as the controller saw it
+    bag = out / "odom_physics" / "linear"
+    assert read_metadata(bag)["custom_data"]["base_pose_source"] == "odom"
+    assert verify_bag(bag).ok(1e-9)
+    poses = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose.position
+             for _topic, _t, m in read_messages(bag, ["base_pose"])}
+    odom = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose.pose.position
+            for _topic, _t, m in read_messages(bag, ["odom"])}
+    last = max(set(poses) & set(odom))
+    assert math.hypot(poses[last].x - odom[last].x, poses[last].y - odom[last].y) > 1e-4

@@ -338,7 +338,8 @@ class ControllerNode(Node):
         """The settings a run was computed with (latched: a recorder started later gets them
         too, and with them ``replay --verify`` recomputes the run)."""
         self.pub_settings.publish(String(data=json.dumps(settings_custom_data(
-            self.config, self.model.config, lockstep=self.lockstep), sort_keys=True)))
+            self.config, self.model.config, lockstep=self.lockstep,
+            base_pose_source=self.base_pose_source), sort_keys=True)))
 
     def _apply(self, changes: dict) -> None:
         """Take the node's own parameters (at start and on every accepted runtime change)."""

@@ -15,9 +15,9 @@ stamps) and ``joint_states`` (arm and wheel joints).
   (stamped at capture time, as a tracker stamps its frames).
 * ``lockstep``: this node owns ``/clock``.  It publishes the state of tick k at t = k T and
   waits for the controller's commands for that tick before integrating and advancing, so the loop
-  runs as fast as the processes allow and is repeatable.  It starts once ``base_pose`` and
-  ``joint_states`` have ``lockstep.subscribers`` subscribers each, and republishes the current
-  tick if nothing answers within ``lockstep.resend`` s (a late joiner).
+  runs as fast as the processes allow and is repeatable.  It starts once ``base_pose`` (or
+  ``odom``) and ``joint_states`` have ``lockstep.subscribers`` subscribers each, and republishes
+  the current tick if nothing answers within ``lockstep.resend`` s (a late joiner).
 """
 
 from __future__ import annotations
@@ -85,7 +85,8 @@ PARAMETERS = (
     Param("command_timeout", 0.5, "s: older commands count as zero (real time)", low=0.0),
     Param("lockstep", False, "own /clock and advance only when commands arrive",
           read_only=True),
-    Param("lockstep.subscribers", 1, "start once base_pose and joint_states have this many",
+    Param("lockstep.subscribers", 1, "start once base_pose (or odom) and joint_states have "
+          "this many",
           read_only=True, low=0),
     Param("lockstep.max_ticks", 0, "stop advancing after this many ticks (0: never)", low=0),
     Param("lockstep.resend", 0.2, "s (wall): republish the tick if no command came", low=0.0),
@@ -259,8 +260,11 @@ class KinematicRobotNode(Node):
     def _lockstep_watchdog(self) -> None:
         if not self._started:
             need = int(self.p["lockstep.subscribers"])
-            if (self.pub_pose.get_subscription_count() >= need
-                    and self.pub_joints.get_subscription_count() >= need):
+            # The base pose goes to a controller as base_pose or, with its
+            # base_pose_source: odom, as odom: either counts.
+            base = max(self.pub_pose.get_subscription_count(),
+                       self.pub_odom.get_subscription_count())
+            if base >= need and self.pub_joints.get_subscription_count() >= need:
                 self._started = True
                 self._publish_state()
             return

@@ -212,13 +212,16 @@ SETTINGS_TOPIC = "controller_settings"
 
 
 def settings_custom_data(controller: ControllerConfig, robot: RobotConfig, *,
-                         lockstep: bool) -> dict[str, str]:
+                         lockstep: bool, base_pose_source: str = "base_pose"
+                         ) -> dict[str, str]:
     """What a bag's ``custom_data`` records of the controller that ran, from which ``replay
     --verify`` recomputes its ticks: its settings (``gains``), the robot as it models it
-    (``robot``, flat parameters) and its ``clock`` (``lockstep`` or ``realtime``)."""
+    (``robot``, flat parameters), its ``clock`` (``lockstep`` or ``realtime``) and where it took
+    the base pose from (``base_pose_source``: the ``base_pose`` topic or ``odom``)."""
     return {"gains": json.dumps(dataclasses.asdict(controller), sort_keys=True),
             "robot": json.dumps(robot_config_to_flat(robot), sort_keys=True),
-            "clock": "lockstep" if lockstep else "realtime"}
+            "clock": "lockstep" if lockstep else "realtime",
+            "base_pose_source": base_pose_source}
 
 
 def robot_config_from_bag(custom: Mapping[str, str]) -> RobotConfig:
@@ -235,8 +238,9 @@ def stamp_ns(msg: Any) -> int:
 
 
 def base_configuration(msg: Any) -> np.ndarray:
-    """``[x, y, phi]`` of a recorded planar base pose (PoseStamped)."""
-    o, p = msg.pose.orientation, msg.pose.position
+    """``[x, y, phi]`` of a recorded planar base pose (PoseStamped, or Odometry's pose)."""
+    pose = msg.pose.pose if hasattr(msg, "twist") else msg.pose  # nav_msgs/Odometry
+    o, p = pose.orientation, pose.position
     return np.array([p.x, p.y, 2.0 * math.atan2(o.z, o.w)])
 
 

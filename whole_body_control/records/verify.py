@@ -1,6 +1,8 @@
 """Check a recorded run against the controller library: ``replay BAG --verify``.
 
-The recorded inputs (``base_pose``, ``joint_states``, ``goal_pose``, in recorded order) are fed
+The recorded inputs (``base_pose`` -- or ``odom``, where the bag's ``custom_data`` says the
+controller took its base pose from odometry --, ``joint_states``, ``goal_pose``, in recorded
+order) are fed
 to the control law tick by tick with the parameters stored in the bag's ``custom_data`` (gains
 and robot; the package defaults where a bag has none), and the commands it computes are compared
 with the recorded ``wheel_velocities`` and ``arm_joint_velocities``.  A tick is where the
@@ -122,7 +124,9 @@ def verify_bag(path: str | Path) -> VerifyResult:
     robot = robot_config_from_bag(custom)
     config = controller_config_from_bag(custom, path)
     model = WholeBody(robot)
-    run = _read_run(path, list(robot.arm.joint_names))
+    # A controller with base_pose_source: odom took the base pose from odometry.
+    base_topic = "odom" if custom.get("base_pose_source") == "odom" else "base_pose"
+    run = _read_run(path, list(robot.arm.joint_names), base_topic)
     computed, problems = _recompute(path, run, make_controller(model, config),
                                     ReferenceGenerator(model, config))
     if not computed and not problems:
@@ -152,14 +156,16 @@ class _RecordedRun:
         return distinct
 
 
-def _read_run(path: str | Path, names: list[str]) -> _RecordedRun:
-    """The recorded run.  Topics are matched by stamps, not by their order in the bag: under
-    sim time a tick's state and its commands are recorded with the same timestamp, in no
-    defined order."""
+def _read_run(path: str | Path, names: list[str], base_topic: str = "base_pose"
+              ) -> _RecordedRun:
+    """The recorded run, its base pose from ``base_topic`` (``base_pose`` or ``odom``).  Topics
+    are matched by stamps, not by their order in the bag: under sim time a tick's state and its
+    commands are recorded with the same timestamp, in no defined order."""
     run = _RecordedRun()
     columns: tuple[int | None, int | None, int | None] | None = None
-    for topic, t_rec, msg in read_messages(path, TOPICS):
-        if topic == "base_pose":
+    topics = [base_topic if t == "base_pose" else t for t in TOPICS]
+    for topic, t_rec, msg in read_messages(path, topics):
+        if topic == base_topic:
             run.bases[stamp_ns(msg)] = base_configuration(msg)
         elif topic == "joint_states":
             arm = arm_configuration(msg, names)

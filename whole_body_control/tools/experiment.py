@@ -152,7 +152,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                      "custom_data": [
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             *(f"{k}={v}" for k, v in settings_custom_data(
-                run.controller, run.controller_robot(scenario), lockstep=lockstep).items()),
+                run.controller, run.controller_robot(scenario), lockstep=lockstep,
+                base_pose_source="odom" if scenario.odometry else "base_pose").items()),
             f"package_version={__version__}"]},
     }
 
