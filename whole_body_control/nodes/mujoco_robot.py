@@ -7,7 +7,7 @@ physics runs at the model's step, several steps per ``period``.  ``base_pose`` i
 true planar pose (as a tracker sees it, with the tracker options of ``kinematic_robot``);
 ``odom`` is wheel odometry from the wheel encoders, integrated on the exact arc of each step,
 so it drifts from the true pose where the wheels slip.  The model: ``model`` (an MJCF file) or
-the robot's MJCF description.
+the robot's description (MJCF, or URDF compiled by MuJoCo; a DH robot's own URDF).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ __all__ = ["PARAMETERS", "SPEC", "MujocoRobotNode", "main"]
 
 PARAMETERS = (
     *KINEMATIC_PARAMETERS,
-    Param("model", "", "MJCF file of the robot (empty: the robot's MJCF description)",
+    Param("model", "", "MJCF file of the robot (empty: its description, MJCF or URDF)",
           read_only=True),
 )
 
