@@ -129,6 +129,9 @@ PARAMETERS = (
     Param("frame_id", "world", "frame of goal_pose when no goals_file is given",
           read_only=True),
     Param("rate", 10.0, "Hz, republication rate", read_only=True, low=1e-3, high=1000.0),
+    Param("wait_subscribers", 0, "publish nothing until goal_pose has this many subscribers "
+          "(experiment: the controller and the recorder, so the bag has the first goal the "
+          "controller used)", read_only=True, low=0),
 )
 
 SPEC = NodeSpec(
@@ -247,8 +250,11 @@ class GoalPublisherNode(Node):
         return x
 
     def publish_goal(self) -> None:
-        """Publish the goal due now (nothing without one)."""
+        """Publish the goal due now (nothing without one, or before ``wait_subscribers``
+        subscribers have matched)."""
         if not self.goals:
+            return
+        if self.pub.get_subscription_count() < int(self.p["wait_subscribers"]):
             return
         now = self.get_clock().now()
         if self._t0 is None:

@@ -141,9 +141,13 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                if scenario.plant["type"] == "mujoco" else {})},
         # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
         # stays off /clock, whose message every tick would slow the loop.
+        # The first goal goes out once the controller and the recorder both listen: a moving
+        # goal's first sample, missed by a recorder that matched late, once left the bag
+        # without the goal the controller's first tick used (verify then missed by 6e-5).
         "goal_publisher": {**robot, "goals_file": str(goals_file),
                            "use_sim_time": lockstep and run.phases(scenario)[-1].motion
-                           is not None},
+                           is not None,
+                           "wait_subscribers": 1 + ("goal_pose" in recorded)},
         # In lockstep the bag is verified tick by tick, a stricter check than the recorder's
         # sequence numbers, whose single-threaded executor would slow every tick: the events
         # executor records there.
