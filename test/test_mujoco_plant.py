@@ -65,12 +65,13 @@ def test_a_command_beyond_the_servo_range_is_held_to_it(model):
 @pytest.mark.slow
 def test_both_laws_reach_a_goal_in_physics():
     """The shipped physics scenario: both laws, the kinematic plant's settings, reach the goal
-    ahead (1e-3 held 50 ticks) within its 40 s."""
+    ahead and then the one beside the robot (1e-3 held 50 ticks, each within its 40 s)."""
     scenario = load_scenario("stretch_like_physics.yaml")
     assert scenario.plant["type"] == "mujoco"
     for run in run_scenario(scenario):
         assert run.metrics["final_error"] < 1e-3, run.name
-        assert run.trajectory.converged_tick is not None, run.name
+        assert None not in run.trajectory.phase_converged, run.name
+        assert len(run.trajectory.phase_converged) == 2
 
 
 def test_a_plant_that_cannot_be_built_is_named(tmp_path):
