@@ -33,8 +33,6 @@ from whole_body_control.sim.scenarios import goal_set, rest_configuration
 
 ROBOTS = {"default (DH)": None, "tiago_like": "tiago_like.yaml",
           "stretch_like": "stretch_like.yaml"}
-#: the settings every run here uses on top of the defaults
-PHYSICS: dict[str, float] = {}  # the defaults (plan_replan_time 3 s among them)
 
 
 def _model(file: str | None) -> WholeBody:
@@ -48,14 +46,14 @@ def servo_table() -> list[str]:
     start = rest_configuration(model)
     goal = model.fkm(goal_set(model, start, "ahead", 1, seed=2026)[0])
     rows = ["| wheel servo | force range [N m] | reference | acceleration limits | converged "
-            "[s] | peak wheel torque [N m] | at the force range [% of the run] |",
+            "[s] | peak wheel torque [N m] | at the force range [% of the physics steps] |",
             "|---|---|---|---|---|---|---|"]
     for gain, force in ((WHEEL_SERVO_GAIN, None), (200.0, None), (200.0, 1.0)):
         for reference in ("direct", "planned"):
             for limits in (False, True):
-                config = ControllerConfig(reference=reference, limit_acceleration=limits,
-                                          **PHYSICS)
-                plant = MujocoPlant(model, start, wheel_gain=gain, force_limit=force)
+                config = ControllerConfig(reference=reference, limit_acceleration=limits)
+                plant = MujocoPlant(model, start, wheel_gain=gain, force_limit=force,
+                                    track_forces=True)
                 traj = run_closed_loop(make_controller(model, config), plant, goal,
                                        max_time=30.0)
                 done = traj.converged_tick
@@ -73,7 +71,7 @@ def _drive(model: WholeBody, start: np.ndarray, goal: np.ndarray, odometry: bool
            ) -> tuple[MujocoPlant, float, float]:
     """One run; the plant, the true final error and the metres the base drove."""
     plant = MujocoPlant(model, start)
-    traj = run_closed_loop(make_controller(model, ControllerConfig(**PHYSICS)), plant,
+    traj = run_closed_loop(make_controller(model, ControllerConfig()), plant,
                            model.fkm(goal), max_time=60.0, odometry=odometry)
     q = np.asarray(traj.q)
     driven = float(np.sum(np.hypot(np.diff(q[:, 0]), np.diff(q[:, 1]))))
@@ -129,7 +127,7 @@ def tracking_table() -> list[str]:
             kind, speed, _, radius = motion
             goal = f"{kind} {speed:g} m/s" + (f", r {radius:g} m" if kind == "circle" else "")
             for law in ("nonlinear", "linear"):
-                config = ControllerConfig(law=law, **PHYSICS)
+                config = ControllerConfig(law=law)
                 worst = [run_case(Case(goal=None, motion=motion, controller=config,
                                        robot=model.config, start=start, plant=plant)
                                   )["max_error_after_15s"]

@@ -171,12 +171,14 @@ class MujocoPlant:
 
     ``mjcf``: another MJCF file of the robot; ``settle``: seconds of zero commands first;
     ``wheel_gain`` (N m s/rad) and ``force_limit`` (N m, None: unlimited): the wheel servos the
-    plant adds (the servo-stability measurement of docs/physics.md varies them).
+    plant adds (the servo-stability measurement of docs/physics.md varies them);
+    ``track_forces``: keep :attr:`peak_force` and the steps at a force range, looked at after
+    every physics step (a third of a tick's cost, so only when asked).
     """
 
     def __init__(self, model: WholeBody, q0: npt.ArrayLike, mjcf: str | Path | None = None,
                  settle: float = 0.2, *, wheel_gain: float = WHEEL_SERVO_GAIN,
-                 force_limit: float | None = None) -> None:
+                 force_limit: float | None = None, track_forces: bool = False) -> None:
         mj = _mujoco()
         self.model = model
         cfg = model.config
@@ -213,6 +215,7 @@ class MujocoPlant:
         self._height = self._base_height([m.jnt_bodyid[joint(w)] for w in wheels])
         self._place(model.check_q(q0))
         self._target = self.data.qpos[np.concatenate((self._wheel_q, self._arm_q))].copy()
+        self.track_forces = track_forces
         self._settling = True  # no odometry, no force figures while the robot settles
         self._step_zero(settle)
         self._settling = False
@@ -224,9 +227,10 @@ class MujocoPlant:
         self.odometry_pose = self.q[:3].copy()
         self.odometry_speeds = (0.0, 0.0)
         self._encoders = self.wheel_positions
-        #: the largest |force| each actuator has applied (N m or N), wheels then arm joints
+        #: with ``track_forces``: the largest |force| each actuator has applied (N m or N),
+        #: wheels then arm joints; physics steps taken, and those in which some actuator sat at
+        #: its force range
         self.peak_force = np.zeros(len(self._ctrl))
-        #: physics steps taken, and those in which some actuator sat at its force range
         self.steps = 0
         self.steps_at_force_range = 0
         m = self.mj_model
@@ -320,9 +324,12 @@ class MujocoPlant:
             # Velocity servos only: the command holds over the tick, MuJoCo steps it whole.
             self._target += u * dt
             d.ctrl[self._ctrl] = u
-            for _ in range(steps):
-                self._mj.mj_step(m, d)
-                self._track_force()
+            if not self.track_forces or self._settling:
+                self._mj.mj_step(m, d, steps)  # one call: nothing to look at between steps
+            else:
+                for _ in range(steps):
+                    self._mj.mj_step(m, d)
+                    self._track_force()
         else:
             for _ in range(steps):  # a position servo follows the integrated command
                 self._target += u * h
@@ -338,7 +345,7 @@ class MujocoPlant:
                             float(d.qvel[self._free_v + 5]))
 
     def _track_force(self) -> None:
-        if not self._settling:
+        if self.track_forces and not self._settling:
             force = np.abs(self.data.actuator_force[self._ctrl])
             np.maximum(self.peak_force, force, out=self.peak_force)
             self.steps += 1
