@@ -155,6 +155,11 @@ class Scenario:
         odom}``, the node's ``base_pose_source: odom``)."""
         return (self.sensing or {}).get("source") == "odom"
 
+    @property
+    def base_pose_source(self) -> str:
+        """The controller's ``base_pose_source`` for this scenario: ``odom`` or ``base_pose``."""
+        return "odom" if self.odometry else "base_pose"
+
     def tracker(self) -> tuple[TrackerModel | None, BasePosePredictor | None]:
         """A fresh tracker model and predictor for one run (None, None: exact sensing, or the
         base pose from odometry)."""

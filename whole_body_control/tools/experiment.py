@@ -126,7 +126,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                        "lockstep": lockstep,
                        "latency_compensation": bool((scenario.sensing or {}).get(
                            "compensation", True)),
-                       "base_pose_source": "odom" if scenario.odometry else "base_pose",
+                       "base_pose_source": scenario.base_pose_source,
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
                        "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
                        if lockstep else [""],
@@ -157,7 +157,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             *(f"{k}={v}" for k, v in settings_custom_data(
                 run.controller, run.controller_robot(scenario), lockstep=lockstep,
-                base_pose_source="odom" if scenario.odometry else "base_pose").items()),
+                base_pose_source=scenario.base_pose_source).items()),
             f"package_version={__version__}"]},
     }
 
