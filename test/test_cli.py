@@ -216,10 +216,20 @@ def _controller(context_args: list[str]):
 def test_a_slow_warm_up_says_what_it_is_doing(monkeypatch, capfd, ros_domain):
     """Issue 24 item 5: after an install the controller printed nothing for 47.6 s while
     numba compiled.  A warm-up longer than WARM_UP_NOTICE (2 s) says what it does, and when it
-    is done (the notice made immediate here: a cold cache takes a minute)."""
+    is done.  A cold cache takes a minute; here the notice comes after 0.1 s and the warm-up is
+    made 0.6 s slower (a sleep before the real one).  An immediate notice against a cached
+    warm-up raced: loading the cache holds the GIL, and the notice's thread first ran after the
+    warm-up had cancelled it (a CI run)."""
     from whole_body_control.nodes import controller as controller_module
 
-    monkeypatch.setattr(controller_module, "WARM_UP_NOTICE", 0.0)
+    real_warm_up = controller_module.warm_up
+
+    def slow_warm_up(*args, **kwargs):
+        time.sleep(0.6)
+        return real_warm_up(*args, **kwargs)
+
+    monkeypatch.setattr(controller_module, "WARM_UP_NOTICE", 0.1)
+    monkeypatch.setattr(controller_module, "warm_up", slow_warm_up)
     node, context = _controller([])
     node.destroy_node()
     rclpy.try_shutdown(context=context)
