@@ -32,7 +32,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- pip only (no rosdep key): ruckig (planned references), rosbags and mcap (bags).
+  <!-- pip only (no rosdep key): ruckig (planned references), daqp (controller.solver: qp),
+       rosbags and mcap (bags).
        setup.py's install_requires names them, so `pip install .` or rosdep's pip keys
        bring them; dask and distributed (study/tune --scheduler) are optional:
        pip install .[cluster]. -->

@@ -35,6 +35,7 @@ setup(
         "matplotlib>=3.6",
         "pillow>=10.0",
         "tqdm>=4.64",
+        "daqp>=0.6",
     ],
     # study/tune --scheduler: a Dask cluster instead of the local process pool.
     extras_require={"cluster": ["dask>=2024.1", "distributed>=2024.1"],

@@ -180,19 +180,20 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
     return float(np.median(rates)), float(np.median(speedups))
 
 
-def our_step_us(clamped: bool = False) -> dict[str, float]:
+def our_step_us(clamped: bool = False, solver: str = "pseudoinverse") -> dict[str, float]:
     """Median step of each law (compiled kernels unless ``WBC_JIT=0``); with ``clamped`` at
-    :data:`Q_CLAMPED`, checked to clamp and saturate."""
+    :data:`Q_CLAMPED`, checked to clamp and saturate (the pseudoinverse's solve)."""
     model = WholeBody.from_yaml()
     q = Q_CLAMPED if clamped else Q
     goal = model.fkm(q + np.array([1.0, 0.5, 0.4, 0.5, 0.0, 0.0, 0.0, 0.0]) if clamped
                      else Q + 0.2)
     out = {}
     for law in ("nonlinear", "linear"):
-        ctrl = make_controller(model, load_controller_config().replace(law=law))
+        config = load_controller_config().replace(law=law, solver=solver)
+        ctrl = make_controller(model, config)
         ref = Reference(goal)
         out[law] = median_us(lambda c=ctrl, r=ref, q=q: c.step(q, r))
-        if clamped:
+        if clamped and solver == "pseudoinverse":
             res = ctrl.step(q, ref)
             if not (res.clamped.any() and res.saturation_scale < 1.0):
                 raise RuntimeError(f"{law}: the clamped step did not clamp and saturate")
@@ -227,6 +228,13 @@ def main() -> int:
     print(f"step_ratio_clamped_vs_dqrobotics "
           f"nonlinear={clamped['nonlinear'] / theirs['nonlinear']:.2f} "
           f"linear={clamped['linear'] / theirs['linear']:.2f}")
+    # Issue 23: the same steps solved as a QP (daqp), free and at the limits.
+    qp, qp_clamped = our_step_us(solver="qp"), our_step_us(clamped=True, solver="qp")
+    print(f"control_step_us_qp nonlinear={qp['nonlinear']:.1f} linear={qp['linear']:.1f} "
+          f"at_limits nonlinear={qp_clamped['nonlinear']:.1f} "
+          f"linear={qp_clamped['linear']:.1f}")
+    print(f"step_ratio_qp_vs_pseudoinverse nonlinear={qp['nonlinear'] / ours['nonlinear']:.2f} "
+          f"linear={qp['linear'] / ours['linear']:.2f}")
     mujoco_us, kinematic_us = plant_tick_us()
     print(f"mujoco_tick_us={mujoco_us:.1f} kinematic_plant_tick_us={kinematic_us:.1f} "
           f"(one 10 ms control tick of the Stretch-like robot)")

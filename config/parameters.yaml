@@ -237,6 +237,27 @@ controller:
     description: "modified: also once this tick's command would reach the limit (it stops short
       instead of passing it by a tick; the thesis's 5.2.3.1 scenario sets false, (4.47) as
       printed)"
+  solver:
+    type: string
+    default: pseudoinverse
+    choices: [pseudoinverse, qp]
+    description: "pseudoinverse (the damped solve with clamping and scaling above) | qp (the same
+      task as a quadratic program: joint limits, speed and acceleration limits as inequalities,
+      daqp; clamping is then not used; docs/constraints.md)"
+    note: >-
+      The whole-body solve: the damped pseudoinverse with Jacobian clamping and scaling to the
+      limits (the thesis), or the same damped task as a quadratic program whose inequalities
+      keep every joint inside its limits (vector-field inequalities at limit_gain) and every
+      command within the speed and acceleration limits (docs/constraints.md).
+  limit_gain:
+    type: double
+    default: 3.0
+    unit: 1/s
+    range: [0.0, null]
+    low_open: true
+    description: "qp: a joint approaches a limit at most this many times its distance per
+      second (-eta (q - q_min) <= q_dot <= eta (q_max - q)); at most a_max / u_max of the joints
+      keeps it consistent with the acceleration limit"
 robot:
   description:
     type: string

@@ -42,7 +42,7 @@ LIBRARIES: dict[str, set[str]] = {
     "description": {"numpy", "scipy", "mujoco"},
     "config": {"numpy", "yaml"},
     "model": {"numpy"},
-    "control": {"numpy"},
+    "control": {"numpy", "daqp"},
     "planning": {"numpy", "scipy", "ruckig"},
     "sim": {"numpy", "mujoco"},
     "records": {"numpy", "yaml", "rosbags", "mcap"},

@@ -22,6 +22,9 @@ CASES = {
     "nonlinear_tracking": ("nonlinear", {"base_mapping": "nonholonomic_jacobian"}, True),
     "linear": ("linear", {}, False),
     "linear_nonholonomic": ("linear", {"base_mapping": "nonholonomic_jacobian"}, False),
+    # the QP solve's kernels (the program built and read compiled, daqp between them)
+    "nonlinear_qp": ("nonlinear", {"solver": "qp"}, False),
+    "linear_qp_tracking": ("linear", {"solver": "qp"}, True),
 }
 
 

@@ -181,18 +181,27 @@ def test_tracker_rate_and_latency_in_real_time_across_processes(processes,
     assert 25 <= len(stamps) / seconds <= 35
 
 
-def _linear_run_equals_the_pure_one(processes, tmp_path, name):
-    """Scenario ``name``'s linear run across processes in lockstep has the pure run's ticks,
+def _linear_run_equals_the_pure_one(processes, tmp_path, name, run="linear"):
+    """Scenario ``name``'s run ``run`` across processes in lockstep has the pure run's ticks,
     effort, peak wheel speed and final error (1e-9); its bag and figures."""
     scenario = load_scenario(f"{name}.yaml")
-    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=["linear"])}
+    pure = {r.name: r.metrics for r in run_scenario(scenario, runs=[run])}
     out = tmp_path / "exp"
-    got = run_experiment_cli(processes, out, f"{name}.yaml", "--runs", "linear")[name]["linear"]
-    want = pure["linear"]
+    got = run_experiment_cli(processes, out, f"{name}.yaml", "--runs", run)[name][run]
+    want = pure[run]
     assert got["ticks"] == want["ticks"]
     for key in ("effort", "peak_wheel_speed", "final_error"):
         assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-10), key
-    return out / name / "linear", got
+    return out / name / run, got
+
+
+def test_the_qp_solve_across_processes_equals_the_pure_simulation(processes, tmp_path):
+    """Issue 23: ``solver: qp`` (daqp inside the controller node) on thesis 5.2.3.2 in lockstep
+    gives the pure run's figures, and its bag verifies (the experiment checks it)."""
+    bag, got = _linear_run_equals_the_pure_one(processes, tmp_path, "thesis_real_limits",
+                                               run="with_qp")
+    assert got["limit_excess"] <= 1e-9
+    assert json.loads(read_metadata(bag)["custom_data"]["gains"])["solver"] == "qp"
 
 
 def test_a_described_robot_across_processes_equals_the_pure_simulation(processes, tmp_path):

@@ -147,7 +147,8 @@ def test_modified_clamping_gets_back_while_the_original_stays_blocked(clamping):
 def test_real_robot_limits_hold_with_the_clamping_and_break_without(tmp_path):
     """Thesis 5.2.3.2 on the whole body: the controller has the real robot's limits, the robot
     the servos' wider range.  With the modified clamping (and its look-ahead) no joint leaves
-    the real limits and the goal is reached; without it joints 2 and 3 leave them."""
+    the real limits and the goal is reached; without it joints 2 and 3 leave them.  The QP
+    solve keeps them too, with commands a tenth as abrupt."""
     from whole_body_control.config import load_robot_config
 
     scenario = load_scenario("thesis_real_limits.yaml")
@@ -169,6 +170,11 @@ def test_real_robot_limits_hold_with_the_clamping_and_break_without(tmp_path):
                                q_min - np.asarray(r.trajectory.q)[:, 3:]).max(axis=0)
               for name, r in runs.items()}
     assert np.all(beyond["with_clamping"] <= 1e-9), beyond["with_clamping"]
+    # Issue 23: the limits as the QP's inequalities hold them as well, without clamping's jumps
+    # (934 rad/s^2 at its peak, thesis 5.2.3.2, against 41 measured for the QP).
+    assert np.all(beyond["with_qp"] <= 1e-9), beyond["with_qp"]
+    assert (runs["with_qp"].metrics["peak_acceleration"]
+            < 0.1 * runs["with_clamping"].metrics["peak_acceleration"])
     assert beyond["without_clamping"][1] > 0.5
     assert beyond["without_clamping"][2] > 0.5
     # the metric the tables show is measured against the controller's (real) limits

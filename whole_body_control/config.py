@@ -36,6 +36,7 @@ __all__ = [
     "LAWS",
     "REFERENCE_MODES",
     "SCHEMA",
+    "SOLVERS",
     "TWIST_SOURCES",
     "ArmConfig",
     "BaseConfig",
@@ -290,6 +291,8 @@ REFERENCE_MODES = _choices("controller.reference")
 TWIST_SOURCES = _choices("controller.twist_source")
 #: The translation of log x~: body frame (3.8, default) or the thesis's spatial form (3.13).
 ERROR_LOGS = _choices("controller.error_log")
+#: The whole-body solve: ``pseudoinverse`` (the thesis's) or ``qp`` (control/qp.py).
+SOLVERS = _choices("controller.solver")
 
 #: The range of every number in the robot and controller configurations, by dotted name (from
 #: :data:`SCHEMA`): the dataclasses validate with it and the nodes declare it.
@@ -622,12 +625,18 @@ class ControllerConfig:
     plan_tracking_gain: float = _default("plan_tracking_gain")
     plan_max_reverse: float = _default("plan_max_reverse")
     plan_replan_time: float = _default("plan_replan_time")
+    solver: str = _default("solver")
+    limit_gain: float = _default("limit_gain")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name,
                                SCHEMA[f"controller.{f.name}"].check(getattr(self, f.name)))
         _float("controller.kp_max_ratio", self.kp_max_ratio, low=self.kp_min_ratio)
+        if self.solver == "qp" and self.base_mapping == "thesis_remap":
+            raise ConfigError("controller.solver: qp solves on the nonholonomic Jacobian, so "
+                              "controller.base_mapping must be auto or nonholonomic_jacobian "
+                              "with it, got 'thesis_remap' (docs/constraints.md)")
 
     def replace(self, **changes: Any) -> ControllerConfig:
         """A copy with ``changes`` applied and validated (raises :class:`ConfigError`)."""

@@ -25,3 +25,7 @@ runs:
   - name: with_clamping
     robot: robot_thesis_real_limits.yaml
     controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, clamping: modified}
+  # Beyond the thesis: the limits as inequalities of a QP solve (docs/constraints.md).
+  - name: with_qp
+    robot: robot_thesis_real_limits.yaml
+    controller: {law: nonlinear, kv: 2.0, kp_bar: 3.0, solver: qp}

@@ -31,8 +31,9 @@ def make_controller(model: WholeBody, config: ControllerConfig) -> Controller:
 
 
 def warm_up(model: WholeBody, config: ControllerConfig) -> None:
-    """Step both laws once, so that compiling their kernels (numba, :mod:`whole_body_control.jit`)
-    or loading them from its cache happens now and not in the first control tick.
+    """Step both laws once with each solver, so that compiling their kernels (numba,
+    :mod:`whole_body_control.jit`) or loading them from its cache happens now and not in the
+    first control tick.
 
     A fraction of a second with a warm cache, tens of seconds on the first run after an install
     (the README's table has the figures).
@@ -41,3 +42,6 @@ def warm_up(model: WholeBody, config: ControllerConfig) -> None:
     goal = Reference(model.fkm(q + 0.1))
     for law in ("nonlinear", "linear"):
         make_controller(model, config.replace(law=law)).step(q, goal)
+        # and the QP solve's (a runtime switch to it must not stall a tick either)
+        make_controller(model, config.replace(law=law, solver="qp", base_mapping="auto")
+                        ).step(q, goal)

@@ -20,6 +20,7 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.qp import qp_solve
 from whole_body_control.control.solver import SolveResult, whole_body_solve_t
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
@@ -61,9 +62,14 @@ class LinearController(ControlLaw):
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         solver = self.solver
-        solve, x_err, x = _linear_tick_plain_t(
-            np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
-            solver.u_prev, self._gains, solver.settings)
+        qs = np.ascontiguousarray(q, dtype=float)
+        if self.config.solver == "qp":
+            M, c, x_err, x = _qp_task_plain_t(qs, self.model.kinematics, reference.kernel,
+                                              self._gains)
+            solve = qp_solve(M, c, qs, reference.kernel, solver.u_prev, solver.settings)
+        else:
+            solve, x_err, x = _linear_tick_plain_t(qs, self.model.kinematics, reference.kernel,
+                                                   solver.u_prev, self._gains, solver.settings)
         return self._result(solve, x, t, x_err)
 
 
@@ -79,14 +85,28 @@ def linear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
     sent; ``gains_packed`` and ``settings``: the :class:`LinearGains` and
     :class:`~whole_body_control.control.solver.SolverSettings` packed.
     """
-    gains, st = gains_packed[0], settings[0]
-    x_ref_conj, twist, _, moving, planned, q_ref, u_ref = ref
+    _, _, _, moving, planned, q_ref, u_ref = ref
+    M, c, x_err, x = _tick_task_t(qs, kin, ref, gains_packed[0])
+    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, settings[0])
+    return LinearTick(s, x_err, x)
+
+
+@jit
+def _tick_task_t(qs: np.ndarray, kin: tuple, ref: tuple, gains: LinearGains) -> tuple:
+    """:func:`linear_tick_t` up to the task: ``(M, c, x_err, x)``."""
+    x_ref_conj, twist, _, moving, _, _, _ = ref
     x_ref = dq.conj_t(x_ref_conj)  # exact: a conjugate flips signs
     x, Xi = whole_body_state_t(qs, kin)
     M, c, x_err = linear_task_t(x, Xi, x_ref, x_ref_conj, gains.gain, twist,
                                 gains.feedforward and moving)
-    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
-    return LinearTick(s, x_err, x)
+    return M, c, x_err, x
+
+
+@jit
+def _qp_task_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, gains_packed: np.ndarray
+                     ) -> tuple:
+    """:func:`_tick_task_t` for a Python caller (``solver: qp``: the solve is daqp's)."""
+    return _tick_task_t(qs, kin, ref, gains_packed[0])
 
 
 @jit

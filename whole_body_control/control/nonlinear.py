@@ -34,8 +34,10 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.qp import qp_solve
 from whole_body_control.control.solver import (
     SolveResult,
+    SolverSettings,
     feasible_to_holonomic_t,
     nonholonomic_t,
     whole_body_solve_t,
@@ -230,19 +232,55 @@ def nonlinear_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, u_prev
     :func:`~whole_body_control.jit.pack`-ed.
     """
     gains, st = gains_packed[0], settings[0]
-    x_ref_conj, twist, twist_rate, moving, planned, q_ref, u_ref = ref
+    _, _, _, moving, planned, q_ref, u_ref = ref
+    M, c, x_err, log_err, twist_err, kp, x, Xi = _tick_task_t(qs, kin, ref, prev, gains)
+    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
+    q_dot, V, V_xi, V_log = _tick_end_t(s.u_f, s.q_dot, qs, moving, planned, log_err,
+                                        twist_err, gains, st)
+    return NonlinearTick(s, q_dot, x_err, kp, V, V_xi, V_log, x, Xi)
+
+
+@jit
+def _tick_task_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple, gains: NonlinearGains):
+    """:func:`nonlinear_tick_t` up to the task: ``(M, c, x_err, log_err, twist_err, kp, x, Xi)``
+    (:func:`nonlinear_task_t`'s, and this tick's pose and twist Jacobian)."""
+    x_ref_conj, twist, twist_rate, moving, planned, _, _ = ref
     x_prev, Xi_prev, have_prev, q_dot_prev = prev
     x, Xi = whole_body_state_t(qs, kin)
     xp, Xp = (x_prev, Xi_prev) if (moving or planned) and have_prev else (x, Xi)
     M, c, x_err, log_err, twist_err, kp = nonlinear_task_t(
         x, Xi, xp, Xp, x_ref_conj, q_dot_prev, twist, twist_rate, gains.feedforward and moving,
         gains)
-    s = whole_body_solve_t(M, c, qs, moving, planned, q_ref, u_ref, u_prev, st)
-    q_dot = s.q_dot
+    return M, c, x_err, log_err, twist_err, kp, x, Xi
+
+
+@jit
+def _tick_end_t(u_f: np.ndarray, q_dot: np.ndarray, qs: np.ndarray, moving: bool,
+                planned: bool, log_err: tuple, twist_err: tuple, gains: NonlinearGains,
+                st: SolverSettings) -> tuple[np.ndarray, float, float, float]:
+    """:func:`nonlinear_tick_t` after the solve: the generator's next state (the solve's
+    holonomic command, or with ``executed_twist`` the rates the command sent produces) and the
+    Lyapunov terms."""
     if gains.executed_twist and not nonholonomic_t(st.base_mapping, moving, planned):
-        q_dot = feasible_to_holonomic_t(s.u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
+        q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
     V, V_xi, V_log = lyapunov_terms_t(log_err, twist_err, gains.kp_bar)
-    return NonlinearTick(s, q_dot, x_err, kp, V, V_xi, V_log, x, Xi)
+    return q_dot, V, V_xi, V_log
+
+
+@jit
+def _qp_task_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
+                     gains_packed: np.ndarray) -> tuple:
+    """:func:`_tick_task_t` for a Python caller (``solver: qp``: the solve is daqp's)."""
+    return _tick_task_t(qs, kin, ref, prev, gains_packed[0])
+
+
+@jit
+def _qp_end_plain_t(u_f: np.ndarray, q_dot: np.ndarray, qs: np.ndarray, moving: bool,
+                    planned: bool, log_err: tuple, twist_err: tuple, gains_packed: np.ndarray,
+                    settings: np.ndarray) -> tuple[np.ndarray, float, float, float]:
+    """:func:`_tick_end_t` for a Python caller."""
+    return _tick_end_t(u_f, q_dot, qs, moving, planned, log_err, twist_err, gains_packed[0],
+                       settings[0])
 
 
 @jit
@@ -279,10 +317,19 @@ class NonlinearController(ControlLaw):
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         x_prev, Xi_prev = self._no_prev if self._prev is None else self._prev
         solver = self.solver
-        solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi = _nonlinear_tick_plain_t(
-            np.ascontiguousarray(q, dtype=float), self.model.kinematics, reference.kernel,
-            (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev), solver.u_prev,
-            self._gains, solver.settings)
+        qs = np.ascontiguousarray(q, dtype=float)
+        prev = (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev)
+        if self.config.solver == "qp":
+            M, c, x_err, log_err, twist_err, kp, x, Xi = _qp_task_plain_t(
+                qs, self.model.kinematics, reference.kernel, prev, self._gains)
+            solve = qp_solve(M, c, qs, reference.kernel, solver.u_prev, solver.settings)
+            self._q_dot_prev, V, V_xi, V_log = _qp_end_plain_t(
+                solve[0], solve[1], qs, reference.moving, reference.kernel[4], log_err,
+                twist_err, self._gains, solver.settings)
+        else:
+            solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi = _nonlinear_tick_plain_t(
+                qs, self.model.kinematics, reference.kernel, prev, solver.u_prev, self._gains,
+                solver.settings)
         self._prev = (x, Xi)
         res = self._result(solve, x, t, x_err, q_dot=self._q_dot_prev)
         res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log

@@ -60,8 +60,9 @@ from whole_body_control.model.base import (
 from whole_body_control.model.whole_body import WholeBody
 
 __all__ = ["TASK_DIM", "SolveResult", "SolverSettings", "WholeBodySolver",
-           "clamped_damped_solve_t", "damped_pinv_solve_t", "feasible_to_holonomic_t",
-           "input_limits", "nonholonomic_t", "whole_body_solve_t"]
+           "clamped_damped_solve_t", "damped_pinv_solve_t", "damping_t",
+           "feasible_to_holonomic_t", "input_limits", "nonholonomic_t", "task_sigma_t",
+           "whole_body_solve_t"]
 
 #: Dimension of the pose task: unit dual quaternions are a 6-dimensional manifold in R^8.
 TASK_DIM = 6
@@ -69,6 +70,27 @@ TASK_DIM = 6
 _NULL = 1e-10
 # Eigenvalues of a Gram matrix below this fraction of the largest are rounding noise.
 _GRAM_EPS = 1e-13
+
+
+@jit
+def task_sigma_t(w: np.ndarray) -> float:
+    """The smallest task singular value from the ascending eigenvalues ``w`` of a task's Gram
+    matrix: the smallest of the first ``min(6, len(w))`` singular values (further ones are null
+    directions of a redundant robot)."""
+    nw = w.shape[0]
+    n_task = min(TASK_DIM, nw)
+    w_task = w[nw - n_task] if n_task else 0.0
+    return math.sqrt(w_task) if w_task > 0.0 else 0.0
+
+
+@jit
+def damping_t(sigma: float, damping: float, singular_region: float) -> float:
+    """``lambda^2`` of the singularity-robust damping (module doc) for the smallest task
+    singular value ``sigma``: ``damping^2 (1 - (sigma / singular_region)^2)`` inside the
+    singular region, zero outside."""
+    if sigma < singular_region:
+        return damping * damping * (1.0 - (sigma / singular_region) ** 2)
+    return 0.0
 
 
 @jit
@@ -96,12 +118,8 @@ def damped_pinv_solve_t(A: np.ndarray, b: np.ndarray, damping: float, singular_r
     G = A @ A.T if rows else A.T @ A
     w = np.linalg.eigvalsh(G)  # ascending
     nw = w.shape[0]
-    n_task = min(TASK_DIM, nw)
-    w_task = w[nw - n_task] if n_task else 0.0
-    sigma = math.sqrt(w_task) if w_task > 0.0 else 0.0
-    lam2 = 0.0
-    if sigma < singular_region:
-        lam2 = damping * damping * (1.0 - (sigma / singular_region) ** 2)
+    sigma = task_sigma_t(w)
+    lam2 = damping_t(sigma, damping, singular_region)
     null = max(_NULL * _NULL, _GRAM_EPS * w[nw - 1]) if nw else 0.0
     if rows and nw and w[0] > null:
         # Full row rank: the regularised normal equations, no null directions to drop.
@@ -206,6 +224,8 @@ class SolverSettings(NamedTuple):
     #: speed limits of ``u_f`` (2 + n,) and their change per tick (acceleration limit x period)
     u_max: np.ndarray
     du_max: np.ndarray
+    #: ``solver: qp``: the joint limits' vector-field gain eta (1/s)
+    limit_gain: float
 
     @classmethod
     def of(cls, model: WholeBody, config: ControllerConfig) -> SolverSettings:
@@ -221,7 +241,8 @@ class SolverSettings(NamedTuple):
                    bool(config.limit_acceleration), bool(base.fixed), float(base.wheel_radius),
                    float(base.half_wheel_separation), float(base.lookahead_distance),
                    model.q_min.copy(), model.q_max.copy(),
-                   float(np.max(model.joint_velocity_max)), u_max, a_max * config.period)
+                   float(np.max(model.joint_velocity_max)), u_max, a_max * config.period,
+                   float(config.limit_gain))
 
 
 class SolveResult(NamedTuple):

@@ -207,8 +207,12 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     never), on a plant with ``plant_model``'s limits (default ``model``'s).
 
     With ``trace_every`` a trace every that many ticks.  As ``run_closed_loop`` (module
-    doc), compiled.
+    doc), compiled.  ``solver: qp`` is not compiled (its solve is daqp's): ValueError; run it
+    with ``run_closed_loop`` (``study`` does).
     """
+    if config.solver != "pseudoinverse":
+        raise ValueError(f"the compiled loop runs the pseudoinverse solve only, not solver "
+                         f"{config.solver!r}: use sim.runner.run_closed_loop")
     start = model.check_q(start)
     T = config.period
     ticks = round(max_time / T)

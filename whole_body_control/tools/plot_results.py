@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     plot_joints(real, out / "real_limits_joints.png",
                 "thesis_real_limits: joint angles and the real robot's limits (cf. Fig. 5.10)")
     plot_error_and_commands(real, out / "real_limits_error.png",
-                            "thesis_real_limits: whole body, without and with clamping", model)
+                            "thesis_real_limits: whole body, without and with clamping, and the "
+                            "QP", model)
     reach = runs("reach_anywhere.yaml")
     plot_paths(reach, model, out / "reach_paths.png",
                "reach_anywhere: behind, beside, heading reversed (planned vs direct)")

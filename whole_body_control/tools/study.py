@@ -129,8 +129,9 @@ def run_case(case: Case) -> dict[str, float]:
     ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``.  A case in MuJoCo
     physics runs stepwise (:func:`run_case_stepwise`): the compiled loop has the kinematic
     plant inside; so does a fixed goal the compiled loop misses while ``plan_replan_time``
-    is on (the compiled loop cannot plan again)."""
-    if case.plant != "kinematic":
+    is on (the compiled loop cannot plan again), and the QP solve (``solver: qp``, daqp's, not
+    compiled)."""
+    if case.plant != "kinematic" or case.controller.solver == "qp":
         return run_case_stepwise(case)
     model = _model(case.robot)
     start = np.array(case.start)

@@ -1,0 +1,170 @@
+"""Issue 23 item 1: the whole-body solve as a quadratic program (``controller.solver: qp``).
+
+Checked against the pseudoinverse's solve where no inequality acts (the program's minimiser is
+the damped pseudoinverse's, control/qp.py), against scipy's bounded least squares (BVLS, an
+independent solver) where they do, and in closed loop: limits held, commands within the speed and
+acceleration limits, a joint outside its limits driven back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import lsq_linear
+
+from whole_body_control.config import (
+    ConfigError,
+    ControllerConfig,
+    default_config_dir,
+    load_robot_config,
+)
+from whole_body_control.control import Reference, make_controller
+from whole_body_control.control.linear import _qp_task_plain_t
+from whole_body_control.model import WholeBody
+from whole_body_control.sim.batch import simulate
+from whole_body_control.sim.plant import KinematicPlant
+from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+
+MODEL = WholeBody.from_yaml()
+ROBOT = MODEL.config
+U_MAX = np.concatenate((np.full(2, ROBOT.base.wheel_speed_max), MODEL.joint_velocity_max))
+A_MAX = np.concatenate((np.full(2, ROBOT.base.wheel_acceleration_max),
+                        ROBOT.arm.joint_acceleration_max))
+
+
+def _inner_configuration(rng: np.random.Generator, model: WholeBody = MODEL,
+                         margin: float = 0.3) -> np.ndarray:
+    """A configuration whose joints are in the middle ``1 - 2 margin`` of their ranges."""
+    span = model.q_max - model.q_min
+    arm = model.q_min + span * rng.uniform(margin, 1.0 - margin, model.n_arm)
+    return np.concatenate((rng.uniform(-1.0, 1.0, 2), rng.uniform(-np.pi, np.pi, 1), arm))
+
+
+def _bounds(q: np.ndarray, u_prev: np.ndarray, config: ControllerConfig
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The program's bounds on ``u_f``, written out from the issue's inequalities."""
+    lo, hi = -U_MAX.copy(), U_MAX.copy()
+    if config.limit_acceleration:
+        lo = np.maximum(lo, u_prev - A_MAX * config.period)
+        hi = np.minimum(hi, u_prev + A_MAX * config.period)
+    eta = config.limit_gain
+    lo[2:] = np.maximum(lo[2:], -eta * (q[3:] - MODEL.q_min))
+    hi[2:] = np.minimum(hi[2:], eta * (MODEL.q_max - q[3:]))
+    return lo, hi
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+@pytest.mark.parametrize("planned", [False, True])
+def test_without_active_inequalities_the_qp_is_the_pseudoinverse(law, planned):
+    """Where no inequality binds, the program's command is the damped pseudoinverse's (on the
+    nonholonomic Jacobian, with the null-space motion: the centring pull and a plan's rates)."""
+    rng = np.random.default_rng(23)
+    base = ControllerConfig(law=law, base_mapping="nonholonomic_jacobian",
+                            limit_acceleration=False, joint_centering_gain=0.5)
+    checked = 0
+    for _ in range(25):
+        q = _inner_configuration(rng)
+        goal = MODEL.fkm(q + rng.normal(0.0, 0.02, MODEL.dof))
+        ref = Reference(goal)
+        if planned:
+            ref = Reference(goal, q_ref=q + rng.normal(0.0, 0.01, MODEL.dof),
+                            u_ref=rng.normal(0.0, 0.05, MODEL.dof - 1), final=False)
+        pinv = make_controller(MODEL, base).step(q, ref)
+        qp = make_controller(MODEL, base.replace(solver="qp")).step(q, ref)
+        lo, hi = _bounds(q, np.zeros(MODEL.dof - 1), base)
+        assert np.all(pinv.u_f > lo), "a bound binds: pick another sample"
+        assert np.all(pinv.u_f < hi), "a bound binds: pick another sample"
+        assert not qp.clamped.any()
+        # equal up to the regularisation: mu / sigma^2 (a few 1e-6) of the step from the
+        # null-space motion z, whose pull (0.5 rad/s at full range) dwarfs these commands
+        np.testing.assert_allclose(qp.u_f, pinv.u_f, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(qp.q_dot, pinv.q_dot, rtol=1e-5, atol=1e-6)
+        assert qp.sigma == pytest.approx(pinv.sigma, rel=1e-9)
+        checked += 1
+    assert checked == 25
+
+
+def test_with_active_inequalities_the_qp_matches_bounded_least_squares():
+    """Commands far beyond the limits, the last command random, joints near their limits: the
+    program's command is scipy's BVLS solution of the same problem, built here from the law's
+    task and the robot's numbers (the task's coordinates [v, w, theta_dot], the wheels' map)."""
+    rng = np.random.default_rng(2319)
+    config = ControllerConfig(law="linear", linear_gain=20.0, limit_acceleration=True,
+                              base_mapping="nonholonomic_jacobian")
+    law = make_controller(MODEL, config.replace(solver="qp"))
+    r, b = ROBOT.base.wheel_radius, ROBOT.base.half_wheel_separation
+    W = np.array([[1.0 / r, b / r], [1.0 / r, -b / r]])  # [w_r, w_l] of [v, w]
+    C = np.eye(MODEL.dof - 1)
+    C[:2, :2] = W
+    C_inv = np.linalg.inv(C)
+    active = 0
+    for _ in range(40):
+        q = _inner_configuration(rng, margin=0.02)
+        goal = MODEL.fkm(q + rng.normal(0.0, 0.4, MODEL.dof))
+        u_prev = rng.uniform(-0.5, 0.5, MODEL.dof - 1) * U_MAX
+        lo, hi = _bounds(q, u_prev, config)
+        if np.any(lo > hi):
+            continue  # the acceleration range misses the vector field's: another rule
+        M, c, _, _ = _qp_task_plain_t(q, MODEL.kinematics, Reference(goal).kernel,
+                                      law._gains)
+        phi = q[2]
+        G = np.zeros((MODEL.dof, MODEL.dof - 1))
+        G[0, 0], G[1, 0], G[2, 1] = np.cos(phi), np.sin(phi), 1.0
+        G[3:, 2:] = np.eye(MODEL.n_arm)
+        Am = M @ G
+        if np.linalg.svd(Am, compute_uv=False)[5] < config.singular_region:
+            continue  # damped: the program's weight is then not the regularisation alone
+        rho = 1e-9
+        stacked = np.vstack((Am @ C_inv, np.sqrt(rho) * C_inv))
+        rhs = np.concatenate((c, np.zeros(MODEL.dof - 1)))
+        oracle = lsq_linear(stacked, rhs, bounds=(lo, hi), method="bvls", tol=1e-14).x
+        law.solver.u_prev = u_prev
+        got = law.step(q, Reference(goal)).u_f
+        assert np.all(got >= lo - 1e-12)
+        assert np.all(got <= hi + 1e-12)
+        np.testing.assert_allclose(got, oracle, atol=1e-5 * np.max(np.abs(oracle)))
+        active += int(np.any(np.isclose(oracle, lo) | np.isclose(oracle, hi)))
+    assert active >= 20  # most samples exercise the inequalities
+
+
+def test_commands_stay_within_the_speed_and_acceleration_limits_in_closed_loop():
+    """A goal 1.5 m away behind the robot, regulated straight to (no plan smooths the way),
+    with the acceleration limit: every command within the speed limits and within a_max T of the
+    last one, no joint past a limit, and the goal reached."""
+    config = ControllerConfig(solver="qp", reference="direct", linear_gain=5.0, law="linear")
+    start = MODEL.rest_configuration()
+    goal = MODEL.fkm(np.concatenate(([-1.2, 0.9, 2.5], start[3:] + 0.3)))
+    traj = run_closed_loop(make_controller(MODEL, config), KinematicPlant(MODEL, start), goal,
+                           max_time=40.0, stop=StopCriterion(1e-3, 50))
+    assert traj.converged_tick is not None
+    u = np.vstack((np.zeros(MODEL.dof - 1), np.asarray(traj.u_f)))
+    assert np.all(np.abs(u) <= U_MAX + 1e-9)
+    assert np.all(np.abs(np.diff(u, axis=0)) <= A_MAX * config.period + 1e-9)
+    arm = np.asarray(traj.q)[:, 3:]
+    assert np.all(arm <= MODEL.q_max + 1e-12)
+    assert np.all(arm >= MODEL.q_min - 1e-12)
+
+
+def test_a_joint_outside_its_limits_is_driven_back():
+    """The vector-field inequality pushes a joint that starts 0.13 rad past its (real-robot)
+    limit back towards it at once, and never further out, whatever the task asks."""
+    model = WholeBody(load_robot_config(default_config_dir() / "robot_thesis_real_limits.yaml"))
+    start = np.array([0.0, 0.0, 0.0, 0.0, -1.05, 1.2, 0.4, 0.3])
+    assert start[4] - model.q_max[1] > 0.12
+    goal = model.fkm(np.array([0.943, 0.327, 0.386, 2.441, -1.85, 1.239, -1.446, 1.057]))
+    config = ControllerConfig(solver="qp", reference="direct", limit_acceleration=False)
+    traj = run_closed_loop(make_controller(model, config), KinematicPlant(model, start), goal,
+                           max_time=2.0, stop=None)
+    excess = np.asarray(traj.q)[:, 4] - model.q_max[1]
+    assert np.all(np.diff(excess) <= 1e-12)
+    assert excess[-1] < 0.01
+
+
+def test_the_qp_needs_the_nonholonomic_jacobian_and_the_compiled_loop_says_it_has_none():
+    with pytest.raises(ConfigError, match="base_mapping must be auto or nonholonomic_jacobian"):
+        ControllerConfig(solver="qp", base_mapping="thesis_remap")
+    with pytest.raises(ConfigError, match=r"controller\.solver must be one of pseudoinverse, qp"):
+        ControllerConfig(solver="lp")
+    q = MODEL.rest_configuration()
+    with pytest.raises(ValueError, match="pseudoinverse solve only"):
+        simulate(MODEL, ControllerConfig(solver="qp"), q, MODEL.fkm(q + 0.1), max_time=0.1)

@@ -1,0 +1,183 @@
+"""The whole-body solve as a quadratic program (``controller.solver: qp``, docs/constraints.md).
+
+The objective is the pseudoinverse's task (:mod:`whole_body_control.control.solver`) on the
+nonholonomic Jacobian: over ``u = [v, w, theta_dot]`` (the base's speeds weighted as there),
+
+    min ||A u - b||^2 + (lambda^2 + mu) ||u - z||^2,
+
+with the law's task ``A u = b``, the same singularity-robust damping ``lambda^2`` and the same
+null-space motion ``z`` (a plan's rates, the centring pull).  Always the nonholonomic Jacobian
+(``base_mapping: auto`` or ``nonholonomic_jacobian``): the inequalities bound the command sent,
+and only there is the program's task the motion the robot makes.  With the thesis's remap the
+program would weigh a holonomic motion the base does not make; on thesis 5.2.3.2 that choice
+swung the wheels from 4.1 to 13.9 rad/s in a tick (docs/constraints.md).  The unconstrained
+minimiser *is* the damped pseudoinverse's ``z + A^T (A A^T + lambda^2 I)^-1 (b - A z)``, up to the
+regularisation ``mu`` (:data:`REGULARISATION`, which keeps the Hessian positive definite where
+the robot is redundant).  The task is an objective, not an equality: its residual is the slack
+that keeps the program feasible, and the inequalities are never relaxed.  On the command sent,
+``u_f = C u`` (wheel speeds, joint rates):
+
+* the speed limits, ``|u_f| <= u_max``, and with ``limit_acceleration`` the acceleration limits,
+  ``|u_f - u_prev| <= a_max T`` of the last command ``u_prev``;
+* on each joint, a vector-field inequality (Marinho, Adorno et al., T-RO 2019) at
+  ``eta = limit_gain``: ``-eta (q - q_min) <= theta_dot <= eta (q_max - q)``.  A joint slows as it
+  nears a limit and comes to rest on it; it never passes it (``eta T < 1``), and one outside its
+  limits is driven back in.  No command jumps, unlike clamping a Jacobian column (4.47).
+
+Where a joint moves towards a limit faster than the acceleration limit lets it slow onto the
+vector field (``eta`` above ``a_max / u_max``), the two ranges do not meet: the command then
+brakes as hard as the acceleration limit allows (the end of its range nearest the field's).  A
+fixed base's wheels are held at zero.
+
+Solved by daqp (Arnstrom et al., 2022: a dual active-set solver, MIT licence; about 35-70 us
+for these sizes); building the program and reading its solution are compiled kernels
+(:func:`qp_problem_t`, :func:`qp_command_t`).  The command it returns is what the
+pseudoinverse's solve returns (:class:`~whole_body_control.control.solver.SolveResult`): no
+scaling is left to do (``scale`` 1), and ``clamped`` marks the joints held by their limit's
+inequality.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from whole_body_control.control.solver import (
+    SolveResult,
+    _centering_t,
+    _nonholonomic_task_t,
+    _plan_motion_t,
+    damping_t,
+    feasible_to_holonomic_t,
+    task_sigma_t,
+)
+from whole_body_control.jit import jit
+from whole_body_control.model.base import wheel_speeds_t
+
+__all__ = ["REGULARISATION", "QpError", "qp_command_t", "qp_problem_t", "qp_solve"]
+
+#: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
+#: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
+REGULARISATION = 1e-9
+# A joint's rate within this of its limit's inequality counts as held by it (``clamped``).
+_ACTIVE = 1e-9
+
+
+class QpError(RuntimeError):
+    """daqp is missing: ``solver: qp`` needs it (``pip install daqp``)."""
+
+
+@jit
+def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
+                 q_ref: np.ndarray, u_ref: np.ndarray, u_prev: np.ndarray,
+                 settings: np.ndarray):
+    """The program of the module doc for a law's task ``A`` (6, 3 + n), ``b`` (6,) at ``qs``.
+
+    Arguments as :func:`~whole_body_control.control.solver.whole_body_solve_t` takes them, but
+    ``moving``, which changes nothing here (``settings``: the
+    :class:`~whole_body_control.control.solver.SolverSettings` packed).
+    Returns ``(H, f, C, lo, hi, vf_lo, vf_hi, sigma)``: minimise
+    ``1/2 u^T H u + f^T u`` subject to ``lo <= C u <= hi``; ``C`` (2 + n, m) maps ``u`` to the
+    command ``u_f``; ``vf_lo``, ``vf_hi`` (n,) the joints' vector-field bounds; ``sigma`` the
+    smallest task singular value.
+    """
+    st = settings[0]
+    n = qs.shape[0] - 3
+    phi = qs[2]
+    q_arm = qs[3:]
+    Am = _nonholonomic_task_t(A, phi, st)
+    nb = 2
+    m = nb + n
+    z = _centering_t(q_arm, nb, st)
+    if planned:
+        z = z + _plan_motion_t(qs, q_ref, u_ref, nb, st)
+    sigma = task_sigma_t(np.linalg.eigvalsh(Am @ Am.T))
+    rho = damping_t(sigma, st.damping, st.singular_region) + REGULARISATION
+    H = Am.T @ Am
+    for i in range(m):
+        H[i, i] += rho
+    f = -(Am.T @ b + rho * z)
+    # C: the wheel speeds of each base coordinate (the formula is linear: its values on unit
+    # inputs are the columns), the joint rates as they are.
+    C = np.zeros((2 + n, m))
+    C[0, 0], C[1, 0] = wheel_speeds_t(st.base_weight, 0.0, st.wheel_radius,
+                                      st.half_wheel_separation)
+    C[0, 1], C[1, 1] = wheel_speeds_t(0.0, st.base_weight * st.w_rot, st.wheel_radius,
+                                      st.half_wheel_separation)
+    for j in range(n):
+        C[2 + j, nb + j] = 1.0
+    lo, hi = -st.u_max.copy(), st.u_max.copy()
+    if st.limit_acceleration:
+        lo = np.maximum(lo, u_prev - st.du_max)
+        hi = np.minimum(hi, u_prev + st.du_max)
+    if st.base_fixed:
+        lo[0] = lo[1] = hi[0] = hi[1] = 0.0
+    eta = st.limit_gain
+    vf_lo = -eta * (q_arm - st.q_min)
+    vf_hi = eta * (st.q_max - q_arm)
+    for j in range(n):
+        a, c = lo[2 + j], hi[2 + j]
+        if max(a, vf_lo[j]) <= min(c, vf_hi[j]):
+            lo[2 + j], hi[2 + j] = max(a, vf_lo[j]), min(c, vf_hi[j])
+        elif c < vf_lo[j]:
+            lo[2 + j] = c  # the field pushes up faster than the limits allow: all they allow
+        else:
+            hi[2 + j] = a
+    return H, f, C, lo, hi, vf_lo, vf_hi, sigma
+
+
+@jit
+def qp_command_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                 vf_lo: np.ndarray, vf_hi: np.ndarray, sigma: float, qs: np.ndarray,
+                 settings: np.ndarray) -> SolveResult:
+    """The command of the program's solution ``u``, as the pseudoinverse's solve returns one.
+
+    ``u_f = C u``, kept within ``[lo, hi]`` (the solver's tolerance is 1e-6 on constraints).
+    Where daqp found no solution (``solved`` False; the program is feasible by construction,
+    so this is a solver failure) the command is the smallest one within the bounds.  The
+    holonomic rates ``q_dot`` are those ``u_f`` produces.
+    """
+    st = settings[0]
+    n = qs.shape[0] - 3
+    u_f = C @ u if solved else np.zeros(2 + n)
+    for i in range(2 + n):
+        u_f[i] = min(max(u_f[i], lo[i]), hi[i])
+    q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
+    clamped = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        r = u_f[2 + j]
+        clamped[j] = r >= vf_hi[j] - _ACTIVE or r <= vf_lo[j] + _ACTIVE
+    return SolveResult(u_f, q_dot, clamped, 1.0, sigma, 1.0, True)
+
+
+@jit
+def _qp_command_plain_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarray,
+                        hi: np.ndarray, vf_lo: np.ndarray, vf_hi: np.ndarray, sigma: float,
+                        qs: np.ndarray, settings: np.ndarray) -> tuple:
+    """:func:`qp_command_t` as a plain tuple, for a Python caller (as the laws' plain ticks)."""
+    return qp_command_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)[:]
+
+
+def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tuple,
+             u_prev: np.ndarray, settings: np.ndarray) -> tuple:
+    """The task ``A u = b`` solved as the module doc's program: the fields of a
+    :class:`~whole_body_control.control.solver.SolveResult` as a plain tuple (what the laws'
+    ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`).
+
+    ``reference_kernel``: the reference's :attr:`~whole_body_control.control.common.Reference.
+    kernel`; ``u_prev`` the last command; ``settings`` the solver's packed settings.
+    """
+    _, _, _, _, planned, q_ref, u_ref = reference_kernel
+    H, f, C, lo, hi, vf_lo, vf_hi, sigma = qp_problem_t(A, b, qs, planned, q_ref, u_ref,
+                                                        u_prev, settings)
+    u, _, exitflag, _ = _daqp().solve(H, f, C, hi, lo, eps_prox=0.0)
+    solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
+    u = np.asarray(u, dtype=float) if solved else np.zeros(H.shape[0])
+    return _qp_command_plain_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)
+
+
+def _daqp():
+    try:
+        import daqp
+    except ImportError as exc:  # pragma: no cover - a dependency of the package
+        raise QpError("controller.solver: qp needs daqp (pip install daqp)") from exc
+    return daqp
