@@ -20,6 +20,7 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.control.linear import _qp_task_plain_t
+from whole_body_control.control.qp import NULL_SPACE_WEIGHT, REGULARISATION
 from whole_body_control.model import WholeBody
 from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.plant import KinematicPlant
@@ -85,20 +86,21 @@ def test_without_active_inequalities_the_qp_is_the_pseudoinverse(law, planned):
 
 
 def test_with_active_inequalities_the_qp_matches_bounded_least_squares():
-    """Commands far beyond the limits, the last command random, joints near their limits: the
-    program's command is scipy's BVLS solution of the same problem, built here from the law's
-    task and the robot's numbers (the task's coordinates [v, w, theta_dot], the wheels' map)."""
+    """Commands far beyond the limits, the last command random, joints near their limits, with
+    and without the acceleration limit: the program's command is scipy's BVLS solution of the
+    same problem, built here from the law's task and the robot's numbers (the task's coordinates
+    [v, w, theta_dot], the wheels' map, the task's null space from an SVD)."""
     rng = np.random.default_rng(2319)
-    config = ControllerConfig(law="linear", linear_gain=20.0, limit_acceleration=True,
-                              base_mapping="nonholonomic_jacobian")
-    law = make_controller(MODEL, config.replace(solver="qp"))
     r, b = ROBOT.base.wheel_radius, ROBOT.base.half_wheel_separation
     W = np.array([[1.0 / r, b / r], [1.0 / r, -b / r]])  # [w_r, w_l] of [v, w]
     C = np.eye(MODEL.dof - 1)
     C[:2, :2] = W
     C_inv = np.linalg.inv(C)
-    active = 0
-    for _ in range(40):
+    active = on_field = 0
+    for i in range(60):
+        config = ControllerConfig(law="linear", linear_gain=20.0, limit_acceleration=i % 2 == 0,
+                                  base_mapping="nonholonomic_jacobian")
+        law = make_controller(MODEL, config.replace(solver="qp"))
         q = _inner_configuration(rng, margin=0.02)
         goal = MODEL.fkm(q + rng.normal(0.0, 0.4, MODEL.dof))
         u_prev = rng.uniform(-0.5, 0.5, MODEL.dof - 1) * U_MAX
@@ -112,11 +114,14 @@ def test_with_active_inequalities_the_qp_matches_bounded_least_squares():
         G[0, 0], G[1, 0], G[2, 1] = np.cos(phi), np.sin(phi), 1.0
         G[3:, 2:] = np.eye(MODEL.n_arm)
         Am = M @ G
-        if np.linalg.svd(Am, compute_uv=False)[5] < config.singular_region:
+        _, s, Vt = np.linalg.svd(Am)
+        if s[5] < config.singular_region:
             continue  # damped: the program's weight is then not the regularisation alone
-        rho = 1e-9
-        stacked = np.vstack((Am @ C_inv, np.sqrt(rho) * C_inv))
-        rhs = np.concatenate((c, np.zeros(MODEL.dof - 1)))
+        null = Vt[np.sum(s > 1e-9 * s[0]):]  # the task's null space (rows)
+        P_N = null.T @ null
+        stacked = np.vstack((Am @ C_inv, np.sqrt(REGULARISATION) * C_inv,
+                             np.sqrt(NULL_SPACE_WEIGHT) * P_N @ C_inv))
+        rhs = np.concatenate((c, np.zeros(2 * (MODEL.dof - 1))))
         oracle = lsq_linear(stacked, rhs, bounds=(lo, hi), method="bvls", tol=1e-14).x
         law.solver.u_prev = u_prev
         got = law.step(q, Reference(goal)).u_f
@@ -124,7 +129,10 @@ def test_with_active_inequalities_the_qp_matches_bounded_least_squares():
         assert np.all(got <= hi + 1e-12)
         np.testing.assert_allclose(got, oracle, atol=1e-5 * np.max(np.abs(oracle)))
         active += int(np.any(np.isclose(oracle, lo) | np.isclose(oracle, hi)))
-    assert active >= 20  # most samples exercise the inequalities
+        field = config.limit_gain * np.concatenate((q[3:] - MODEL.q_min, MODEL.q_max - q[3:]))
+        on_field += int(np.any(np.isclose(np.abs(oracle[2:]), field.reshape(2, -1)).any(0)))
+    assert active >= 30  # most samples exercise the inequalities
+    assert on_field >= 5  # and some the joint limits' vector field
 
 
 def test_commands_stay_within_the_speed_and_acceleration_limits_in_closed_loop():
@@ -147,16 +155,21 @@ def test_commands_stay_within_the_speed_and_acceleration_limits_in_closed_loop()
 
 def test_a_joint_outside_its_limits_is_driven_back():
     """The vector-field inequality pushes a joint that starts 0.13 rad past its (real-robot)
-    limit back towards it at once, and never further out, whatever the task asks."""
+    limit back towards it from the first tick, and never further out, though the task asks the
+    end effector to stay where it is (the rest of the body makes up for the joint)."""
     model = WholeBody(load_robot_config(default_config_dir() / "robot_thesis_real_limits.yaml"))
     start = np.array([0.0, 0.0, 0.0, 0.0, -1.05, 1.2, 0.4, 0.3])
     assert start[4] - model.q_max[1] > 0.12
-    goal = model.fkm(np.array([0.943, 0.327, 0.386, 2.441, -1.85, 1.239, -1.446, 1.057]))
+    goal = model.fkm(start)  # the task asks to stay where the joint is
     config = ControllerConfig(solver="qp", reference="direct", limit_acceleration=False)
-    traj = run_closed_loop(make_controller(model, config), KinematicPlant(model, start), goal,
+    # The robot as built (the default one, servos +-150 degrees) lets the joint be there.
+    traj = run_closed_loop(make_controller(model, config), KinematicPlant(MODEL, start), goal,
                            max_time=2.0, stop=None)
     excess = np.asarray(traj.q)[:, 4] - model.q_max[1]
-    assert np.all(np.diff(excess) <= 1e-12)
+    outside = excess[:-1] > 0.0
+    assert outside[:20].all()
+    assert np.all(np.diff(excess)[outside] < 0.0)  # inwards at every tick it is outside
+    assert excess.max() <= excess[0]
     assert excess[-1] < 0.01
 
 

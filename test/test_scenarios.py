@@ -171,7 +171,7 @@ def test_real_robot_limits_hold_with_the_clamping_and_break_without(tmp_path):
               for name, r in runs.items()}
     assert np.all(beyond["with_clamping"] <= 1e-9), beyond["with_clamping"]
     # Issue 23: the limits as the QP's inequalities hold them as well, without clamping's jumps
-    # (934 rad/s^2 at its peak, thesis 5.2.3.2, against 41 measured for the QP).
+    # (934 rad/s^2 at its peak, thesis 5.2.3.2, against 32 measured for the QP).
     assert np.all(beyond["with_qp"] <= 1e-9), beyond["with_qp"]
     assert (runs["with_qp"].metrics["peak_acceleration"]
             < 0.1 * runs["with_clamping"].metrics["peak_acceleration"])

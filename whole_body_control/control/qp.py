@@ -3,18 +3,27 @@
 The objective is the pseudoinverse's task (:mod:`whole_body_control.control.solver`) on the
 nonholonomic Jacobian: over ``u = [v, w, theta_dot]`` (the base's speeds weighted as there),
 
-    min ||A u - b||^2 + (lambda^2 + mu) ||u - z||^2,
+    min ||A u - b||^2 + (lambda^2 + mu) ||u - z||^2 + w_N ||P_N (u - z)||^2,
 
 with the law's task ``A u = b``, the same singularity-robust damping ``lambda^2`` and the same
-null-space motion ``z`` (a plan's rates, the centring pull).  Always the nonholonomic Jacobian
-(``base_mapping: auto`` or ``nonholonomic_jacobian``): the inequalities bound the command sent,
-and only there is the program's task the motion the robot makes.  With the thesis's remap the
-program would weigh a holonomic motion the base does not make; on thesis 5.2.3.2 that choice
-swung the wheels from 4.1 to 13.9 rad/s in a tick (docs/constraints.md).  The unconstrained
-minimiser *is* the damped pseudoinverse's ``z + A^T (A A^T + lambda^2 I)^-1 (b - A z)``, up to the
-regularisation ``mu`` (:data:`REGULARISATION`, which keeps the Hessian positive definite where
-the robot is redundant).  The task is an objective, not an equality: its residual is the slack
-that keeps the program feasible, and the inequalities are never relaxed.  On the command sent,
+null-space motion ``z`` (a plan's rates, the centring pull); ``P_N`` projects on the task's null
+space.  The unconstrained minimiser *is* the damped pseudoinverse's
+``z + A^T (A A^T + lambda^2 I)^-1 (b - A z)``, up to the regularisation ``mu``
+(:data:`REGULARISATION`): that step from ``z`` lies in the task's row space, so the last term
+changes no unconstrained solution.  It says what the null-space motion is worth where
+inequalities bind (:data:`NULL_SPACE_WEIGHT`), and it keeps the program well conditioned: with
+``mu`` alone the Hessian's null-space eigenvalues were 1e-9, rounding differences of 1e-16
+between two runs of the same inputs (the node and a bag's verify) came out as 1e-7 rad/s in
+the commands, and bags did not verify to 1e-9.
+
+Always the nonholonomic Jacobian (``base_mapping: auto`` or ``nonholonomic_jacobian``): the
+inequalities bound the command sent, and only there is the program's task the motion the robot
+makes.  With the thesis's remap the program would weigh a holonomic motion the base does not
+make; on thesis 5.2.3.2 that swung the wheels from 4.1 to 13.9 rad/s in a tick
+(docs/constraints.md).
+
+The task is an objective, not an equality: its residual is the slack that keeps the program
+feasible, and the inequalities are never relaxed.  On the command sent,
 ``u_f = C u`` (wheel speeds, joint rates):
 
 * the speed limits, ``|u_f| <= u_max``, and with ``limit_acceleration`` the acceleration limits,
@@ -42,6 +51,8 @@ from __future__ import annotations
 import numpy as np
 
 from whole_body_control.control.solver import (
+    _GRAM_EPS,
+    _NULL,
     SolveResult,
     _centering_t,
     _nonholonomic_task_t,
@@ -53,11 +64,14 @@ from whole_body_control.control.solver import (
 from whole_body_control.jit import jit
 from whole_body_control.model.base import wheel_speeds_t
 
-__all__ = ["REGULARISATION", "QpError", "qp_command_t", "qp_problem_t", "qp_solve"]
+__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "qp_command_t", "qp_problem_t",
+           "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
 REGULARISATION = 1e-9
+#: ``w_N``: the weight on ``||P_N (u - z)||^2`` in the task's null space (module doc).
+NULL_SPACE_WEIGHT = 1e-4
 # A joint's rate within this of its limit's inequality counts as held by it (``clamped``).
 _ACTIVE = 1e-9
 
@@ -90,12 +104,21 @@ def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
     z = _centering_t(q_arm, nb, st)
     if planned:
         z = z + _plan_motion_t(qs, q_ref, u_ref, nb, st)
-    sigma = task_sigma_t(np.linalg.eigvalsh(Am @ Am.T))
+    G = Am.T @ Am
+    w, V = np.linalg.eigh(G)  # ascending
+    sigma = task_sigma_t(w)
     rho = damping_t(sigma, st.damping, st.singular_region) + REGULARISATION
-    H = Am.T @ Am
+    H = G.copy()
     for i in range(m):
         H[i, i] += rho
     f = -(Am.T @ b + rho * z)
+    # The task's null directions get NULL_SPACE_WEIGHT on ||u - z||^2 (module doc).
+    null = max(_NULL * _NULL, _GRAM_EPS * w[m - 1])
+    for i in range(m):
+        if w[i] <= null:
+            v = V[:, i]
+            H += NULL_SPACE_WEIGHT * np.outer(v, v)
+            f -= NULL_SPACE_WEIGHT * (v @ z) * v
     # C: the wheel speeds of each base coordinate (the formula is linear: its values on unit
     # inputs are the columns), the joint rates as they are.
     C = np.zeros((2 + n, m))
