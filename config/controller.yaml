@@ -91,3 +91,11 @@ controller:
                                   # distance per second (-eta (q - q_min) <= q_dot <= eta (q_max -
                                   # q)); at most a_max / u_max of the joints keeps it consistent
                                   # with the acceleration limit
+  safety_distance: 0.05           # m, qp: the least distance kept between the robot's collision
+                                  # model and an obstacle (scenario obstacles:,
+                                  # docs/constraints.md)
+  obstacle_gain: 2.0              # 1/s, qp: the robot approaches an obstacle at most this many
+                                  # times its distance beyond the safety distance per second
+                                  # (-eta_d (d - d_safe) <= d_dot)
+  obstacle_influence: 0.3         # m, qp: pairs of robot part and obstacle closer than this enter
+                                  # the program

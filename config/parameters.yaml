@@ -258,6 +258,27 @@ controller:
     description: "qp: a joint approaches a limit at most this many times its distance per
       second (-eta (q - q_min) <= q_dot <= eta (q_max - q)); at most a_max / u_max of the joints
       keeps it consistent with the acceleration limit"
+  safety_distance:
+    type: double
+    default: 0.05
+    unit: m
+    range: [0.0, null]
+    description: "qp: the least distance kept between the robot's collision model and an
+      obstacle (scenario obstacles:, docs/constraints.md)"
+  obstacle_gain:
+    type: double
+    default: 2.0
+    unit: 1/s
+    range: [0.0, null]
+    low_open: true
+    description: "qp: the robot approaches an obstacle at most this many times its distance
+      beyond the safety distance per second (-eta_d (d - d_safe) <= d_dot)"
+  obstacle_influence:
+    type: double
+    default: 0.3
+    unit: m
+    range: [0.0, null]
+    description: "qp: pairs of robot part and obstacle closer than this enter the program"
 robot:
   description:
     type: string
@@ -383,3 +404,32 @@ robot:
     type: double_array
     read_only: true
     description: "tool orientation after the last DH frame, a unit quaternion [w, x, y, z]"
+  collision.base_radius:
+    type: double
+    default: 0.17
+    unit: m
+    range: [0.0, null]
+    read_only: true
+    description: "the base as a vertical cylinder for obstacle distances (solver: qp): its
+      radius (default: an iRobot Create's)"
+  collision.base_height:
+    type: double
+    default: 0.1
+    unit: m
+    range: [0.0, null]
+    read_only: true
+    description: "that cylinder's height above the floor"
+  collision.link_radius:
+    type: double
+    default: 0.03
+    unit: m
+    range: [0.0, null]
+    read_only: true
+    description: "the arm's links as capsules between consecutive joint frames: their radius"
+  collision.tool_radius:
+    type: double
+    default: 0.03
+    unit: m
+    range: [0.0, null]
+    read_only: true
+    description: "the tool as a sphere at the end effector: its radius"

@@ -41,3 +41,11 @@ robot:
   effector:
     translation: [0.0, 0.0, 0.0]                           # tool offset after the last DH frame
     rotation: [1.0, 0.0, 0.0, 0.0]
+  # The collision model for obstacle distances (controller.solver: qp, docs/constraints.md): the
+  # base a vertical cylinder (an iRobot Create's), the links capsules between the joint frames,
+  # the tool a sphere.
+  collision:
+    base_radius: 0.17                                      # m
+    base_height: 0.1                                       # m
+    link_radius: 0.03                                      # m
+    tool_radius: 0.03                                      # m

@@ -41,6 +41,7 @@ __all__ = [
     "ArmConfig",
     "BaseConfig",
     "Bound",
+    "CollisionConfig",
     "ConfigError",
     "ControllerConfig",
     "ParameterSchema",
@@ -386,6 +387,21 @@ class BaseConfig:
 
 
 @dataclass(frozen=True)
+class CollisionConfig:
+    """The robot's collision model for obstacle distances (``solver: qp``,
+    :mod:`whole_body_control.model.collision`): the base as a vertical cylinder, the arm's
+    links as capsules, the tool as a sphere (m)."""
+
+    base_radius: float = 0.17
+    base_height: float = 0.1
+    link_radius: float = 0.03
+    tool_radius: float = 0.03
+
+    def __post_init__(self) -> None:
+        _check_bounds(self, "robot.collision.")
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     """The whole robot: base, arm, and an optional tool offset after the arm's last frame.
 
@@ -398,6 +414,7 @@ class RobotConfig:
     base: BaseConfig
     effector_translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     effector_rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    collision: CollisionConfig = CollisionConfig()
     #: the description's file (absolute) or URDF text; empty for a DH robot
     description: str = ""
     base_link: str = ""
@@ -482,6 +499,9 @@ def robot_config_from_flat(flat: Mapping[str, Any], base_dir: str | Path | None 
             "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3)),
         effector_rotation=_unit_quat(
             "robot.effector.rotation", flat.get("robot.effector.rotation", (1.0, 0.0, 0.0, 0.0))),
+        collision=CollisionConfig(**{
+            f.name: flat.get(f"robot.collision.{f.name}", SCHEMA[f"robot.collision.{f.name}"]
+                             .default) for f in dataclasses.fields(CollisionConfig)}),
         **extra,
     )
 
@@ -576,7 +596,9 @@ def robot_config_to_flat(config: RobotConfig) -> dict[str, Any]:
         "arm": arm,
         "base": {f.name: getattr(config.base, f.name) for f in dataclasses.fields(config.base)},
         "effector": {"translation": config.effector_translation,
-                     "rotation": config.effector_rotation}}
+                     "rotation": config.effector_rotation},
+        "collision": {f.name: getattr(config.collision, f.name)
+                      for f in dataclasses.fields(config.collision)}}
     if config.description:
         for f in ("dh_theta", "dh_d", "dh_a", "dh_alpha"):
             del arm[f]
@@ -627,6 +649,9 @@ class ControllerConfig:
     plan_replan_time: float = _default("plan_replan_time")
     solver: str = _default("solver")
     limit_gain: float = _default("limit_gain")
+    safety_distance: float = _default("safety_distance")
+    obstacle_gain: float = _default("obstacle_gain")
+    obstacle_influence: float = _default("obstacle_influence")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -5,13 +5,16 @@ life cycle around its tick kernel (:class:`ControlLaw`).  The solve itself is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
+from whole_body_control.control.qp import NO_ROWS, obstacle_rows, qp_solve
 from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import ROW
 from whole_body_control.model.whole_body import WholeBody
 
 __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "StepResult"]
@@ -91,6 +94,9 @@ class StepResult:
     V_log: float = float("nan")
     sigma: float = float("nan")
     t: float = 0.0
+    #: ``solver: qp`` with obstacles: the least distance between the robot's collision model
+    #: and an obstacle within ``obstacle_influence`` (m); inf: none that close, NaN: no QP.
+    clearance: float = float("nan")
 
 
 class ControlLaw:
@@ -105,6 +111,9 @@ class ControlLaw:
         self.model = model
         self.config = config
         self.solver = WholeBodySolver(model, config)
+        #: The obstacles the QP solve keeps clear of, as
+        #: :func:`~whole_body_control.model.collision.obstacle_rows` gives them (k, 8).
+        self.obstacles = np.zeros((0, ROW))
         self._configured()
 
     def _configured(self) -> None:
@@ -123,6 +132,18 @@ class ControlLaw:
     def step(self, q: np.ndarray, reference: Reference, t: float = 0.0) -> StepResult:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         raise NotImplementedError
+
+    def _qp(self, M: np.ndarray, c: np.ndarray, qs: np.ndarray, reference: Reference
+            ) -> tuple[tuple, float]:
+        """The QP solve of the task ``M q_dot = c`` (:func:`~whole_body_control.control.qp.
+        qp_solve`) with the rows of :attr:`obstacles`; and the clearance (:class:`StepResult`)."""
+        rows, clearance = NO_ROWS, float("nan")
+        if len(self.obstacles):
+            J, lo, d = obstacle_rows(qs, self.model.kinematics, self.model.collision,
+                                     self.obstacles, self.config)
+            rows, clearance = (J, lo), float(d.min()) if len(d) else math.inf
+        return qp_solve(M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
+                        rows), clearance
 
     def _result(self, solve: tuple, x: tuple[float, ...], t: float, x_err: tuple[float, ...],
                 q_dot: np.ndarray | None = None) -> StepResult:

@@ -20,7 +20,6 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
-from whole_body_control.control.qp import qp_solve
 from whole_body_control.control.solver import SolveResult, whole_body_solve_t
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
@@ -66,11 +65,14 @@ class LinearController(ControlLaw):
         if self.config.solver == "qp":
             M, c, x_err, x = _qp_task_plain_t(qs, self.model.kinematics, reference.kernel,
                                               self._gains)
-            solve = qp_solve(M, c, qs, reference.kernel, solver.u_prev, solver.settings)
+            solve, clearance = self._qp(M, c, qs, reference)
         else:
             solve, x_err, x = _linear_tick_plain_t(qs, self.model.kinematics, reference.kernel,
                                                    solver.u_prev, self._gains, solver.settings)
-        return self._result(solve, x, t, x_err)
+            clearance = float("nan")
+        res = self._result(solve, x, t, x_err)
+        res.clearance = clearance
+        return res
 
 
 @jit

@@ -34,7 +34,6 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
-from whole_body_control.control.qp import qp_solve
 from whole_body_control.control.solver import (
     SolveResult,
     SolverSettings,
@@ -322,7 +321,7 @@ class NonlinearController(ControlLaw):
         if self.config.solver == "qp":
             M, c, x_err, log_err, twist_err, kp, x, Xi = _qp_task_plain_t(
                 qs, self.model.kinematics, reference.kernel, prev, self._gains)
-            solve = qp_solve(M, c, qs, reference.kernel, solver.u_prev, solver.settings)
+            solve, clearance = self._qp(M, c, qs, reference)
             self._q_dot_prev, V, V_xi, V_log = _qp_end_plain_t(
                 solve[0], solve[1], qs, reference.moving, reference.kernel[4], log_err,
                 twist_err, self._gains, solver.settings)
@@ -330,9 +329,11 @@ class NonlinearController(ControlLaw):
             solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi = _nonlinear_tick_plain_t(
                 qs, self.model.kinematics, reference.kernel, prev, solver.u_prev, self._gains,
                 solver.settings)
+            clearance = float("nan")
         self._prev = (x, Xi)
         res = self._result(solve, x, t, x_err, q_dot=self._q_dot_prev)
         res.kp, res.V, res.V_xi, res.V_log = kp, V, V_xi, V_log
+        res.clearance = clearance
         return res
 
     def gain(self, log_err: Sequence[float], twist_err: Sequence[float],

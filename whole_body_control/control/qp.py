@@ -48,12 +48,16 @@ inequality.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from whole_body_control.config import ControllerConfig
 from whole_body_control.control.solver import (
     _GRAM_EPS,
     _NULL,
     SolveResult,
+    SolverSettings,
     _centering_t,
     _nonholonomic_task_t,
     _plan_motion_t,
@@ -63,9 +67,10 @@ from whole_body_control.control.solver import (
 )
 from whole_body_control.jit import jit
 from whole_body_control.model.base import wheel_speeds_t
+from whole_body_control.model.collision import distance_rows_t
 
-__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "qp_command_t", "qp_problem_t",
-           "qp_solve"]
+__all__ = ["NO_ROWS", "NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "obstacle_rows",
+           "qp_command_t", "qp_problem_t", "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
@@ -74,6 +79,10 @@ REGULARISATION = 1e-9
 NULL_SPACE_WEIGHT = 1e-4
 # A joint's rate within this of its limit's inequality counts as held by it (``clamped``).
 _ACTIVE = 1e-9
+# An inequality's missing side (daqp's infinity).
+_UNBOUNDED = 1e30
+#: No obstacle rows (:func:`qp_solve`'s default).
+NO_ROWS = (np.zeros((0, 0)), np.zeros(0))
 
 
 class QpError(RuntimeError):
@@ -83,16 +92,18 @@ class QpError(RuntimeError):
 @jit
 def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
                  q_ref: np.ndarray, u_ref: np.ndarray, u_prev: np.ndarray,
-                 settings: np.ndarray):
+                 settings: np.ndarray, dist_J: np.ndarray, dist_lo: np.ndarray):
     """The program of the module doc for a law's task ``A`` (6, 3 + n), ``b`` (6,) at ``qs``.
 
     Arguments as :func:`~whole_body_control.control.solver.whole_body_solve_t` takes them, but
     ``moving``, which changes nothing here (``settings``: the
-    :class:`~whole_body_control.control.solver.SolverSettings` packed).
+    :class:`~whole_body_control.control.solver.SolverSettings` packed); ``dist_J`` (k, 3 + n)
+    and ``dist_lo`` (k,): obstacle rows ``dist_J q_dot >= dist_lo`` in holonomic rates
+    (:func:`obstacle_rows`), none for k = 0.
     Returns ``(H, f, C, lo, hi, vf_lo, vf_hi, sigma)``: minimise
-    ``1/2 u^T H u + f^T u`` subject to ``lo <= C u <= hi``; ``C`` (2 + n, m) maps ``u`` to the
-    command ``u_f``; ``vf_lo``, ``vf_hi`` (n,) the joints' vector-field bounds; ``sigma`` the
-    smallest task singular value.
+    ``1/2 u^T H u + f^T u`` subject to ``lo <= C u <= hi``; the first 2 + n rows of ``C`` map
+    ``u`` to the command ``u_f``, the rest are the obstacle rows; ``vf_lo``, ``vf_hi`` (n,) the
+    joints' vector-field bounds; ``sigma`` the smallest task singular value.
     """
     st = settings[0]
     n = qs.shape[0] - 3
@@ -128,6 +139,28 @@ def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
                                       st.half_wheel_separation)
     for j in range(n):
         C[2 + j, nb + j] = 1.0
+    lo, hi, vf_lo, vf_hi = _command_bounds_t(q_arm, u_prev, st)
+    k = dist_J.shape[0]
+    if k:
+        # q_dot = G u: [v cos(phi), v sin(phi), w, theta_dot] with the weighted v and w of u
+        Gm = np.zeros((3 + n, m))
+        Gm[0, 0] = math.cos(phi) * st.base_weight
+        Gm[1, 0] = math.sin(phi) * st.base_weight
+        Gm[2, 1] = st.base_weight * st.w_rot
+        for j in range(n):
+            Gm[3 + j, 2 + j] = 1.0
+        C = np.vstack((C, dist_J @ Gm))
+        lo = np.concatenate((lo, dist_lo))
+        hi = np.concatenate((hi, np.full(k, _UNBOUNDED)))
+    return H, f, C, lo, hi, vf_lo, vf_hi, sigma
+
+
+@jit
+def _command_bounds_t(q_arm: np.ndarray, u_prev: np.ndarray, st: SolverSettings
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(lo, hi, vf_lo, vf_hi)``: the bounds on the command ``u_f`` (speed, acceleration, a
+    fixed base, the joints' vector field, module doc), and the field's own bounds (n,)."""
+    n = q_arm.shape[0]
     lo, hi = -st.u_max.copy(), st.u_max.copy()
     if st.limit_acceleration:
         lo = np.maximum(lo, u_prev - st.du_max)
@@ -145,7 +178,7 @@ def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
             lo[2 + j] = c  # the field pushes up faster than the limits allow: all they allow
         else:
             hi[2 + j] = a
-    return H, f, C, lo, hi, vf_lo, vf_hi, sigma
+    return lo, hi, vf_lo, vf_hi
 
 
 @jit
@@ -161,7 +194,7 @@ def qp_command_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarray, hi:
     """
     st = settings[0]
     n = qs.shape[0] - 3
-    u_f = C @ u if solved else np.zeros(2 + n)
+    u_f = C[:2 + n] @ u if solved else np.zeros(2 + n)
     for i in range(2 + n):
         u_f[i] = min(max(u_f[i], lo[i]), hi[i])
     q_dot = feasible_to_holonomic_t(u_f, qs[2], st.wheel_radius, st.half_wheel_separation)
@@ -181,21 +214,36 @@ def _qp_command_plain_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarr
 
 
 def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tuple,
-             u_prev: np.ndarray, settings: np.ndarray) -> tuple:
+             u_prev: np.ndarray, settings: np.ndarray,
+             rows: tuple[np.ndarray, np.ndarray] = NO_ROWS) -> tuple:
     """The task ``A u = b`` solved as the module doc's program: the fields of a
     :class:`~whole_body_control.control.solver.SolveResult` as a plain tuple (what the laws'
     ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`).
 
     ``reference_kernel``: the reference's :attr:`~whole_body_control.control.common.Reference.
-    kernel`; ``u_prev`` the last command; ``settings`` the solver's packed settings.
+    kernel`; ``u_prev`` the last command; ``settings`` the solver's packed settings; ``rows``
+    the obstacle rows (:func:`obstacle_rows`).
     """
     _, _, _, _, planned, q_ref, u_ref = reference_kernel
+    dist_J, dist_lo = rows
+    if dist_J.shape[0] == 0:
+        dist_J = np.zeros((0, qs.shape[0]))
     H, f, C, lo, hi, vf_lo, vf_hi, sigma = qp_problem_t(A, b, qs, planned, q_ref, u_ref,
-                                                        u_prev, settings)
+                                                        u_prev, settings, dist_J, dist_lo)
     u, _, exitflag, _ = _daqp().solve(H, f, C, hi, lo, eps_prox=0.0)
     solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
     u = np.asarray(u, dtype=float) if solved else np.zeros(H.shape[0])
     return _qp_command_plain_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)
+
+
+def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+                  config: ControllerConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
+    obstacle within ``obstacle_influence``, ``J q_dot >= -obstacle_gain (d - safety_distance)``
+    (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``) -- and the
+    distances (:func:`~whole_body_control.model.collision.distance_rows_t`)."""
+    d, J, _ = distance_rows_t(qs, kin, collision, obstacles, config.obstacle_influence)
+    return J, -config.obstacle_gain * (d - config.safety_distance), d
 
 
 def _daqp():

@@ -94,7 +94,12 @@ class WholeBody:
         self.q_min = np.array(a.joint_position_min)
         self.q_max = np.array(a.joint_position_max)
         self.joint_velocity_max = np.array(a.joint_velocity_max)
-        for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max):
+        c = config.collision
+        #: The collision model as :func:`~whole_body_control.model.collision.distance_rows_t`
+        #: takes it: ``[base_radius, base_height, link_radius, tool_radius]``.
+        self.collision = np.array([c.base_radius, c.base_height, c.link_radius, c.tool_radius])
+        for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max,
+                    self.collision):
             arr.setflags(write=False)
         #: What :func:`whole_body_state_t` takes besides ``q``, as one plain tuple (numba types
         #: a plain tuple of tuples quickly, a NamedTuple slowly): ``(x_b_0, x_n_e, joints)``,

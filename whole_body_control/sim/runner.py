@@ -104,6 +104,9 @@ class Trajectory:
     #: Where the controller saw the base ``[x, y, phi]`` each tick, when that is not the truth
     #: (a tracker's late, noisy pose, or wheel odometry); empty when it saw the truth.
     q_seen: list[np.ndarray] = field(default_factory=list)
+    #: The robot's least distance to an obstacle each tick (``StepResult.clearance``): NaN
+    #: without the QP solve, inf with none within its influence.
+    clearance: list[float] = field(default_factory=list)
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
         """Record one tick: the configuration, the reference and the step's result."""
@@ -119,6 +122,7 @@ class Trajectory:
         self.scale.append(res.saturation_scale)
         self.clamped.append(res.clamped.copy())
         self.sigma.append(res.sigma)
+        self.clearance.append(res.clearance)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded columns as numpy arrays (ticks along axis 0).

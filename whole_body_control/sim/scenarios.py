@@ -34,6 +34,7 @@ from whole_body_control.config import (
 from whole_body_control.control import make_controller
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.base import wrap_angle
+from whole_body_control.model.collision import ROW, ObstacleError, obstacle_rows
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import MOTIONS, GoalMotion
 from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
@@ -124,6 +125,9 @@ class Scenario:
     #: ``plant:`` of the file: ``{"type": "kinematic"}`` (the default) or ``{"type": "mujoco",
     #: "model": FILE}`` (MuJoCo physics; ``model`` absolute, None: the robot's MJCF description)
     plant: Mapping[str, Any] = field(default_factory=lambda: {"type": "kinematic"})
+    #: ``obstacles:`` of the file, as :func:`~whole_body_control.model.collision.obstacle_rows`
+    #: gives them (k, 8): what the QP solve keeps clear of (docs/constraints.md)
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, ROW)))
 
     def make_plant(self) -> Any:
         """A fresh plant of this scenario's kind at its start."""
@@ -221,7 +225,7 @@ def _configuration(value: Any, model: WholeBody, where: str) -> np.ndarray:
 _STOP_KEYS = {"threshold": float, "hold_ticks": int, "measure": str}
 #: The keys a scenario file, a phase and a run may have (scenarios/README.md).
 _SCENARIO_KEYS = ("name", "description", "robot", "start", "phases", "runs", "controller",
-                  "sensing", "plant", "thesis")
+                  "sensing", "plant", "thesis", "obstacles")
 _PHASE_KEYS = ("label", "goal", "stop", "max_time", "motion")
 _RUN_KEYS = ("name", "controller", "motion", "robot")
 
@@ -303,7 +307,25 @@ def load_scenario(path: str | Path) -> Scenario:
     thesis: dict[str, Any] = dict(thesis_raw) if isinstance(thesis_raw, dict) else {}
     return Scenario(str(raw.get("name", path.stem)), str(raw.get("description", "")), robot,
                     start, tuple(phases), tuple(runs), thesis, path,
-                    _sensing(tree.get("sensing"), path), _plant(tree.get("plant"), path))
+                    _sensing(tree.get("sensing"), path), _plant(tree.get("plant"), path),
+                    _obstacles(tree.get("obstacles", []), runs, path))
+
+
+def _obstacles(spec: Any, runs: Sequence[RunSpec], path: Path) -> np.ndarray:
+    """A scenario's ``obstacles:`` checked; every run must solve with the QP, the only solve
+    that knows obstacles (ConfigError naming the first run that does not)."""
+    if not isinstance(spec, list):
+        raise ConfigError(f"{path.name}: obstacles must be a list, got {spec!r}")
+    try:
+        rows = obstacle_rows(spec, f"{path.name}: obstacles")
+    except ObstacleError as exc:
+        raise ConfigError(str(exc)) from exc
+    for run in runs:
+        if len(rows) and run.controller.solver != "qp":
+            raise ConfigError(f"{path.name}: run {run.name}: obstacles need controller.solver: "
+                              f"qp (the pseudoinverse does not know them), got "
+                              f"{run.controller.solver!r}")
+    return rows
 
 
 PLANTS = ("kinematic", "mujoco")
@@ -432,6 +454,7 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
     out = []
     for spec in scenario.select(runs):
         controller = make_controller(WholeBody(spec.controller_robot(scenario)), spec.controller)
+        controller.obstacles = scenario.obstacles
         plant = scenario.make_plant()
         phases = []
         for p in spec.phases(scenario):

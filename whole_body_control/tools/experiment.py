@@ -394,6 +394,21 @@ class _StopOnSignals:
             signal.signal(s, handler)
 
 
+def _check_runnable(scenarios: Sequence[Scenario], runs: Sequence[str] | None, out: Path
+                    ) -> None:
+    """ConfigError unless every run of ``scenarios`` can run across processes into ``out``: no
+    bag's place taken, no obstacles (the controller node does not take them yet)."""
+    for scenario in scenarios:
+        if len(scenario.obstacles):
+            raise ConfigError(f"{scenario.name}: has obstacles, which the controller node does "
+                              "not take yet (issue 23): run it with simulate")
+        taken = [out / scenario.name / r.name for r in scenario.select(runs)
+                 if (out / scenario.name / r.name).exists()]
+        if taken:
+            raise ConfigError(f"{taken[0]} exists already (bags are never overwritten); "
+                              "choose another --output")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``experiment`` executable; returns its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -433,12 +448,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # Every scenario and run checked, and every bag's place free, before anything starts.
     try:
         scenarios = [load_scenario(name) for name in args.scenarios]
-        for scenario in scenarios:
-            taken = [out / scenario.name / r.name for r in scenario.select(args.runs)
-                     if (out / scenario.name / r.name).exists()]
-            if taken:
-                raise ConfigError(f"{taken[0]} exists already (bags are never overwritten); "
-                                  "choose another --output")
+        _check_runnable(scenarios, args.runs, out)
     except ConfigError as exc:
         print(f"experiment: {exc}", file=sys.stderr)
         return 2

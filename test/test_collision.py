@@ -1,0 +1,193 @@
+"""Issue 23 items 2, 3 and the QP's obstacle rows: obstacles, the robot's collision model, the
+distances and their Jacobians (against brute force and finite differences), and the QP solve
+keeping the robot clear of a wall and a table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from whole_body_control.config import ConfigError
+from whole_body_control.model import WholeBody
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import (
+    ObstacleError,
+    distance_rows_t,
+    obstacle_rows,
+    point_distance_t,
+    robot_points_t,
+    segment_distance_t,
+)
+from whole_body_control.sim.scenarios import load_scenario, run_scenario
+
+MODEL = WholeBody.from_yaml()
+OBSTACLES = [
+    {"type": "sphere", "center": [0.4, 0.1, 0.4], "radius": 0.1},
+    {"type": "cylinder", "center": [0.5, -0.3], "radius": 0.15},
+    {"type": "box", "center": [0.6, 0.0, 0.2], "size": [0.3, 0.5, 0.4], "yaw": 0.4},
+    {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]},
+    {"type": "plane", "point": [0.8, 0.0, 0.0], "normal": [-1.0, 0.0, 0.2]},
+]
+ROWS = obstacle_rows(OBSTACLES)
+
+
+def _brute_distance(p: np.ndarray, entry: dict) -> float:
+    """Signed distance from ``p`` to an obstacle, written out independently of the kernels."""
+    kind = entry["type"]
+    if kind == "sphere":
+        return float(np.linalg.norm(p - entry["center"]) - entry["radius"])
+    if kind == "cylinder":
+        return float(np.linalg.norm(p[:2] - entry["center"]) - entry["radius"])
+    if kind == "plane":
+        n = np.asarray(entry["normal"], float)
+        return float((p - entry["point"]) @ n / np.linalg.norm(n))
+    c, s = np.cos(entry["yaw"]), np.sin(entry["yaw"])
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    local = R.T @ (p - entry["center"])
+    half = 0.5 * np.asarray(entry["size"], float)
+    outside = np.linalg.norm(np.maximum(np.abs(local) - half, 0.0))
+    return float(outside if outside > 0 else np.max(np.abs(local) - half))
+
+
+def test_point_and_segment_distances_match_brute_force():
+    rng = np.random.default_rng(3)
+    for row, entry in zip(ROWS, OBSTACLES, strict=True):
+        for _ in range(200):
+            p = rng.normal(0.5, 0.5, 3)
+            d, n = point_distance_t(p, row)
+            assert d == pytest.approx(_brute_distance(p, entry), abs=1e-12)
+            assert np.linalg.norm(n) == pytest.approx(1.0)
+        for _ in range(50):
+            a, b = rng.normal(0.5, 0.5, 3), rng.normal(0.5, 0.5, 3)
+            d, t, _ = segment_distance_t(a, b, row)
+            ts = np.linspace(0.0, 1.0, 4001)
+            brute = min(_brute_distance(a + s * (b - a), entry) for s in ts)
+            assert d == pytest.approx(brute, abs=2e-4)  # the grid's own spacing
+            assert d <= brute + 1e-9  # never above the sampled minimum
+            assert _brute_distance(a + t * (b - a), entry) == pytest.approx(d, abs=1e-12)
+
+
+def test_the_robots_points_are_its_frames_and_their_jacobians_are_the_derivatives():
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        q = MODEL.rest_configuration() + rng.normal(0.0, 0.5, MODEL.dof)
+        P, JP = robot_points_t(q, MODEL.kinematics)
+        # the first joint frame, the frames after each joint (the chain's own frames), the tool
+        base = dq.mult(dq.dual_quaternion_from_translation_rotation(
+            np.array([q[0], q[1], 0.0]), dq.rotation_quaternion(q[2], np.array([0, 0, 1.0]))),
+            dq.mult(MODEL.x_b_m, MODEL.arm.origin))
+        frames = [dq.translation(dq.mult(base, f)) for f in MODEL.arm.frames(q[3:])]
+        np.testing.assert_allclose(P[:-1], frames, atol=1e-12)
+        np.testing.assert_allclose(P[-1], dq.translation(MODEL.fkm(q)), atol=1e-12)
+        h = 1e-6
+        for i in range(MODEL.dof):
+            e = np.zeros(MODEL.dof)
+            e[i] = h
+            fd = (robot_points_t(q + e, MODEL.kinematics)[0]
+                  - robot_points_t(q - e, MODEL.kinematics)[0]) / (2 * h)
+            np.testing.assert_allclose(JP[:, :, i], fd, atol=1e-8)
+
+
+def test_distance_jacobians_are_the_derivatives_of_the_distances():
+    """Against central differences, at configurations where every part is clear of every
+    obstacle (where the controller works: inside one the distance has kinks)."""
+    rng = np.random.default_rng(5)
+    checked = 0
+    while checked < 15:
+        q = MODEL.rest_configuration() + rng.normal(0.0, 0.5, MODEL.dof)
+        D, J, part = distance_rows_t(q, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+        keep = D > 0.01
+        if keep.sum() < 10:
+            continue
+        h = 1e-7
+        for i in range(MODEL.dof):
+            e = np.zeros(MODEL.dof)
+            e[i] = h
+            Dp, _, pp = distance_rows_t(q + e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+            Dm, _, pm = distance_rows_t(q - e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+            assert np.array_equal(pp, part)
+            assert np.array_equal(pm, part)
+            fd = (Dp - Dm) / (2 * h)
+            np.testing.assert_allclose(J[keep, i], fd[keep], atol=1e-5)
+        checked += 1
+
+
+def test_the_base_against_the_floor_is_left_out_and_parts_are_named():
+    """The base stands on the floor: a distance it cannot change is no row of the program;
+    nor is a link's whose nearest point is one no joint can raise or lower (the first two
+    links, from the mount up the vertical first joint)."""
+    q = MODEL.rest_configuration()
+    floor = obstacle_rows([OBSTACLES[3]])
+    D, J, part = distance_rows_t(q, MODEL.kinematics, MODEL.collision, floor, 10.0)
+    assert set(part) == set(range(3, MODEL.n_arm + 3))  # the later links, and the tool
+    assert np.all(D > 0.0)
+    assert np.all(np.linalg.norm(J, axis=1) > 1e-9)
+
+
+@pytest.mark.parametrize(("entry", "message"), [
+    ({"type": "cone"}, "type must be one of sphere, cylinder, box, plane"),
+    ({"type": "sphere", "center": [0, 0], "radius": 0.1}, "center must be 3 finite numbers"),
+    ({"type": "box", "center": [0, 0, 0], "size": [1, -1, 1]}, "size must be a number > 0"),
+    ({"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 0]}, "normal must not be zero"),
+    ({"type": "cylinder", "center": [0, 0], "radius": 0.1, "height": 2},
+     "unknown key(s) height for a cylinder"),
+])
+def test_bad_obstacles_are_named(entry, message):
+    with pytest.raises(ObstacleError) as exc:
+        obstacle_rows([entry])
+    assert message in str(exc.value)
+    assert str(exc.value).startswith("obstacles[0]: ")
+
+
+def _scenario(tmp_path, obstacles: str, goal: str, solver: str = "qp"):
+    path = tmp_path / "layout.yaml"
+    path.write_text(f"""
+name: layout
+robot: robot.yaml
+start: [0.0, 0.0, 0.0, 0.0, 0.3, -1.2, -1.0, 1.0]
+obstacles: {obstacles}
+phases:
+  - goal: {goal}
+    stop: {{threshold: 1.0e-3, hold_ticks: 50}}
+    max_time: 15.0
+controller: {{solver: {solver}}}
+runs:
+  - {{name: nonlinear, controller: {{law: nonlinear}}}}
+  - {{name: linear, controller: {{law: linear}}}}
+""")
+    return load_scenario(path)
+
+
+def test_the_qp_keeps_the_robot_off_a_wall_it_cannot_reach_past(tmp_path):
+    """A wall 0.9 m ahead, the goal 0.2 m behind it: the robot reaches towards it and stops
+    with its tool at the safety distance (0.05 m), every part at least that far from the wall,
+    less what a tick can take (the vector-field inequality is first order)."""
+    scenario = _scenario(tmp_path, "[{type: plane, point: [0.9, 0.0, 0.0], normal: [-1, 0, 0]}]",
+                         "{position: [1.1, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
+    for run in run_scenario(scenario):
+        clearance = np.asarray(run.trajectory.clearance)
+        assert np.nanmin(clearance) > 0.05 - 1e-3, run.name
+        assert run.metrics["converged"] == 0.0
+        assert clearance[-1] < 0.06  # it went as close as the wall let it, and stopped there
+
+
+def test_the_qp_keeps_the_base_out_of_a_table_and_the_arm_off_its_top(tmp_path):
+    """A table 0.35 m high whose near edge is 0.95 m ahead, the goal above its top: no part
+    comes closer than the safety distance less 5 mm, the base stays out from under it."""
+    scenario = _scenario(
+        tmp_path, "[{type: box, center: [1.25, 0.0, 0.175], size: [0.6, 0.8, 0.35]}]",
+        "{position: [1.0, 0.0, 0.45], orientation: [1.0, 0.0, 0.0, 0.0]}")
+    for run in run_scenario(scenario):
+        assert np.nanmin(run.trajectory.clearance) > 0.045, run.name
+        q = np.asarray(run.trajectory.q)
+        assert np.all(q[:, 0] < 0.95 - 0.17), run.name  # the base's rim before the edge
+
+
+def test_obstacles_need_the_qp_solve(tmp_path):
+    with pytest.raises(ConfigError, match=r"obstacles need controller\.solver: qp"):
+        _scenario(tmp_path, "[{type: sphere, center: [1, 0, 0.3], radius: 0.1}]",
+                  "{position: [0.5, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}",
+                  solver="pseudoinverse")
+    with pytest.raises(ConfigError, match=r"layout.yaml: obstacles\[0\]: type must be one of"):
+        _scenario(tmp_path, "[{type: cone}]",
+                  "{position: [0.5, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")

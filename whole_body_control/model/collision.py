@@ -1,0 +1,300 @@
+"""Obstacles, the robot's collision model, and the distances between them with their Jacobians.
+
+Obstacles (scenario ``obstacles:``, docs/constraints.md):
+
+* ``sphere``: ``center [x, y, z]``, ``radius``;
+* ``cylinder``: vertical, floor to ceiling: ``center [x, y]``, ``radius`` (pillars, legs);
+* ``box``: ``center [x, y, z]``, ``size [sx, sy, sz]``, ``yaw`` (rad, about the vertical);
+* ``plane``: ``point [x, y, z]``, ``normal [nx, ny, nz]``; the free side is along the normal
+  (floor, walls, a table's top).
+
+The robot (``robot.collision.*``): the base is a vertical segment from the floor to
+``base_height`` with radius ``base_radius`` (a capsule around the cylinder the parameters name:
+exact against walls and pillars, rounded over its top); the arm's links are capsules of
+``link_radius`` between consecutive joint frames (from the arm's first joint frame to the tool
+point); the tool is a sphere of ``tool_radius`` at the end effector.
+
+A distance ``d`` between a robot part and an obstacle is signed (negative: they overlap).  Its
+Jacobian follows from the closest point ``p`` on the part's segment, at its parameter ``t``
+held fixed (the minimum's envelope): ``d_dot = n . p_dot`` with ``n`` the gradient of the
+obstacle's distance at ``p`` and ``p_dot = J_p(t) q_dot``, ``J_p(t)`` interpolating the two
+frames' point Jacobians.  A frame's point Jacobian is its spatial twist Jacobian's columns
+applied to the point (``w x p + m``), for the base and the joints before it.
+
+Compiled kernels (numba); ``test_collision.py`` checks them against finite differences.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from whole_body_control.jit import jit
+from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.base import base_fkm_t
+from whole_body_control.model.chain import joint_step_t
+
+__all__ = ["OBSTACLE_KINDS", "ObstacleError", "distance_rows_t", "obstacle_rows",
+           "point_distance_t", "robot_points_t", "segment_distance_t"]
+
+#: The obstacle types, in the order of the kernels' kind codes.
+OBSTACLE_KINDS = ("sphere", "cylinder", "box", "plane")
+SPHERE, CYLINDER, BOX, PLANE = range(4)
+#: One obstacle as the kernels take it: ``[kind, a0 .. a6]`` (module doc's numbers in order).
+ROW = 8
+# The golden section's steps for a segment against a box (the distance is convex along it).
+_GOLDEN_STEPS = 48
+_INVPHI = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+class ObstacleError(ValueError):
+    """An obstacle's entry is malformed (the message names it and what is allowed)."""
+
+
+def _vec(where: str, key: str, value: Any, n: int) -> list[float]:
+    try:
+        out = [float(v) for v in value]
+    except (TypeError, ValueError):
+        out = []
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise ObstacleError(f"{where}: {key} must be {n} finite numbers, got {value!r}")
+    return out
+
+
+def _positive(where: str, key: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0.0):
+        raise ObstacleError(f"{where}: {key} must be a number > 0, got {value!r}")
+    return v
+
+
+def obstacle_rows(entries: Sequence[Mapping[str, Any]], where: str = "obstacles"
+                  ) -> np.ndarray:
+    """The obstacles of a scenario's ``obstacles:`` list as the kernels take them, (k, 8).
+
+    ObstacleError naming the entry and what it allows for anything else."""
+    keys = {"sphere": {"center", "radius"}, "cylinder": {"center", "radius"},
+            "box": {"center", "size", "yaw"}, "plane": {"point", "normal"}}
+    rows = np.zeros((len(entries), ROW))
+    for i, e in enumerate(entries):
+        at = f"{where}[{i}]"
+        if not isinstance(e, Mapping) or e.get("type") not in OBSTACLE_KINDS:
+            got = e.get("type") if isinstance(e, Mapping) else e
+            raise ObstacleError(f"{at}: type must be one of {', '.join(OBSTACLE_KINDS)}, "
+                                f"got {got!r}")
+        kind = str(e["type"])
+        extra = set(e) - keys[kind] - {"type", "label"}
+        if extra:
+            raise ObstacleError(f"{at}: unknown key(s) {', '.join(sorted(extra))} for a {kind} "
+                                f"(allowed: {', '.join(sorted(keys[kind]))}, label)")
+        missing = keys[kind] - set(e) - {"yaw"}
+        if missing:
+            raise ObstacleError(f"{at}: a {kind} needs {', '.join(sorted(missing))}")
+        row = rows[i]
+        row[0] = OBSTACLE_KINDS.index(kind)
+        if kind == "sphere":
+            row[1:4] = _vec(at, "center", e["center"], 3)
+            row[4] = _positive(at, "radius", e["radius"])
+        elif kind == "cylinder":
+            row[1:3] = _vec(at, "center", e["center"], 2)
+            row[3] = _positive(at, "radius", e["radius"])
+        elif kind == "box":
+            row[1:4] = _vec(at, "center", e["center"], 3)
+            row[4:7] = [0.5 * _positive(at, "size", s) for s in _vec(at, "size", e["size"], 3)]
+            row[7] = _vec(at, "yaw", [e.get("yaw", 0.0)], 1)[0]
+        else:
+            row[1:4] = _vec(at, "point", e["point"], 3)
+            normal = np.array(_vec(at, "normal", e["normal"], 3))
+            norm = float(np.linalg.norm(normal))
+            if norm < 1e-9:
+                raise ObstacleError(f"{at}: normal must not be zero")
+            row[4:7] = normal / norm
+    return rows
+
+
+@jit
+def point_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]:
+    """``(d, n)``: the signed distance from point ``p`` (3,) to obstacle ``row`` and its
+    gradient (a unit vector; where it is not defined, one of the directions that attain it)."""
+    kind = int(row[0])
+    n = np.zeros(3)
+    if kind == SPHERE:
+        v = p - row[1:4]
+        r = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if r > 0.0:
+            n[:] = v / r
+        else:
+            n[2] = 1.0
+        return r - row[4], n
+    if kind == CYLINDER:
+        vx, vy = p[0] - row[1], p[1] - row[2]
+        r = math.hypot(vx, vy)
+        if r > 0.0:
+            n[0], n[1] = vx / r, vy / r
+        else:
+            n[0] = 1.0
+        return r - row[3], n
+    if kind == PLANE:
+        n[:] = row[4:7]
+        return (p[0] - row[1]) * n[0] + (p[1] - row[2]) * n[1] + (p[2] - row[3]) * n[2], n
+    # box: in its frame (yaw about the vertical through its centre)
+    c, s = math.cos(row[7]), math.sin(row[7])
+    dx, dy, dz = p[0] - row[1], p[1] - row[2], p[2] - row[3]
+    local = np.array([c * dx + s * dy, -s * dx + c * dy, dz])
+    q = np.abs(local) - row[4:7]
+    outside = 0.0
+    for i in range(3):
+        if q[i] > 0.0:
+            outside += q[i] * q[i]
+    outside = math.sqrt(outside)
+    g = np.zeros(3)
+    if outside > 0.0:
+        for i in range(3):
+            if q[i] > 0.0:
+                g[i] = math.copysign(q[i], local[i]) / outside
+        d = outside
+    else:
+        i = int(np.argmax(q))
+        g[i] = 1.0 if local[i] >= 0.0 else -1.0
+        d = q[i]
+    n[0], n[1], n[2] = c * g[0] - s * g[1], s * g[0] + c * g[1], g[2]
+    return d, n
+
+
+@jit
+def segment_distance_t(a: np.ndarray, b: np.ndarray, row: np.ndarray
+                       ) -> tuple[float, float, np.ndarray]:
+    """``(d, t, n)``: the least signed distance from the segment ``a + t (b - a)``, t in [0, 1],
+    to obstacle ``row``, where on the segment it is, and the gradient there."""
+    kind = int(row[0])
+    ab = b - a
+    t = 0.0
+    if kind == SPHERE or kind == CYLINDER:
+        k = 3 if kind == SPHERE else 2
+        den, num = 0.0, 0.0
+        for i in range(k):
+            den += ab[i] * ab[i]
+            num += (row[1 + i] - a[i]) * ab[i]
+        t = min(max(num / den, 0.0), 1.0) if den > 0.0 else 0.0
+    elif kind == PLANE:
+        slope = ab[0] * row[4] + ab[1] * row[5] + ab[2] * row[6]
+        t = 1.0 if slope < 0.0 else 0.0
+    else:
+        lo, hi = 0.0, 1.0
+        x1, x2 = hi - _INVPHI * (hi - lo), lo + _INVPHI * (hi - lo)
+        f1, _ = point_distance_t(a + x1 * ab, row)
+        f2, _ = point_distance_t(a + x2 * ab, row)
+        for _ in range(_GOLDEN_STEPS):
+            if f1 <= f2:
+                hi, x2, f2 = x2, x1, f1
+                x1 = hi - _INVPHI * (hi - lo)
+                f1, _ = point_distance_t(a + x1 * ab, row)
+            else:
+                lo, x1, f1 = x1, x2, f2
+                x2 = lo + _INVPHI * (hi - lo)
+                f2, _ = point_distance_t(a + x2 * ab, row)
+        t = 0.5 * (lo + hi)
+        # the ends, where the minimum of a convex function on [0, 1] often is
+        for end in (0.0, 1.0):
+            fe, _ = point_distance_t(a + end * ab, row)
+            ft, _ = point_distance_t(a + t * ab, row)
+            if fe <= ft:
+                t = end
+    d, n = point_distance_t(a + t * ab, row)
+    return d, t, n
+
+
+@jit
+def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """``(P, JP)``: the arm's frame origins in the world, (n + 2, 3) -- its first joint frame,
+    the frames after each joint, the tool point -- and their point Jacobians (n + 2, 3, 3 + n)
+    in the holonomic coordinates ``q``.  ``kin``: :attr:`~whole_body_control.model.WholeBody.
+    kinematics`."""
+    x_b_0, x_n_e, joints = kin
+    n = len(joints)
+    dof = 3 + n
+    P = np.zeros((n + 2, 3))
+    JP = np.zeros((n + 2, 3, dof))
+    W = np.zeros((3, dof))  # the twist columns so far: directions w and moments m
+    M = np.zeros((3, dof))
+    M[0, 0] = 1.0
+    M[1, 1] = 1.0
+    W[2, 2], M[0, 2], M[1, 2] = 1.0, q[1], -q[0]
+    frame = dq.mult_t(base_fkm_t(q[0], q[1], q[2]), x_b_0)
+    for k in range(n + 2):
+        if k == n + 1:
+            frame = dq.mult_t(frame, x_n_e)
+        px, py, pz = dq.translation_t(frame)
+        P[k, 0], P[k, 1], P[k, 2] = px, py, pz
+        for c in range(3 + min(k, n)):
+            JP[k, 0, c] = W[1, c] * pz - W[2, c] * py + M[0, c]
+            JP[k, 1, c] = W[2, c] * px - W[0, c] * pz + M[1, c]
+            JP[k, 2, c] = W[0, c] * py - W[1, c] * px + M[2, c]
+        if k < n:
+            joint = joints[k]
+            R = dq.rotation_matrix_t(frame)
+            ux, uy, uz = joint[1], joint[2], joint[3]
+            nx = R[0] * ux + R[1] * uy + R[2] * uz
+            ny = R[3] * ux + R[4] * uy + R[5] * uz
+            nz = R[6] * ux + R[7] * uy + R[8] * uz
+            c = 3 + k
+            if joint[0] == 0.0:
+                W[0, c], W[1, c], W[2, c] = nx, ny, nz
+                M[0, c], M[1, c], M[2, c] = py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx
+            else:
+                M[0, c], M[1, c], M[2, c] = nx, ny, nz
+            frame = joint_step_t(frame, joint, q[3 + k])
+    return P, JP
+
+
+@jit
+def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+                    influence: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair of robot part and obstacle closer than ``influence``: ``(d, J, part)``, the
+    signed distances (k,), their Jacobians (k, 3 + n) in the holonomic coordinates, and the
+    part (0: the base, 1 .. n + 1: the links from the arm's first joint frame, n + 2: the tool).
+
+    ``collision``: ``[base_radius, base_height, link_radius, tool_radius]``.  A pair whose
+    distance the robot cannot change (its Jacobian is zero: the base against the floor) is left
+    out.
+    """
+    P, JP = robot_points_t(q, kin)
+    n_pts = P.shape[0]
+    dof = q.shape[0]
+    n_parts = n_pts + 1
+    k_max = n_parts * obstacles.shape[0]
+    D = np.empty(k_max)
+    J = np.empty((k_max, dof))
+    part = np.empty(k_max, dtype=np.int64)
+    base_lo, base_hi = np.array([q[0], q[1], 0.0]), np.array([q[0], q[1], collision[1]])
+    k = 0
+    for o in range(obstacles.shape[0]):
+        row = obstacles[o]
+        for j in range(n_parts):
+            if j == 0:
+                d, t, nrm = segment_distance_t(base_lo, base_hi, row)
+                d -= collision[0]
+                g = np.zeros(dof)
+                g[0], g[1] = nrm[0], nrm[1]
+            else:
+                i0 = j - 1 if j < n_parts - 1 else n_pts - 1
+                i1 = i0 + 1 if j < n_parts - 1 else n_pts - 1
+                d, t, nrm = segment_distance_t(P[i0], P[i1], row)
+                d -= collision[2] if j < n_parts - 1 else collision[3]
+                Jt = (1.0 - t) * JP[i0] + t * JP[i1]
+                g = nrm @ Jt
+            if d >= influence:
+                continue
+            if np.sqrt(np.sum(g * g)) < 1e-9:
+                continue
+            D[k] = d
+            J[k] = g
+            part[k] = j
+            k += 1
+    return D[:k], J[:k], part[:k]
