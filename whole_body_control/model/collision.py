@@ -36,6 +36,7 @@ from whole_body_control.jit import jit
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.base import base_fkm_t
 from whole_body_control.model.chain import joint_step_t
+from whole_body_control.model.whole_body import joint_twist_t
 
 __all__ = ["OBSTACLE_KINDS", "ObstacleError", "distance_rows_t", "obstacle_rows",
            "point_distance_t", "robot_points_t", "segment_distance_t"]
@@ -238,17 +239,8 @@ def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
             JP[k, 2, c] = W[0, c] * py - W[1, c] * px + M[2, c]
         if k < n:
             joint = joints[k]
-            R = dq.rotation_matrix_t(frame)
-            ux, uy, uz = joint[1], joint[2], joint[3]
-            nx = R[0] * ux + R[1] * uy + R[2] * uz
-            ny = R[3] * ux + R[4] * uy + R[5] * uz
-            nz = R[6] * ux + R[7] * uy + R[8] * uz
             c = 3 + k
-            if joint[0] == 0.0:
-                W[0, c], W[1, c], W[2, c] = nx, ny, nz
-                M[0, c], M[1, c], M[2, c] = py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx
-            else:
-                M[0, c], M[1, c], M[2, c] = nx, ny, nz
+            W[0, c], W[1, c], W[2, c], M[0, c], M[1, c], M[2, c] = joint_twist_t(frame, joint)
             frame = joint_step_t(frame, joint, q[3 + k])
     return P, JP
 

@@ -22,6 +22,7 @@ __all__ = [
     "body_twist",
     "body_twist_jacobian",
     "body_twist_t",
+    "joint_twist_t",
     "whole_body_state_t",
 ]
 
@@ -174,23 +175,31 @@ def whole_body_state_t(q: Sequence[float] | np.ndarray, kin: tuple
     frame = dq.mult_t(x_w_b, x_b_0)
     for i in range(n):
         joint = joints[i]
-        # Joint i moves about (along) its axis u in the frame it sits in: direction R u; a
-        # revolute joint's twist is the line through the frame's origin p, [R u; p x R u], a
-        # prismatic joint's a translation, [0; R u].
-        R = dq.rotation_matrix_t(frame)
-        ux, uy, uz = joint[1], joint[2], joint[3]
-        nx = R[0] * ux + R[1] * uy + R[2] * uz
-        ny = R[3] * ux + R[4] * uy + R[5] * uz
-        nz = R[6] * ux + R[7] * uy + R[8] * uz
         k = 3 + i
-        if joint[0] == 0.0:
-            ax, ay, az = dq.translation_t(frame)
-            Xi[0, k], Xi[1, k], Xi[2, k] = nx, ny, nz
-            Xi[3, k], Xi[4, k], Xi[5, k] = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
-        else:
-            Xi[3, k], Xi[4, k], Xi[5, k] = nx, ny, nz
+        Xi[0, k], Xi[1, k], Xi[2, k], Xi[3, k], Xi[4, k], Xi[5, k] = joint_twist_t(frame, joint)
         frame = joint_step_t(frame, joint, q[3 + i])
     return dq.mult_t(frame, x_n_e), Xi
+
+
+@jit
+def joint_twist_t(frame: tuple[float, ...], joint: Sequence[float]
+                  ) -> tuple[float, float, float, float, float, float]:
+    """The spatial twist ``(w, m)`` a unit rate of ``joint`` (:attr:`Chain.joints`), sitting at
+    ``frame`` in the world, gives what comes after it.
+
+    The joint moves about (along) its axis u in the frame it sits in: direction R u; a revolute
+    joint's twist is the line through the frame's origin p, [R u; p x R u], a prismatic
+    joint's a translation, [0; R u].
+    """
+    R = dq.rotation_matrix_t(frame)
+    ux, uy, uz = joint[1], joint[2], joint[3]
+    nx = R[0] * ux + R[1] * uy + R[2] * uz
+    ny = R[3] * ux + R[4] * uy + R[5] * uz
+    nz = R[6] * ux + R[7] * uy + R[8] * uz
+    if joint[0] == 0.0:
+        ax, ay, az = dq.translation_t(frame)
+        return nx, ny, nz, ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
+    return 0.0, 0.0, 0.0, nx, ny, nz
 
 
 def body_twist_jacobian(model: WholeBody, q: np.ndarray) -> np.ndarray:
