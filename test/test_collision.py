@@ -139,7 +139,7 @@ def test_bad_obstacles_are_named(entry, message):
     assert str(exc.value).startswith("obstacles[0]: ")
 
 
-def _scenario(tmp_path, obstacles: str, goal: str, solver: str = "qp"):
+def _scenario(tmp_path, obstacles: str, goal: str, solver: str = "qp", reference="planned"):
     path = tmp_path / "layout.yaml"
     path.write_text(f"""
 name: layout
@@ -150,7 +150,7 @@ phases:
   - goal: {goal}
     stop: {{threshold: 1.0e-3, hold_ticks: 50}}
     max_time: 15.0
-controller: {{solver: {solver}}}
+controller: {{solver: {solver}, reference: {reference}}}
 runs:
   - {{name: nonlinear, controller: {{law: nonlinear}}}}
   - {{name: linear, controller: {{law: linear}}}}
@@ -158,29 +158,51 @@ runs:
     return load_scenario(path)
 
 
-def test_the_qp_keeps_the_robot_off_a_wall_it_cannot_reach_past(tmp_path):
-    """A wall 0.9 m ahead, the goal 0.2 m behind it: the robot reaches towards it and stops
-    with its tool at the safety distance (0.05 m), every part at least that far from the wall,
-    less what a tick can take (the vector-field inequality is first order)."""
-    scenario = _scenario(tmp_path, "[{type: plane, point: [0.9, 0.0, 0.0], normal: [-1, 0, 0]}]",
-                         "{position: [1.1, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
-    for run in run_scenario(scenario):
+def test_a_goal_behind_a_wall_is_refused_and_straight_at_it_the_qp_stops_at_the_wall(tmp_path):
+    """A wall 0.9 m ahead, the goal 0.2 m behind it.  Planned (the default), the goal is refused
+    at once: no configuration reaches it clear of the wall.  Regulated straight to (the thesis's
+    way, no plan to refuse it), the robot reaches towards it and stops with its tool at the
+    safety distance (0.05 m), every part at least that far from the wall, less what a tick can
+    take (the vector-field inequality is first order)."""
+    wall = "[{type: plane, point: [0.9, 0.0, 0.0], normal: [-1, 0, 0]}]"
+    goal = "{position: [1.1, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}"
+    for run in run_scenario(_scenario(tmp_path, wall, goal)):
+        assert run.trajectory.refused is not None, run.name
+        q = np.asarray(run.trajectory.q)
+        assert np.abs(q - q[0]).max() < 1e-9
+    for run in run_scenario(_scenario(tmp_path, wall, goal, reference="direct")):
         clearance = np.asarray(run.trajectory.clearance)
         assert np.nanmin(clearance) > 0.05 - 1e-3, run.name
         assert run.metrics["converged"] == 0.0
         assert clearance[-1] < 0.06  # it went as close as the wall let it, and stopped there
 
 
-def test_the_qp_keeps_the_base_out_of_a_table_and_the_arm_off_its_top(tmp_path):
-    """A table 0.35 m high whose near edge is 0.95 m ahead, the goal above its top: no part
-    comes closer than the safety distance less 5 mm, the base stays out from under it."""
+def test_a_goal_above_a_table_is_reached_with_the_base_kept_out_from_under_it(tmp_path):
+    """A table 0.35 m high whose near edge is 0.95 m ahead, the goal above its top: the plan
+    ends at a configuration clear of the table (the inverse kinematics moves the base back, the
+    arm reaches further), the goal is reached, no part comes closer than the safety distance less
+    5 mm, and the base's rim stays before the table's edge."""
     scenario = _scenario(
         tmp_path, "[{type: box, center: [1.25, 0.0, 0.175], size: [0.6, 0.8, 0.35]}]",
         "{position: [1.0, 0.0, 0.45], orientation: [1.0, 0.0, 0.0, 0.0]}")
     for run in run_scenario(scenario):
+        assert run.metrics["converged"] == 1.0, run.name
+        assert run.metrics["final_error"] < 1e-3, run.name
         assert np.nanmin(run.trajectory.clearance) > 0.045, run.name
         q = np.asarray(run.trajectory.q)
-        assert np.all(q[:, 0] < 0.95 - 0.17), run.name  # the base's rim before the edge
+        assert np.all(q[:, 0] < 0.95 - 0.17), run.name
+
+
+def test_a_goal_inside_an_obstacle_is_refused_and_the_robot_does_not_move(tmp_path):
+    scenario = _scenario(tmp_path, "[{type: box, center: [1.0, 0.0, 0.3], size: [0.4, 0.4, 0.4]}]",
+                         "{position: [1.0, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
+    for run in run_scenario(scenario):
+        assert run.trajectory.refused is not None
+        assert run.trajectory.refused.startswith(
+            "no configuration reaches the goal clear of the obstacles")
+        assert run.metrics["converged"] == 0.0
+        q = np.asarray(run.trajectory.q)
+        np.testing.assert_allclose(q, np.broadcast_to(q[0], q.shape), atol=1e-9)
 
 
 def test_obstacles_need_the_qp_solve(tmp_path):

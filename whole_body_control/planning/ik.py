@@ -11,9 +11,10 @@ import numpy.typing as npt
 
 from whole_body_control.jit import jit
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import distance_rows_t
 from whole_body_control.model.whole_body import WholeBody, body_twist_jacobian, whole_body_state_t
 
-__all__ = ["LIMIT_MARGIN", "IKResult", "solve_ik"]
+__all__ = ["LIMIT_MARGIN", "OBSTACLE_MARGIN", "IKResult", "solve_ik"]
 
 #: Fraction of each joint's range kept free at both ends by the inverse kinematics.
 LIMIT_MARGIN = 0.05
@@ -27,12 +28,24 @@ _IK_ITERATIONS = 44
 _IK_EVALUATIONS = 30
 
 
+#: m kept beyond the safety distance by a configuration the inverse kinematics moves clear of
+#: obstacles (the plan's end, which the robot then approaches at the safety distance's edge).
+OBSTACLE_MARGIN = 0.02
+# Weight of a distance short of the clearance against the pose error (m against its log).
+_OBSTACLE_WEIGHT = 10.0
+
+
 @dataclass(frozen=True)
 class IKResult:
-    """A configuration ``q`` (3 + n,) for a goal, and the pose error ``||vec8(1 - x~)||`` left."""
+    """A configuration ``q`` (3 + n,) for a goal, the pose error ``||vec8(1 - x~)||`` left, and
+    the least distance of the robot to an obstacle there (m; inf: no obstacles)."""
 
     q: np.ndarray
     error: float
+    clearance: float = math.inf
+    #: the pose error before the configuration was moved clear of obstacles (``error`` where
+    #: it was not moved): a goal obstacles keep out of reach misses by ``error`` but not by this
+    free_error: float = math.nan
 
 
 def _base_for_arm(model: WholeBody, x_goal: np.ndarray, arm: np.ndarray) -> np.ndarray:
@@ -82,7 +95,8 @@ def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
 
 
 def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
-             posture_weight: float = 0.05) -> IKResult:
+             posture_weight: float = 0.05, obstacles: np.ndarray | None = None,
+             clearance: float = 0.0) -> IKResult:
     """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
     ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
 
@@ -93,6 +107,9 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     Gauss-Newton steps with the posture pulled in the null space (below), so the pose error goes
     to zero without leaving that branch.  The base starts where the posture puts the end
     effector on the goal (:func:`_base_for_arm`).
+
+    With ``obstacles`` (:func:`~whole_body_control.model.collision.obstacle_rows`), a solution
+    closer than ``clearance`` to one is moved clear of it (:func:`_clear_of_obstacles`).
     """
     from scipy.optimize import least_squares
 
@@ -132,4 +149,53 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
         q = q.copy()
         q[free] += step
         q = np.clip(q, lo, hi)
-    return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)))
+    least = math.inf
+    free_error = dq.error_norm(dq.pose_error(model.fkm(q), x_goal))
+    if obstacles is not None and len(obstacles):
+        q, least = _clear_of_obstacles(model, q, arm0, x_goal_conj, (lo, hi), obstacles,
+                                       clearance)
+    return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)), least, free_error)
+
+
+def _least_distances(model: WholeBody, q: np.ndarray, obstacles: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Per obstacle, the robot's least distance to it (k,) and that distance's Jacobian
+    (k, 3 + n) (inf and zero where no part's distance can change)."""
+    d = np.full(len(obstacles), math.inf)
+    J = np.zeros((len(obstacles), model.dof))
+    for o in range(len(obstacles)):
+        D, Jo, _ = distance_rows_t(q, model.kinematics, model.collision, obstacles[o:o + 1],
+                                   math.inf)
+        if len(D):
+            i = int(np.argmin(D))
+            d[o], J[o] = D[i], Jo[i]
+    return d, J
+
+
+def _clear_of_obstacles(model: WholeBody, q: np.ndarray, arm0: np.ndarray,
+                        x_goal_conj: tuple[float, ...], bounds: tuple[np.ndarray, np.ndarray],
+                        obstacles: np.ndarray, clearance: float) -> tuple[np.ndarray, float]:
+    """``(q, least)``: the inverse kinematics' ``q`` moved until every obstacle is at least
+    ``clearance`` away, the pose error kept as small as that allows (bounded least squares on
+    the pose error and the distances short of the clearance), and the least distance there."""
+    from scipy.optimize import least_squares
+
+    d, _ = _least_distances(model, q, obstacles)
+    if d.min() >= clearance:
+        return q, float(d.min())
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        dist, _ = _least_distances(model, x, obstacles)
+        pose = _ik_residual_t(x, 0.0, arm0, x_goal_conj, model.kinematics)[:6]
+        return np.concatenate((pose, _OBSTACLE_WEIGHT * np.minimum(dist - clearance, 0.0)))
+
+    def jacobian(x: np.ndarray) -> np.ndarray:
+        dist, Jd = _least_distances(model, x, obstacles)
+        pose = _ik_jacobian_t(x, 0.0, arm0, x_goal_conj, model.kinematics)[:6]
+        short = (dist < clearance)[:, None]
+        return np.vstack((pose, _OBSTACLE_WEIGHT * np.where(short, Jd, 0.0)))
+
+    q = least_squares(residual, q, jac=jacobian, bounds=bounds, method="trf",
+                      max_nfev=200).x
+    d, _ = _least_distances(model, q, obstacles)
+    return q, float(d.min())

@@ -15,7 +15,7 @@ from whole_body_control.control.common import Reference
 from whole_body_control.jit import jit
 from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
 from whole_body_control.planning.base_paths import base_pieces
-from whole_body_control.planning.ik import IKResult, solve_ik
+from whole_body_control.planning.ik import OBSTACLE_MARGIN, IKResult, solve_ik
 from whole_body_control.planning.timing import plan_accelerations, profile
 
 __all__ = ["WholeBodyPlan", "plan_from_ik", "plan_rows_t", "plan_whole_body", "warm_up"]
@@ -43,6 +43,10 @@ class WholeBodyPlan:
         #: ``||vec8(1 - x~)||`` between the goal and where the plan ends
         #: (:func:`plan_whole_body`: the inverse kinematics' error; 0 for a given ``q_goal``)
         self.ik_error = 0.0
+        #: the robot's least distance to an obstacle where the plan ends (m; inf: none)
+        self.ik_clearance = math.inf
+        #: the inverse kinematics' error without the obstacles (as ``ik_error`` without any)
+        self.ik_free_error = 0.0
         c = config
         lin_acc, ang_acc, joint_acc = plan_accelerations(model, c)
         lin_jerk = lin_acc / c.plan_jerk_time
@@ -189,11 +193,14 @@ def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np
 
 
 def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
-                    config: ControllerConfig, posture: Sequence[float] | None = None
-                    ) -> WholeBodyPlan:
-    """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc)."""
+                    config: ControllerConfig, posture: Sequence[float] | None = None,
+                    obstacles: np.ndarray | None = None) -> WholeBodyPlan:
+    """The plan from ``q_start`` to a configuration that reaches ``x_goal`` (module doc), clear
+    of ``obstacles`` by the safety distance and :data:`~whole_body_control.planning.ik.
+    OBSTACLE_MARGIN` where it can be."""
     return plan_from_ik(model, q_start, solve_ik(
-        model, x_goal, q_start[3:] if posture is None else posture), config)
+        model, x_goal, q_start[3:] if posture is None else posture, obstacles=obstacles,
+        clearance=config.safety_distance + OBSTACLE_MARGIN), config)
 
 
 def plan_from_ik(model: WholeBody, q_start: np.ndarray, ik: IKResult,
@@ -202,6 +209,8 @@ def plan_from_ik(model: WholeBody, q_start: np.ndarray, ik: IKResult,
     a tenth of a millisecond; the inverse kinematics is the plan's cost)."""
     plan = WholeBodyPlan(model, q_start, ik.q, config)
     plan.ik_error = ik.error
+    plan.ik_clearance = ik.clearance
+    plan.ik_free_error = ik.error if math.isnan(ik.free_error) else ik.free_error
     return plan
 
 

@@ -8,6 +8,7 @@ import numpy as np
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import ROW
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning.plan import WholeBodyPlan, plan_from_ik, plan_whole_body
 from whole_body_control.planning.worker import PlanJob, PlanWorker
@@ -65,8 +66,12 @@ class ReferenceGenerator:
         #: given up (:attr:`refused`); 0: no limit.  Synchronous planning (lockstep, the
         #: runners) always waits: their runs are the same on any machine.
         self.budget = budget
-        #: Why the current goal was given up (its plan took longer than :attr:`budget`), or None.
+        #: Why the current goal was given up (its plan took longer than :attr:`budget`, or no
+        #: configuration reaches it clear of :attr:`obstacles`), or None.
         self.refused: str | None = None
+        #: The obstacles plans keep clear of (:func:`~whole_body_control.model.collision.
+        #: obstacle_rows`, (k, 8); synchronous planning only, for now).
+        self.obstacles = np.zeros((0, ROW))
         self._worker: PlanWorker | None = (PlanWorker(model.config, config)
                                             if background else None)
         self._job: PlanJob | None = None
@@ -174,9 +179,10 @@ class ReferenceGenerator:
             waiting = self._background(q, t)
             if waiting is not None:
                 return waiting
-        elif self._replan or self.plan is None:
-            self._take(plan_whole_body(self.model, q, self.goal, self.config), self.goal, t)
-            self._replan = False
+        else:
+            holding = self._plan_here(q, t)
+            if holding is not None:
+                return holding
         assert self.plan is not None
         s = t - self._plan_start
         if s >= self.plan.duration:
@@ -192,6 +198,30 @@ class ReferenceGenerator:
                 self._replan = True  # the next tick plans from where the robot is
             return self._static
         return self.plan.reference(s)
+
+    def _plan_here(self, q: np.ndarray, t: float) -> Reference | None:
+        """Synchronous planning at the tick at ``t``: plan a new goal here, clear of
+        :attr:`obstacles`; a goal no configuration reaches clear of them is refused
+        (:attr:`refused`) and the robot holds where it is.  The reference to hold, or None when
+        the plan applies."""
+        if self.refused is not None:
+            return self._holding(q)
+        if self._replan or self.plan is None:
+            assert self.goal is not None
+            plan = plan_whole_body(self.model, q, self.goal, self.config,
+                                   obstacles=self.obstacles)
+            self._replan = False
+            tol = self.unreachable_tolerance
+            if plan.ik_clearance < self.config.safety_distance or (
+                    plan.ik_error > tol >= plan.ik_free_error):
+                self.refused = (f"no configuration reaches the goal clear of the obstacles (the "
+                                f"nearest clear one misses it by {plan.ik_error:.3g} and comes "
+                                f"{plan.ik_clearance:.3f} m from one; the safety distance is "
+                                f"{self.config.safety_distance:g} m)")
+                self._following = False
+                return self._holding(q)
+            self._take(plan, self.goal, t)
+        return None
 
     def _stalled(self, q: np.ndarray, t: float) -> bool:
         """Whether the error to the end of the plan (above :data:`STALL_ERROR`) has not fallen

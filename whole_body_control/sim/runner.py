@@ -107,6 +107,9 @@ class Trajectory:
     #: The robot's least distance to an obstacle each tick (``StepResult.clearance``): NaN
     #: without the QP solve, inf with none within its influence.
     clearance: list[float] = field(default_factory=list)
+    #: Why the last goal was refused (``ReferenceGenerator.refused``: no configuration reaches
+    #: it clear of the obstacles, ...), or None.
+    refused: str | None = None
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
         """Record one tick: the configuration, the reference and the step's result."""
@@ -202,6 +205,7 @@ def run_closed_loop(controller: Controller, plant: Plant,
     # Limits as the controller has them (a run may give it tighter ones than the hardware).
     traj = Trajectory(period=T, q_min=controller.model.q_min, q_max=controller.model.q_max)
     generator = ReferenceGenerator(controller.model, controller.config)
+    generator.obstacles = controller.obstacles
     k = 0
     for index, phase in enumerate(phases):
         hold = HoldCounter()
@@ -234,5 +238,6 @@ def run_closed_loop(controller: Controller, plant: Plant,
                 converged = k
                 break
         traj.phase_converged.append(converged)
+        traj.refused = generator.refused
     traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None
     return traj
