@@ -149,7 +149,7 @@ obstacles: {obstacles}
 phases:
   - goal: {goal}
     stop: {{threshold: 1.0e-3, hold_ticks: 50}}
-    max_time: 15.0
+    max_time: 20.0
 controller: {{solver: {solver}, reference: {reference}}}
 runs:
   - {{name: nonlinear, controller: {{law: nonlinear}}}}
@@ -213,3 +213,47 @@ def test_obstacles_need_the_qp_solve(tmp_path):
     with pytest.raises(ConfigError, match=r"layout.yaml: obstacles\[0\]: type must be one of"):
         _scenario(tmp_path, "[{type: cone}]",
                   "{position: [0.5, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
+
+
+def test_a_drive_past_a_pillar_goes_around_it():
+    """The straight drive from the origin to (1.6, 0) passes through a pillar at (0.8, 0): the
+    detour's point takes the base around it with the clearance on both legs (checked here by
+    sampling the legs), and the base path's pieces drive through it to the goal."""
+    from whole_body_control.planning.base_paths import base_pieces, detour
+
+    pillar = obstacle_rows([{"type": "cylinder", "center": [0.8, 0.0], "radius": 0.15}])
+    start, goal = np.zeros(3), np.array([1.6, 0.0, 0.0])
+    clearance, radius = 0.06, 0.17
+    via = detour(start, goal, pillar, clearance, radius, 0.1)
+    assert len(via) == 1
+    legs = [(start[:2], np.array(via[0])), (np.array(via[0]), goal[:2])]
+    for a, b in legs:
+        for s in np.linspace(0.0, 1.0, 201):
+            p = a + s * (b - a)
+            assert np.hypot(p[0] - 0.8, p[1]) - 0.15 - radius >= clearance - 1e-9
+    pieces = base_pieces(start, goal, via=via)
+    x, y = 0.0, 0.0
+    ends = []
+    for piece in pieces:
+        if piece.kind == "drive":
+            x += piece.amount * np.cos(piece.start[2])
+            y += piece.amount * np.sin(piece.start[2])
+            ends.append((x, y))
+    np.testing.assert_allclose(ends, [via[0], (1.6, 0.0)], atol=1e-12)
+    # nothing in the way, or only a wall: the straight drive
+    assert detour(start, np.array([0.0, 1.0, 0.0]), pillar, clearance, radius, 0.1) == []
+    wall = obstacle_rows([{"type": "plane", "point": [0.8, 0, 0], "normal": [-1, 0, 0]}])
+    assert detour(start, goal, wall, clearance, radius, 0.1) == []
+
+
+def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):
+    """Three goals 1.25-1.55 m ahead, nearly straight behind a pillar 0.8 m ahead: the plan
+    drives around it, the goals are reached, no part comes closer than the safety distance less
+    5 mm.  (Not every goal behind it is reached yet: bench/constraints.py measures a seeded set,
+    docs/constraints.md.)"""
+    for goal in ("[1.46, -0.02, 0.36]", "[1.54, -0.04, 0.35]", "[1.25, -0.12, 0.37]"):
+        scenario = _scenario(tmp_path, "[{type: cylinder, center: [0.8, 0.0], radius: 0.15}]",
+                             f"{{position: {goal}, orientation: [1.0, 0.0, 0.0, 0.0]}}")
+        for run in run_scenario(scenario):
+            assert run.metrics["final_error"] < 1e-3, (goal, run.name)
+            assert np.nanmin(run.trajectory.clearance) > 0.045, (goal, run.name)

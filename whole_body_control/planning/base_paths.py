@@ -9,14 +9,16 @@ never need a lateral velocity.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from whole_body_control.model.base import wrap_angle
+from whole_body_control.model.collision import CYLINDER, PLANE, SPHERE, segment_distance_t
 
-__all__ = ["MIN_DRIVE", "MIN_TURN", "BasePiece", "base_pieces"]
+__all__ = ["MIN_DRIVE", "MIN_TURN", "BasePiece", "base_pieces", "detour"]
 
 #: Below this base displacement (m) no drive is planned: the arm takes up the rest.
 MIN_DRIVE = 0.01
@@ -35,18 +37,31 @@ class BasePiece:
 
 
 def base_pieces(start: npt.ArrayLike, goal: npt.ArrayLike, *,
-                max_reverse: float = math.inf) -> list[BasePiece]:
-    """Turn, drive straight, turn from ``start`` to ``goal`` (base poses ``[x, y, phi]``).
+                max_reverse: float = math.inf,
+                via: Sequence[tuple[float, float]] = ()) -> list[BasePiece]:
+    """Turn, drive straight, turn from ``start`` to ``goal`` (base poses ``[x, y, phi]``),
+    through the points ``via`` ``(x, y)`` on the way if given (a detour, :func:`detour`: turn
+    and drive to each, then to the goal).
 
     The drive goes forwards or backwards, whichever needs less turning in all; a displacement
     under :data:`MIN_DRIVE` is left to the arm (one turn only), turns under :data:`MIN_TURN` are
     left out.
     """
+    pieces: list[BasePiece] = []
+    if via:
+        x, y, phi = (float(v) for v in np.asarray(start, dtype=float)[:3])
+        for wx, wy in via:
+            turn = wrap_angle(math.atan2(wy - y, wx - x) - phi)
+            if abs(turn) >= MIN_TURN:
+                pieces.append(BasePiece("turn", turn, (x, y, phi)))
+                phi += turn
+            pieces.append(BasePiece("drive", math.hypot(wx - x, wy - y), (x, y, phi)))
+            x, y = wx, wy
+        return pieces + base_pieces((x, y, phi), goal, max_reverse=max_reverse)
     x0, y0, phi0 = (float(v) for v in np.asarray(start, dtype=float)[:3])
     xg, yg, phig = (float(v) for v in np.asarray(goal, dtype=float)[:3])
     dx, dy = xg - x0, yg - y0
     dist = math.hypot(dx, dy)
-    pieces: list[BasePiece] = []
     if dist < MIN_DRIVE:
         turn = wrap_angle(phig - phi0)
         if abs(turn) >= MIN_TURN:
@@ -65,3 +80,72 @@ def base_pieces(start: npt.ArrayLike, goal: npt.ArrayLike, *,
     if abs(turn2) >= MIN_TURN:
         pieces.append(BasePiece("turn", turn2, (xg, yg, phi)))
     return pieces
+
+
+def detour(start: npt.ArrayLike, goal: npt.ArrayLike, obstacles: np.ndarray,
+           clearance: float, base_radius: float, base_height: float
+           ) -> list[tuple[float, float]]:
+    """Points to drive through from base pose ``start`` to ``goal`` so that the base keeps
+    ``clearance`` from ``obstacles`` (:func:`~whole_body_control.model.collision.obstacle_rows`)
+    on the way: none where the straight drive does; else, for the first obstacle the drive
+    comes too close to, the shorter of the two ways around it (a point beside it on either
+    side of the drive, as far out as its footprint and the clearance need) whose legs are both
+    clear.  Planes (walls) are not driven around, nor obstacles the base passes under or over.
+    An empty list where no way around is found: the straight drive, which the QP solve then
+    stops at the obstacle.
+    """
+    a = np.array([*np.asarray(start, dtype=float)[:2], 0.5 * base_height])
+    b = np.array([*np.asarray(goal, dtype=float)[:2], 0.5 * base_height])
+    blocking = _blocking(a, b, obstacles, clearance + base_radius)
+    if blocking is None:
+        return []
+    row = obstacles[blocking]
+    centre, extent = _footprint(row)
+    along = (b - a)[:2]
+    length = float(np.linalg.norm(along))
+    if length < MIN_DRIVE:
+        return []
+    side = np.array([-along[1], along[0]]) / length
+    reach = extent + base_radius + clearance + _DETOUR_SLACK
+    best: list[tuple[float, float]] = []
+    best_length = math.inf
+    # The legs cut the corner at the point: further out until both are clear.
+    for scale in _DETOUR_SCALES:
+        for sign in (1.0, -1.0):
+            w = np.array([*(centre + sign * scale * reach * side), 0.5 * base_height])
+            if (_blocking(a, w, obstacles, clearance + base_radius) is None
+                    and _blocking(w, b, obstacles, clearance + base_radius) is None):
+                total = float(np.linalg.norm(w - a) + np.linalg.norm(b - w))
+                if total < best_length:
+                    best, best_length = [(float(w[0]), float(w[1]))], total
+        if best:
+            break
+    return best
+
+
+# m beyond what the clearance needs that a detour's point keeps (the base turns there), and
+# how much further out it is tried where a leg cuts the corner.
+_DETOUR_SLACK = 0.05
+_DETOUR_SCALES = (1.0, 1.25, 1.5, 2.0, 3.0)
+
+
+def _footprint(row: np.ndarray) -> tuple[np.ndarray, float]:
+    """An obstacle's centre on the floor and the radius of a circle around its footprint."""
+    kind = int(row[0])
+    if kind == CYLINDER:
+        return row[1:3].copy(), float(row[3])
+    if kind == SPHERE:
+        return row[1:3].copy(), float(row[4])
+    return row[1:3].copy(), float(math.hypot(row[4], row[5]))  # a box: its half diagonal
+
+
+def _blocking(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, reach: float) -> int | None:
+    """The first obstacle (not a plane) the segment ``a``-``b`` comes closer than ``reach`` to,
+    or None."""
+    for o in range(len(obstacles)):
+        if int(obstacles[o, 0]) == PLANE:
+            continue
+        d, _, _ = segment_distance_t(a, b, obstacles[o])
+        if d < reach:
+            return o
+    return None

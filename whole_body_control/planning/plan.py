@@ -14,7 +14,7 @@ from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference
 from whole_body_control.jit import jit
 from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
-from whole_body_control.planning.base_paths import base_pieces
+from whole_body_control.planning.base_paths import base_pieces, detour
 from whole_body_control.planning.ik import OBSTACLE_MARGIN, IKResult, solve_ik
 from whole_body_control.planning.timing import plan_accelerations, profile
 
@@ -36,7 +36,7 @@ class WholeBodyPlan:
     """
 
     def __init__(self, model: WholeBody, q_start: np.ndarray, q_goal: np.ndarray,
-                 config: ControllerConfig) -> None:
+                 config: ControllerConfig, obstacles: np.ndarray | None = None) -> None:
         self.model = model
         self.q_start = np.array(q_start, dtype=float)
         self.q_goal = np.array(q_goal, dtype=float)
@@ -51,8 +51,18 @@ class WholeBodyPlan:
         lin_acc, ang_acc, joint_acc = plan_accelerations(model, c)
         lin_jerk = lin_acc / c.plan_jerk_time
         ang_jerk = ang_acc / c.plan_jerk_time
+        #: Points the base drives through around obstacles (:func:`~whole_body_control.
+        #: planning.base_paths.detour`), none without them.
+        self.via: list[tuple[float, float]] = []
+        if obstacles is not None and len(obstacles):
+            col = model.config.collision
+            # Half the margin the plan's end keeps: a drive to an end at the margin's edge
+            # counts as clear.
+            self.via = detour(self.q_start, self.q_goal, obstacles,
+                              c.safety_distance + 0.5 * OBSTACLE_MARGIN, col.base_radius,
+                              col.base_height)
         self.pieces = base_pieces(self.q_start[:3], self.q_goal[:3],
-                                  max_reverse=c.plan_max_reverse)
+                                  max_reverse=c.plan_max_reverse, via=self.via)
         # The heading the pieces end at (the goal's, up to whole turns): continuous in time.
         phi_end = float(self.q_start[2])
         for piece in self.pieces:
@@ -200,14 +210,16 @@ def plan_whole_body(model: WholeBody, q_start: np.ndarray, x_goal: np.ndarray,
     OBSTACLE_MARGIN` where it can be."""
     return plan_from_ik(model, q_start, solve_ik(
         model, x_goal, q_start[3:] if posture is None else posture, obstacles=obstacles,
-        clearance=config.safety_distance + OBSTACLE_MARGIN), config)
+        clearance=config.safety_distance + OBSTACLE_MARGIN), config, obstacles)
 
 
 def plan_from_ik(model: WholeBody, q_start: np.ndarray, ik: IKResult,
-                 config: ControllerConfig) -> WholeBodyPlan:
+                 config: ControllerConfig, obstacles: np.ndarray | None = None
+                 ) -> WholeBodyPlan:
     """The plan from ``q_start`` to the inverse kinematics' configuration ``ik`` (its timing:
-    a tenth of a millisecond; the inverse kinematics is the plan's cost)."""
-    plan = WholeBodyPlan(model, q_start, ik.q, config)
+    a tenth of a millisecond; the inverse kinematics is the plan's cost), its base driving
+    around ``obstacles``."""
+    plan = WholeBodyPlan(model, q_start, ik.q, config, obstacles)
     plan.ik_error = ik.error
     plan.ik_clearance = ik.clearance
     plan.ik_free_error = ik.error if math.isnan(ik.free_error) else ik.free_error
