@@ -200,6 +200,27 @@ def our_step_us(clamped: bool = False, solver: str = "pseudoinverse") -> dict[st
     return out
 
 
+def qp_obstacle_step_us() -> dict[str, float]:
+    """Median QP step of each law at :data:`Q` with a box, a pillar and the floor near the
+    robot (issue 23), and how many obstacle rows the program has there."""
+    from whole_body_control.model.collision import distance_rows_t, obstacle_rows
+
+    model = WholeBody.from_yaml()
+    obstacles = obstacle_rows([
+        {"type": "box", "center": [0.75, 0.0, 0.1], "size": [0.3, 0.6, 0.2]},
+        {"type": "cylinder", "center": [0.3, 0.35], "radius": 0.1},
+        {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}])
+    config = load_controller_config().replace(solver="qp")
+    out = {"rows": float(len(distance_rows_t(Q, model.kinematics, model.collision, obstacles,
+                                             config.obstacle_influence)[0]))}
+    for law in ("nonlinear", "linear"):
+        ctrl = make_controller(model, config.replace(law=law))
+        ctrl.obstacles = obstacles
+        ref = Reference(model.fkm(Q + 0.2))
+        out[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
+    return out
+
+
 def main() -> int:
     if "--step-only" in sys.argv:
         ours = our_step_us()
@@ -235,6 +256,9 @@ def main() -> int:
           f"linear={qp_clamped['linear']:.1f}")
     print(f"step_ratio_qp_vs_pseudoinverse nonlinear={qp['nonlinear'] / ours['nonlinear']:.2f} "
           f"linear={qp['linear'] / ours['linear']:.2f}")
+    near = qp_obstacle_step_us()
+    print(f"control_step_us_qp_obstacles nonlinear={near['nonlinear']:.1f} "
+          f"linear={near['linear']:.1f} (rows={near['rows']:.0f}: a box, a pillar, the floor)")
     mujoco_us, kinematic_us = plant_tick_us()
     print(f"mujoco_tick_us={mujoco_us:.1f} kinematic_plant_tick_us={kinematic_us:.1f} "
           f"(one 10 ms control tick of the Stretch-like robot)")

@@ -257,3 +257,20 @@ def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):
         for run in run_scenario(scenario):
             assert run.metrics["final_error"] < 1e-3, (goal, run.name)
             assert np.nanmin(run.trajectory.clearance) > 0.045, (goal, run.name)
+
+
+def test_the_shipped_obstacle_scenario():
+    """config/scenarios/around_obstacles.yaml, the linear run: the goal behind the pillar and
+    the one above the table are reached, the one inside the table is refused with the robot
+    still, and no part comes closer to either obstacle than the safety distance less 5 mm."""
+    scenario = load_scenario("around_obstacles.yaml")
+    (run,) = run_scenario(scenario, runs=["linear"])
+    traj = run.trajectory
+    assert traj.phase_converged[0] is not None
+    assert traj.phase_converged[1] is not None
+    assert traj.phase_converged[2] is None
+    assert traj.refused is not None
+    q, phase = np.asarray(traj.q), np.asarray(traj.phase)
+    last = q[phase == 2]
+    np.testing.assert_allclose(last, np.broadcast_to(last[0], last.shape), atol=1e-6)
+    assert np.nanmin(traj.clearance) > 0.045
