@@ -31,7 +31,11 @@ feasible, and the inequalities are never relaxed.  On the command sent,
 * on each joint, a vector-field inequality (Marinho, Adorno et al., T-RO 2019) at
   ``eta = limit_gain``: ``-eta (q - q_min) <= theta_dot <= eta (q_max - q)``.  A joint slows as it
   nears a limit and comes to rest on it; it never passes it (``eta T < 1``), and one outside its
-  limits is driven back in.  No command jumps, unlike clamping a Jacobian column (4.47).
+  limits is driven back in.  No command jumps, unlike clamping a Jacobian column (4.47);
+* for each pair of robot part and obstacle within ``obstacle_influence``, the same inequality on
+  their distance ``d``: ``J_d q_dot >= -eta_d (d - safety_distance)`` (:func:`obstacle_rows`,
+  the distances from :mod:`whole_body_control.model.collision`): the robot slows as it nears an
+  obstacle and stops at the safety distance.
 
 Where a joint moves towards a limit faster than the acceleration limit lets it slow onto the
 vector field (``eta`` above ``a_max / u_max``), the two ranges do not meet: the command then
