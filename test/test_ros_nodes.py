@@ -474,9 +474,10 @@ def test_a_robot_that_makes_no_progress_is_reported_stuck_and_can_be_stopped(gra
     for _ in range(10):  # what was in flight before the stop arrives
         _feed(executor, helper, pubs, goal=goal)
     sent = len(received["wheel_velocities"])
-    for _ in range(20):
-        _feed(executor, helper, pubs, goal=goal)
-    assert len(received["wheel_velocities"]) > sent
+    # Commands keep coming, all zero.  (Until a few have: twenty rounds of inputs once brought
+    # none, the executor busy with the inputs' callbacks before the timer's, a CI run.)
+    wait_for(lambda: len(received["wheel_velocities"]) >= sent + 5, 10,
+             "commands after the stop", poll=lambda: _feed(executor, helper, pubs, goal=goal))
     assert all(v == [0.0, 0.0] for v in received["wheel_velocities"][sent:])
 
 
