@@ -186,26 +186,39 @@ def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
     the bag's custom_data, so a lockstep run started by hand, without experiment, verifies."""
     import json
 
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+
     from whole_body_control.nodes import replay
 
     bag = tmp_path / "by_hand"
     ticks = 300
-    processes.node("recorder", "-p", f"output:={bag}", "-p", "use_sim_time:=true",
-                   "-p", "sequence_check:=false")
-    processes.node("goal_publisher", "-p", "goal.position:=[0.8, -0.3, 0.3]")
-    processes.node("controller", "-p", "lockstep:=true", "-p", "use_sim_time:=true",
-                   "-p", "controller.kv:=1.5",  # not the default: the bag must say so
-                   "-p", "lockstep.wait_subscribers:=[wheel_velocities=2, "
-                         "arm_joint_velocities=2, controller_state=1]")
-    robot = processes.node("kinematic_robot", "-p", "lockstep:=true",
-                           "-p", "lockstep.subscribers:=2",
-                           "-p", f"lockstep.max_ticks:={ticks}")
-    with private_node("clock_listener") as (node, ex):
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    # The test follows the run on the robot's own output, as a third subscriber the robot waits
+    # for before its first tick: a /clock listener that matched after the last tick (the robot
+    # stops publishing at max_ticks) once waited its full 120 s (a CI run).
+    with private_node("tick_listener") as (node, ex):
         now = [0.0]
-        node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(
-            0, m.clock.sec + 1e-9 * m.clock.nanosec), 10)
-        wait_for(lambda: now[0] >= (ticks - 1) * 0.01, 120, f"{ticks} ticks",
-                 poll=lambda: ex.spin_once(timeout_sec=0.05))
+        node.create_subscription(PoseStamped, "base_pose", lambda m: now.__setitem__(
+            0, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), deep)
+        node.create_subscription(JointState, "joint_states", lambda m: None, deep)
+        processes.node("recorder", "-p", f"output:={bag}", "-p", "use_sim_time:=true",
+                       "-p", "sequence_check:=false")
+        processes.node("goal_publisher", "-p", "goal.position:=[0.8, -0.3, 0.3]")
+        processes.node("controller", "-p", "lockstep:=true", "-p", "use_sim_time:=true",
+                       "-p", "controller.kv:=1.5",  # not the default: the bag must say so
+                       "-p", "lockstep.wait_subscribers:=[wheel_velocities=2, "
+                             "arm_joint_velocities=2, controller_state=1]")
+        robot = processes.node("kinematic_robot", "-p", "lockstep:=true",
+                               "-p", "lockstep.subscribers:=3",
+                               "-p", f"lockstep.max_ticks:={ticks}")
+        try:
+            wait_for(lambda: now[0] >= (ticks - 1) * 0.01, 120, f"{ticks} ticks",
+                     poll=lambda: ex.spin_once(timeout_sec=0.05))
+        except pytest.fail.Exception as exc:  # say where the run stood, and what each node said
+            logs = "\n".join(f"--- {n}:\n{processes.log(n)[-2000:]}" for n in
+                             ("recorder", "goal_publisher", "controller", "kinematic_robot"))
+            pytest.fail(f"{exc} (the robot's last stamp: {now[0]:.2f} s)\n{logs}")
     for proc in reversed(processes.children):  # the recorder last: it takes what is queued
         processes.stop(proc[1])
     assert robot.returncode == 0
