@@ -198,8 +198,7 @@ def test_a_goal_inside_an_obstacle_is_refused_and_the_robot_does_not_move(tmp_pa
                          "{position: [1.0, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
     for run in run_scenario(scenario):
         assert run.trajectory.refused is not None
-        assert run.trajectory.refused.startswith(
-            "no configuration reaches the goal clear of the obstacles")
+        assert run.trajectory.refused.startswith("the goal is inside an obstacle")
         assert run.metrics["converged"] == 0.0
         q = np.asarray(run.trajectory.q)
         np.testing.assert_allclose(q, np.broadcast_to(q[0], q.shape), atol=1e-9)

@@ -135,9 +135,11 @@ def test_compiled_and_plain_python_kernels_give_the_same_runs(tmp_path):
         assert compiled[name].shape == plain[name].shape, name
         assert len(plain[name]) >= 300, name
         # Same source, same IEEE operations in the same order: equal to rounding, in practice
-        # bit for bit (the largest difference seen here was 0).
-        np.testing.assert_allclose(compiled[name], plain[name], rtol=0, atol=1e-12,
-                                   err_msg=name)
+        # bit for bit (the largest difference seen here was 0).  The QP solve's cases to 1e-9:
+        # daqp's active set amplifies the last bits in which numba's and numpy's LAPACK calls
+        # may differ (3.8e-11 with the Jazzy versions, numpy 1.26 and numba 0.59).
+        tol = 1e-9 if name.endswith(("_qp", "_qp_tracking")) else 1e-12
+        np.testing.assert_allclose(compiled[name], plain[name], rtol=0, atol=tol, err_msg=name)
         assert np.abs(compiled[name][:, :7]).max() > 1e-3, name  # the robot did move
 
 

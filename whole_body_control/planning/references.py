@@ -8,7 +8,7 @@ import numpy as np
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import ROW
+from whole_body_control.model.collision import ROW, point_distance_t
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning.plan import WholeBodyPlan, plan_from_ik, plan_whole_body
 from whole_body_control.planning.worker import PlanJob, PlanWorker
@@ -208,6 +208,12 @@ class ReferenceGenerator:
             return self._holding(q)
         if self._replan or self.plan is None:
             assert self.goal is not None
+            inside = self._inside_obstacle(self.goal)
+            if inside is not None:
+                self.refused = inside
+                self._replan = False
+                self._following = False
+                return self._holding(q)
             plan = plan_whole_body(self.model, q, self.goal, self.config,
                                    obstacles=self.obstacles)
             self._replan = False
@@ -221,6 +227,18 @@ class ReferenceGenerator:
                 self._following = False
                 return self._holding(q)
             self._take(plan, self.goal, t)
+        return None
+
+    def _inside_obstacle(self, goal: np.ndarray) -> str | None:
+        """Why ``goal`` cannot be reached at all: its position is inside an obstacle, or nearer
+        one than the tool's radius and the safety distance (None: it is not)."""
+        p = dq.translation(goal)
+        need = self.model.config.collision.tool_radius + self.config.safety_distance
+        for row in self.obstacles:
+            d, _ = point_distance_t(p, row)
+            if d < need:
+                return (f"the goal is inside an obstacle or nearer one than the tool's radius and "
+                        f"the safety distance ({d:.3f} m from it; {need:g} m needed)")
         return None
 
     def _stalled(self, q: np.ndarray, t: float) -> bool:
