@@ -180,7 +180,8 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
     return float(np.median(rates)), float(np.median(speedups))
 
 
-def our_step_us(clamped: bool = False, solver: str = "pseudoinverse") -> dict[str, float]:
+def our_step_us(clamped: bool = False, solver: str = "pseudoinverse",
+                obstacles: np.ndarray | None = None) -> dict[str, float]:
     """Median step of each law (compiled kernels unless ``WBC_JIT=0``); with ``clamped`` at
     :data:`Q_CLAMPED`, checked to clamp and saturate (the pseudoinverse's solve)."""
     model = WholeBody.from_yaml()
@@ -191,6 +192,8 @@ def our_step_us(clamped: bool = False, solver: str = "pseudoinverse") -> dict[st
     for law in ("nonlinear", "linear"):
         config = load_controller_config().replace(law=law, solver=solver)
         ctrl = make_controller(model, config)
+        if obstacles is not None:
+            ctrl.obstacles = obstacles
         ref = Reference(goal)
         out[law] = median_us(lambda c=ctrl, r=ref, q=q: c.step(q, r))
         if clamped and solver == "pseudoinverse":
@@ -210,14 +213,10 @@ def qp_obstacle_step_us() -> dict[str, float]:
         {"type": "box", "center": [0.75, 0.0, 0.1], "size": [0.3, 0.6, 0.2]},
         {"type": "cylinder", "center": [0.3, 0.35], "radius": 0.1},
         {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}])
-    config = load_controller_config().replace(solver="qp")
-    out = {"rows": float(len(distance_rows_t(Q, model.kinematics, model.collision, obstacles,
-                                             config.obstacle_influence)[0]))}
-    for law in ("nonlinear", "linear"):
-        ctrl = make_controller(model, config.replace(law=law))
-        ctrl.obstacles = obstacles
-        ref = Reference(model.fkm(Q + 0.2))
-        out[law] = median_us(lambda c=ctrl, r=ref: c.step(Q, r))
+    influence = load_controller_config().obstacle_influence
+    out = our_step_us(solver="qp", obstacles=obstacles)
+    out["rows"] = float(len(distance_rows_t(Q, model.kinematics, model.collision, obstacles,
+                                            influence)[0]))
     return out
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.qp import NO_ROWS, obstacle_rows, qp_solve
+from whole_body_control.control.qp import obstacle_rows, qp_solve
 from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import ROW
@@ -137,7 +137,8 @@ class ControlLaw:
             ) -> tuple[tuple, float]:
         """The QP solve of the task ``M q_dot = c`` (:func:`~whole_body_control.control.qp.
         qp_solve`) with the rows of :attr:`obstacles`; and the clearance (:class:`StepResult`)."""
-        rows, clearance = NO_ROWS, float("nan")
+        rows: tuple[np.ndarray, np.ndarray] | None = None
+        clearance = float("nan")
         if len(self.obstacles):
             J, lo, d = obstacle_rows(qs, self.model.kinematics, self.model.collision,
                                      self.obstacles, self.config)

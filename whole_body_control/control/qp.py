@@ -52,8 +52,6 @@ inequality.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
@@ -73,7 +71,7 @@ from whole_body_control.jit import jit
 from whole_body_control.model.base import wheel_speeds_t
 from whole_body_control.model.collision import distance_rows_t
 
-__all__ = ["NO_ROWS", "NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "obstacle_rows",
+__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "obstacle_rows",
            "qp_command_t", "qp_problem_t", "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
@@ -85,8 +83,6 @@ NULL_SPACE_WEIGHT = 1e-4
 _ACTIVE = 1e-9
 # An inequality's missing side (daqp's infinity).
 _UNBOUNDED = 1e30
-#: No obstacle rows (:func:`qp_solve`'s default).
-NO_ROWS = (np.zeros((0, 0)), np.zeros(0))
 
 
 class QpError(RuntimeError):
@@ -146,14 +142,8 @@ def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
     lo, hi, vf_lo, vf_hi = _command_bounds_t(q_arm, u_prev, st)
     k = dist_J.shape[0]
     if k:
-        # q_dot = G u: [v cos(phi), v sin(phi), w, theta_dot] with the weighted v and w of u
-        Gm = np.zeros((3 + n, m))
-        Gm[0, 0] = math.cos(phi) * st.base_weight
-        Gm[1, 0] = math.sin(phi) * st.base_weight
-        Gm[2, 1] = st.base_weight * st.w_rot
-        for j in range(n):
-            Gm[3 + j, 2 + j] = 1.0
-        C = np.vstack((C, dist_J @ Gm))
+        # The rows in u, as the task's are: J_d G with q_dot = G u (4.21, weighted)
+        C = np.vstack((C, _nonholonomic_task_t(dist_J, phi, st)))
         lo = np.concatenate((lo, dist_lo))
         hi = np.concatenate((hi, np.full(k, _UNBOUNDED)))
     return H, f, C, lo, hi, vf_lo, vf_hi, sigma
@@ -219,19 +209,17 @@ def _qp_command_plain_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarr
 
 def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tuple,
              u_prev: np.ndarray, settings: np.ndarray,
-             rows: tuple[np.ndarray, np.ndarray] = NO_ROWS) -> tuple:
+             rows: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
     """The task ``A u = b`` solved as the module doc's program: the fields of a
     :class:`~whole_body_control.control.solver.SolveResult` as a plain tuple (what the laws'
     ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`).
 
     ``reference_kernel``: the reference's :attr:`~whole_body_control.control.common.Reference.
     kernel`; ``u_prev`` the last command; ``settings`` the solver's packed settings; ``rows``
-    the obstacle rows (:func:`obstacle_rows`).
+    the obstacle rows ``(J, lo)`` (:func:`obstacle_rows`; None: none).
     """
     _, _, _, _, planned, q_ref, u_ref = reference_kernel
-    dist_J, dist_lo = rows
-    if dist_J.shape[0] == 0:
-        dist_J = np.zeros((0, qs.shape[0]))
+    dist_J, dist_lo = (np.zeros((0, qs.shape[0])), np.zeros(0)) if rows is None else rows
     H, f, C, lo, hi, vf_lo, vf_hi, sigma = qp_problem_t(A, b, qs, planned, q_ref, u_ref,
                                                         u_prev, settings, dist_J, dist_lo)
     u, _, exitflag, _ = _daqp().solve(H, f, C, hi, lo, eps_prox=0.0)

@@ -183,14 +183,21 @@ def _clear_of_obstacles(model: WholeBody, q: np.ndarray, arm0: np.ndarray,
     d, _ = _least_distances(model, q, obstacles)
     if d.min() >= clearance:
         return q, float(d.min())
+    # least_squares asks for the residual and the Jacobian at the same point: one evaluation
+    last: list = [None, None]
+
+    def distances(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if last[0] is None or not np.array_equal(last[0], x):
+            last[0], last[1] = x.copy(), _least_distances(model, x, obstacles)
+        return last[1]
 
     def residual(x: np.ndarray) -> np.ndarray:
-        dist, _ = _least_distances(model, x, obstacles)
+        dist, _ = distances(x)
         pose = _ik_residual_t(x, 0.0, arm0, x_goal_conj, model.kinematics)[:6]
         return np.concatenate((pose, _OBSTACLE_WEIGHT * np.minimum(dist - clearance, 0.0)))
 
     def jacobian(x: np.ndarray) -> np.ndarray:
-        dist, Jd = _least_distances(model, x, obstacles)
+        dist, Jd = distances(x)
         pose = _ik_jacobian_t(x, 0.0, arm0, x_goal_conj, model.kinematics)[:6]
         short = (dist < clearance)[:, None]
         return np.vstack((pose, _OBSTACLE_WEIGHT * np.where(short, Jd, 0.0)))
