@@ -14,6 +14,7 @@ from whole_body_control.model.collision import (
     ObstacleError,
     distance_rows_t,
     obstacle_rows,
+    obstacles_at,
     point_distance_t,
     robot_points_t,
     segment_distance_t,
@@ -95,7 +96,7 @@ def test_distance_jacobians_are_the_derivatives_of_the_distances():
     checked = 0
     while checked < 15:
         q = MODEL.rest_configuration() + rng.normal(0.0, 0.5, MODEL.dof)
-        D, J, part = distance_rows_t(q, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+        D, J, part, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
         keep = D > 0.01
         if keep.sum() < 10:
             continue
@@ -103,13 +104,39 @@ def test_distance_jacobians_are_the_derivatives_of_the_distances():
         for i in range(MODEL.dof):
             e = np.zeros(MODEL.dof)
             e[i] = h
-            Dp, _, pp = distance_rows_t(q + e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
-            Dm, _, pm = distance_rows_t(q - e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+            Dp, _, pp, _ = distance_rows_t(q + e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
+            Dm, _, pm, _ = distance_rows_t(q - e, MODEL.kinematics, MODEL.collision, ROWS, 10.0)
             assert np.array_equal(pp, part)
             assert np.array_equal(pm, part)
             fd = (Dp - Dm) / (2 * h)
             np.testing.assert_allclose(J[keep, i], fd[keep], atol=1e-5)
         checked += 1
+
+
+def test_a_moving_obstacles_rate_is_the_time_derivative_of_the_distance():
+    """The distance's rate from an obstacle's own motion (the QP's feed-forward) against
+    central differences in time of the distance to the obstacle moved along its velocity."""
+    moving = [dict(e, velocity=[0.3, -0.2, 0.1]) for e in OBSTACLES]
+    rows = obstacle_rows(moving)
+    assert np.array_equal(obstacles_at(rows, 0.0), rows)
+    q = MODEL.rest_configuration() + 0.2
+    D, _, part, rate = distance_rows_t(q, MODEL.kinematics, MODEL.collision, rows, 10.0)
+    assert np.any(rate != 0.0)
+    h = 1e-6
+    Dp, _, pp, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision,
+                                   obstacles_at(rows, h), 10.0)
+    Dm, _, pm, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision,
+                                   obstacles_at(rows, -h), 10.0)
+    assert np.array_equal(pp, part)
+    assert np.array_equal(pm, part)
+    keep = D > 0.01
+    np.testing.assert_allclose(rate[keep], ((Dp - Dm) / (2 * h))[keep], atol=1e-6)
+    # a still obstacle: no rate, and obstacles_at leaves it where it is
+    still = distance_rows_t(q, MODEL.kinematics, MODEL.collision, ROWS, 10.0)[3]
+    assert not np.any(still)
+    assert obstacles_at(ROWS, 5.0) is ROWS
+    # a cylinder's radius stays its radius when it moves
+    assert obstacles_at(rows, 2.0)[1, 3] == rows[1, 3]
 
 
 def test_the_base_against_the_floor_is_left_out_and_parts_are_named():
@@ -118,7 +145,7 @@ def test_the_base_against_the_floor_is_left_out_and_parts_are_named():
     links, from the mount up the vertical first joint)."""
     q = MODEL.rest_configuration()
     floor = obstacle_rows([OBSTACLES[3]])
-    D, J, part = distance_rows_t(q, MODEL.kinematics, MODEL.collision, floor, 10.0)
+    D, J, part, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision, floor, 10.0)
     assert set(part) == set(range(3, MODEL.n_arm + 3))  # the later links, and the tool
     assert np.all(D > 0.0)
     assert np.all(np.linalg.norm(J, axis=1) > 1e-9)

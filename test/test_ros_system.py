@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from whole_body_control.records.bag_io import read_messages, read_metadata
 from whole_body_control.sim.scenarios import load_scenario, run_scenario
 
 pytestmark = pytest.mark.ros
+CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 
 def run_experiment_cli(processes, out, *args, timeout=300):
@@ -274,3 +276,67 @@ runs:
             for _topic, _t, m in read_messages(bag, ["odom"])}
     last = max(set(poses) & set(odom))
     assert math.hypot(poses[last].x - odom[last].x, poses[last].y - odom[last].y) > 1e-4
+
+
+AMONG_OBSTACLES = """\
+name: among_obstacles
+description: A goal behind a pillar, then one inside it (refused)
+robot: {robot}
+start: [0.0, 0.0, 0.0, 0.0, 0.3, -1.2, -1.0, 1.0]
+obstacles:
+  - {{type: cylinder, center: [0.8, 0.0], radius: 0.15, label: pillar}}
+  - {{type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], label: floor}}
+phases:
+  - goal: {{position: [1.46, -0.02, 0.36], orientation: [1.0, 0.0, 0.0, 0.0]}}
+    stop: {{threshold: 1.0e-3, hold_ticks: 50}}
+    max_time: 20.0
+  - goal: {{position: [0.8, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}}
+    stop: {{threshold: 1.0e-3, hold_ticks: 50}}
+    max_time: 1.0
+controller: {{solver: qp, safety_distance: 0.05}}
+runs:
+  - {{name: nonlinear, controller: {{law: nonlinear}}}}
+"""
+
+
+def test_obstacles_across_processes_equal_the_pure_simulation(processes, tmp_path):
+    """Issue 23: a scenario's obstacles reach the controller node (its obstacles_file): in
+    lockstep the run around the pillar has the pure run's commands tick by tick (1e-9), keeps
+    the safety distance (min_clearance in metrics.json), its bag verifies (the experiment checks
+    it) and shows the obstacles (obstacle_markers); the goal inside the pillar is refused and
+    the robot stays where it was."""
+    from whole_body_control.records.bag_io import trajectory_from_bag
+
+    path = tmp_path / "among_obstacles.yaml"
+    path.write_text(AMONG_OBSTACLES.format(robot=CONFIG / "robot.yaml"))
+    scenario = load_scenario(path)
+    (pure,) = run_scenario(scenario)
+    reached = pure.trajectory.phase_converged[0]
+    assert reached is not None
+    assert pure.trajectory.refused.startswith("the goal is inside an obstacle")
+    out = tmp_path / "exp"
+    got = run_experiment_cli(processes, out, str(path))["among_obstacles"]["nonlinear"]
+    bag = out / "among_obstacles" / "nonlinear"
+    traj = trajectory_from_bag(bag, period=0.01, q_min=None, q_max=None)
+    # The ticks computed are the first goal's; the second is refused before any.
+    assert len(traj.u_f) == reached
+    np.testing.assert_allclose(np.array(traj.u_f), np.array(pure.trajectory.u_f[:reached]),
+                               rtol=0, atol=1e-9)
+    clear = np.array(pure.trajectory.clearance[:reached])
+    assert got["min_clearance"] == pytest.approx(float(np.nanmin(clear)), abs=1e-9)
+    assert got["min_clearance"] >= 0.05 - 1e-3
+    # Refused, said so, and the robot still: its last base pose is where the first goal left it.
+    reasons = [m.status[0].message for _t, _s, m in read_messages(bag, ["status"])]
+    assert any("goal refused: the goal is inside an obstacle" in r for r in reasons)
+    bases = [m.pose.position for _t, _s, m in read_messages(bag, ["base_pose"])]
+    at_goal = np.array(pure.trajectory.q[reached - 1][:2])
+    assert len(bases) > reached + 50
+    np.testing.assert_allclose([bases[-1].x, bases[-1].y], at_goal, atol=1e-3)
+    # (the first goal's last commands still move it by microns; then it stands still)
+    last = np.array([[b.x, b.y] for b in bases[-50:]])
+    np.testing.assert_array_equal(last, np.repeat(last[-1:], 50, axis=0))
+    # The bag shows what the controller kept clear of, and records it for verify.
+    (_t, _s, shown), *_ = read_messages(bag, ["obstacle_markers"])
+    kinds = sorted(m.type for m in shown.markers)
+    assert kinds == [1, 3]  # CUBE (the floor's square), CYLINDER
+    assert len(json.loads(read_metadata(bag)["custom_data"]["obstacles"])) == 2

@@ -232,10 +232,11 @@ def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: 
                   config: ControllerConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
     obstacle within ``obstacle_influence``, ``J q_dot >= -obstacle_gain (d - safety_distance)``
-    (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``) -- and the
-    distances (:func:`~whole_body_control.model.collision.distance_rows_t`)."""
-    d, J, _ = distance_rows_t(qs, kin, collision, obstacles, config.obstacle_influence)
-    return J, -config.obstacle_gain * (d - config.safety_distance), d
+    (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``; an obstacle that
+    moves adds its own rate of the distance, ``J q_dot + rate >= ...``) -- and the distances
+    (:func:`~whole_body_control.model.collision.distance_rows_t`)."""
+    d, J, _, rate = distance_rows_t(qs, kin, collision, obstacles, config.obstacle_influence)
+    return J, -config.obstacle_gain * (d - config.safety_distance) - rate, d
 
 
 def _daqp():

@@ -8,6 +8,10 @@ Obstacles (scenario ``obstacles:``, docs/constraints.md):
 * ``plane``: ``point [x, y, z]``, ``normal [nx, ny, nz]``; the free side is along the normal
   (floor, walls, a table's top).
 
+Any of them may move: ``velocity [vx, vy, vz]`` (m/s, world; default still) translates it
+(:func:`obstacles_at` moves the rows to a time), and the QP's inequality counts the distance's
+rate from the obstacle's own motion (``rate`` of :func:`distance_rows_t`: ``-n . v``).
+
 The robot (``robot.collision.*``): the base is a vertical segment from the floor to
 ``base_height`` with radius ``base_radius`` (a capsule around the cylinder the parameters name:
 exact against walls and pillars, rounded over its top); the arm's links are capsules of
@@ -38,14 +42,18 @@ from whole_body_control.model.base import base_fkm_t
 from whole_body_control.model.chain import joint_step_t
 from whole_body_control.model.whole_body import joint_twist_t
 
-__all__ = ["OBSTACLE_KINDS", "ObstacleError", "distance_rows_t", "obstacle_rows",
+__all__ = ["BOX", "CYLINDER", "OBSTACLE_KINDS", "PLANE", "ROW", "SPHERE", "VELOCITY",
+           "ObstacleError", "distance_rows_t", "obstacle_entries", "obstacle_rows", "obstacles_at",
            "point_distance_t", "robot_points_t", "segment_distance_t"]
 
 #: The obstacle types, in the order of the kernels' kind codes.
 OBSTACLE_KINDS = ("sphere", "cylinder", "box", "plane")
 SPHERE, CYLINDER, BOX, PLANE = range(4)
-#: One obstacle as the kernels take it: ``[kind, a0 .. a6]`` (module doc's numbers in order).
-ROW = 8
+#: One obstacle as the kernels take it: ``[kind, a0 .. a6, vx, vy, vz]`` (the module doc's
+#: numbers in order, then its velocity).
+ROW = 11
+#: Where a row's velocity is.
+VELOCITY = slice(8, 11)
 # The golden section's steps for a segment against a box (the distance is convex along it).
 _GOLDEN_STEPS = 48
 _INVPHI = (math.sqrt(5.0) - 1.0) / 2.0
@@ -90,10 +98,10 @@ def obstacle_rows(entries: Sequence[Mapping[str, Any]], where: str = "obstacles"
             raise ObstacleError(f"{at}: type must be one of {', '.join(OBSTACLE_KINDS)}, "
                                 f"got {got!r}")
         kind = str(e["type"])
-        extra = set(e) - keys[kind] - {"type", "label"}
+        extra = set(e) - keys[kind] - {"type", "label", "velocity"}
         if extra:
             raise ObstacleError(f"{at}: unknown key(s) {', '.join(sorted(extra))} for a {kind} "
-                                f"(allowed: {', '.join(sorted(keys[kind]))}, label)")
+                                f"(allowed: {', '.join(sorted(keys[kind]))}, velocity, label)")
         missing = keys[kind] - set(e) - {"yaw"}
         if missing:
             raise ObstacleError(f"{at}: a {kind} needs {', '.join(sorted(missing))}")
@@ -116,7 +124,42 @@ def obstacle_rows(entries: Sequence[Mapping[str, Any]], where: str = "obstacles"
             if norm < 1e-9:
                 raise ObstacleError(f"{at}: normal must not be zero")
             row[4:7] = normal / norm
+        if "velocity" in e:
+            row[VELOCITY] = _vec(at, "velocity", e["velocity"], 3)
     return rows
+
+
+def obstacle_entries(rows: np.ndarray) -> list[dict[str, Any]]:
+    """The scenario entries of obstacle rows (:func:`obstacle_rows` of them gives the rows
+    back; labels are not kept)."""
+    out: list[dict[str, Any]] = []
+    for row in np.asarray(rows, dtype=float):
+        kind = OBSTACLE_KINDS[int(row[0])]
+        r = [float(v) for v in row]
+        if kind == "sphere":
+            e: dict[str, Any] = {"center": r[1:4], "radius": r[4]}
+        elif kind == "cylinder":
+            e = {"center": r[1:3], "radius": r[3]}
+        elif kind == "box":
+            e = {"center": r[1:4], "size": [2.0 * v for v in r[4:7]], "yaw": r[7]}
+        else:
+            e = {"point": r[1:4], "normal": r[4:7]}
+        if any(r[8:11]):
+            e["velocity"] = r[8:11]
+        out.append({"type": kind, **e})
+    return out
+
+
+def obstacles_at(rows: np.ndarray, dt: float) -> np.ndarray:
+    """``rows`` moved along their velocities for ``dt`` s (the same array when none moves)."""
+    if not len(rows) or not np.any(rows[:, VELOCITY]):
+        return rows
+    out = rows.copy()
+    v = rows[:, VELOCITY]
+    cylinder = rows[:, 0] == CYLINDER  # a vertical line: its centre is [x, y]
+    out[:, 1:4] += dt * v
+    out[cylinder, 3] = rows[cylinder, 3]  # its radius, not a z
+    return out
 
 
 @jit
@@ -247,10 +290,12 @@ def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
 
 @jit
 def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
-                    influence: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every pair of robot part and obstacle closer than ``influence``: ``(d, J, part)``, the
-    signed distances (k,), their Jacobians (k, 3 + n) in the holonomic coordinates, and the
-    part (0: the base, 1 .. n + 1: the links from the arm's first joint frame, n + 2: the tool).
+                    influence: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair of robot part and obstacle closer than ``influence``: ``(d, J, part, rate)``,
+    the signed distances (k,), their Jacobians (k, 3 + n) in the holonomic coordinates, the
+    part (0: the base, 1 .. n + 1: the links from the arm's first joint frame, n + 2: the tool)
+    and the distances' rates from the obstacles' own motion (k,; ``-n . v``, 0 for a still one).
 
     ``collision``: ``[base_radius, base_height, link_radius, tool_radius]``.  A pair whose
     distance the robot cannot change (its Jacobian is zero: the base against the floor) is left
@@ -264,6 +309,7 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
     D = np.empty(k_max)
     J = np.empty((k_max, dof))
     part = np.empty(k_max, dtype=np.int64)
+    rate = np.empty(k_max)
     base_lo, base_hi = np.array([q[0], q[1], 0.0]), np.array([q[0], q[1], collision[1]])
     k = 0
     for o in range(obstacles.shape[0]):
@@ -288,5 +334,6 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
             D[k] = d
             J[k] = g
             part[k] = j
+            rate[k] = -(nrm[0] * row[8] + nrm[1] * row[9] + nrm[2] * row[10])
             k += 1
-    return D[:k], J[:k], part[:k]
+    return D[:k], J[:k], part[:k], rate[:k]

@@ -10,6 +10,13 @@ analysis), ``planned_path`` and ``planned_base_path`` (nav_msgs/Path of the end 
 the base, once per plan, transient local) and, when ``publish_cmd_vel`` is set, ``cmd_vel``
 (TwistStamped) for robots driven by diff_drive_controller.
 
+Obstacles (``controller.solver: qp``): those of ``obstacles_file`` (a YAML file with the
+scenario's ``obstacles:`` list) and those the ``obstacles`` topic shows (visualization_msgs/
+MarkerArray: SPHERE, CYLINDER and CUBE markers by namespace and id; DELETE and DELETEALL; a
+marker's lifetime; an obstacle that moves has its velocity estimated from its markers' stamps).
+The QP keeps every part of the robot ``safety_distance`` from them, plans go around them, a goal
+inside one is refused; ``obstacle_markers`` shows what the controller keeps clear of.
+
 Goals go through :class:`~whole_body_control.planning.ReferenceGenerator`: with
 ``controller.reference: planned`` a fixed goal is reached along a planned whole-body reference;
 a moving goal (a ``goal_twist`` received within ``goal_twist.timeout``, or a twist estimated from
@@ -34,9 +41,11 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path as FilePath
 
 import numpy as np
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -46,10 +55,13 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
+from visualization_msgs.msg import Marker, MarkerArray
 
-from whole_body_control.config import ControllerConfig
+from whole_body_control.config import ConfigError, ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import VELOCITY, ObstacleError, obstacle_rows
+from whole_body_control.model.obstacle_map import ObstacleMap
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
 from whole_body_control.nodes.conversions import (
@@ -58,6 +70,8 @@ from whole_body_control.nodes.conversions import (
     base_pose_from_msg,
     base_pose_from_odometry,
     joint_positions_from_msg,
+    obstacle_from_marker,
+    obstacle_markers,
     path_msg,
     pose_from_msg,
     pose_msg,
@@ -102,6 +116,27 @@ def _entries(check: Callable[[str], str | None]) -> Callable[[list], str | None]
 
 def _non_empty(values: list) -> str | None:
     return None if values else "needs at least one entry"
+
+
+def load_obstacles(path: str) -> np.ndarray:
+    """The obstacle rows of an ``obstacles_file`` (a YAML file with an ``obstacles:`` list in
+    the scenario's format; '' for none); ConfigError naming what is wrong."""
+    if not path:
+        return obstacle_rows([])
+    try:
+        tree = yaml.safe_load(FilePath(path).read_text())
+    except OSError as exc:
+        raise ConfigError(f"obstacles_file {path}: cannot be read ({exc.strerror})") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"obstacles_file {path}: not YAML ({exc})") from exc
+    if not isinstance(tree, dict) or set(tree) != {"obstacles"} or not isinstance(
+            tree["obstacles"], list):
+        raise ConfigError(f"obstacles_file {path}: must hold one key, obstacles: a list of "
+                          "sphere, cylinder, box and plane entries (docs/constraints.md)")
+    try:
+        return obstacle_rows(tree["obstacles"], f"obstacles_file {FilePath(path).name}: obstacles")
+    except ObstacleError as exc:
+        raise ConfigError(str(exc)) from exc
 
 
 def _wait_entry(entry: str) -> str | None:
@@ -157,6 +192,9 @@ PARAMETERS = (
           "runs before queued inputs, so inputs at several kHz do not starve it, but tracking a "
           "moving goal was 1000x less accurate in a test); lockstep always uses events",
           read_only=True, choices=("events", "single")),
+    Param("obstacles_file", "", "YAML file with an obstacles: list (the scenario's format: "
+          "sphere, cylinder, box, plane, each with an optional velocity) the controller keeps "
+          "clear of, with controller.solver: qp; the obstacles topic adds more", read_only=True),
     Param("publish_cmd_vel", False, "also publish the base command as TwistStamped cmd_vel",
           read_only=True),
     Param("reliable_inputs", False, "reliable base_pose/joint_states readers in real time too "
@@ -187,6 +225,8 @@ SPEC = NodeSpec(
         ("joint_states", "sensor_msgs/JointState", "arm joint positions, by name"),
         ("goal_pose", "geometry_msgs/PoseStamped", "end-effector goal in frame_id"),
         ("goal_twist", "geometry_msgs/TwistStamped", "optional: the goal's velocity (world)"),
+        ("obstacles", "visualization_msgs/MarkerArray", "SPHERE, CYLINDER, CUBE markers to keep "
+                                                        "clear of (solver: qp)"),
     ),
     publishes=(
         ("wheel_velocities", "std_msgs/Float64MultiArray", "rad/s, [right, left]"),
@@ -198,6 +238,8 @@ SPEC = NodeSpec(
         ("planned_base_path", "nav_msgs/Path", "base plan (latched)"),
         (SETTINGS_TOPIC, "std_msgs/String", "the settings as JSON, for replay --verify "
                                             "(latched, again on each change)"),
+        ("obstacle_markers", "visualization_msgs/MarkerArray", "the obstacles kept clear of "
+                                                               "(on a change, latched)"),
         ("cmd_vel", "geometry_msgs/TwistStamped", "with publish_cmd_vel only"),
     ),
     parameters=PARAMETERS,
@@ -240,6 +282,14 @@ class ControllerNode(Node):
                                             budget=p["planning_budget"])
         self.generator.unreachable_tolerance = p["unreachable_tolerance"]
         self._goal_twist: tuple[np.ndarray, np.ndarray, float] | None = None  # lin, ang, recv
+        self.obstacles = ObstacleMap(load_obstacles(p["obstacles_file"]))
+        if self.lockstep:  # the file's obstacles move from sim time 0, as in a scenario's run
+            self.obstacles.origin = 0.0
+        if len(self.obstacles) and self.config.solver != "qp":
+            raise ConfigError(f"obstacles_file {p['obstacles_file']}: obstacles need "
+                              f"controller.solver: qp (got {self.config.solver})")
+        # the map's samples, its size and the tick when its markers were last sent
+        self._obstacles_shown: tuple[int, int, float] = (-1, -1, -np.inf)
         self._warm_up()
         # In lockstep the ticks follow the robot, not a timer: only the latency is meaningful.
         self.loop = LoopStats(None if self.lockstep else self.config.period)
@@ -264,6 +314,7 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, goals)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
         self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, goals)
+        self.create_subscription(MarkerArray, "obstacles", self._on_obstacles, goals)
         out = RELIABLE_DEEP
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
@@ -277,6 +328,10 @@ class ControllerNode(Node):
         self.pub_path = self.create_publisher(Path, "planned_path", latched)
         self.pub_base_path = self.create_publisher(Path, "planned_base_path", latched)
         self.pub_settings = self.create_publisher(String, SETTINGS_TOPIC, latched)
+        self.pub_obstacles = self.create_publisher(MarkerArray, "obstacle_markers", latched)
+        if len(self.obstacles.fixed):  # the file's, before the first tick
+            self.pub_obstacles.publish(MarkerArray(markers=obstacle_markers(
+                self.obstacles.fixed, self.get_clock().now().to_msg(), self.frame_id)))
         self._publish_settings()
         self._state_labels = state_labels(self.model.config.arm.joint_names)
         self.timer = None if self.lockstep else self.create_timer(self.config.period,
@@ -339,7 +394,8 @@ class ControllerNode(Node):
         too, and with them ``replay --verify`` recomputes the run)."""
         self.pub_settings.publish(String(data=json.dumps(settings_custom_data(
             self.config, self.model.config, lockstep=self.lockstep,
-            base_pose_source=self.base_pose_source), sort_keys=True)))
+            base_pose_source=self.base_pose_source, obstacles=self.obstacles.fixed,
+            obstacles_topic=self.obstacles.samples > 0), sort_keys=True)))
 
     def _apply(self, changes: dict) -> None:
         """Take the node's own parameters (at start and on every accepted runtime change)."""
@@ -443,6 +499,38 @@ class ControllerNode(Node):
             return
         self._goal_twist = (linear, angular, self._now())
 
+    def _on_obstacles(self, msg: MarkerArray) -> None:
+        """Obstacles from markers, by namespace and id: ADD (or MODIFY) sets one, DELETE drops
+        one, DELETEALL all that came on the topic; a marker that is not an obstacle is refused
+        with the reason, the others of the array still taken."""
+        first = self.obstacles.samples == 0
+        for m in msg.markers:
+            key = (m.ns, m.id)
+            try:
+                if m.action == Marker.DELETEALL:
+                    self.obstacles.clear()
+                    continue
+                if m.action == Marker.DELETE:
+                    self.obstacles.delete(key)
+                    continue
+                if m.action != Marker.ADD:
+                    raise InputError(f"action {m.action} is not ADD, DELETE or DELETEALL")
+                if m.header.frame_id not in ("", self.frame_id):
+                    raise InputError(f"is in frame {m.header.frame_id!r}; this controller works "
+                                     f"in {self.frame_id!r} and has no transforms")
+                if self.config.solver != "qp":
+                    raise InputError("obstacles are kept clear of with controller.solver: qp "
+                                     f"only (it is {self.config.solver})")
+                row = obstacle_rows([obstacle_from_marker(m)])[0]
+            except (InputError, ObstacleError) as exc:
+                self._reject("obstacles", f"marker {m.ns}/{m.id}: {exc}")
+                continue
+            stamp = stamp_to_seconds(m.header.stamp) or self._now()
+            lifetime = m.lifetime.sec + 1e-9 * m.lifetime.nanosec
+            self.obstacles.update(key, row, stamp, lifetime)
+        if first and self.obstacles.samples:
+            self._publish_settings()  # a bag then says its obstacles came on the topic
+
     def _goal_body_twist(self, goal: np.ndarray, stamp: float) -> np.ndarray | None:
         """The goal's body twist: a fresh ``goal_twist``, else the estimate (None: fixed)."""
         estimated = self.estimator.update(goal, stamp) if self._estimate_twist else None
@@ -511,12 +599,15 @@ class ControllerNode(Node):
                 self._set_mode("waiting", "no goal yet")
                 self._publish_status(stamp, None)
                 return
-            if self.goals.holding:
+            if self.goals.holding and not self.goals.refused:
                 self._publish_status(stamp, None)
-                return
+                return  # converged, held: the robot's clock stops
             if not self.gate.subscribed(self._subscribers):
                 return  # the robot repeats this tick; nothing is lost
             self._q_base, self._q_arm = self.gate.inputs.take(stamp)
+            if self.goals.refused:  # still, and the clock goes on until another goal
+                self._publish_zero(stamp)
+                continue
             self.loop.tick_started(time.perf_counter())
             self.tick(stamp)
 
@@ -563,6 +654,8 @@ class ControllerNode(Node):
             # The tracker's pose is from its capture time: carry it to now with what was sent.
             base = self.predictor.predict(base, self._base_stamp, t)
         q = np.concatenate((base, self._q_arm))
+        obstacles = self.obstacles.rows_at(t)
+        self.law.obstacles = self.generator.obstacles = obstacles
         try:
             plans = self.generator.plans
             self._reference = self.generator.reference(q, t)
@@ -602,6 +695,7 @@ class ControllerNode(Node):
         self.pub_arm.publish(array_msg(res.arm_rates))
         self.loop.tick_done(time.perf_counter())
         self._send_plan_part(new_plan, stamp)
+        self._show_obstacles(obstacles, t, stamp)
         if self.predictor is not None:
             self.predictor.command(t, float(res.base_twist[0]), float(res.base_twist[1]))
         if self.pub_cmd_vel is not None:
@@ -639,6 +733,20 @@ class ControllerNode(Node):
                 self._plan_outputs = None
         if self._plan_outputs is not None and not next(self._plan_outputs, False):
             self._plan_outputs = None  # all sent
+
+    def _show_obstacles(self, rows: np.ndarray, t: float, stamp) -> None:
+        """``obstacle_markers``: the obstacles as the tick at ``t`` had them, on a change (a
+        marker came) and, while one moves, every ``status_period`` (0.1 s at least)."""
+        moving = bool(len(rows)) and bool(np.any(rows[:, VELOCITY]))
+        changed = self.obstacles.samples != self._obstacles_shown[0] or (
+            len(rows) != self._obstacles_shown[1])
+        due = t - self._obstacles_shown[2] >= max(self.status.status_period, 0.1)
+        if not changed and not (moving and due):
+            return
+        self._obstacles_shown = (self.obstacles.samples, len(rows), t)
+        markers = [Marker(action=Marker.DELETEALL),
+                   *obstacle_markers(rows, stamp, self.frame_id)]
+        self.pub_obstacles.publish(MarkerArray(markers=markers))
 
     def _refused_goal(self, t: float) -> bool:
         """Whether the goal is refused at this tick (zero sent, held until another goal): its

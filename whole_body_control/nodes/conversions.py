@@ -12,9 +12,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
+from visualization_msgs.msg import Marker
 
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import BOX, CYLINDER, PLANE, SPHERE
 
 __all__ = [
     "InputError",
@@ -24,6 +26,8 @@ __all__ = [
     "base_pose_msg",
     "joint_positions_from_msg",
     "joint_state_msg",
+    "obstacle_from_marker",
+    "obstacle_markers",
     "odometry_msg",
     "path_msg",
     "pose_from_msg",
@@ -233,3 +237,103 @@ def path_msg(poses: Sequence[np.ndarray] | np.ndarray, stamp: Time, frame_id: st
         out.append(stamped)
     msg.poses = out
     return msg
+
+
+#: Marker types that are obstacles, by the obstacle type they give.
+_OBSTACLE_MARKERS = {Marker.SPHERE: "sphere", Marker.CYLINDER: "cylinder", Marker.CUBE: "box"}
+#: Relative difference of a sphere's or cylinder's scales taken as equal.
+_ROUND = 1e-6
+
+
+def obstacle_from_marker(msg: Marker) -> dict:
+    """The obstacle a SPHERE, CYLINDER or CUBE marker (action ADD) shows, as a scenario's
+    ``obstacles:`` entry: a sphere (equal scales: the diameter), a vertical cylinder (equal x
+    and y scales; taken from the floor to the ceiling, its height ignored) or a box (its
+    scales, the yaw of its orientation).  InputError for any other marker, a tilted cylinder or
+    box, an ellipsoid, a scale that is not positive, a pose that is not finite."""
+    kind = _OBSTACLE_MARKERS.get(msg.type)
+    if kind is None:
+        raise InputError(f"marker type {msg.type} is not an obstacle (SPHERE {Marker.SPHERE}, "
+                         f"CYLINDER {Marker.CYLINDER} or CUBE {Marker.CUBE})")
+    p, o, sc = msg.pose.position, msg.pose.orientation, msg.scale
+    centre = [p.x, p.y, p.z]
+    scale = [sc.x, sc.y, sc.z]
+    quat = np.array([o.w, o.x, o.y, o.z], dtype=float)
+    if not np.all(np.isfinite(centre + scale)) or not np.all(np.isfinite(quat)):
+        raise InputError(f"non-finite pose or scale: position {centre}, scale {scale}")
+    if min(scale) <= 0.0:
+        raise InputError(f"scale must be > 0 in x, y and z, got {scale}")
+    norm = float(np.linalg.norm(quat))
+    if norm == 0.0 and kind == "sphere":
+        quat, norm = np.array([1.0, 0.0, 0.0, 0.0]), 1.0
+    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+        raise InputError(f"orientation is not a unit quaternion (norm {norm:.4g})")
+    quat /= norm
+    if kind == "sphere":
+        if max(scale) - min(scale) > _ROUND * max(scale):
+            raise InputError(f"a SPHERE obstacle needs equal scales (its diameter), got {scale}")
+        return {"type": "sphere", "center": centre, "radius": 0.5 * scale[0]}
+    # The rotation's z axis must stay vertical: only a yaw.
+    tilt = float(np.hypot(quat[1], quat[2]))
+    if tilt > QUATERNION_TOLERANCE:
+        raise InputError(f"a {kind} obstacle may only turn about the vertical (a yaw); its "
+                         f"orientation {quat.round(4).tolist()} tilts it")
+    yaw = 2.0 * math.atan2(quat[3], quat[0])
+    if kind == "cylinder":
+        if abs(scale[0] - scale[1]) > _ROUND * max(scale[:2]):
+            raise InputError(f"a CYLINDER obstacle needs equal x and y scales (its diameter), "
+                             f"got {scale}")
+        return {"type": "cylinder", "center": centre[:2], "radius": 0.5 * scale[0]}
+    return {"type": "box", "center": centre, "size": scale, "yaw": yaw}
+
+
+def obstacle_markers(rows: np.ndarray, stamp: Time, frame_id: str, ns: str = "obstacles"
+                     ) -> list[Marker]:
+    """Markers that show obstacle rows (:func:`~whole_body_control.model.collision.
+    obstacle_rows`) in RViz and Foxglove: spheres, cylinders (2 m tall, from the floor), boxes
+    and planes (a thin square of 2 m, centred on the plane's point)."""
+    out = []
+    for i, row in enumerate(rows):
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = frame_id
+        m.ns, m.id, m.action = ns, i, Marker.ADD
+        m.color = ColorRGBA(r=0.85, g=0.3, b=0.2, a=0.5)
+        m.pose.orientation.w = 1.0
+        kind = int(row[0])
+        if kind == SPHERE:
+            m.type = Marker.SPHERE
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, row[1:4])
+            m.scale.x = m.scale.y = m.scale.z = 2.0 * float(row[4])
+        elif kind == CYLINDER:
+            m.type = Marker.CYLINDER
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = (
+                float(row[1]), float(row[2]), 1.0)
+            m.scale.x = m.scale.y = 2.0 * float(row[3])
+            m.scale.z = 2.0
+        elif kind == BOX:
+            m.type = Marker.CUBE
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, row[1:4])
+            m.scale.x, m.scale.y, m.scale.z = (2.0 * float(v) for v in row[4:7])
+            m.pose.orientation.w = math.cos(0.5 * float(row[7]))
+            m.pose.orientation.z = math.sin(0.5 * float(row[7]))
+        else:
+            assert kind == PLANE
+            m.type = Marker.CUBE
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, row[1:4])
+            # The square's thin side along the normal: the rotation of z onto it.
+            n = np.asarray(row[4:7], dtype=float)
+            axis = np.cross([0.0, 0.0, 1.0], n)
+            s, c = float(np.linalg.norm(axis)), float(n[2])
+            if s > 1e-12:
+                half = 0.5 * math.atan2(s, c)
+                axis = axis / s * math.sin(half)
+                m.pose.orientation.w = math.cos(half)
+                m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z = map(
+                    float, axis)
+            elif c < 0.0:
+                m.pose.orientation.w, m.pose.orientation.x = 0.0, 1.0
+            m.scale.x, m.scale.y, m.scale.z = 2.0, 2.0, 0.005
+            m.color.a = 0.2
+        out.append(m)
+    return out

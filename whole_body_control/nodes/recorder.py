@@ -55,11 +55,13 @@ DEFAULT_TOPICS = {
     "goal_twist": "geometry_msgs/msg/TwistStamped",
     "planned_path": "nav_msgs/msg/Path",
     "planned_base_path": "nav_msgs/msg/Path",
+    "obstacles": "visualization_msgs/msg/MarkerArray",
+    "obstacle_markers": "visualization_msgs/msg/MarkerArray",
     SETTINGS_TOPIC: "std_msgs/msg/String",
 }
 #: Published once per change and latched (transient local): read the same way, so that a
 #: recorder that matched after the publication still gets the last one.
-LATCHED_TOPICS = ("planned_path", "planned_base_path", SETTINGS_TOPIC)
+LATCHED_TOPICS = ("planned_path", "planned_base_path", "obstacle_markers", SETTINGS_TOPIC)
 _LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -211,6 +213,12 @@ class RecorderNode(Node):
                 if key not in self._given:
                     self.bag.set_custom_data(str(key), str(value))
         elif text != self._settings and not self._settings_changed:
+            first = json.loads(self._settings)
+            new = json.loads(text) if text.startswith("{") else {}
+            if new.get("obstacles_topic") and {**first, "obstacles_topic": "true"} == new:
+                # Obstacles came on the topic: verify names that, not a change of settings.
+                self.bag.set_custom_data("obstacles_topic", "true")
+                return
             self._settings_changed = True
             self.bag.set_custom_data("settings_changed", "true")
             self.get_logger().warn("the controller's settings changed during the recording: "

@@ -47,6 +47,9 @@ class RunWatcher(Node):
         self.phases = phases
         self.converged = 0
         self.ticks = 0
+        #: The newest status's stamp (s; sim time in lockstep): it goes on while a refused
+        #: goal holds the robot still, when ``ticks`` (the commands computed) does not.
+        self.stamp = 0.0
         self.error = math.nan
         self._was_converged = False
         self.first_tick_wall: float | None = None
@@ -61,6 +64,7 @@ class RunWatcher(Node):
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         self.last_status_wall = time.monotonic()
+        self.stamp = max(self.stamp, msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         if not msg.status:
             return
         values = {kv.key: kv.value for kv in msg.status[0].values}

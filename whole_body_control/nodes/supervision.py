@@ -173,6 +173,11 @@ class GoalSequence:
         self._refused = self.count
 
     @property
+    def refused(self) -> bool:
+        """Whether the current goal was refused (:meth:`refuse`)."""
+        return self._refused == self.count
+
+    @property
     def holding(self) -> bool:
         """Whether the node holds still: the current goal was refused, or converged to with
         ``hold_when_converged``."""

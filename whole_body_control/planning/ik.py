@@ -164,7 +164,7 @@ def _least_distances(model: WholeBody, q: np.ndarray, obstacles: np.ndarray
     d = np.full(len(obstacles), math.inf)
     J = np.zeros((len(obstacles), model.dof))
     for o in range(len(obstacles)):
-        D, Jo, _ = distance_rows_t(q, model.kinematics, model.collision, obstacles[o:o + 1],
+        D, Jo, _, _ = distance_rows_t(q, model.kinematics, model.collision, obstacles[o:o + 1],
                                    math.inf)
         if len(D):
             i = int(np.argmin(D))

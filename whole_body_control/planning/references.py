@@ -70,7 +70,7 @@ class ReferenceGenerator:
         #: configuration reaches it clear of :attr:`obstacles`), or None.
         self.refused: str | None = None
         #: The obstacles plans keep clear of (:func:`~whole_body_control.model.collision.
-        #: obstacle_rows`, (k, 8); synchronous planning only, for now).
+        #: obstacle_rows`, (k, ROW)), as they are when a plan is asked for.
         self.obstacles = np.zeros((0, ROW))
         self._worker: PlanWorker | None = (PlanWorker(model.config, config)
                                             if background else None)
@@ -217,16 +217,24 @@ class ReferenceGenerator:
             plan = plan_whole_body(self.model, q, self.goal, self.config,
                                    obstacles=self.obstacles)
             self._replan = False
-            tol = self.unreachable_tolerance
-            if plan.ik_clearance < self.config.safety_distance or (
-                    plan.ik_error > tol >= plan.ik_free_error):
-                self.refused = (f"no configuration reaches the goal clear of the obstacles (the "
-                                f"nearest clear one misses it by {plan.ik_error:.3g} and comes "
-                                f"{plan.ik_clearance:.3f} m from one; the safety distance is "
-                                f"{self.config.safety_distance:g} m)")
+            self.refused = self._blocked(plan)
+            if self.refused is not None:
                 self._following = False
                 return self._holding(q)
             self._take(plan, self.goal, t)
+        return None
+
+    def _blocked(self, plan: WholeBodyPlan) -> str | None:
+        """Why ``plan``'s goal is refused: no configuration reaches it clear of the obstacles
+        (the nearest clear one comes too close, or misses where the one that ignores them does
+        not); None when it is not."""
+        tol = self.unreachable_tolerance
+        if plan.ik_clearance < self.config.safety_distance or (
+                plan.ik_error > tol >= plan.ik_free_error):
+            return (f"no configuration reaches the goal clear of the obstacles (the nearest "
+                    f"clear one misses it by {plan.ik_error:.3g} and comes "
+                    f"{plan.ik_clearance:.3f} m from one; the safety distance is "
+                    f"{self.config.safety_distance:g} m)")
         return None
 
     def _inside_obstacle(self, goal: np.ndarray) -> str | None:
@@ -296,9 +304,15 @@ class ReferenceGenerator:
                 raise job.answer  # the planner's error is the tick's, as when planned here
             assert job.answer is not None
             ik, paths = job.answer
-            plan = plan_from_ik(self.model, job.q_start, ik, job.config)
+            plan = plan_from_ik(self.model, job.q_start, ik, job.config, job.obstacles)
             plan.keep_paths(paths)
-            self._take(plan, job.goal, t)
+            blocked = self._blocked(plan)
+            if blocked is None:
+                self._take(plan, job.goal, t)
+            elif not self._replan:  # (a newer goal that came meanwhile is asked for below)
+                self.refused = blocked
+                self._following = False
+                return self._holding(q)
             # A newer goal that came meanwhile (_replan set again) is asked for now; the
             # finished plan is followed until its answer comes.
             if not self._replan:
@@ -306,9 +320,14 @@ class ReferenceGenerator:
         if self.refused is not None:
             return self._holding(q)
         if self._job is None and (self._replan or self.plan is None):
-            # One at a time: a goal that comes while one is solved waits for it.
-            self._job = self._worker.submit(self.goal, q, t, self.config)
             self._replan = False
+            inside = self._inside_obstacle(self.goal)
+            if inside is not None:
+                self.refused = inside
+                self._following = False
+                return self._holding(q)
+            # One at a time: a goal that comes while one is solved waits for it.
+            self._job = self._worker.submit(self.goal, q, t, self.config, self.obstacles)
         return self._holding(q, t) if self._job is not None else None
 
     def _holding(self, q: np.ndarray, t: float | None = None) -> Reference:

@@ -37,9 +37,11 @@ class PlanJob:
     tick at ``t``."""
 
     def __init__(self, number: int, goal: np.ndarray, q_start: np.ndarray, t: float,
-                 config: ControllerConfig) -> None:
+                 config: ControllerConfig, obstacles: np.ndarray | None = None) -> None:
         self.number = number
         self.config = config
+        #: The obstacles the plan keeps clear of (as at the tick it was asked for), or None.
+        self.obstacles = obstacles
         self.goal = goal
         self.q_start = q_start
         self.t = t
@@ -83,16 +85,18 @@ class PlanWorker:
         self.ready = False
 
     def submit(self, goal: np.ndarray, q_start: np.ndarray, t: float,
-               config: ControllerConfig) -> PlanJob:
-        """Ask for the plan to ``goal`` from ``q_start`` under ``config``."""
+               config: ControllerConfig, obstacles: np.ndarray | None = None) -> PlanJob:
+        """Ask for the plan to ``goal`` from ``q_start`` under ``config``, clear of
+        ``obstacles`` (:func:`~whole_body_control.model.collision.obstacle_rows`)."""
         if self._process is None or self._process.poll() is not None:
             self.start()
         assert self._conn is not None
         self._number += 1
+        obstacles = None if obstacles is None or not len(obstacles) else np.array(obstacles)
         job = PlanJob(self._number, np.array(goal, dtype=float),
-                      np.array(q_start, dtype=float), t, config)
+                      np.array(q_start, dtype=float), t, config, obstacles)
         self._job = job
-        self._conn.send((job.number, job.goal, job.q_start, config))
+        self._conn.send((job.number, job.goal, job.q_start, config, obstacles))
         self.poll()  # a ready message waiting: the job's time counts from now
         return job
 
@@ -152,7 +156,7 @@ def serve(conn: Connection) -> None:
     keep_paths`) -- forward kinematics of every pose, milliseconds the tick need not spend.
     """
     from whole_body_control.model.whole_body import WholeBody
-    from whole_body_control.planning.ik import solve_ik
+    from whole_body_control.planning.ik import OBSTACLE_MARGIN, solve_ik
     from whole_body_control.planning.plan import plan_from_ik, warm_up
 
     # Ctrl-C reaches the whole process group: the node handles it, and its pipe closing ends
@@ -167,13 +171,14 @@ def serve(conn: Connection) -> None:
     conn.send((0, None, 0.0))  # ready
     while True:
         try:
-            number, goal, q_start, config = conn.recv()
+            number, goal, q_start, config, obstacles = conn.recv()
         except (EOFError, OSError):
             return  # the node ended (or was killed: its end of the pipe closed)
         started = time.perf_counter()
         try:
-            ik = solve_ik(model, goal, q_start[3:])
-            plan = plan_from_ik(model, q_start, ik, config)
+            ik = solve_ik(model, goal, q_start[3:], obstacles=obstacles,
+                          clearance=config.safety_distance + OBSTACLE_MARGIN)
+            plan = plan_from_ik(model, q_start, ik, config, obstacles)
             step = plan.display_step
             answer: tuple | BaseException = (ik, {
                 ("base", step): plan.base_path(step),

@@ -212,16 +212,25 @@ SETTINGS_TOPIC = "controller_settings"
 
 
 def settings_custom_data(controller: ControllerConfig, robot: RobotConfig, *,
-                         lockstep: bool, base_pose_source: str = "base_pose"
+                         lockstep: bool, base_pose_source: str = "base_pose",
+                         obstacles: np.ndarray | None = None, obstacles_topic: bool = False
                          ) -> dict[str, str]:
     """What a bag's ``custom_data`` records of the controller that ran, from which ``replay
     --verify`` recomputes its ticks: its settings (``gains``), the robot as it models it
-    (``robot``, flat parameters), its ``clock`` (``lockstep`` or ``realtime``) and where it took
-    the base pose from (``base_pose_source``: the ``base_pose`` topic or ``odom``)."""
-    return {"gains": json.dumps(dataclasses.asdict(controller), sort_keys=True),
-            "robot": json.dumps(robot_config_to_flat(robot), sort_keys=True),
-            "clock": "lockstep" if lockstep else "realtime",
-            "base_pose_source": base_pose_source}
+    (``robot``, flat parameters), its ``clock`` (``lockstep`` or ``realtime``), where it took
+    the base pose from (``base_pose_source``: the ``base_pose`` topic or ``odom``) and, with
+    obstacles, its ``obstacles_file``'s rows (``obstacles``, :func:`~whole_body_control.model.
+    collision.obstacle_rows`) and whether more came on the ``obstacles`` topic
+    (``obstacles_topic``)."""
+    out = {"gains": json.dumps(dataclasses.asdict(controller), sort_keys=True),
+           "robot": json.dumps(robot_config_to_flat(robot), sort_keys=True),
+           "clock": "lockstep" if lockstep else "realtime",
+           "base_pose_source": base_pose_source}
+    if obstacles is not None and len(obstacles):
+        out["obstacles"] = json.dumps(np.asarray(obstacles, dtype=float).tolist())
+    if obstacles_topic:
+        out["obstacles_topic"] = "true"
+    return out
 
 
 def robot_config_from_bag(custom: Mapping[str, str]) -> RobotConfig:
@@ -301,6 +310,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
             traj.goal_error.append(s[col["goal_error"]])
         if "x_ref_0" in col:
             traj.x_ref.append(s[col["x_ref_0"]:col["x_ref_0"] + 8])
+        traj.clearance.append(s[col["clearance"]] if "clearance" in col else math.nan)
     for topic, _t, m in read_messages(path, ["planned_base_path", "planned_path"]):
         points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z,
                             2.0 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)]

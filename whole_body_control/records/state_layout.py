@@ -28,7 +28,7 @@ STATE_FIELDS = ("t", "error_norm", "V", "V_xi", "V_log", "kp", "saturation_scale
                 "converged")
 #: Appended after the command, newest last.
 TRAILING_FIELDS = ("goal", "goal_error", "final", *(f"x_ref_{i}" for i in range(8)),
-                   *(f"xi_ref_{i}" for i in range(8)))
+                   *(f"xi_ref_{i}" for i in range(8)), "clearance")
 
 
 def state_labels(joint_names: Sequence[str], trailing: Sequence[str] = TRAILING_FIELDS
@@ -48,7 +48,7 @@ def state_vector(t: float, res: StepResult, converged: bool, q: np.ndarray, goal
                             res.saturation_scale, res.sigma, float(converged)],
                            res.x_err, res.clamped.astype(float), q, res.u_f,
                            [float(goal), goal_error, float(reference.final)], reference.x_ref,
-                           reference.twist))
+                           reference.twist, [res.clearance]))
 
 
 def fields_of(msg) -> list[str]:

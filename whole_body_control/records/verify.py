@@ -30,6 +30,7 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.obstacle_map import ObstacleMap
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.records.bag_io import (
@@ -121,14 +122,21 @@ def verify_bag(path: str | Path) -> VerifyResult:
         raise BagError(f"{path}: a real-time bag (custom_data clock: realtime); --verify "
                        "recomputes lockstep bags only, where every tick's inputs carry the "
                        "tick's stamp (a real-time controller ticks on its timer between them)")
+    if custom.get("obstacles_topic") == "true":
+        raise BagError(f"{path}: obstacles came on the controller's obstacles topic during the "
+                       "run; --verify recomputes runs whose obstacles all come from its "
+                       "obstacles_file (or a scenario's obstacles:)")
     robot = robot_config_from_bag(custom)
     config = controller_config_from_bag(custom, path)
     model = WholeBody(robot)
     # A controller with base_pose_source: odom took the base pose from odometry.
     base_topic = "odom" if custom.get("base_pose_source") == "odom" else "base_pose"
     run = _read_run(path, list(robot.arm.joint_names), base_topic)
+    obstacles = ObstacleMap(np.array(json.loads(custom["obstacles"]), dtype=float)
+                            if "obstacles" in custom else None)
+    obstacles.origin = 0.0  # lockstep: the file's obstacles move from sim time 0, as the node's
     computed, problems = _recompute(path, run, make_controller(model, config),
-                                    ReferenceGenerator(model, config))
+                                    ReferenceGenerator(model, config), obstacles)
     if not computed and not problems:
         raise BagError(f"{path}: no controller ticks (controller_state) to verify")
     return _compare(computed, run.commands, problems)
@@ -185,8 +193,8 @@ def _read_run(path: str | Path, names: list[str], base_topic: str = "base_pose"
     return run
 
 
-def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: ReferenceGenerator
-               ) -> tuple[list[np.ndarray], list[str]]:
+def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: ReferenceGenerator,
+               obstacles: ObstacleMap | None = None) -> tuple[list[np.ndarray], list[str]]:
     """Each recorded tick's command recomputed from its inputs; the problems met (a tick
     without inputs ends the recomputation)."""
     computed: list[np.ndarray] = []
@@ -205,6 +213,8 @@ def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: Referen
             problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
         q = np.concatenate((run.bases[stamp], run.arms[stamp]))
+        if obstacles is not None:  # where the controller had them (from its first tick on)
+            law.obstacles = generator.obstacles = obstacles.rows_at(t)
         if moving is not None:
             reference = moving
         else:

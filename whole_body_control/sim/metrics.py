@@ -139,7 +139,9 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     * ``peak_jerk``: max ``|d^2u_f/dt^2|`` of any entry (rad/s^3, from rest);
     * ``ticks_to_threshold``: first tick from which the error stays below ``stop.threshold``;
       ``ticks_to_real_criterion``: the same for the thesis's real-robot criterion, 0.04;
-    * ``overshoot``: see :func:`overshoot`.
+    * ``overshoot``: see :func:`overshoot`;
+    * ``min_clearance``: the least distance (m) between the robot's collision model and an
+      obstacle over the run (runs with obstacles only: ``Trajectory.clearance``).
     """
     a = traj.arrays()
     T = traj.period
@@ -166,6 +168,9 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
     jerk = np.diff(acc, axis=0) / T
     out["peak_jerk"] = float(np.abs(jerk).max()) if len(jerk) else 0.0
     out["overshoot"] = overshoot(a["x_err"])
+    clearance = np.asarray(traj.clearance, dtype=float)
+    if len(clearance) and not np.all(np.isnan(clearance)):
+        out["min_clearance"] = float(np.nanmin(clearance))
     e = a["goal_error"]
     for key, threshold in (("ticks_to_threshold", stop.threshold if stop else None),
                            ("ticks_to_real_criterion", REAL_ROBOT_CRITERION)):

@@ -12,6 +12,7 @@ import numpy as np
 
 from whole_body_control.control import Controller, Reference, StepResult
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import VELOCITY, obstacles_at
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.sim.plant import Plant
 from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
@@ -205,7 +206,11 @@ def run_closed_loop(controller: Controller, plant: Plant,
     # Limits as the controller has them (a run may give it tighter ones than the hardware).
     traj = Trajectory(period=T, q_min=controller.model.q_min, q_max=controller.model.q_max)
     generator = ReferenceGenerator(controller.model, controller.config)
-    generator.obstacles = controller.obstacles
+    # Obstacles that move are where their velocities put them at each tick (plans see them
+    # where they are when planned).
+    obstacles = controller.obstacles
+    moving = bool(len(obstacles)) and bool(np.any(obstacles[:, VELOCITY]))
+    generator.obstacles = obstacles
     k = 0
     for index, phase in enumerate(phases):
         hold = HoldCounter()
@@ -218,6 +223,8 @@ def run_closed_loop(controller: Controller, plant: Plant,
             q_seen = q if tracker is None else _sensed(q, t, tracker, predictor)
             if odometry:
                 q_seen = np.concatenate((plant.odometry_pose, q[3:]))
+            if moving:
+                controller.obstacles = generator.obstacles = obstacles_at(obstacles, t)
             ref = _reference(phase, generator, q_seen, t, traj)
             res = controller.step(q_seen, ref, t)
             if predictor is not None:
@@ -239,5 +246,6 @@ def run_closed_loop(controller: Controller, plant: Plant,
                 break
         traj.phase_converged.append(converged)
         traj.refused = generator.refused
+    controller.obstacles = obstacles
     traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None
     return traj

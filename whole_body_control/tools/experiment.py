@@ -42,6 +42,7 @@ import yaml
 from whole_body_control import __version__
 from whole_body_control.config import ConfigError, flatten, robot_config_to_flat
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import obstacle_entries
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.recorder import DEFAULT_TOPICS
 from whole_body_control.nodes.run_watcher import RunWatcher, ros_session
@@ -100,7 +101,8 @@ def _total_ticks(scenario: Scenario, run: RunSpec, max_time: float | None = None
 
 def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                 goals_file: Path, topics: Sequence[str] | None = None,
-                max_time: float | None = None) -> dict[str, dict[str, Any]]:
+                max_time: float | None = None, obstacles_file: Path | None = None
+                ) -> dict[str, dict[str, Any]]:
     """ROS parameters of each node for one run (the params files the experiment writes)."""
     import dataclasses
 
@@ -128,11 +130,14 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                            "compensation", True)),
                        "base_pose_source": scenario.base_pose_source,
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
+                       # as the pure runs: an unreachable goal's nearest pose is gone to
+                       "unreachable": "nearest",
                        "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
                        if lockstep else [""],
                        "stop.threshold": [s.threshold if s else 0.0 for s in stops],
                        "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
-                       "stop.measure": [s.measure if s else "error" for s in stops]},
+                       "stop.measure": [s.measure if s else "error" for s in stops],
+                       "obstacles_file": str(obstacles_file) if obstacles_file else ""},
         robot_node(scenario): {
             **robot, "initial_configuration": [float(v) for v in scenario.start],
             "period": run.controller.period, "lockstep": lockstep, "lockstep.subscribers": 2,
@@ -157,7 +162,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             f"scenario={scenario.name}", f"run={run.name}", f"controller={run.controller.law}",
             *(f"{k}={v}" for k, v in settings_custom_data(
                 run.controller, run.controller_robot(scenario), lockstep=lockstep,
-                base_pose_source=scenario.base_pose_source).items()),
+                base_pose_source=scenario.base_pose_source,
+                obstacles=scenario.obstacles).items()),
             f"package_version={__version__}"]},
     }
 
@@ -250,7 +256,8 @@ def run_once(scenario: Scenario, run: RunSpec, out_dir: Path, *, lockstep: bool,
         sim_time = min(sim_time, max_time)
     timeout = wall_timeout if wall_timeout is not None else (
         60.0 + (10.0 * sim_time if lockstep else 2.0 * sim_time))
-    rate = _run_processes(scenario, run, files, work, timeout=timeout, max_time=max_time)
+    rate = _run_processes(scenario, run, files, work, timeout=timeout, max_time=max_time,
+                          lockstep=lockstep)
     shutil.rmtree(work, ignore_errors=True)  # the logs are kept only when a run fails
     return _results_of_bag(scenario, run, bag, lockstep=lockstep, rate=rate)
 
@@ -260,17 +267,22 @@ def _write_params(scenario: Scenario, run: RunSpec, work: Path, *, lockstep: boo
     """The goals file and each node's params file of one run, in ``work``."""
     goals_file = work / "goals.yaml"
     goals_file.write_text(_goals_yaml(scenario, run))
+    obstacles_file = None
+    if len(scenario.obstacles):
+        obstacles_file = work / "obstacles.yaml"
+        obstacles_file.write_text(yaml.safe_dump(
+            {"obstacles": obstacle_entries(scenario.obstacles)}))
     files = {}
     for name, params in node_params(scenario, run, lockstep=lockstep, bag=bag,
-                                    goals_file=goals_file, topics=topics,
-                                    max_time=max_time).items():
+                                    goals_file=goals_file, topics=topics, max_time=max_time,
+                                    obstacles_file=obstacles_file).items():
         files[name] = work / f"{name}.yaml"
         files[name].write_text(yaml.safe_dump({name: {"ros__parameters": _flat_lists(params)}}))
     return files
 
 
 def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], work: Path, *,
-                   timeout: float, max_time: float | None) -> float:
+                   timeout: float, max_time: float | None, lockstep: bool = True) -> float:
     """Start the four nodes, follow the run to its end, stop them; the ticks per wall second."""
     watcher = RunWatcher(len(scenario.phases))
     procs: list[subprocess.Popen] = []
@@ -284,9 +296,11 @@ def _run_processes(scenario: Scenario, run: RunSpec, files: dict[str, Path], wor
         slack = math.ceil(STATUS_PERIOD / run.controller.period) + 1
 
         def over() -> bool:
+            # (a refused goal's ticks are still ones, not counted as computed: the stamp is)
+            near_end = max(watcher.ticks, round(watcher.stamp / run.controller.period)
+                           if lockstep else 0) >= max_ticks - slack
             return watcher.done or watcher.ticks >= max_ticks or (
-                watcher.ticks >= max_ticks - slack
-                and time.monotonic() - watcher.last_status_wall > IDLE)
+                near_end and time.monotonic() - watcher.last_status_wall > IDLE)
 
         deadline = time.monotonic() + timeout
         with _progress(f"{scenario.name}/{run.name}", max_ticks) as bar:
@@ -397,11 +411,8 @@ class _StopOnSignals:
 def _check_runnable(scenarios: Sequence[Scenario], runs: Sequence[str] | None, out: Path
                     ) -> None:
     """ConfigError unless every run of ``scenarios`` can run across processes into ``out``: no
-    bag's place taken, no obstacles (the controller node does not take them yet)."""
+    bag's place taken."""
     for scenario in scenarios:
-        if len(scenario.obstacles):
-            raise ConfigError(f"{scenario.name}: has obstacles, which the controller node does "
-                              "not take yet (issue 23): run it with simulate")
         taken = [out / scenario.name / r.name for r in scenario.select(runs)
                  if (out / scenario.name / r.name).exists()]
         if taken:
