@@ -300,3 +300,71 @@ def test_the_shipped_obstacle_scenario():
     last = q[phase == 2]
     np.testing.assert_allclose(last, np.broadcast_to(last[0], last.shape), atol=1e-6)
     assert np.nanmin(traj.clearance) > 0.045
+
+
+def test_obstacle_entries_give_the_rows_back():
+    """A scenario's obstacles written back as entries (the experiment's obstacles_file) give
+    the same rows, velocities included."""
+    from whole_body_control.model.collision import obstacle_entries
+
+    moving = [dict(e, velocity=[0.1, 0.0, -0.2]) if i % 2 else e
+              for i, e in enumerate(OBSTACLES)]
+    rows = obstacle_rows(moving)
+    np.testing.assert_allclose(obstacle_rows(obstacle_entries(rows)), rows, rtol=0, atol=1e-15)
+
+
+def test_the_obstacle_map_estimates_velocities_over_its_window_and_drops_the_expired():
+    """Samples closer than the window update the pose, not the velocity (a tracker's noise over
+    a millisecond is no velocity); a changed size starts the obstacle afresh; a lifetime drops
+    it; the file's obstacles move from the origin along their own velocity."""
+    from whole_body_control.model.obstacle_map import VELOCITY_WINDOW, ObstacleMap
+
+    fixed = obstacle_rows([{"type": "sphere", "center": [1.0, 0.0, 0.5], "radius": 0.1,
+                            "velocity": [0.0, 0.5, 0.0]}])
+    m = ObstacleMap(fixed)
+    m.origin = 10.0
+    box = {"type": "box", "center": [0.0, 0.0, 0.2], "size": [0.2, 0.2, 0.4]}
+    m.update("box", obstacle_rows([box])[0], 10.0)
+    noisy = dict(box, center=[0.001, 0.0, 0.2])
+    m.update("box", obstacle_rows([noisy])[0], 10.001)  # 1 mm in 1 ms: not 1 m/s
+    assert not np.any(m.rows_at(10.001)[1, 8:])
+    assert VELOCITY_WINDOW <= 0.125
+    later = dict(box, center=[0.0625, 0.0, 0.2])
+    m.update("box", obstacle_rows([later])[0], 10.125)  # 0.5 m/s over the window
+    rows = m.rows_at(11.0)
+    np.testing.assert_allclose(rows[1, 8:], [0.5, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(rows[1, 1], 0.0625 + 0.5 * 0.875, atol=1e-12)
+    np.testing.assert_allclose(rows[0, 1:4], [1.0, 0.5, 0.5])  # the file's, 1 s on
+    bigger = dict(box, size=[0.4, 0.2, 0.4])
+    m.update("box", obstacle_rows([bigger])[0], 10.2)
+    assert not np.any(m.rows_at(10.2)[1, 8:])  # another obstacle now: still until seen moving
+    m.update("cup", obstacle_rows([box])[0], 10.2, lifetime=0.5)
+    assert len(m.rows_at(10.6)) == 3
+    assert len(m.rows_at(10.8)) == 2  # its lifetime passed
+    m.clear()
+    assert len(m.rows_at(10.8)) == 1  # the file's stay
+
+
+def test_markers_show_obstacles_and_read_back_as_them():
+    """obstacle_markers (what the node shows) read by obstacle_from_marker (what it takes)
+    give the same spheres, cylinders and boxes; a tilted box is refused with the reason."""
+    from visualization_msgs.msg import Marker
+
+    from whole_body_control.nodes.conversions import (
+        InputError,
+        obstacle_from_marker,
+        obstacle_markers,
+    )
+    from whole_body_control.nodes.conversions import seconds_to_stamp as stamp
+
+    rows = ROWS[:3]
+    markers = obstacle_markers(rows, stamp(1.0), "world")
+    back = obstacle_rows([obstacle_from_marker(m) for m in markers])
+    np.testing.assert_allclose(back, rows, atol=1e-12)
+    floor = obstacle_markers(ROWS[3:4], stamp(1.0), "world")[0]
+    assert (floor.type, floor.scale.z) == (Marker.CUBE, 0.005)
+    tilted = markers[2]
+    o = tilted.pose.orientation
+    o.w, o.x, o.y, o.z = float(np.sqrt(1 - 0.09)), 0.3, 0.0, 0.0
+    with pytest.raises(InputError, match="only turn about the vertical"):
+        obstacle_from_marker(tilted)

@@ -568,3 +568,67 @@ def test_the_ros2_control_params_file_drives_diff_drive_and_joint_group_controll
         assert all(m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0
                    for m in got["cmd_vel"][1:])
         assert all(v == [0.0] * 8 for v in got["arm"][1:])
+
+
+def test_obstacles_come_as_markers_move_and_go(ros_domain):
+    """Issue 23: the controller (solver qp) takes SPHERE, CYLINDER and CUBE markers on
+    ``obstacles`` by namespace and id, estimates a moving one's velocity from its stamps, drops
+    one on DELETE, refuses a marker that is no obstacle with the reason (the others of the array
+    still taken), and shows what it keeps clear of on ``obstacle_markers``."""
+    from builtin_interfaces.msg import Time
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    def marker(kind, mid, x, stamp, scale=(0.2, 0.2, 0.2), action=Marker.ADD):
+        m = Marker(type=kind, id=mid, ns="lab", action=action)
+        m.header.frame_id = "world"
+        m.header.stamp = Time(sec=int(stamp), nanosec=round((stamp % 1) * 1e9))
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = x, 1.0, 0.3
+        m.pose.orientation.w = 1.0
+        m.scale.x, m.scale.y, m.scale.z = scale
+        return m
+
+    args = ["--ros-args", "-p", "controller.solver:=qp"]
+    with node_with_helper(ControllerNode, args) as (controller, helper, executor):
+        shown: list = []
+        latched = rclpy.qos.QoSProfile(depth=1, durability=rclpy.qos.DurabilityPolicy
+                                       .TRANSIENT_LOCAL)
+        helper.create_subscription(MarkerArray, "obstacle_markers", shown.append, latched)
+        pub = helper.create_publisher(MarkerArray, "obstacles", 10)
+        pubs = {"base_pose": helper.create_publisher(PoseStamped, "base_pose", 10),
+                "joint_states": helper.create_publisher(JointState, "joint_states", 10),
+                "goal_pose": helper.create_publisher(PoseStamped, "goal_pose", 10)}
+        spin_until(executor, lambda: pub.get_subscription_count() > 0, 10, "discovery")
+        # A sphere at x = 2.0 and 2.1 m a second apart (0.1 m/s), a box, and a marker that
+        # is no obstacle (an arrow).
+        pub.publish(MarkerArray(markers=[marker(Marker.SPHERE, 1, 2.0, 100.0),
+                                         marker(Marker.CUBE, 2, -1.0, 100.0, (0.4, 0.5, 0.6)),
+                                         marker(Marker.ARROW, 3, 0.0, 100.0)]))
+        pub.publish(MarkerArray(markers=[marker(Marker.SPHERE, 1, 2.1, 101.0)]))
+        spin_until(executor, lambda: controller.obstacles.samples == 3, 10, "the markers")
+        assert controller.status.rejected["obstacles"] == 1
+        assert "marker lab/3: marker type 0 is not an obstacle" in controller.status.last_rejection
+        rows = controller.obstacles.rows_at(103.0)
+        assert rows.shape[0] == 2
+        sphere = rows[rows[:, 0] == 0][0]
+        np.testing.assert_allclose(sphere[1:5], [2.3, 1.0, 0.3, 0.1], atol=1e-9)  # moved on
+        np.testing.assert_allclose(sphere[8:11], [0.1, 0.0, 0.0], atol=1e-9)
+        box = rows[rows[:, 0] == 2][0]
+        np.testing.assert_allclose(box[4:7], [0.2, 0.25, 0.3])
+        # An ellipsoid is no sphere: refused, named.
+        pub.publish(MarkerArray(markers=[marker(Marker.SPHERE, 4, 0.0, 102.0, (0.2, 0.3, 0.2))]))
+        spin_until(executor, lambda: controller.status.rejected["obstacles"] == 2, 10,
+                   "the rejection")
+        assert "needs equal scales" in controller.status.last_rejection
+        # The tick keeps clear of them and shows them; DELETE drops the box.
+        goal = WholeBody.from_yaml().fkm(np.array([0.2, 0.0, 0.0, *Q0]))
+        wait_for(lambda: controller.ticks > 3 and shown, 10, "ticks",
+                 poll=lambda: _feed(executor, helper, pubs, goal=goal))
+        assert len(controller.law.obstacles) == 2
+        first, *kept = shown[-1].markers
+        assert first.action == Marker.DELETEALL  # what was shown before goes
+        assert sorted(m.type for m in kept) == [Marker.CUBE, Marker.SPHERE]
+        pub.publish(MarkerArray(markers=[marker(Marker.CUBE, 2, 0.0, 103.0,
+                                                action=Marker.DELETE)]))
+        wait_for(lambda: len(controller.law.obstacles) == 1, 10, "the box dropped",
+                 poll=lambda: _feed(executor, helper, pubs, goal=goal))
+        assert controller.law.obstacles[0, 0] == 0  # the sphere stays

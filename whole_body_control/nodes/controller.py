@@ -314,7 +314,8 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, goals)
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos)
         self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, goals)
-        self.create_subscription(MarkerArray, "obstacles", self._on_obstacles, goals)
+        # Every array (each may carry other obstacles): not only the newest, as for goals.
+        self.create_subscription(MarkerArray, "obstacles", self._on_obstacles, RELIABLE_DEEP)
         out = RELIABLE_DEEP
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
