@@ -433,3 +433,16 @@ robot:
     range: [0.0, null]
     read_only: true
     description: "the tool as a sphere at the end effector: its radius"
+  collision.self_collision:
+    type: bool
+    default: false
+    read_only: true
+    description: "with solver qp: the arm's links (all but the one from the mount) and the
+      tool keep the safety distance from the base's cylinder (off by default: plans do not
+      avoid it yet, and the thesis's motions pass the upper arm within it)"
+  collision.floor:
+    type: bool
+    default: true
+    read_only: true
+    description: "with solver qp: the arm's links and the tool keep the safety distance from
+      the floor (the plane z = 0)"

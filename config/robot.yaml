@@ -43,9 +43,11 @@ robot:
     rotation: [1.0, 0.0, 0.0, 0.0]
   # The collision model for obstacle distances (controller.solver: qp, docs/constraints.md): the
   # base a vertical cylinder (an iRobot Create's), the links capsules between the joint frames,
-  # the tool a sphere.
+  # the tool a sphere; the arm keeps clear of the floor (and, if set, of its own base).
   collision:
     base_radius: 0.17                                      # m
     base_height: 0.1                                       # m
     link_radius: 0.03                                      # m
     tool_radius: 0.03                                      # m
+    self_collision: false                                  # true: the arm keeps clear of the base
+    floor: true                                            # the arm keeps clear of the floor

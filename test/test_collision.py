@@ -368,3 +368,117 @@ def test_markers_show_obstacles_and_read_back_as_them():
     o.w, o.x, o.y, o.z = float(np.sqrt(1 - 0.09)), 0.3, 0.0, 0.0
     with pytest.raises(InputError, match="only turn about the vertical"):
         obstacle_from_marker(tilted)
+
+
+def _base_distance(p: np.ndarray, xy: np.ndarray, radius: float, height: float) -> float:
+    """Signed distance from ``p`` to the solid vertical cylinder on the floor at ``xy``,
+    written out independently of the kernels."""
+    rho = float(np.linalg.norm(p[:2] - xy))
+    out_r, out_z = rho - radius, max(p[2] - height, -p[2])
+    if out_r <= 0.0 and out_z <= 0.0:
+        return max(out_r, out_z)
+    return float(np.hypot(max(out_r, 0.0), max(out_z, 0.0)))
+
+
+def test_the_arms_distances_to_its_base_against_brute_force_and_differences():
+    """self_rows_t: each link's (but the mount's) and the tool's distance to the base's
+    cylinder equals a brute-force minimum over 2001 points of the segment, and its Jacobian
+    the central differences (the base moves with the arm: its translation changes nothing)."""
+    from whole_body_control.model.collision import self_rows_t
+
+    rng = np.random.default_rng(11)
+    r_base, h_base, r_link, r_tool = MODEL.collision
+    checked = 0
+    while checked < 10:
+        q = MODEL.rest_configuration() + rng.normal(0.0, 0.8, MODEL.dof)
+        D, J, part = self_rows_t(q, MODEL.kinematics, MODEL.collision, 10.0)
+        P, _ = robot_points_t(q, MODEL.kinematics)
+        for d, j in zip(D, part, strict=True):
+            if j == MODEL.n_arm + 2:
+                want = _base_distance(P[-1], q[:2], r_base, h_base) - r_tool
+            else:
+                pts = P[j - 1] + np.linspace(0.0, 1.0, 2001)[:, None] * (P[j] - P[j - 1])
+                want = min(_base_distance(p, q[:2], r_base, h_base) for p in pts) - r_link
+            assert d == pytest.approx(want, abs=2e-4), j
+        np.testing.assert_allclose(J[:, :2], 0.0, atol=1e-12)  # translation: no change
+        if (D > 0.01).sum() < 3:
+            continue
+        keep = D > 0.01
+        h = 1e-7
+        for i in range(MODEL.dof):
+            e = np.zeros(MODEL.dof)
+            e[i] = h
+            Dp, _, pp = self_rows_t(q + e, MODEL.kinematics, MODEL.collision, 10.0)
+            Dm, _, pm = self_rows_t(q - e, MODEL.kinematics, MODEL.collision, 10.0)
+            assert np.array_equal(pp, part)
+            assert np.array_equal(pm, part)
+            np.testing.assert_allclose(J[keep, i], ((Dp - Dm) / (2 * h))[keep], atol=1e-5)
+        checked += 1
+
+
+@pytest.mark.parametrize("self_collision", [True, False])
+def test_with_self_collision_the_arm_keeps_clear_of_its_base_and_of_the_floor(self_collision):
+    """Straight to a goal just above the floor beside the base, the QP keeps every link and the
+    tool the safety distance from the floor, and (``robot.collision.self_collision``) from the
+    base; without that setting the arm goes into the base's cylinder."""
+    import dataclasses
+
+    from whole_body_control.config import ControllerConfig
+    from whole_body_control.control import make_controller
+    from whole_body_control.model.collision import self_rows_t
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+
+    robot = MODEL.config
+    model = WholeBody(dataclasses.replace(robot, collision=dataclasses.replace(
+        robot.collision, self_collision=self_collision)))
+    start = model.rest_configuration()
+    start[:3] = 0.0
+    goal = dq.dual_quaternion_from_translation_rotation([0.12, 0.0, 0.02], [0.0, 0.0, 1.0, 0.0])
+    ctrl = make_controller(model, ControllerConfig(law="linear", solver="qp",
+                                                   reference="direct"))
+    traj = run_closed_loop(ctrl, KinematicPlant(model, start), goal, max_time=6.0,
+                           stop=StopCriterion(1e-3, 50))
+    self_least = min(float(np.min(self_rows_t(np.asarray(q), model.kinematics, model.collision,
+                                              10.0)[0])) for q in traj.q)
+    floor_least = min(float(np.min(distance_rows_t(np.asarray(q), model.kinematics,
+                                                   model.collision, obstacle_rows([OBSTACLES[3]]),
+                                                   10.0)[0])) for q in traj.q)
+    assert floor_least > 0.05 - 1e-3
+    if self_collision:
+        assert self_least > 0.05 - 1e-3
+    else:
+        assert self_least < 0.0  # into the base
+
+
+def test_a_moving_obstacle_is_kept_at_the_safety_distance(tmp_path):
+    """A sphere coming at the tool at 0.15 m/s while the robot holds its pose (straight
+    regulation): the QP counts the sphere's own rate of the distance and backs the robot away,
+    no part closer than the safety distance less a millimetre (without that rate the first-order
+    field lags by v / eta = 7.5 cm)."""
+    x0 = MODEL.fkm(MODEL.rest_configuration())
+    p = dq.translation(x0)
+    sphere = (f"[{{type: sphere, center: [{p[0] + 0.45}, {p[1]}, {p[2]}], radius: 0.05, "
+              f"velocity: [-0.15, 0.0, 0.0]}}]")
+    goal = (f"{{position: [{p[0]}, {p[1]}, {p[2]}], orientation: "
+            f"[{', '.join(str(v) for v in dq.rotation(x0))}]}}")
+    path = tmp_path / "moving.yaml"
+    start = ", ".join(str(v) for v in MODEL.rest_configuration())
+    path.write_text(f"""
+name: moving
+robot: robot.yaml
+start: [{start}]
+obstacles: {sphere}
+phases:
+  - {{goal: {goal}, stop: null, max_time: 6.0}}
+controller: {{solver: qp, reference: direct}}
+runs:
+  - {{name: nonlinear, controller: {{law: nonlinear}}}}
+  - {{name: linear, controller: {{law: linear}}}}
+""")
+    scenario = load_scenario(path)
+    for run in run_scenario(scenario):
+        clearance = np.asarray(run.trajectory.clearance)
+        q = np.asarray(run.trajectory.q)
+        assert np.nanmin(clearance) > 0.05 - 1e-3, run.name
+        assert q[-1, 0] < q[0, 0] - 0.2, run.name  # it backed away (the arm drew back too)

@@ -8,6 +8,8 @@ acceleration limits, a joint outside its limits driven back.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
@@ -26,7 +28,12 @@ from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import StopCriterion, run_closed_loop
 
-MODEL = WholeBody.from_yaml()
+# Without the arm's distances to its base and the floor (test_collision.py checks those rows):
+# random configurations here often put the arm through both, and the bounds below are the
+# issue's speed, acceleration and joint-limit inequalities alone.
+_ROBOT = load_robot_config()
+MODEL = WholeBody(dataclasses.replace(_ROBOT, collision=dataclasses.replace(
+    _ROBOT.collision, floor=False, self_collision=False)))
 ROBOT = MODEL.config
 U_MAX = np.concatenate((np.full(2, ROBOT.base.wheel_speed_max), MODEL.joint_velocity_max))
 A_MAX = np.concatenate((np.full(2, ROBOT.base.wheel_acceleration_max),

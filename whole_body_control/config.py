@@ -390,15 +390,22 @@ class BaseConfig:
 class CollisionConfig:
     """The robot's collision model for obstacle distances (``solver: qp``,
     :mod:`whole_body_control.model.collision`): the base as a vertical cylinder, the arm's
-    links as capsules, the tool as a sphere (m)."""
+    links as capsules, the tool as a sphere (m); whether the arm keeps clear of the base
+    (``self_collision``) and of the floor (``floor``)."""
 
     base_radius: float = 0.17
     base_height: float = 0.1
     link_radius: float = 0.03
     tool_radius: float = 0.03
+    self_collision: bool = False
+    floor: bool = True
 
     def __post_init__(self) -> None:
         _check_bounds(self, "robot.collision.")
+        for name in ("self_collision", "floor"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"robot.collision.{name} must be true or false, got "
+                                  f"{getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)

@@ -94,8 +94,9 @@ class StepResult:
     V_log: float = float("nan")
     sigma: float = float("nan")
     t: float = 0.0
-    #: ``solver: qp`` with obstacles: the least distance between the robot's collision model
-    #: and an obstacle within ``obstacle_influence`` (m); inf: none that close, NaN: no QP.
+    #: ``solver: qp``: the least distance between the robot's collision model and an obstacle
+    #: (the floor and the arm's own base included, as ``robot.collision`` says) within
+    #: ``obstacle_influence`` (m); inf: none that close, NaN: no QP.
     clearance: float = float("nan")
 
 
@@ -139,9 +140,11 @@ class ControlLaw:
         qp_solve`) with the rows of :attr:`obstacles`; and the clearance (:class:`StepResult`)."""
         rows: tuple[np.ndarray, np.ndarray] | None = None
         clearance = float("nan")
-        if len(self.obstacles):
+        col = self.model.config.collision
+        if len(self.obstacles) or col.floor or col.self_collision:
             J, lo, d = obstacle_rows(qs, self.model.kinematics, self.model.collision,
-                                     self.obstacles, self.config)
+                                     self.obstacles, self.config, floor=col.floor,
+                                     self_collision=col.self_collision)
             rows, clearance = (J, lo), float(d.min()) if len(d) else math.inf
         return qp_solve(M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
                         rows), clearance

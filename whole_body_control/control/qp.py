@@ -69,7 +69,7 @@ from whole_body_control.control.solver import (
 )
 from whole_body_control.jit import jit
 from whole_body_control.model.base import wheel_speeds_t
-from whole_body_control.model.collision import distance_rows_t
+from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
 
 __all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "obstacle_rows",
            "qp_command_t", "qp_problem_t", "qp_solve"]
@@ -229,13 +229,22 @@ def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tup
 
 
 def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
-                  config: ControllerConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  config: ControllerConfig, *, floor: bool = False,
+                  self_collision: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
     obstacle within ``obstacle_influence``, ``J q_dot >= -obstacle_gain (d - safety_distance)``
     (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``; an obstacle that
     moves adds its own rate of the distance, ``J q_dot + rate >= ...``) -- and the distances
-    (:func:`~whole_body_control.model.collision.distance_rows_t`)."""
+    (:func:`~whole_body_control.model.collision.distance_rows_t`); with ``floor`` the floor is
+    one of the obstacles, with ``self_collision`` the arm's distances to its own base are rows
+    too (:func:`~whole_body_control.model.collision.self_rows_t`)."""
+    if floor:
+        obstacles = np.vstack((obstacles, FLOOR_ROW[None, :]))
     d, J, _, rate = distance_rows_t(qs, kin, collision, obstacles, config.obstacle_influence)
+    if self_collision:
+        ds, Js, _ = self_rows_t(qs, kin, collision, config.obstacle_influence)
+        d, J, rate = np.concatenate((d, ds)), np.vstack((J, Js)), np.concatenate(
+            (rate, np.zeros(len(ds))))
     return J, -config.obstacle_gain * (d - config.safety_distance) - rate, d
 
 

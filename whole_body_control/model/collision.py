@@ -42,13 +42,19 @@ from whole_body_control.model.base import base_fkm_t
 from whole_body_control.model.chain import joint_step_t
 from whole_body_control.model.whole_body import joint_twist_t
 
-__all__ = ["BOX", "CYLINDER", "OBSTACLE_KINDS", "PLANE", "ROW", "SPHERE", "VELOCITY",
+__all__ = ["BOX", "CYLINDER", "FINITE_CYLINDER", "FLOOR_ROW", "OBSTACLE_KINDS", "PLANE", "ROW",
+           "SPHERE", "VELOCITY",
            "ObstacleError", "distance_rows_t", "obstacle_entries", "obstacle_rows", "obstacles_at",
-           "point_distance_t", "robot_points_t", "segment_distance_t"]
+           "point_distance_t", "robot_points_t", "segment_distance_t", "self_rows_t"]
 
 #: The obstacle types, in the order of the kernels' kind codes.
 OBSTACLE_KINDS = ("sphere", "cylinder", "box", "plane")
 SPHERE, CYLINDER, BOX, PLANE = range(4)
+#: A vertical cylinder from ``z0`` up by ``height`` (``[kind, x, y, z0, radius, height]``): the
+#: base, for the arm's distances to it (:func:`self_rows_t`); not a scenario's type.
+FINITE_CYLINDER = 4
+#: The floor, the plane z = 0 (``robot.collision.floor``).
+FLOOR_ROW = np.array([PLANE, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
 #: One obstacle as the kernels take it: ``[kind, a0 .. a6, vx, vy, vz]`` (the module doc's
 #: numbers in order, then its velocity).
 ROW = 11
@@ -187,6 +193,26 @@ def point_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]
     if kind == PLANE:
         n[:] = row[4:7]
         return (p[0] - row[1]) * n[0] + (p[1] - row[2]) * n[1] + (p[2] - row[3]) * n[2], n
+    if kind == FINITE_CYLINDER:
+        # a box in (radial, vertical): the radial extent r, the vertical half height about
+        # its middle
+        vx, vy = p[0] - row[1], p[1] - row[2]
+        rho = math.hypot(vx, vy)
+        ex, ey = (vx / rho, vy / rho) if rho > 0.0 else (1.0, 0.0)
+        half = 0.5 * row[5]
+        dz = p[2] - (row[3] + half)
+        qr, qz = rho - row[4], abs(dz) - half
+        sz = 1.0 if dz >= 0.0 else -1.0
+        if qr > 0.0 or qz > 0.0:
+            a, b = max(qr, 0.0), max(qz, 0.0)
+            d = math.hypot(a, b)
+            n[0], n[1], n[2] = a * ex / d, a * ey / d, b * sz / d
+            return d, n
+        if qr > qz:
+            n[0], n[1] = ex, ey
+            return qr, n
+        n[2] = sz
+        return qz, n
     # box: in its frame (yaw about the vertical through its centre)
     c, s = math.cos(row[7]), math.sin(row[7])
     dx, dy, dz = p[0] - row[1], p[1] - row[2], p[2] - row[3]
@@ -337,3 +363,37 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
             rate[k] = -(nrm[0] * row[8] + nrm[1] * row[9] + nrm[2] * row[10])
             k += 1
     return D[:k], J[:k], part[:k], rate[:k]
+
+
+@jit
+def self_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, influence: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The arm against its own base: for every link but the first (from the mount, which
+    stands in the base) and the tool, closer than ``influence`` to the base's cylinder
+    (``base_radius``, ``base_height``, flat-topped): ``(d, J, part)`` as
+    :func:`distance_rows_t`'s (the base moves with the arm, so the rate is their difference)."""
+    P, JP = robot_points_t(q, kin)
+    n_pts = P.shape[0]
+    dof = q.shape[0]
+    base = np.zeros(11)
+    base[0], base[1], base[2], base[4], base[5] = (FINITE_CYLINDER, q[0], q[1], collision[0],
+                                                   collision[1])
+    D = np.empty(n_pts)
+    J = np.empty((n_pts, dof))
+    part = np.empty(n_pts, dtype=np.int64)
+    k = 0
+    for j in range(2, n_pts + 1):  # links 2 .. n + 1, then the tool (n + 2)
+        i0 = j - 1 if j < n_pts else n_pts - 1
+        i1 = i0 + 1 if j < n_pts else n_pts - 1
+        d, t, nrm = segment_distance_t(P[i0], P[i1], base)
+        d -= collision[2] if j < n_pts else collision[3]
+        if d >= influence:
+            continue
+        g = nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
+        g[0] -= nrm[0]  # the base's own point moves with x and y (its axis with neither angle)
+        g[1] -= nrm[1]
+        if np.sqrt(np.sum(g * g)) < 1e-9:
+            continue
+        D[k], J[k], part[k] = d, g, j
+        k += 1
+    return D[:k], J[:k], part[:k]
