@@ -169,6 +169,30 @@ def obstacles_at(rows: np.ndarray, dt: float) -> np.ndarray:
 
 
 @jit
+def _finite_cylinder_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]:
+    """:func:`point_distance_t` for a :data:`FINITE_CYLINDER`: a box in (radial, vertical),
+    its radial extent the radius, its vertical half height about its middle."""
+    n = np.zeros(3)
+    vx, vy = p[0] - row[1], p[1] - row[2]
+    rho = math.hypot(vx, vy)
+    ex, ey = (vx / rho, vy / rho) if rho > 0.0 else (1.0, 0.0)
+    half = 0.5 * row[5]
+    dz = p[2] - (row[3] + half)
+    qr, qz = rho - row[4], abs(dz) - half
+    sz = 1.0 if dz >= 0.0 else -1.0
+    if qr > 0.0 or qz > 0.0:
+        a, b = max(qr, 0.0), max(qz, 0.0)
+        d = math.hypot(a, b)
+        n[0], n[1], n[2] = a * ex / d, a * ey / d, b * sz / d
+        return d, n
+    if qr > qz:
+        n[0], n[1] = ex, ey
+        return qr, n
+    n[2] = sz
+    return qz, n
+
+
+@jit
 def point_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]:
     """``(d, n)``: the signed distance from point ``p`` (3,) to obstacle ``row`` and its
     gradient (a unit vector; where it is not defined, one of the directions that attain it)."""
@@ -194,25 +218,7 @@ def point_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]
         n[:] = row[4:7]
         return (p[0] - row[1]) * n[0] + (p[1] - row[2]) * n[1] + (p[2] - row[3]) * n[2], n
     if kind == FINITE_CYLINDER:
-        # a box in (radial, vertical): the radial extent r, the vertical half height about
-        # its middle
-        vx, vy = p[0] - row[1], p[1] - row[2]
-        rho = math.hypot(vx, vy)
-        ex, ey = (vx / rho, vy / rho) if rho > 0.0 else (1.0, 0.0)
-        half = 0.5 * row[5]
-        dz = p[2] - (row[3] + half)
-        qr, qz = rho - row[4], abs(dz) - half
-        sz = 1.0 if dz >= 0.0 else -1.0
-        if qr > 0.0 or qz > 0.0:
-            a, b = max(qr, 0.0), max(qz, 0.0)
-            d = math.hypot(a, b)
-            n[0], n[1], n[2] = a * ex / d, a * ey / d, b * sz / d
-            return d, n
-        if qr > qz:
-            n[0], n[1] = ex, ey
-            return qr, n
-        n[2] = sz
-        return qz, n
+        return _finite_cylinder_distance_t(p, row)
     # box: in its frame (yaw about the vertical through its centre)
     c, s = math.cos(row[7]), math.sin(row[7])
     dx, dy, dz = p[0] - row[1], p[1] - row[2], p[2] - row[3]
