@@ -8,6 +8,12 @@
     dqrobotics_step_us nonlinear=<median> linear=<median>  the same step written with DQ Robotics
     step_ratio_vs_dqrobotics nonlinear=<x> linear=<x>      ours / DQ Robotics (target <= 0.25)
     step_ratio_clamped_vs_dqrobotics nonlinear=.. linear=..  the clamped step / DQ Robotics'
+    control_step_us_qp nonlinear=.. linear=.. at_limits ..  solver: qp (daqp), free and at limits
+    step_ratio_qp_vs_pseudoinverse nonlinear=.. linear=..   the QP step / the pseudoinverse's
+    dqrobotics_qp_step_us=<median>                         DQ Robotics' DQ_ClassicQPController
+                                                           (quadprog) with the same bounds
+    step_ratio_qp_vs_dqrobotics_qp nonlinear=.. linear=..  ours / that (issue 23's target <= 0.5)
+    control_step_us_qp_obstacles nonlinear=.. linear=..    the QP step beside a box and a pillar
     lockstep_ticks_per_s=<median>                          experiment across processes
     rclpy_roundtrip_us p50=<n> p99=<n>                     publish -> echo process -> receive
     lockstep_tick_over_roundtrip=<x>                       a lockstep tick / that round trip
@@ -204,20 +210,62 @@ def our_step_us(clamped: bool = False, solver: str = "pseudoinverse",
 
 
 def qp_obstacle_step_us() -> dict[str, float]:
-    """Median QP step of each law at :data:`Q` with a box, a pillar and the floor near the
-    robot (issue 23), and how many obstacle rows the program has there."""
-    from whole_body_control.model.collision import distance_rows_t, obstacle_rows
+    """Median QP step of each law at :data:`Q` with a box and a pillar near the robot, and the
+    floor (``robot.collision.floor``, issue 23), and how many obstacle rows the program has
+    there."""
+    from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, obstacle_rows
 
     model = WholeBody.from_yaml()
     obstacles = obstacle_rows([
         {"type": "box", "center": [0.75, 0.0, 0.1], "size": [0.3, 0.6, 0.2]},
-        {"type": "cylinder", "center": [0.3, 0.35], "radius": 0.1},
-        {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}])
+        {"type": "cylinder", "center": [0.3, 0.35], "radius": 0.1}])
     influence = load_controller_config().obstacle_influence
     out = our_step_us(solver="qp", obstacles=obstacles)
-    out["rows"] = float(len(distance_rows_t(Q, model.kinematics, model.collision, obstacles,
-                                            influence)[0]))
+    out["rows"] = float(len(distance_rows_t(Q, model.kinematics, model.collision, np.vstack(
+        (obstacles, FLOOR_ROW[None, :])), influence)[0]))
     return out
+
+
+def dqrobotics_qp_step_us() -> float:
+    """Median step of DQ Robotics' classic QP controller (``DQ_ClassicQPController``, its
+    solver quadprog) towards the same goal from :data:`Q`, with the same bounds as our program:
+    the speed limits and the joints' vector-field limits.  Its whole body is
+    ``DQ_HolonomicBase`` and the AX-18: its QP controllers take no differential-drive base
+    (issue 23), so its program has one variable more and no nonholonomic map."""
+    import quadprog
+    from dqrobotics.robot_control import ControlObjective, DQ_ClassicQPController
+    from dqrobotics.robot_modeling import DQ_WholeBody
+    from dqrobotics.solvers import DQ_QuadraticProgrammingSolver
+
+    class Quadprog(DQ_QuadraticProgrammingSolver):
+        """``min 1/2 u'Hu + f'u`` subject to ``A u <= b``, by quadprog."""
+
+        def __init__(self) -> None:
+            DQ_QuadraticProgrammingSolver.__init__(self)
+
+        def solve_quadratic_program(self, H, f, A, b, Aeq, beq):  # DQ Robotics' names
+            return quadprog.solve_qp(H, -f, -A.T, -b, 0)[0]
+
+    model = WholeBody.from_yaml()
+    cfg = load_controller_config()
+    body = DQ_WholeBody(DQ_HolonomicBase())
+    body.add(Ax18ManipulatorRobot.kinematics())
+    solver = Quadprog()  # kept referenced: the controller holds only the C++ side
+    ctrl = DQ_ClassicQPController(body, solver)
+    ctrl.set_control_objective(ControlObjective.Pose)
+    ctrl.set_gain(cfg.linear_gain)
+    ctrl.set_damping(cfg.damping)
+    base = model.config.base
+    v_max = base.wheel_speed_max * base.wheel_radius  # the base's speed and turning rate
+    base_max = np.array([v_max, v_max, v_max / base.half_wheel_separation])
+    hi = np.concatenate((base_max, np.minimum(
+        model.joint_velocity_max, cfg.limit_gain * (model.q_max - Q[3:]))))
+    lo = np.concatenate((-base_max, np.maximum(
+        -model.joint_velocity_max, -cfg.limit_gain * (Q[3:] - model.q_min))))
+    ctrl.set_inequality_constraint(np.vstack((np.eye(8), -np.eye(8))),
+                                   np.concatenate((hi, -lo)))
+    goal = dq.vec8(model.fkm(Q + 0.2))
+    return median_us(lambda: ctrl.compute_setpoint_control_signal(Q, goal))
 
 
 def main() -> int:
@@ -255,6 +303,10 @@ def main() -> int:
           f"linear={qp_clamped['linear']:.1f}")
     print(f"step_ratio_qp_vs_pseudoinverse nonlinear={qp['nonlinear'] / ours['nonlinear']:.2f} "
           f"linear={qp['linear'] / ours['linear']:.2f}")
+    dqr_qp = dqrobotics_qp_step_us()
+    print(f"dqrobotics_qp_step_us={dqr_qp:.1f}")
+    print(f"step_ratio_qp_vs_dqrobotics_qp nonlinear={qp['nonlinear'] / dqr_qp:.2f} "
+          f"linear={qp['linear'] / dqr_qp:.2f}")
     near = qp_obstacle_step_us()
     print(f"control_step_us_qp_obstacles nonlinear={near['nonlinear']:.1f} "
           f"linear={near['linear']:.1f} (rows={near['rows']:.0f}: a box, a pillar, the floor)")
