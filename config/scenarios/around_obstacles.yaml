@@ -2,8 +2,9 @@
 # behind it: the plan drives around the pillar.  Then a table 0.35 m high further on, a goal
 # above its top: the plan stops the base short of the table and the arm reaches over it.  Then a
 # goal inside the table: refused at once, the robot holds still.  Every part of the robot keeps
-# the safety distance (0.05 m) from every obstacle on the way.  Run with simulate (the
-# controller node does not take obstacles yet).
+# the safety distance (0.05 m) from every obstacle on the way.  simulate runs it in pure
+# simulation; experiment across processes (the controller node takes the obstacles as its
+# obstacles_file).
 name: around_obstacles
 description: Around a pillar, over a table, a goal inside the table refused (the QP solve)
 robot: robot.yaml
