@@ -284,6 +284,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         if model is not None:
             return trajectory_from_streams(path, model, period=period)
         raise BagError(f"{path}: no controller_state messages (not a controller run?)")
+    custom = read_metadata(path).get("custom_data", {})
     labels = fields_of(msgs[0])
     col = {name: i for i, name in enumerate(labels)}
     x0 = col["x_err_0"]
@@ -293,6 +294,8 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         ("q_x", "q_y", "q_phi")]
     u_cols = [i for name, i in col.items() if name.startswith("u_")]  # wheels, then the arm
     traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
+    if "obstacles" in custom:  # the controller's obstacles_file, as recorded for verify
+        traj.obstacles = np.array(json.loads(custom["obstacles"]), dtype=float).reshape(-1, 11)
     for m in msgs:
         s = np.asarray(m.data, dtype=float)
         traj.t.append(s[col["t"]])

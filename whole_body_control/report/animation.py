@@ -3,7 +3,8 @@
 Each frame shows the robot from above and in 3D -- the base (and, where the controller saw
 it elsewhere -- a tracker, wheel odometry -- where it saw it), the arm's links through every DH
 frame (:func:`whole_body_control.model.tf_tree.frame_poses`, the controller's kinematics), the end
-effector's and the goal's frames, the planned and the driven paths -- beside the error to the
+effector's and the goal's frames, the planned and the driven paths, the obstacles (outlines,
+where they are at each frame) -- beside the error to the
 goal (log scale) and the commands, with the time.  GIF, written by Pillow (which matplotlib
 brings): every browser, GitHub and Foxglove's markdown show it; MP4 would need an encoder the
 machine may not have.  Frames are decimated to at most ``max_frames`` (10 per simulated second
@@ -25,12 +26,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import BOX, CYLINDER, PLANE, SPHERE, obstacles_at
 from whole_body_control.model.tf_tree import frame_poses
 from whole_body_control.model.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.sim.runner import Trajectory
 
-__all__ = ["FPS", "MAX_FRAMES", "animate_run", "frame_ticks"]
+__all__ = ["FPS", "MAX_FRAMES", "animate_run", "frame_ticks", "obstacle_outlines"]
 
 #: Frames per second of the animation, and the most frames one has.
 FPS, MAX_FRAMES = 10, 240
@@ -57,6 +59,51 @@ def _references(traj: Trajectory, model: WholeBody, q: np.ndarray) -> tuple[np.n
         ticks = np.nonzero(phases == p)[0]
         goal[ticks] = ref[ticks[-1]]
     return ref, goal
+
+
+def obstacle_outlines(row: np.ndarray, z_top: float, reach: float = 0.5
+                      ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """An obstacle row's outlines: ``(top, wire)``, polylines (k, 2) seen from above and
+    (k, 3) in 3D: a sphere's circle and three great circles, a cylinder's circle and its rims
+    and sides up to ``z_top``, a box's edges, a plane's square of ``reach`` about its point
+    (from above a wall's trace, a floor nothing)."""
+    ring = np.linspace(0.0, 2.0 * np.pi, 41)
+    c, s = np.cos(ring), np.sin(ring)
+    kind = int(row[0])
+    if kind == SPHERE:
+        x, y, z, r = row[1:5]
+        top = [np.column_stack((x + r * c, y + r * s))]
+        wire = [np.column_stack((x + r * c, y + r * s, np.full_like(c, z))),
+                np.column_stack((x + r * c, np.full_like(c, y), z + r * s)),
+                np.column_stack((np.full_like(c, x), y + r * c, z + r * s))]
+        return top, wire
+    if kind == CYLINDER:
+        x, y, r = row[1:4]
+        circle = np.column_stack((x + r * c, y + r * s))
+        wire = [np.column_stack((circle, np.full_like(c, h))) for h in (0.0, z_top)]
+        wire += [np.array([[x + r * a, y + r * b, 0.0], [x + r * a, y + r * b, z_top]])
+                 for a, b in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+        return [circle], wire
+    if kind == BOX:
+        centre, half, yaw = row[1:4], row[4:7], row[7]
+        R = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0],
+                      [0.0, 0.0, 1.0]])
+        corner = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+        pts = centre + (corner * half) @ R.T
+        edges = [(0, 1), (1, 3), (3, 2), (2, 0), (4, 5), (5, 7), (7, 6), (6, 4),
+                 (0, 4), (1, 5), (2, 6), (3, 7)]
+        return [pts[[0, 1, 3, 2, 0], :2]], [pts[[a, b]] for a, b in edges]
+    assert kind == PLANE
+    point, n = row[1:4], row[4:7]
+    u = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    square = np.array([point + reach * (a * u + b * v)
+                       for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))])
+    if abs(n[2]) > 0.9:  # a floor or a ceiling: nothing to see from above
+        return [], [square]
+    along = np.array([-n[1], n[0]]) / np.hypot(n[0], n[1])  # a wall's trace on the floor
+    return [np.array([point[:2] - reach * along, point[:2] + reach * along])], [square]
 
 
 def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
@@ -89,6 +136,11 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     xy = np.concatenate((q[:, :2], ee[:, :2], goal_p[:, :2]))
     for p in traj.planned_base_paths + traj.planned_paths:
         xy = np.concatenate((xy, np.asarray(p)[:, :2]))
+    obstacles = np.asarray(traj.obstacles).reshape(-1, 11)
+    for rows in (obstacles, obstacles_at(obstacles, (n - 1) * traj.period)):
+        for row in rows:  # where they start and end (a wall: its trace's ends)
+            for pts in obstacle_outlines(row, 1.0)[0]:
+                xy = np.concatenate((xy, pts))
     lo, hi = xy.min(axis=0) - 0.25, xy.max(axis=0) + 0.25
     side = float(max(hi - lo))
     mid = 0.5 * (lo + hi)
@@ -131,6 +183,11 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     axes3d = {who: [view.plot([], [], [], "-", color=c, lw=2)[0] for c in ("r", "g", "b")]
               for who in ("ee", "reference")}
     goal3d, = view.plot([], [], [], "*", color="tab:green", ms=12)
+    # obstacles: outlines, carried along their velocities frame by frame
+    outlines = [obstacle_outlines(row, z_hi) for row in obstacles]
+    style = {"color": "tab:red", "lw": 1.0, "alpha": 0.7}
+    obstacle_top = [[top.plot([], [], **style)[0] for _ in o[0]] for o in outlines]
+    obstacle_3d = [[view.plot([], [], [], **style)[0] for _ in o[1]] for o in outlines]
 
     # --- error and commands
     err.semilogy(t, a["goal_error"], color="tab:blue", lw=1)
@@ -176,6 +233,13 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
         axes_of(frames[i][EFFECTOR_FRAME], axes3d["ee"])
         axes_of(refs[k], axes3d["reference"])
         goal3d.set_data_3d([goal_p[k, 0]], [goal_p[k, 1]], [goal_p[k, 2]])
+        moved = obstacles_at(obstacles, t[k])
+        for o, row in enumerate(moved):
+            flat, wire = obstacle_outlines(row, z_hi)
+            for line, pts in zip(obstacle_top[o], flat, strict=True):
+                line.set_data(pts[:, 0], pts[:, 1])
+            for line, pts in zip(obstacle_3d[o], wire, strict=True):
+                line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
         for cur in cursors:
             cur.set_xdata([t[k], t[k]])
         clock.set_text(f"t = {t[k]:.2f} s")
@@ -184,7 +248,8 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     # Blitting: the axes, ticks and full curves are drawn once; each frame restores them and
     # draws only the moving artists (a full redraw per frame took 0.2 s, mostly tick labels).
     moving = [base_path, seen_path, ee_path, base_disc, heading, arm_top, goal_top, arm3d,
-              base3d, ee3d, goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock]
+              base3d, ee3d, goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock,
+              *(line for lines in obstacle_top + obstacle_3d for line in lines)]
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas

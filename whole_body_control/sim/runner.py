@@ -12,7 +12,7 @@ import numpy as np
 
 from whole_body_control.control import Controller, Reference, StepResult
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import VELOCITY, obstacles_at
+from whole_body_control.model.collision import ROW, VELOCITY, obstacles_at
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.sim.plant import Plant
 from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
@@ -108,6 +108,9 @@ class Trajectory:
     #: The robot's least distance to an obstacle each tick (``StepResult.clearance``): NaN
     #: without the QP solve, inf with none within its influence.
     clearance: list[float] = field(default_factory=list)
+    #: The obstacles of the run as at t = 0 (:func:`~whole_body_control.model.collision.
+    #: obstacle_rows`, each moving along its velocity), for the animation.
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, ROW)))
     #: Why the last goal was refused (``ReferenceGenerator.refused``: no configuration reaches
     #: it clear of the obstacles, ...), or None.
     refused: str | None = None
@@ -211,6 +214,7 @@ def run_closed_loop(controller: Controller, plant: Plant,
     obstacles = controller.obstacles
     moving = bool(len(obstacles)) and bool(np.any(obstacles[:, VELOCITY]))
     generator.obstacles = obstacles
+    traj.obstacles = obstacles
     k = 0
     for index, phase in enumerate(phases):
         hold = HoldCounter()
