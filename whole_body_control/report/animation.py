@@ -106,6 +106,39 @@ def obstacle_outlines(row: np.ndarray, z_top: float, reach: float = 0.5
     return [np.array([point[:2] - reach * along, point[:2] + reach * along])], [square]
 
 
+class _ObstacleOutlines:
+    """The obstacles' outlines in the view from above (``top``) and in 3D (``view``), carried
+    along their velocities to each frame's time (:meth:`at`)."""
+
+    def __init__(self, top, view, rows: np.ndarray, z_top: float) -> None:
+        self.rows, self.z_top = rows, z_top
+        outlines = [obstacle_outlines(row, z_top) for row in rows]
+        self.top = [[top.plot([], [], color="tab:red", lw=1.0, alpha=0.7)[0] for _ in o[0]]
+                    for o in outlines]
+        self.wire = [[view.plot([], [], [], color="tab:red", lw=1.0, alpha=0.7)[0]
+                      for _ in o[1]] for o in outlines]
+        #: every line drawn (animated: the obstacles may move)
+        self.lines = [line for lines in self.top + self.wire for line in lines]
+
+    @staticmethod
+    def extent(rows: np.ndarray, t_end: float) -> list[np.ndarray]:
+        """Points (k, 2) the view from above must show: the outlines at the start and the
+        end (a wall's: its trace)."""
+        out = [np.zeros((0, 2))]
+        for moved in (rows, obstacles_at(rows, t_end)):
+            out += [pts for row in moved for pts in obstacle_outlines(row, 1.0)[0]]
+        return out
+
+    def at(self, t: float) -> None:
+        """Move the outlines to where the obstacles are at ``t`` (s)."""
+        for o, row in enumerate(obstacles_at(self.rows, t)):
+            flat, wire = obstacle_outlines(row, self.z_top)
+            for line, pts in zip(self.top[o], flat, strict=True):
+                line.set_data(pts[:, 0], pts[:, 1])
+            for line, pts in zip(self.wire[o], wire, strict=True):
+                line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
+
+
 def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
                 max_frames: int = MAX_FRAMES) -> Path:
     """Write the animation of one run to ``path`` (.gif); returns the path."""
@@ -137,10 +170,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     for p in traj.planned_base_paths + traj.planned_paths:
         xy = np.concatenate((xy, np.asarray(p)[:, :2]))
     obstacles = np.asarray(traj.obstacles).reshape(-1, 11)
-    for rows in (obstacles, obstacles_at(obstacles, (n - 1) * traj.period)):
-        for row in rows:  # where they start and end (a wall: its trace's ends)
-            for pts in obstacle_outlines(row, 1.0)[0]:
-                xy = np.concatenate((xy, pts))
+    xy = np.concatenate((xy, *_ObstacleOutlines.extent(obstacles, (n - 1) * traj.period)))
     lo, hi = xy.min(axis=0) - 0.25, xy.max(axis=0) + 0.25
     side = float(max(hi - lo))
     mid = 0.5 * (lo + hi)
@@ -183,11 +213,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     axes3d = {who: [view.plot([], [], [], "-", color=c, lw=2)[0] for c in ("r", "g", "b")]
               for who in ("ee", "reference")}
     goal3d, = view.plot([], [], [], "*", color="tab:green", ms=12)
-    # obstacles: outlines, carried along their velocities frame by frame
-    outlines = [obstacle_outlines(row, z_hi) for row in obstacles]
-    style = {"color": "tab:red", "lw": 1.0, "alpha": 0.7}
-    obstacle_top = [[top.plot([], [], **style)[0] for _ in o[0]] for o in outlines]
-    obstacle_3d = [[view.plot([], [], [], **style)[0] for _ in o[1]] for o in outlines]
+    drawn_obstacles = _ObstacleOutlines(top, view, obstacles, z_hi)
 
     # --- error and commands
     err.semilogy(t, a["goal_error"], color="tab:blue", lw=1)
@@ -233,13 +259,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
         axes_of(frames[i][EFFECTOR_FRAME], axes3d["ee"])
         axes_of(refs[k], axes3d["reference"])
         goal3d.set_data_3d([goal_p[k, 0]], [goal_p[k, 1]], [goal_p[k, 2]])
-        moved = obstacles_at(obstacles, t[k])
-        for o, row in enumerate(moved):
-            flat, wire = obstacle_outlines(row, z_hi)
-            for line, pts in zip(obstacle_top[o], flat, strict=True):
-                line.set_data(pts[:, 0], pts[:, 1])
-            for line, pts in zip(obstacle_3d[o], wire, strict=True):
-                line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
+        drawn_obstacles.at(t[k])
         for cur in cursors:
             cur.set_xdata([t[k], t[k]])
         clock.set_text(f"t = {t[k]:.2f} s")
@@ -249,7 +269,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     # draws only the moving artists (a full redraw per frame took 0.2 s, mostly tick labels).
     moving = [base_path, seen_path, ee_path, base_disc, heading, arm_top, goal_top, arm3d,
               base3d, ee3d, goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock,
-              *(line for lines in obstacle_top + obstacle_3d for line in lines)]
+              *drawn_obstacles.lines]
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas
