@@ -482,3 +482,17 @@ runs:
         q = np.asarray(run.trajectory.q)
         assert np.nanmin(clearance) > 0.05 - 1e-3, run.name
         assert q[-1, 0] < q[0, 0] - 0.2, run.name  # it backed away (the arm drew back too)
+
+
+def test_a_goal_nearer_the_floor_than_the_tool_may_go_is_refused(tmp_path):
+    """With the QP the tool keeps its radius and the safety distance (0.08 m) from the floor,
+    so a goal 0.05 m above it is refused at once and the robot stays still; 0.12 m up is
+    planned for."""
+    low = "{position: [0.6, 0.0, 0.05], orientation: [0.0, 0.0, 1.0, 0.0]}"
+    for run in run_scenario(_scenario(tmp_path, "[]", low)):
+        assert "above the floor" in run.trajectory.refused, run.name
+        q = np.asarray(run.trajectory.q)
+        assert np.abs(q - q[0]).max() < 1e-9
+    high = "{position: [0.6, 0.0, 0.12], orientation: [0.0, 0.0, 1.0, 0.0]}"
+    for run in run_scenario(_scenario(tmp_path, "[]", high)):
+        assert run.trajectory.refused is None, run.name

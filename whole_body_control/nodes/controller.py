@@ -736,13 +736,13 @@ class ControllerNode(Node):
             self._plan_outputs = None  # all sent
 
     def _show_obstacles(self, rows: np.ndarray, t: float, stamp) -> None:
-        """``obstacle_markers``: the obstacles as the tick at ``t`` had them, on a change (a
-        marker came) and, while one moves, every ``status_period`` (0.1 s at least)."""
+        """``obstacle_markers``: the obstacles as the tick at ``t`` had them -- at once when
+        one comes or goes; when markers came, or while one moves, every ``status_period``
+        (0.1 s at least: a tracker's markers at hundreds of Hz are not echoed at that rate)."""
+        samples, count, last = self._obstacles_shown
         moving = bool(len(rows)) and bool(np.any(rows[:, VELOCITY]))
-        changed = self.obstacles.samples != self._obstacles_shown[0] or (
-            len(rows) != self._obstacles_shown[1])
-        due = t - self._obstacles_shown[2] >= max(self.status.status_period, 0.1)
-        if not changed and not (moving and due):
+        due = t - last >= max(self.status.status_period, 0.1)
+        if len(rows) == count and not ((self.obstacles.samples != samples or moving) and due):
             return
         self._obstacles_shown = (self.obstacles.samples, len(rows), t)
         markers = [Marker(action=Marker.DELETEALL),

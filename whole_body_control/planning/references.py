@@ -241,12 +241,17 @@ class ReferenceGenerator:
         """Why ``goal`` cannot be reached at all: its position is inside an obstacle, or nearer
         one than the tool's radius and the safety distance (None: it is not)."""
         p = dq.translation(goal)
-        need = self.model.config.collision.tool_radius + self.config.safety_distance
+        col = self.model.config.collision
+        need = col.tool_radius + self.config.safety_distance
         for row in self.obstacles:
             d, _ = point_distance_t(p, row)
             if d < need:
                 return (f"the goal is inside an obstacle or nearer one than the tool's radius and "
                         f"the safety distance ({d:.3f} m from it; {need:g} m needed)")
+        if self.config.solver == "qp" and col.floor and p[2] < need:
+            # the QP keeps the tool that far above the floor (robot.collision.floor)
+            return (f"the goal is {p[2]:.3f} m above the floor; the tool keeps its radius and "
+                    f"the safety distance, {need:g} m, from it (robot.collision.floor)")
         return None
 
     def _stalled(self, q: np.ndarray, t: float) -> bool:
