@@ -311,7 +311,8 @@ def test_a_node_logs_its_effective_configuration_and_remapped_topics(processes, 
                    "-r", "__ns:=/r1")
     wait_for(lambda: "law linear" in processes.log("controller"), 30, "the start lines")
     log = processes.log("controller")
-    assert "subscribes /r1/base_pose, /r1/goal_twist, /r1/joint_states, /target" in log
+    assert ("subscribes /r1/base_pose, /r1/goal_twist, /r1/joint_states, /r1/obstacles, "
+            "/target") in log
     assert "unknown parameter 'controller.kvv' ignored; did you mean 'controller.kv'?" in log
     assert "law linear (linear_gain 0.5), reference planned" in log
 
