@@ -141,7 +141,8 @@ def metrics(traj: Trajectory, stop: StopCriterion | None = None) -> dict[str, fl
       ``ticks_to_real_criterion``: the same for the thesis's real-robot criterion, 0.04;
     * ``overshoot``: see :func:`overshoot`;
     * ``min_clearance``: the least distance (m) between the robot's collision model and an
-      obstacle over the run (runs with obstacles only: ``Trajectory.clearance``).
+      obstacle (the floor included) within ``obstacle_influence`` over the run (QP runs only:
+      ``Trajectory.clearance``; inf when none came that close).
     """
     a = traj.arrays()
     T = traj.period
