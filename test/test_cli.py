@@ -112,6 +112,29 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
     assert proc.returncode in (0, -signal.SIGINT), (proc.returncode, out)
 
 
+def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
+    """rclpy's C library, interrupted while it initialises, raises ImportError "initialization
+    failed" from the KeyboardInterrupt (a CI run met it at 0.15 s): that ends quietly too, and
+    any other ImportError still says what is missing."""
+    import whole_body_control.tools.entry as entry
+
+    def interrupted(_name):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(entry.importlib, "import_module", interrupted)
+    assert entry.controller() == 0
+
+    def missing(_name):
+        raise ImportError("No module named 'rclpy'")
+
+    monkeypatch.setattr(entry.importlib, "import_module", missing)
+    with pytest.raises(ImportError, match="rclpy"):
+        entry.controller()
+
+
 # ----------------------------------------------------------------------------- --help (item 3)
 @pytest.mark.parametrize("name", EXECUTABLES)
 def test_help_prints_usage_and_starts_nothing(name, tmp_path, ros_domain):

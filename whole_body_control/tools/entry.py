@@ -35,12 +35,29 @@ SCRIPTS = {
 }
 
 
+def _interrupted(exc: BaseException | None) -> bool:
+    """Whether ``exc`` came of a KeyboardInterrupt (its cause or context, any depth)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def _entry(module: str) -> Callable[[], int]:
     def run() -> int:
         try:
             main = importlib.import_module(module).main
         except KeyboardInterrupt:
             return 0
+        except ImportError as exc:
+            # Ctrl-C inside a C extension's initialisation (rclpy's): it raises ImportError
+            # "initialization failed" from the KeyboardInterrupt (a CI run met it).
+            if _interrupted(exc):
+                return 0
+            raise
         return main()
 
     run.__name__ = module.rpartition(".")[2]
