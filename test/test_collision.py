@@ -363,6 +363,12 @@ def test_markers_show_obstacles_and_read_back_as_them():
     np.testing.assert_allclose(back, rows, atol=1e-12)
     floor = obstacle_markers(ROWS[3:4], stamp(1.0), "world")[0]
     assert (floor.type, floor.scale.z) == (Marker.CUBE, 0.005)
+    # a plane's thin square: its z axis along the plane's normal (the floor, a tilted wall)
+    for plane, row in zip(obstacle_markers(ROWS[3:5], stamp(1.0), "world"), ROWS[3:5],
+                          strict=True):
+        o = plane.pose.orientation
+        x = dq.dual_quaternion_from_translation_rotation(np.zeros(3), [o.w, o.x, o.y, o.z])
+        np.testing.assert_allclose(dq.rotation_matrix(x)[:, 2], row[4:7], atol=1e-12)
     tilted = markers[2]
     o = tilted.pose.orientation
     o.w, o.x, o.y, o.z = float(np.sqrt(1 - 0.09)), 0.3, 0.0, 0.0

@@ -321,6 +321,21 @@ def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
 
 
 @jit
+def _arm_part_distance_t(P: np.ndarray, JP: np.ndarray, j: int, row: np.ndarray,
+                         collision: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(d, n, g)``: arm part ``j`` (1 .. n + 1: the link from point ``j - 1`` to point ``j``
+    of :func:`robot_points_t`'s ``P``; n + 2: the tool) against obstacle ``row`` -- its signed
+    distance (less the link's or the tool's radius), the gradient at the closest point, and
+    that point's Jacobian along it (``n . J_p(t)``, (3 + n,))."""
+    n_pts = P.shape[0]
+    i0 = j - 1 if j < n_pts else n_pts - 1
+    i1 = i0 + 1 if j < n_pts else n_pts - 1
+    d, t, nrm = segment_distance_t(P[i0], P[i1], row)
+    d -= collision[2] if j < n_pts else collision[3]
+    return d, nrm, nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
+
+
+@jit
 def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
                     influence: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -348,17 +363,12 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
         row = obstacles[o]
         for j in range(n_parts):
             if j == 0:
-                d, t, nrm = segment_distance_t(base_lo, base_hi, row)
+                d, _, nrm = segment_distance_t(base_lo, base_hi, row)
                 d -= collision[0]
                 g = np.zeros(dof)
                 g[0], g[1] = nrm[0], nrm[1]
             else:
-                i0 = j - 1 if j < n_parts - 1 else n_pts - 1
-                i1 = i0 + 1 if j < n_parts - 1 else n_pts - 1
-                d, t, nrm = segment_distance_t(P[i0], P[i1], row)
-                d -= collision[2] if j < n_parts - 1 else collision[3]
-                Jt = (1.0 - t) * JP[i0] + t * JP[i1]
-                g = nrm @ Jt
+                d, nrm, g = _arm_part_distance_t(P, JP, j, row, collision)
             if d >= influence:
                 continue
             if np.sqrt(np.sum(g * g)) < 1e-9:
@@ -381,7 +391,7 @@ def self_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, influence: flo
     P, JP = robot_points_t(q, kin)
     n_pts = P.shape[0]
     dof = q.shape[0]
-    base = np.zeros(11)
+    base = np.zeros(ROW)
     base[0], base[1], base[2], base[4], base[5] = (FINITE_CYLINDER, q[0], q[1], collision[0],
                                                    collision[1])
     D = np.empty(n_pts)
@@ -389,13 +399,9 @@ def self_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, influence: flo
     part = np.empty(n_pts, dtype=np.int64)
     k = 0
     for j in range(2, n_pts + 1):  # links 2 .. n + 1, then the tool (n + 2)
-        i0 = j - 1 if j < n_pts else n_pts - 1
-        i1 = i0 + 1 if j < n_pts else n_pts - 1
-        d, t, nrm = segment_distance_t(P[i0], P[i1], base)
-        d -= collision[2] if j < n_pts else collision[3]
+        d, nrm, g = _arm_part_distance_t(P, JP, j, base, collision)
         if d >= influence:
             continue
-        g = nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
         g[0] -= nrm[0]  # the base's own point moves with x and y (its axis with neither angle)
         g[1] -= nrm[1]
         if np.sqrt(np.sum(g * g)) < 1e-9:

@@ -258,17 +258,16 @@ def obstacle_from_marker(msg: Marker) -> dict:
     p, o, sc = msg.pose.position, msg.pose.orientation, msg.scale
     centre = [p.x, p.y, p.z]
     scale = [sc.x, sc.y, sc.z]
-    quat = np.array([o.w, o.x, o.y, o.z], dtype=float)
-    if not np.all(np.isfinite(centre + scale)) or not np.all(np.isfinite(quat)):
-        raise InputError(f"non-finite pose or scale: position {centre}, scale {scale}")
-    if min(scale) <= 0.0:
-        raise InputError(f"scale must be > 0 in x, y and z, got {scale}")
-    norm = float(np.linalg.norm(quat))
-    if norm == 0.0 and kind == "sphere":
-        quat, norm = np.array([1.0, 0.0, 0.0, 0.0]), 1.0
-    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
-        raise InputError(f"orientation is not a unit quaternion (norm {norm:.4g})")
-    quat /= norm
+    if not np.all(np.isfinite(scale)) or min(scale) <= 0.0:
+        raise InputError(f"scale must be finite and > 0 in x, y and z, got {scale}")
+    orientation = [o.w, o.x, o.y, o.z]
+    if kind == "sphere" and not any(orientation):  # a sphere's orientation says nothing
+        orientation = [1.0, 0.0, 0.0, 0.0]
+    try:  # finite, and a unit quaternion (normalised), as every pose the node takes
+        quat = dq.rotation(dq.dual_quaternion_from_pose(
+            np.array(centre), np.array(orientation), tol=QUATERNION_TOLERANCE))
+    except dq.DualQuaternionError as exc:
+        raise InputError(str(exc)) from exc
     if kind == "sphere":
         if max(scale) - min(scale) > _ROUND * max(scale):
             raise InputError(f"a SPHERE obstacle needs equal scales (its diameter), got {scale}")
@@ -285,6 +284,10 @@ def obstacle_from_marker(msg: Marker) -> dict:
                              f"got {scale}")
         return {"type": "cylinder", "center": centre[:2], "radius": 0.5 * scale[0]}
     return {"type": "box", "center": centre, "size": scale, "yaw": yaw}
+
+
+def _set_orientation(orientation, r: np.ndarray) -> None:
+    orientation.w, orientation.x, orientation.y, orientation.z = map(float, r)
 
 
 def obstacle_markers(rows: np.ndarray, stamp: Time, frame_id: str, ns: str = "obstacles"
@@ -315,24 +318,20 @@ def obstacle_markers(rows: np.ndarray, stamp: Time, frame_id: str, ns: str = "ob
             m.type = Marker.CUBE
             m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, row[1:4])
             m.scale.x, m.scale.y, m.scale.z = (2.0 * float(v) for v in row[4:7])
-            m.pose.orientation.w = math.cos(0.5 * float(row[7]))
-            m.pose.orientation.z = math.sin(0.5 * float(row[7]))
+            _set_orientation(m.pose.orientation,
+                             dq.rotation_quaternion(float(row[7]), np.array([0.0, 0.0, 1.0])))
         else:
             assert kind == PLANE
             m.type = Marker.CUBE
             m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, row[1:4])
-            # The square's thin side along the normal: the rotation of z onto it.
+            # The square's thin side along the normal: the rotation of z onto it (about x
+            # for a normal straight down, where the cross product vanishes).
             n = np.asarray(row[4:7], dtype=float)
             axis = np.cross([0.0, 0.0, 1.0], n)
-            s, c = float(np.linalg.norm(axis)), float(n[2])
-            if s > 1e-12:
-                half = 0.5 * math.atan2(s, c)
-                axis = axis / s * math.sin(half)
-                m.pose.orientation.w = math.cos(half)
-                m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z = map(
-                    float, axis)
-            elif c < 0.0:
-                m.pose.orientation.w, m.pose.orientation.x = 0.0, 1.0
+            sin = float(np.linalg.norm(axis))
+            if sin > 1e-12 or n[2] < 0.0:
+                _set_orientation(m.pose.orientation, dq.rotation_quaternion(
+                    math.atan2(sin, float(n[2])), axis if sin > 1e-12 else np.array([1.0, 0, 0])))
             m.scale.x, m.scale.y, m.scale.z = 2.0, 2.0, 0.005
             m.color.a = 0.2
         out.append(m)

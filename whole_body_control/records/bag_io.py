@@ -37,6 +37,7 @@ from whole_body_control.config import (
     robot_config_to_flat,
 )
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import ROW
 from whole_body_control.records.state_layout import fields_of
 from whole_body_control.sim.runner import Trajectory
 
@@ -295,7 +296,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
     u_cols = [i for name, i in col.items() if name.startswith("u_")]  # wheels, then the arm
     traj = Trajectory(period=period, q_min=q_min, q_max=q_max)
     if "obstacles" in custom:  # the controller's obstacles_file, as recorded for verify
-        traj.obstacles = np.array(json.loads(custom["obstacles"]), dtype=float).reshape(-1, 11)
+        traj.obstacles = np.array(json.loads(custom["obstacles"]), dtype=float).reshape(-1, ROW)
     for m in msgs:
         s = np.asarray(m.data, dtype=float)
         traj.t.append(s[col["t"]])

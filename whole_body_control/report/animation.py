@@ -26,7 +26,15 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import BOX, CYLINDER, PLANE, SPHERE, obstacles_at
+from whole_body_control.model.collision import (
+    BOX,
+    CYLINDER,
+    PLANE,
+    ROW,
+    SPHERE,
+    VELOCITY,
+    obstacles_at,
+)
 from whole_body_control.model.tf_tree import frame_poses
 from whole_body_control.model.urdf import ARM_BASE_FRAME, EFFECTOR_FRAME, arm_frames
 from whole_body_control.model.whole_body import WholeBody
@@ -119,6 +127,8 @@ class _ObstacleOutlines:
                       for _ in o[1]] for o in outlines]
         #: every line drawn (animated: the obstacles may move)
         self.lines = [line for lines in self.top + self.wire for line in lines]
+        self._still = not np.any(rows[:, VELOCITY])
+        self._placed = False
 
     @staticmethod
     def extent(rows: np.ndarray, t_end: float) -> list[np.ndarray]:
@@ -130,7 +140,11 @@ class _ObstacleOutlines:
         return out
 
     def at(self, t: float) -> None:
-        """Move the outlines to where the obstacles are at ``t`` (s)."""
+        """Move the outlines to where the obstacles are at ``t`` (s; still ones are placed
+        once)."""
+        if self._still and self._placed:
+            return
+        self._placed = True
         for o, row in enumerate(obstacles_at(self.rows, t)):
             flat, wire = obstacle_outlines(row, self.z_top)
             for line, pts in zip(self.top[o], flat, strict=True):
@@ -169,7 +183,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     xy = np.concatenate((q[:, :2], ee[:, :2], goal_p[:, :2]))
     for p in traj.planned_base_paths + traj.planned_paths:
         xy = np.concatenate((xy, np.asarray(p)[:, :2]))
-    obstacles = np.asarray(traj.obstacles).reshape(-1, 11)
+    obstacles = np.asarray(traj.obstacles).reshape(-1, ROW)
     xy = np.concatenate((xy, *_ObstacleOutlines.extent(obstacles, (n - 1) * traj.period)))
     lo, hi = xy.min(axis=0) - 0.25, xy.max(axis=0) + 0.25
     side = float(max(hi - lo))
