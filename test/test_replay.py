@@ -180,11 +180,55 @@ def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_
     assert replay.main([str(bad), "--verify"]) == 1
 
 
-def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
+def test_verify_names_the_lost_first_messages_of_a_lockstep_bag(recorded_run, tmp_path):
+    """A lockstep bag whose first base_pose messages were lost (a recorder that fell behind,
+    issue 24 item 6) was called "not a lockstep bag"; its metadata says it is one, so the
+    message names the loss.  A bag that does not say its clock keeps the old reading."""
+    from rosbags.rosbag2 import Reader
+
+    from whole_body_control.records.bag_io import BagError
+    from whole_body_control.records.verify import verify_bag
+
+    def without_first(dst, custom):
+        with Reader(recorded_run) as reader, Writer(dst, version=9,
+                                                    storage_plugin=StoragePlugin.MCAP) as w:
+            conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=TS)
+                     for c in reader.connections}
+            seen = 0
+            for conn, t, raw in reader.messages():
+                if conn.topic == "/base_pose":
+                    seen += 1
+                    if seen <= 50:
+                        continue
+                w.write(conns[conn.id], t, raw)
+            for key, value in custom.items():
+                w.set_custom_data(key, value)
+        return dst
+
+    custom = read_metadata(recorded_run)["custom_data"]
+    assert custom["clock"] == "lockstep"
+    with pytest.raises(BagError, match="says it recorded a lockstep run: the recorder lost"):
+        verify_bag(without_first(tmp_path / "lost", custom))
+    with pytest.raises(BagError, match="not a lockstep bag"):
+        verify_bag(without_first(tmp_path / "other",
+                                 {k: v for k, v in custom.items() if k != "clock"}))
+
+
+@pytest.mark.parametrize("pause", [False, True], ids=["recorded", "recorder_stopped"])
+def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path, pause):
     """Issue 24 item 7: ``replay --verify`` refused the recorder's bags ("records no controller
     settings").  The controller publishes its settings (latched) and the recorder keeps them in
-    the bag's custom_data, so a lockstep run started by hand, without experiment, verifies."""
+    the bag's custom_data, so a lockstep run started by hand, without experiment, verifies.
+
+    ``recorder_stopped`` (issue 24 item 6): a recorder that falls behind lost the oldest
+    messages once more than a writer's history waited for it (a loaded CI machine: 110 lost,
+    and the bag no longer verified).  Here the recorder is stopped (SIGSTOP) for 4 s early in
+    a run of 2000 ticks, with a window of 500 ticks: the run holds at the window's end, says
+    so, goes on when the recorder does, and the bag still verifies.  (Without the wait the
+    robot ran on, and with 1000-sample histories the bag missed its first ticks.)"""
     import json
+    import signal
+    import time
 
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
@@ -192,7 +236,7 @@ def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
     from whole_body_control.nodes import replay
 
     bag = tmp_path / "by_hand"
-    ticks = 300
+    ticks, window = (2000, 500) if pause else (300, 0)
     deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     # The test follows the run on the robot's own output, as a third subscriber the robot waits
     # for before its first tick: a /clock listener that matched after the last tick (the robot
@@ -202,26 +246,50 @@ def test_a_lockstep_run_recorded_by_hand_verifies(processes, tmp_path):
         node.create_subscription(PoseStamped, "base_pose", lambda m: now.__setitem__(
             0, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), deep)
         node.create_subscription(JointState, "joint_states", lambda m: None, deep)
-        processes.node("recorder", "-p", f"output:={bag}", "-p", "use_sim_time:=true",
-                       "-p", "sequence_check:=false")
+        recorder = processes.node("recorder", "-p", f"output:={bag}", "-p",
+                                  "use_sim_time:=true", "-p", "sequence_check:=false")
         processes.node("goal_publisher", "-p", "goal.position:=[0.8, -0.3, 0.3]")
+        windowed = ["-p", f"lockstep.ack_window:={window}"] if window else []
         processes.node("controller", "-p", "lockstep:=true", "-p", "use_sim_time:=true",
                        "-p", "controller.kv:=1.5",  # not the default: the bag must say so
                        "-p", "lockstep.wait_subscribers:=[wheel_velocities=2, "
-                             "arm_joint_velocities=2, controller_state=1]")
+                             "arm_joint_velocities=2, controller_state=1]", *windowed)
         robot = processes.node("kinematic_robot", "-p", "lockstep:=true",
                                "-p", "lockstep.subscribers:=3",
-                               "-p", f"lockstep.max_ticks:={ticks}")
-        try:
-            wait_for(lambda: now[0] >= (ticks - 1) * 0.01, 120, f"{ticks} ticks",
-                     poll=lambda: ex.spin_once(timeout_sec=0.05))
-        except pytest.fail.Exception as exc:  # say where the run stood, and what each node said
-            logs = "\n".join(f"--- {n}:\n{processes.log(n)[-2000:]}" for n in
-                             ("recorder", "goal_publisher", "controller", "kinematic_robot"))
-            pytest.fail(f"{exc} (the robot's last stamp: {now[0]:.2f} s)\n{logs}")
+                               "-p", f"lockstep.max_ticks:={ticks}", *windowed)
+
+        def spin():
+            ex.spin_once(timeout_sec=0.05)
+
+        def follow(stamp: float, what: str) -> None:
+            try:
+                wait_for(lambda: now[0] >= stamp, 120, what, poll=spin)
+            except pytest.fail.Exception as exc:  # where the run stood, what each node said
+                logs = "\n".join(f"--- {n}:\n{processes.log(n)[-2000:]}" for n in
+                                 ("recorder", "goal_publisher", "controller", "kinematic_robot"))
+                pytest.fail(f"{exc} (the robot's last stamp: {now[0]:.2f} s)\n{logs}")
+
+        if pause:
+            follow(0.5, "the run's start")
+            recorder.send_signal(signal.SIGSTOP)
+            try:
+                stopped_at = now[0]
+                end = time.monotonic() + 4.0
+                while time.monotonic() < end:
+                    spin()
+                # Held at the window's end (a tick or two of messages on their way).
+                assert stopped_at < now[0] <= window * 0.01 + 0.02, (stopped_at, now[0])
+            finally:
+                recorder.send_signal(signal.SIGCONT)
+        follow((ticks - 1) * 0.01, f"{ticks} ticks")
     for proc in reversed(processes.children):  # the recorder last: it takes what is queued
         processes.stop(proc[1])
     assert robot.returncode == 0
+    if pause:
+        # The controller holds first (its 500th tick); the robot, waiting for its command, may
+        # not have to after that.
+        assert any("lockstep holds: a subscriber of" in processes.log(name)
+                   for name in ("controller", "kinematic_robot"))
     custom = read_metadata(bag)["custom_data"]
     assert json.loads(custom["gains"])["kv"] == 1.5
     assert custom["clock"] == "lockstep"

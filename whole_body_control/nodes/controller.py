@@ -83,7 +83,7 @@ from whole_body_control.nodes.conversions import (
     stamp_to_seconds,
     velocity_from_twist_msg,
 )
-from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.lifecycle import ACK_WINDOW, AckWindow, run_node
 from whole_body_control.nodes.lockstep import LockstepGate
 from whole_body_control.nodes.params import (
     check_sets,
@@ -93,7 +93,7 @@ from whole_body_control.nodes.params import (
     node_options,
     validate_controller_change,
 )
-from whole_body_control.nodes.qos import RELIABLE_DEEP, goal_qos, stream_qos
+from whole_body_control.nodes.qos import RELIABLE_DEEP, goal_qos, stream_qos, writer_qos
 from whole_body_control.nodes.supervision import (
     GoalSequence,
     InputFreshness,
@@ -177,6 +177,7 @@ PARAMETERS = (
                                              "tick before these publishers have that many "
                                              "matched subscribers (a recorder that joined)",
           read_only=True, check=_entries(_wait_entry)),
+    ACK_WINDOW,
     Param("max_goal_distance", 20.0, "m: goals farther from the base are rejected", low=0.0),
     Param("unreachable", "refuse", "a goal the inverse kinematics cannot reach within the joint "
           "limits: refuse (the robot stays still until another goal) | nearest (go to the "
@@ -269,6 +270,7 @@ class ControllerNode(Node):
         self._warned_frameless_goal = False
         self._last_goal_key: tuple | None = None
         self.lockstep: bool = p["lockstep"]
+        self.acks = AckWindow(self, p["lockstep.ack_window"])
         self.gate = LockstepGate.from_entries(p["lockstep.wait_subscribers"])
         self.status = ModeStatus(p["status_period"])
         self.progress = ProgressWatch(p["stuck_time"])
@@ -332,7 +334,7 @@ class ControllerNode(Node):
         self.create_subscription(TwistStamped, "goal_twist", self._on_goal_twist, goals)
         # Every array (each may carry other obstacles): not only the newest, as for goals.
         self.create_subscription(MarkerArray, "obstacles", self._on_obstacles, RELIABLE_DEEP)
-        out = RELIABLE_DEEP
+        out = writer_qos(lockstep=self.lockstep)
         self.pub_wheels = self.create_publisher(Float64MultiArray, "wheel_velocities", out)
         self.pub_arm = self.create_publisher(Float64MultiArray, "arm_joint_velocities", out)
         self.pub_ee = self.create_publisher(PoseStamped, "end_effector_pose", out)
@@ -636,6 +638,7 @@ class ControllerNode(Node):
             if not self.gate.subscribed(self._subscribers):
                 return  # the robot repeats this tick; nothing is lost
             self._q_base, self._q_arm = self.gate.inputs.take(stamp)
+            self.acks.tick()  # a recorder behind by a window: wait for it
             if self.goals.refused:  # still, and the clock goes on until another goal
                 self._publish_zero(stamp)
                 continue

@@ -48,14 +48,14 @@ from whole_body_control.nodes.conversions import (
     seconds_to_stamp,
     transform_msgs,
 )
-from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.nodes.lifecycle import ACK_WINDOW, AckWindow, run_node
 from whole_body_control.nodes.params import (
     check_sets,
     declare,
     declare_robot_parameters,
     node_options,
 )
-from whole_body_control.nodes.qos import RELIABLE_DEEP, stream_qos
+from whole_body_control.nodes.qos import stream_qos, writer_qos
 from whole_body_control.sim.plant import KinematicPlant
 
 try:  # a full ROS install has it; the PyPI packages do not
@@ -90,6 +90,7 @@ PARAMETERS = (
           read_only=True, low=0),
     Param("lockstep.max_ticks", 0, "stop advancing after this many ticks (0: never)", low=0),
     Param("lockstep.resend", 0.2, "s (wall): republish the tick if no command came", low=0.0),
+    ACK_WINDOW,
     Param("noise.position_std", 0.0, "m, Gaussian noise on base_pose position (real time)",
           low=0.0),
     Param("noise.heading_std", 0.0, "rad, Gaussian noise on base_pose heading (real time)",
@@ -166,6 +167,7 @@ class KinematicRobotNode(Node):
         self.last_dt = self.period
         self._last_step: Any = None
         self.lockstep = bool(p["lockstep"])
+        self.acks = AckWindow(self, int(p["lockstep.ack_window"]))
         self.rng = np.random.default_rng(int(p["seed"]))
         self._delayed: collections.deque = collections.deque()
         self.tick = 0
@@ -181,20 +183,21 @@ class KinematicRobotNode(Node):
         self._started = False
         self._next_frame: float | None = None
 
-        self.pub_pose = self.create_publisher(PoseStamped, "base_pose", RELIABLE_DEEP)
-        self.pub_odom = self.create_publisher(Odometry, "odom", RELIABLE_DEEP)
+        out = writer_qos(lockstep=self.lockstep)
+        self.pub_pose = self.create_publisher(PoseStamped, "base_pose", out)
+        self.pub_odom = self.create_publisher(Odometry, "odom", out)
         # /tf live where tf2_msgs imports (a ROS install; not the PyPI packages this is tested
         # on, where bags get /tf from bag_frames instead).
         self.pub_tf = self.pub_tf_static = None
         if TFMessage is not None:
-            self.pub_tf = self.create_publisher(TFMessage, "/tf", RELIABLE_DEEP)
+            self.pub_tf = self.create_publisher(TFMessage, "/tf", out)
             self.pub_tf_static = self.create_publisher(TFMessage, "/tf_static", QoSProfile(
                 depth=1, reliability=ReliabilityPolicy.RELIABLE,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
             self.pub_tf_static.publish(TFMessage(transforms=transform_msgs(
                 static_transforms(self.model), self.get_clock().now().to_msg())))
-        self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE_DEEP)
-        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", RELIABLE_DEEP)
+        self.pub_joints = self.create_publisher(JointState, "joint_states", out)
+        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", out)
                           if self.lockstep else None)
         cmd_qos = stream_qos(lockstep=self.lockstep, reliable=bool(p["reliable_commands"]))
         self.create_subscription(Float64MultiArray, "wheel_velocities", self._on_wheels, cmd_qos)
@@ -283,6 +286,7 @@ class KinematicRobotNode(Node):
             if max_ticks and self.tick >= max_ticks:
                 return
             self.plant.step(np.concatenate((self._wheels, self._arm)), self.period)
+            self.acks.tick()  # a recorder behind by a window: wait for it
             self.tick += 1
             self.t = self.tick * self.period
             self._publish_state()

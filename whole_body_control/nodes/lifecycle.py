@@ -31,6 +31,7 @@ from rclpy.signals import SignalHandlerOptions
 from whole_body_control.config import ConfigError
 from whole_body_control.nodes.cli import (
     NodeSpec,
+    Param,
     fail,
     params_file_sections,
     ros_arguments,
@@ -38,8 +39,17 @@ from whole_body_control.nodes.cli import (
     warnings_for,
 )
 from whole_body_control.nodes.params import unknown_parameters
+from whole_body_control.nodes.qos import LOCKSTEP_DEPTH
 
-__all__ = ["FLUSH_TIMEOUT", "flush", "run_node"]
+__all__ = ["ACK_WINDOW", "FLUSH_TIMEOUT", "AckWindow", "flush", "run_node", "stop_requested"]
+
+#: Signals received by this process's :func:`run_node` (one node per process).
+_STOP: list[int] = []
+
+
+def stop_requested() -> bool:
+    """Whether SIGINT or SIGTERM asked the node of this process to stop."""
+    return bool(_STOP)
 
 
 def _executor(kind: str):
@@ -80,6 +90,64 @@ def flush(node: Node, timeout: float = FLUSH_TIMEOUT) -> bool:
     return ok
 
 
+#: The lockstep nodes' parameter of :class:`AckWindow` (the robot's and the controller's).
+ACK_WINDOW = Param("lockstep.ack_window", LOCKSTEP_DEPTH // 2,
+                   "ticks: in lockstep, wait every this many ticks until every reliable "
+                   "subscriber (a recorder) has acknowledged what was published, so that "
+                   "none falls so far behind that it loses messages (0: never wait; at most "
+                   f"half the writers' history, {LOCKSTEP_DEPTH} samples)",
+                   read_only=True, low=0, high=LOCKSTEP_DEPTH // 2)
+
+
+class AckWindow:
+    """Lockstep flow control: every ``every`` ticks a node waits until each matched reliable
+    subscriber has acknowledged everything it published.
+
+    A lockstep run goes as fast as the robot and controller compute.  A recorder that falls
+    behind (a loaded machine, a process stopped for a while) lost the oldest messages once more
+    than a writer's history (1000 samples then) waited for it, and the bag no longer reproduced
+    the run.  Lockstep writers now keep :data:`~whole_body_control.nodes.qos.LOCKSTEP_DEPTH`
+    samples, and this wait, at most every half of that, makes the bound hard: a run waits for its
+    slowest reliable reader instead, and simulated time only pauses.  A recorder's readers keep
+    all samples (``recorder``), so an acknowledgement means the sample is in its hands.
+
+    The window is wide because a reader acknowledges at the writer's next heartbeat (3 s in Fast
+    DDS): waiting every 100 ticks cut a run to 26 ticks/s.  The wait has no limit -- a
+    subscriber that is gone unmatches when its liveliness lapses -- but it is logged after
+    ``warn_after`` s, and a stop request (SIGINT, SIGTERM) ends it.
+    """
+
+    def __init__(self, node: Node, every: int, warn_after: float = 2.0) -> None:
+        self.node, self.every, self.warn_after = node, int(every), float(warn_after)
+        self._ticks = 0
+        #: Wall seconds spent waiting, over the run (for the closing log line, and tests).
+        self.waited = 0.0
+
+    def tick(self) -> None:
+        """Count one tick; at the window's end, wait for the acknowledgements."""
+        self._ticks += 1
+        if self.every <= 0 or self._ticks % self.every:
+            return
+        start = time.monotonic()
+        warned = False
+        slice_ = rclpy.duration.Duration(seconds=0.1)
+        for pub in self.node.publishers:
+            while not pub.wait_for_all_acked(slice_):
+                if stop_requested() or not rclpy.ok(context=self.node.context):
+                    return
+                held = time.monotonic() - start
+                if not warned and held > self.warn_after:
+                    self.node.get_logger().warn(
+                        f"lockstep holds: a subscriber of {pub.topic_name} has not "
+                        f"acknowledged for {held:.1f} s (a recorder starved or stopped?); "
+                        "the run waits for it")
+                    warned = True
+        self.waited += time.monotonic() - start
+        if warned:
+            self.node.get_logger().info(
+                f"lockstep goes on after {time.monotonic() - start:.1f} s")
+
+
 N = TypeVar("N", bound=Node)
 
 
@@ -100,7 +168,8 @@ def run_node(factory: Callable[..., N], args: list[str] | None = None,
     sections = _check_command_line(prog, argv, spec)
     if isinstance(sections, int):
         return sections
-    stop: list[int] = []
+    stop = _STOP
+    stop.clear()
     building = [False]
 
     def request_stop(signum, frame):  # a signal handler's signature

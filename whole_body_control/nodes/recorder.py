@@ -37,7 +37,7 @@ from whole_body_control.config import ConfigError
 from whole_body_control.nodes.cli import NodeSpec, Param
 from whole_body_control.nodes.lifecycle import run_node
 from whole_body_control.nodes.params import declare, node_options
-from whole_body_control.nodes.qos import RELIABLE_DEEP
+from whole_body_control.nodes.qos import RECORD_ALL
 from whole_body_control.records.bag_io import SETTINGS_TOPIC, BagError, BagWriter
 
 __all__ = ["DEFAULT_TOPICS", "PARAMETERS", "SPEC", "RecorderNode", "main"]
@@ -191,7 +191,7 @@ class RecorderNode(Node):
                                          else on_message)
         sub = [self.create_subscription(
             msg_class, topic, callback,
-            _LATCHED_QOS if topic in LATCHED_TOPICS else RELIABLE_DEEP, raw=True,
+            _LATCHED_QOS if topic in LATCHED_TOPICS else RECORD_ALL, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))]
 
     def _take_settings(self, data: bytes) -> None:

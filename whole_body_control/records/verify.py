@@ -207,9 +207,13 @@ def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: Referen
                                          ("goal_pose", bool(run.goals))) if not ok]
         if missing:
             if not computed and "goal_pose" not in missing:
-                raise BagError(f"{path}: its first tick (t = {t:.3f} s) has no recorded "
-                               f"{' or '.join(missing)} at its stamp: not a lockstep bag; "
-                               "--verify recomputes lockstep bags only")
+                what = f"{path}: its first tick (t = {t:.3f} s) has no recorded " \
+                       f"{' or '.join(missing)} at its stamp"
+                if read_metadata(path)["custom_data"].get("clock") == "lockstep":
+                    raise BagError(f"{what}, though it says it recorded a lockstep run: the "
+                                   "recorder lost the run's first messages (it fell behind)")
+                raise BagError(f"{what}: not a lockstep bag; --verify recomputes lockstep "
+                               "bags only")
             problems.append(f"tick at t = {t:.3f} s: no recorded {' or '.join(missing)} for it")
             break
         q = np.concatenate((run.bases[stamp], run.arms[stamp]))
