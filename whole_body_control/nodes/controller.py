@@ -173,9 +173,10 @@ PARAMETERS = (
           check=lambda v: _non_empty(v) or _entries(
               lambda m: None if m in ("error", "command") else "entries are error or command")(
               v)),
-    Param("lockstep.wait_subscribers", [""], "topic=count entries: in lockstep, compute no "
-                                             "tick before these publishers have that many "
-                                             "matched subscribers (a recorder that joined)",
+    Param("lockstep.wait_subscribers", [""], "topic=count entries: compute no tick (in real "
+                                             "time: stand still) before these publishers have "
+                                             "that many matched subscribers (a recorder that "
+                                             "joined)",
           read_only=True, check=_entries(_wait_entry)),
     ACK_WINDOW,
     Param("max_goal_distance", 20.0, "m: goals farther from the base are rejected", low=0.0),
@@ -675,6 +676,11 @@ class ControllerNode(Node):
             self._publish_zero(now)
             return
         if self.goals.holding:
+            self._publish_zero(now)
+            return
+        if not self.gate.subscribed(self._subscribers):  # a recorder still joining
+            self._set_mode("waiting", "for the subscribers of " + ", ".join(
+                f"{topic} ({count})" for topic, count in self.gate.wait_subscribers.items()))
             self._publish_zero(now)
             return
         self.tick(now)

@@ -132,8 +132,9 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
                        "hold_when_converged": True, "status_period": STATUS_PERIOD,
                        # as the pure runs: an unreachable goal's nearest pose is gone to
                        "unreachable": "nearest",
-                       "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()]
-                       if lockstep else [""],
+                       # In real time too: a recorder that matched the controller's outputs
+                       # late (a loaded machine) once left a bag shorter than the run.
+                       "lockstep.wait_subscribers": [f"{t}={n}" for t, n in listeners.items()],
                        "stop.threshold": [s.threshold if s else 0.0 for s in stops],
                        "stop.hold_ticks": [s.hold_ticks if s else 10**9 for s in stops],
                        "stop.measure": [s.measure if s else "error" for s in stops],
