@@ -15,10 +15,16 @@ export MPLBACKEND ?= Agg
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt setup.py
+# interfaces/build.sh: tf2_msgs from its message definition (the PyPI ROS packages have none),
+# so the robots publish /tf live.
+INTERFACES := requirements-interfaces.txt interfaces/build.sh $(wildcard interfaces/*/*.txt \
+	interfaces/*/*.xml interfaces/*/msg/*.msg)
+
+$(STAMP): requirements.txt requirements-dev.txt setup.py $(INTERFACES)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements-dev.txt
+	interfaces/build.sh $(VENV)
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m whole_body_control.tools.precompile
 	touch $(STAMP)
@@ -42,11 +48,12 @@ STAMP_JAZZY := $(VENV_JAZZY)/.installed
 
 venv-jazzy: $(STAMP_JAZZY)
 
-$(STAMP_JAZZY): requirements-jazzy.txt setup.py
+$(STAMP_JAZZY): requirements-jazzy.txt setup.py $(INTERFACES)
 	@test -n "$(PYTHON_JAZZY)" || { echo "make test-jazzy: no python3.12 on PATH"; exit 2; }
 	$(PYTHON_JAZZY) -m venv $(VENV_JAZZY)
 	$(VENV_JAZZY)/bin/python -m pip install --quiet --upgrade pip
 	$(VENV_JAZZY)/bin/python -m pip install --quiet -r requirements-jazzy.txt
+	interfaces/build.sh $(VENV_JAZZY)
 	$(VENV_JAZZY)/bin/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(VENV_JAZZY)/bin/python -m whole_body_control.tools.precompile
 	touch $(STAMP_JAZZY)

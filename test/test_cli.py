@@ -108,6 +108,15 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
     finally:
         if proc.poll() is None:
             proc.kill()
+    if "whole_body_control/tools/entry.py" not in out and (
+            out.startswith("Fatal Python error: init_import_site")
+            or out.rstrip().endswith("KeyboardInterrupt")):
+        # Python's own start, before the entry's handler is in place: site and the venv's .pth
+        # files (among them the ROS wheels' bootstrapper, which starts the interpreter a second
+        # time), then the three small modules on the way to the entry.  Out of the package's
+        # reach: 0.02-0.07 s on an idle machine, 0.15 s was seen on a loaded one.
+        assert proc.returncode in (1, -signal.SIGINT), (proc.returncode, out)
+        return
     assert "Traceback" not in out, out
     assert proc.returncode in (0, -signal.SIGINT), (proc.returncode, out)
 
@@ -115,7 +124,9 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
 def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
     """rclpy's C library, interrupted while it initialises, raises ImportError "initialization
     failed" from the KeyboardInterrupt (a CI run met it at 0.15 s): that ends quietly too, and
-    any other ImportError still says what is missing."""
+    any other ImportError still says what is missing.  numpy's, interrupted, raises one that
+    lost the KeyboardInterrupt: the entry's own SIGINT handler noted it, so that too ends
+    quietly."""
     import whole_body_control.tools.entry as entry
 
     def interrupted(_name):
@@ -133,6 +144,20 @@ def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
     monkeypatch.setattr(entry.importlib, "import_module", missing)
     with pytest.raises(ImportError, match="rclpy"):
         entry.controller()
+
+    def swallowed(_name):
+        # numpy, interrupted while its C code imports datetime, raises an ImportError that
+        # does not carry the KeyboardInterrupt (a loaded machine at 0.05 s).
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+        raise ImportError('PyCapsule_Import could not import module "datetime"')
+
+    monkeypatch.setattr(entry.importlib, "import_module", swallowed)
+    assert entry.controller() == 0
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
 
 
 # ----------------------------------------------------------------------------- --help (item 3)

@@ -208,6 +208,10 @@ def test_colcon_build_installs_executables_that_start(processes, tmp_path,
                             str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
                            cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stdout + build.stderr
+    # interfaces/ (tf2_msgs for the PyPI venvs) is not built: a ROS install has the real one
+    # (colcon does not look for packages inside a package).
+    assert sorted(p.name for p in (tmp_path / "install").iterdir() if p.is_dir()) == [
+        "whole_body_control"]
     lib = tmp_path / "install" / "whole_body_control" / "lib" / "whole_body_control"
     for exe in EXECUTABLES:
         assert (lib / exe).is_file(), exe

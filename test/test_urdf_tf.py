@@ -208,3 +208,83 @@ def test_live_transforms_carry_the_tree():
         T, frame = M @ T, parent
     np.testing.assert_allclose(T, matrix(model.fkm(q)), atol=1e-12)
     assert all(m.header.stamp.sec == 3 for m in msgs)
+
+
+@pytest.mark.ros
+def test_the_kinematic_robot_publishes_the_tree_live(processes):
+    """Issue 24 item 7: /tf and /tf_static live, from a kinematic_robot process, now that
+    tf2_msgs is built from its message definition into the venv (interfaces/build.sh).  Read raw
+    and decoded by rosbags from the standard definition (not by the built package), the frames
+    of each tick compose to the model's end-effector pose at that tick's base pose and joint
+    states; /tf_static reaches a subscriber that joins after it was sent (latched)."""
+    import time
+
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from ros_harness import private_node, wait_for
+    from rosbags.typesys import Stores, get_typestore
+    from sensor_msgs.msg import JointState
+
+    from whole_body_control.nodes.conversions import base_pose_from_msg
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    config = load_robot_config()
+    model = WholeBody(config)
+    q0 = [0.3, -0.2, 0.7, 0.1, 0.4, -1.0, -0.8, 0.9]
+    processes.node("kinematic_robot", "-p", f"initial_configuration:={q0}")
+    time.sleep(1.0)  # /tf_static was sent at the start: this subscriber joins later
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    with private_node("tf_listener") as (node, ex):
+        tf, static, poses, joints = {}, [], {}, {}
+
+        def decode(data):
+            return ts.deserialize_cdr(data, "tf2_msgs/msg/TFMessage")
+
+        def on_tf(data):
+            for t in decode(data).transforms:
+                tf.setdefault(_stamp(t), {})[t.child_frame_id] = (t.header.frame_id,
+                                                                  _tf_matrix(t))
+
+        node.create_subscription(PoseStamped, "base_pose", lambda m: poses.__setitem__(
+            _stamp(m), base_pose_from_msg(m)), deep)
+        node.create_subscription(JointState, "joint_states", lambda m: joints.__setitem__(
+            _stamp(m), dict(zip(m.name, m.position, strict=True))), deep)
+        from tf2_msgs.msg import TFMessage
+
+        node.create_subscription(TFMessage, "/tf", on_tf, deep, raw=True)
+        node.create_subscription(TFMessage, "/tf_static",
+                                 lambda data: static.append(decode(data)), latched, raw=True)
+        wait_for(lambda: static and len(set(tf) & set(poses) & set(joints)) >= 50, 60,
+                 "50 ticks of /tf, base_pose and joint_states, and /tf_static",
+                 poll=lambda: ex.spin_once(timeout_sec=0.05))
+    frames_static = {t.child_frame_id: (t.header.frame_id, _tf_matrix(t))
+                     for t in static[0].transforms}
+    checked = 0
+    for stamp in sorted(set(tf) & set(poses) & set(joints)):
+        frames = {**frames_static, **tf[stamp]}
+        T, frame = np.eye(4), "end_effector"
+        while frame != "world":
+            parent, M = frames[frame]
+            T, frame = M @ T, parent
+        q = np.concatenate((poses[stamp], [joints[stamp][n] for n in config.arm.joint_names]))
+        np.testing.assert_allclose(T, matrix(model.fkm(q)), atol=1e-9)
+        checked += 1
+    assert checked >= 50
+
+
+def test_the_built_tf2_msgs_is_the_standard_type():
+    """tf2_msgs built into the venv from interfaces/ (no PyPI package has it) is the type a ROS
+    install's tf2 speaks: its type hash equals the one rosbags derives from the Jazzy
+    definitions, so a subscriber elsewhere matches it."""
+    import json
+    import sys
+
+    from rosbags.typesys import Stores, get_typestore
+
+    built = json.loads((Path(sys.prefix) / "share" / "tf2_msgs" / "msg" / "TFMessage.json")
+                       .read_text())
+    hashes = {h["type_name"]: h["hash_string"] for h in built["type_hashes"]}
+    standard = get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")
+    assert hashes["tf2_msgs/msg/TFMessage"] == standard

@@ -58,7 +58,7 @@ from whole_body_control.nodes.params import (
 from whole_body_control.nodes.qos import stream_qos, writer_qos
 from whole_body_control.sim.plant import KinematicPlant
 
-try:  # a full ROS install has it; the PyPI packages do not
+try:  # a ROS install has it; `make venv` builds it (interfaces/build.sh)
     from tf2_msgs.msg import TFMessage
 except ImportError:
     TFMessage = None
@@ -186,8 +186,8 @@ class KinematicRobotNode(Node):
         out = writer_qos(lockstep=self.lockstep)
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", out)
         self.pub_odom = self.create_publisher(Odometry, "odom", out)
-        # /tf live where tf2_msgs imports (a ROS install; not the PyPI packages this is tested
-        # on, where bags get /tf from bag_frames instead).
+        # /tf live where tf2_msgs imports: a ROS install, or a venv that `make venv` built it
+        # into (interfaces/build.sh; the PyPI packages have none).
         self.pub_tf = self.pub_tf_static = None
         if TFMessage is not None:
             self.pub_tf = self.create_publisher(TFMessage, "/tf", out)

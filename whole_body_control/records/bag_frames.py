@@ -1,6 +1,6 @@
 """Bags that show the robot: ``/tf``, ``/tf_static`` and ``/robot_description`` added to a bag.
 
-Written with rosbags (which knows ``tf2_msgs``, which rclpy cannot import here) from what the
+Written with rosbags (which knows ``tf2_msgs`` wherever rclpy has no such package) from what the
 bag already holds: per ``joint_states`` message one ``/tf`` message at its stamp with
 ``odom -> base_link`` (from ``odom`` at that stamp, else the latest ``base_pose``), the wheels
 and every arm joint; per ``goal_pose`` one with ``world -> goal``; at the start one

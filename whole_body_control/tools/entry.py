@@ -10,6 +10,7 @@ of an import (issue 24).  This module and its package import nothing heavy.
 from __future__ import annotations
 
 import importlib
+import signal
 from collections.abc import Callable
 
 __all__ = ["SCRIPTS"]
@@ -48,16 +49,32 @@ def _interrupted(exc: BaseException | None) -> bool:
 
 def _entry(module: str) -> Callable[[], int]:
     def run() -> int:
+        # A SIGINT during the imports is noted here before it raises: C code that an interrupt
+        # reaches (numpy importing datetime, rclpy initialising) may turn it into an ImportError
+        # that no longer carries it ("PyCapsule_Import could not import module datetime", a
+        # loaded machine at 0.05 s).
+        interrupts: list[int] = []
+
+        def on_sigint(signum, frame):  # a signal handler's signature
+            interrupts.append(signum)
+            raise KeyboardInterrupt
+
+        previous = signal.signal(signal.SIGINT, on_sigint)
         try:
             main = importlib.import_module(module).main
         except KeyboardInterrupt:
             return 0
         except ImportError as exc:
             # Ctrl-C inside a C extension's initialisation (rclpy's): it raises ImportError
-            # "initialization failed" from the KeyboardInterrupt (a CI run met it).
-            if _interrupted(exc):
+            # "initialization failed" from the KeyboardInterrupt (a CI run met it), or one
+            # that lost it (above).
+            if interrupts or _interrupted(exc):
                 return 0
             raise
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        if interrupts:  # caught and dropped inside an import: the program did not start
+            return 0
         return main()
 
     run.__name__ = module.rpartition(".")[2]
