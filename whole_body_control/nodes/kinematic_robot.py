@@ -5,7 +5,8 @@ the configured joint order), integrates them with :class:`whole_body_control.sim
 KinematicPlant` (hard joint and speed limits) and publishes ``base_pose`` (PoseStamped, world
 frame, as the ceiling tracker would), ``odom`` (nav_msgs/Odometry: the true pose in ``odom``,
 the last step's twist in the body frame ``base_link``, covariances set, every step, at the same
-stamps) and ``joint_states`` (arm and wheel joints).
+stamps), ``joint_states`` (arm and wheel joints) and ``ground_truth`` (the true base pose in
+``frame_id``, every step, without the tracker's noise, delay and dropouts).
 
 * Real time (default): a timer at ``1 / period`` on the wall clock, each step integrating the
   wall time since the last (at most 5 periods: a late timer does not slow the robot down
@@ -119,6 +120,8 @@ SPEC = NodeSpec(
         ("base_pose", "geometry_msgs/PoseStamped", "as a ceiling tracker would (frame_id)"),
         ("odom", "nav_msgs/Odometry", "wheel odometry: odom -> base_link, body twist"),
         ("joint_states", "sensor_msgs/JointState", "arm and wheel joints"),
+        ("ground_truth", "geometry_msgs/PoseStamped", "the true base pose, every step, "
+                                                      "no noise, delay or slip (frame_id)"),
         ("/clock", "rosgraph_msgs/Clock", "lockstep only: the simulated time"),
     ),
     parameters=PARAMETERS,
@@ -186,6 +189,9 @@ class KinematicRobotNode(Node):
         out = writer_qos(lockstep=self.lockstep)
         self.pub_pose = self.create_publisher(PoseStamped, "base_pose", out)
         self.pub_odom = self.create_publisher(Odometry, "odom", out)
+        # The truth beside what a tracker or the encoders report, as a simulator's ground-truth
+        # plugin gives it: the report and animation draw it beside the controller's view.
+        self.pub_truth = self.create_publisher(PoseStamped, "ground_truth", out)
         # /tf live where tf2_msgs imports: a ROS install, or a venv that `make venv` built it
         # into (interfaces/build.sh; the PyPI packages have none).
         self.pub_tf = self.pub_tf_static = None
@@ -319,6 +325,7 @@ class KinematicRobotNode(Node):
         q = self.plant.q
         joints = joint_state_msg(self._names, np.concatenate((q[3:], self.plant.wheel_positions)),
                                  np.concatenate((self._arm, self._wheels)), stamp)
+        self.pub_truth.publish(base_pose_msg(q[:3], stamp, self.p["frame_id"]))
         pose = q[:3].copy()
         if not self.lockstep:
             pose[:2] += self.rng.normal(0.0, float(self.p["noise.position_std"]), 2)

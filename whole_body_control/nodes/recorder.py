@@ -46,6 +46,7 @@ DEFAULT_TOPICS = {
     "base_pose": "geometry_msgs/msg/PoseStamped",
     "joint_states": "sensor_msgs/msg/JointState",
     "odom": "nav_msgs/msg/Odometry",
+    "ground_truth": "geometry_msgs/msg/PoseStamped",
     "goal_pose": "geometry_msgs/msg/PoseStamped",
     "wheel_velocities": "std_msgs/msg/Float64MultiArray",
     "arm_joint_velocities": "std_msgs/msg/Float64MultiArray",

@@ -247,6 +247,34 @@ def stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
+def _true_base(path: str | Path, traj: Trajectory) -> None:
+    """Where the bag has the robot's ``ground_truth`` and it differs from the controller's
+    view (a tracker's noisy, late pose; odometry that slipped), ``traj.q`` takes the true base
+    at each tick's stamp (the latest at or before it) and ``traj.q_seen`` the controller's, as
+    a pure run records them; the report and animation then draw both."""
+    truth = [(stamp_ns(m), base_configuration(m))
+             for _topic, _t, m in read_messages(path, ["ground_truth"])]
+    if not truth or not traj.t:
+        return
+    truth.sort(key=lambda entry: entry[0])
+    stamps = np.array([s for s, _ in truth])
+    poses = np.array([p for _, p in truth])
+    ticks = np.round(np.asarray(traj.t) * 1e9).astype(np.int64)
+    index = np.searchsorted(stamps, ticks, side="right") - 1
+    if index[0] < 0:  # ticks before the first true pose: the view is all there is
+        return
+    seen = np.array([q[:3] for q in traj.q])
+    true = poses[index]
+    # Headings as the controller counts them (it may have turned past pi): the true one is
+    # the nearest equivalent angle.
+    true[:, 2] = seen[:, 2] + np.angle(np.exp(1j * (true[:, 2] - seen[:, 2])))
+    if np.max(np.abs(true - seen)) <= 1e-9:  # it saw the truth
+        return
+    traj.q_seen = [row.copy() for row in seen]
+    for q, pose in zip(traj.q, true, strict=True):
+        q[:3] = pose
+
+
 def base_configuration(msg: Any) -> np.ndarray:
     """``[x, y, phi]`` of a recorded planar base pose (PoseStamped, or Odometry's pose)."""
     pose = msg.pose.pose if hasattr(msg, "twist") else msg.pose  # nav_msgs/Odometry
@@ -315,6 +343,7 @@ def trajectory_from_bag(path: str | Path, *, period: float, q_min: np.ndarray,
         if "x_ref_0" in col:
             traj.x_ref.append(s[col["x_ref_0"]:col["x_ref_0"] + 8])
         traj.clearance.append(s[col["clearance"]] if "clearance" in col else math.nan)
+    _true_base(path, traj)
     for topic, _t, m in read_messages(path, ["planned_base_path", "planned_path"]):
         points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z,
                             2.0 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)]

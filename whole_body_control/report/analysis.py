@@ -149,7 +149,8 @@ def plot_lyapunov_and_gain(runs: Mapping[str, Trajectory], path: Path, title: st
 
 def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) -> Path:
     """Base and end-effector paths seen from above, the goal marked; planned paths (reference:
-    planned) beside the driven ones."""
+    planned) beside the driven ones; the base as the controller saw it, where that was not the
+    truth (a tracker, odometry that slipped)."""
     from whole_body_control.model import dual_quaternion as dq
 
     fig, ax = plt.subplots()
@@ -160,6 +161,11 @@ def plot_paths(runs: Mapping[str, Trajectory], model, path: Path, title: str) ->
         ee = np.array([dq.translation(model.fkm(qq)) for qq in q[:: max(1, len(q) // 400)]])
         points += [q[:, :2], ee[:, :2]]
         (line,) = ax.plot(q[:, 0], q[:, 1], "--", label=f"{name} base")
+        seen = np.asarray(traj.q_seen, dtype=float).reshape(-1, 3)  # (0, 3): it saw the truth
+        if len(seen):
+            points.append(seen[:, :2])
+            ax.plot(seen[:, 0], seen[:, 1], "-", color=line.get_color(), lw=0.8, alpha=0.6,
+                    label=f"{name} base as the controller saw it")
         ax.plot(ee[:, 0], ee[:, 1], color=line.get_color(), label=f"{name} end effector")
         for i, planned in enumerate(traj.planned_base_paths):
             ax.plot(planned[:, 0], planned[:, 1], ":", color=line.get_color(), lw=2.5,
