@@ -32,12 +32,15 @@ from rclpy.executors import SingleThreadedExecutor
 
 from whole_body_control.tools.children import popen
 
-_DOMAINS = itertools.count((os.getpid() % 40) + 20)
+#: The domains this session takes its own from: 20..99, or ``WBC_TEST_DOMAINS=LO-HI`` (two
+#: suites at once on one machine, each in its own range: their nodes would otherwise meet).
+_LO, _HI = (int(v) for v in os.environ.get("WBC_TEST_DOMAINS", "20-99").split("-"))
+_DOMAINS = itertools.count(os.getpid() % ((_HI - _LO + 1) // 2))
 
 
 def next_domain() -> int:
-    """A domain id not used by another test of this session (20..99)."""
-    return 20 + (next(_DOMAINS) - 20) % 80
+    """A domain id not used by another test of this session (20..99, or ``_LO.._HI``)."""
+    return _LO + next(_DOMAINS) % (_HI - _LO + 1)
 
 
 @pytest.fixture

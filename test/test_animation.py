@@ -77,7 +77,7 @@ def test_obstacles_are_outlined_where_they_are(tmp_path):
     model = WholeBody.from_yaml()
     goal = model.fkm(model.rest_configuration() + 0.1)
 
-    def red_pixels(obstacles: np.ndarray) -> int:
+    def pixels(obstacles: np.ndarray) -> tuple[int, int]:
         ctrl = make_controller(model, ControllerConfig(solver="qp", reference="direct"))
         ctrl.obstacles = obstacles
         traj = run_closed_loop(ctrl, KinematicPlant(model, model.rest_configuration()), goal,
@@ -86,8 +86,15 @@ def test_obstacles_are_outlined_where_they_are(tmp_path):
         with Image.open(gif) as im:
             im.seek(im.n_frames - 1)
             px = np.asarray(im.convert("RGB")).reshape(-1, 3).astype(int)
-        # the outlines' red (tab:red at alpha 0.7 on white), not the cursors' pure red
+        # the outlines' red (tab:red at alpha 0.7 on white), not the cursors' pure red; and
+        # the closest points' lines, magenta ("m": 191, 0, 191)
         r, g, b = px.T
-        return int(((r > 200) & (g > 80) & (g < 130) & (b > 80) & (b < 130)).sum())
+        return (int(((r > 200) & (g > 80) & (g < 130) & (b > 80) & (b < 130)).sum()),
+                int(((r > 150) & (g < 60) & (b > 150) & (abs(r - b) < 30)).sum()))
 
-    assert red_pixels(rows[:3]) > red_pixels(rows[:0]) + 200
+    red, magenta = pixels(rows[:3])
+    red_none, magenta_none = pixels(rows[:0])
+    assert red > red_none + 200
+    # The robot's parts within 0.3 m of the three obstacles: lines to them (issue 23 item 5).
+    assert magenta > 50
+    assert magenta_none == 0

@@ -12,6 +12,7 @@ from whole_body_control.model import WholeBody
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import (
     ObstacleError,
+    closest_points,
     distance_rows_t,
     obstacle_rows,
     obstacles_at,
@@ -137,6 +138,51 @@ def test_a_moving_obstacles_rate_is_the_time_derivative_of_the_distance():
     assert obstacles_at(ROWS, 5.0) is ROWS
     # a cylinder's radius stays its radius when it moves
     assert obstacles_at(rows, 2.0)[1, 3] == rows[1, 3]
+
+
+def test_the_closest_points_lie_on_both_surfaces_at_the_distance():
+    """Issue 23 item 5 (what markers and animations show): each pair's point on the robot lies
+    on its part's capsule surface (sampled along the segment), the one on the obstacle on the
+    obstacle's surface (the brute-force distance above: 0), and they are the pair's distance
+    apart; the pairs are the QP's rows.  A box the segment is inside has no such point pair (its
+    gradient there is a face's)."""
+    rng = np.random.default_rng(8)
+    kin, collision = MODEL.kinematics, MODEL.collision
+    ts = np.linspace(0.0, 1.0, 20001)
+    checked = 0
+    for _ in range(40):
+        q = np.concatenate((rng.normal(0.0, 0.2, 2), rng.uniform(-np.pi, np.pi, 1),
+                            rng.uniform(MODEL.q_min, MODEL.q_max)))
+        P, _ = robot_points_t(q, kin)
+        for row, entry in zip(ROWS, OBSTACLES, strict=True):
+            pairs = closest_points(q, kin, collision, row[None, :], 0.3)
+            D, _, part, _ = distance_rows_t(q, kin, collision, row[None, :], 0.3)
+            assert sorted((int(j), round(float(d), 12)) for j, d in zip(part, D, strict=True)) \
+                == sorted((j, round(d, 12)) for j, _, _, d in pairs)
+            for j, on_robot, on_obstacle, d in pairs:
+                if entry["type"] == "box" and d < 0:
+                    continue
+                a, b = _segment(q, P, j)
+                along = np.linalg.norm(on_robot - (a + ts[:, None] * (b - a)), axis=1).min()
+                assert along == pytest.approx(_radius(j, P), abs=1e-6)
+                assert _brute_distance(on_obstacle, entry) == pytest.approx(0.0, abs=1e-9)
+                assert np.linalg.norm(on_robot - on_obstacle) == pytest.approx(abs(d),
+                                                                               abs=1e-9)
+                checked += 1
+    assert checked > 100
+
+
+def _segment(q, P, j):
+    n_pts = P.shape[0]
+    if j == 0:
+        return np.array([q[0], q[1], 0.0]), np.array([q[0], q[1], MODEL.collision[1]])
+    i0 = j - 1 if j < n_pts else n_pts - 1
+    return P[i0], P[i0 + 1 if j < n_pts else n_pts - 1]
+
+
+def _radius(j, P):
+    c = MODEL.collision
+    return c[0] if j == 0 else (c[2] if j < P.shape[0] else c[3])
 
 
 def test_the_base_against_the_floor_is_left_out_and_parts_are_named():

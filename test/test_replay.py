@@ -141,27 +141,40 @@ def recorded_run(tmp_path_factory):
     return out / "thesis_comparison" / "linear"
 
 
-def altered_copy(src, dst, topic="/wheel_velocities", index=100, delta=1e-6):
-    """The same bag with one command changed by ``delta`` (rewritten with rosbags)."""
+def rewritten_copy(src, dst, edit, custom=None):
+    """``src`` rewritten with rosbags: ``edit(topic, index, raw)`` gives each message's bytes
+    (None: left out; ``index`` counts the topic's messages), ``custom`` the custom_data (default:
+    the source's)."""
     from rosbags.rosbag2 import Reader
 
     with Reader(src) as reader, Writer(dst, version=9,
                                        storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TS)
                  for c in reader.connections}
-        seen = 0
+        seen: dict[str, int] = {}
         for conn, t, raw in reader.messages():
-            if conn.topic == topic:
-                if seen == index:
-                    msg = TS.deserialize_cdr(raw, conn.msgtype)
-                    data = msg.data.copy()
-                    data[0] += delta
-                    raw = TS.serialize_cdr(dataclasses.replace(msg, data=data), conn.msgtype)
-                seen += 1
-            writer.write(conns[conn.id], t, raw)
-        for key, value in read_metadata(src)["custom_data"].items():
+            index = seen.get(conn.topic, 0)
+            seen[conn.topic] = index + 1
+            raw = edit(conn, index, raw)
+            if raw is not None:
+                writer.write(conns[conn.id], t, raw)
+        for key, value in (read_metadata(src)["custom_data"] if custom is None
+                           else custom).items():
             writer.set_custom_data(key, value)
     return dst
+
+
+def altered_copy(src, dst, topic="/wheel_velocities", index=100, delta=1e-6):
+    """The same bag with one command changed by ``delta``."""
+    def edit(conn, i, raw):
+        if conn.topic != topic or i != index:
+            return raw
+        msg = TS.deserialize_cdr(raw, conn.msgtype)
+        data = msg.data.copy()
+        data[0] += delta
+        return TS.serialize_cdr(dataclasses.replace(msg, data=data), conn.msgtype)
+
+    return rewritten_copy(src, dst, edit)
 
 
 def test_verify_passes_on_a_recorded_run_and_fails_on_altered_commands(recorded_run, tmp_path):
@@ -184,26 +197,12 @@ def test_verify_names_the_lost_first_messages_of_a_lockstep_bag(recorded_run, tm
     """A lockstep bag whose first base_pose messages were lost (a recorder that fell behind,
     issue 24 item 6) was called "not a lockstep bag"; its metadata says it is one, so the
     message names the loss.  A bag that does not say its clock keeps the old reading."""
-    from rosbags.rosbag2 import Reader
-
     from whole_body_control.records.bag_io import BagError
     from whole_body_control.records.verify import verify_bag
 
     def without_first(dst, custom):
-        with Reader(recorded_run) as reader, Writer(dst, version=9,
-                                                    storage_plugin=StoragePlugin.MCAP) as w:
-            conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=TS)
-                     for c in reader.connections}
-            seen = 0
-            for conn, t, raw in reader.messages():
-                if conn.topic == "/base_pose":
-                    seen += 1
-                    if seen <= 50:
-                        continue
-                w.write(conns[conn.id], t, raw)
-            for key, value in custom.items():
-                w.set_custom_data(key, value)
-        return dst
+        return rewritten_copy(recorded_run, dst, lambda conn, i, raw: None if (
+            conn.topic == "/base_pose" and i < 50) else raw, custom)
 
     custom = read_metadata(recorded_run)["custom_data"]
     assert custom["clock"] == "lockstep"

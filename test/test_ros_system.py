@@ -340,3 +340,18 @@ def test_obstacles_across_processes_equal_the_pure_simulation(processes, tmp_pat
     kinds = sorted(m.type for m in shown.markers)
     assert kinds == [1, 3]  # CUBE (the floor's square), CYLINDER
     assert len(json.loads(read_metadata(bag)["custom_data"]["obstacles"])) == 2
+    # ... and the closest points (issue 23 item 5): lines from the robot to the pillar and the
+    # floor, each ending on the obstacle's surface, never shorter than the run's clearance.
+    lengths, on_surface = [], []
+    for _t, _s, m in read_messages(bag, ["clearance_markers"]):
+        for marker in m.markers:
+            if marker.type != 5:  # LINE_LIST (the DELETEALL before it)
+                continue
+            ends = np.array([[p.x, p.y, p.z] for p in marker.points]).reshape(-1, 2, 3)
+            lengths += list(np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1))
+            for end in ends[:, 1]:  # on the pillar (r 0.15 at (0.8, 0)) or on the floor
+                on_surface.append(min(abs(np.hypot(end[0] - 0.8, end[1]) - 0.15),
+                                      abs(end[2])))
+    assert len(lengths) >= 10
+    assert min(lengths) >= got["min_clearance"] - 1e-9
+    assert max(on_surface) < 1e-9

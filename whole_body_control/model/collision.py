@@ -44,7 +44,8 @@ from whole_body_control.model.whole_body import joint_twist_t
 
 __all__ = ["BOX", "CYLINDER", "FINITE_CYLINDER", "FLOOR_ROW", "OBSTACLE_KINDS", "PLANE", "ROW",
            "SPHERE", "VELOCITY",
-           "ObstacleError", "distance_rows_t", "obstacle_entries", "obstacle_rows", "obstacles_at",
+           "ObstacleError", "closest_points", "distance_rows_t", "obstacle_entries",
+           "obstacle_rows", "obstacles_at",
            "point_distance_t", "robot_points_t", "segment_distance_t", "self_rows_t"]
 
 #: The obstacle types, in the order of the kernels' kind codes.
@@ -409,3 +410,39 @@ def self_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, influence: flo
         D[k], J[k], part[k] = d, g, j
         k += 1
     return D[:k], J[:k], part[:k]
+
+
+def closest_points(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+                   influence: float) -> list[tuple[int, np.ndarray, np.ndarray, float]]:
+    """What the robot keeps clear of, to show it (markers, animations; not a kernel): the pairs
+    of :func:`distance_rows_t` -- every robot part and obstacle closer than ``influence`` whose
+    distance the robot can change -- as ``(part, on_robot, on_obstacle, d)``: the part as
+    numbered there, the closest points on the part's surface and on the obstacle's (each (3,),
+    world), and their signed distance.
+
+    The points follow from the segment's closest point ``p`` and the gradient ``n`` there:
+    ``p - r n`` on a capsule of radius ``r``, ``p - (d + r) n`` on the obstacle (exact for
+    spheres, cylinders, planes and a box seen from outside)."""
+    q = np.asarray(q, dtype=float)
+    P, JP = robot_points_t(q, kin)
+    n_pts = P.shape[0]
+    # (a, b, radius, the Jacobians of a and b: the base's is its x and y)
+    base_J = np.zeros((3, q.shape[0]))
+    base_J[0, 0] = base_J[1, 1] = 1.0
+    segments = [(np.array([q[0], q[1], 0.0]), np.array([q[0], q[1], collision[1]]),
+                 collision[0], base_J, base_J)]
+    for j in range(1, n_pts + 1):
+        i0 = j - 1 if j < n_pts else n_pts - 1
+        i1 = i0 + 1 if j < n_pts else n_pts - 1
+        segments.append((P[i0], P[i1], collision[2] if j < n_pts else collision[3],
+                         JP[i0], JP[i1]))
+    out = []
+    for row in np.asarray(obstacles, dtype=float).reshape(-1, ROW):
+        for part, (a, b, radius, Ja, Jb) in enumerate(segments):
+            raw, t, nrm = segment_distance_t(a, b, row)
+            d = raw - radius
+            if d >= influence or np.linalg.norm(nrm @ ((1.0 - t) * Ja + t * Jb)) < 1e-9:
+                continue  # too far, or one the robot cannot change (the base on the floor)
+            p = a + t * (b - a)
+            out.append((part, p - radius * nrm, p - raw * nrm, float(d)))
+    return out

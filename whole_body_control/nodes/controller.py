@@ -64,7 +64,12 @@ from visualization_msgs.msg import Marker, MarkerArray
 from whole_body_control.config import ConfigError, ControllerConfig
 from whole_body_control.control import Reference, StepResult, make_controller, warm_up
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import VELOCITY, ObstacleError, obstacle_rows
+from whole_body_control.model.collision import (
+    VELOCITY,
+    ObstacleError,
+    closest_points,
+    obstacle_rows,
+)
 from whole_body_control.model.obstacle_map import ObstacleMap
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.nodes.cli import BASE_POSE_SOURCES, NodeSpec, Param
@@ -73,6 +78,7 @@ from whole_body_control.nodes.conversions import (
     array_msg,
     base_pose_from_msg,
     base_pose_from_odometry,
+    clearance_markers,
     joint_positions_from_msg,
     obstacle_from_marker,
     obstacle_markers,
@@ -244,6 +250,10 @@ SPEC = NodeSpec(
         ("planned_base_path", "nav_msgs/Path", "base plan (latched)"),
         (SETTINGS_TOPIC, "std_msgs/String", "the settings as JSON, for replay --verify "
                                             "(latched, again on each change)"),
+        ("clearance_markers", "visualization_msgs/MarkerArray", "the closest points between "
+                                                                "robot and obstacles (lines "
+                                                                "within obstacle_influence), "
+                                                                "every status_period"),
         ("obstacle_markers", "visualization_msgs/MarkerArray", "the obstacles kept clear of "
                                                                "(on a change, latched)"),
         ("cmd_vel", "geometry_msgs/TwistStamped", "with publish_cmd_vel only"),
@@ -349,6 +359,8 @@ class ControllerNode(Node):
         self.pub_base_path = self.create_publisher(Path, "planned_base_path", latched)
         self.pub_settings = self.create_publisher(String, SETTINGS_TOPIC, latched)
         self.pub_obstacles = self.create_publisher(MarkerArray, "obstacle_markers", latched)
+        self.pub_clearance = self.create_publisher(MarkerArray, "clearance_markers", out)
+        self._clearance_shown = (-np.inf, False)  # when, and whether any pair was shown
         if len(self.obstacles.fixed):  # the file's, before the first tick
             self.pub_obstacles.publish(MarkerArray(markers=obstacle_markers(
                 self.obstacles.fixed, self.get_clock().now().to_msg(), self.frame_id)))
@@ -737,6 +749,7 @@ class ControllerNode(Node):
         self.loop.tick_done(time.perf_counter())
         self._send_plan_part(new_plan, stamp)
         self._show_obstacles(obstacles, t, stamp)
+        self._show_clearance(q, obstacles, t, stamp)
         if self.predictor is not None:
             self.predictor.command(t, float(res.base_twist[0]), float(res.base_twist[1]))
         if self.pub_cmd_vel is not None:
@@ -788,6 +801,20 @@ class ControllerNode(Node):
         markers = [Marker(action=Marker.DELETEALL),
                    *obstacle_markers(rows, stamp, self.frame_id)]
         self.pub_obstacles.publish(MarkerArray(markers=markers))
+
+    def _show_clearance(self, q: np.ndarray, rows: np.ndarray, t: float, stamp) -> None:
+        """``clearance_markers``: the closest points between robot and obstacles within
+        ``obstacle_influence``, every ``status_period`` (0.1 s at least) while there are
+        obstacles; one empty message once they are gone."""
+        last, shown = self._clearance_shown
+        if (not len(rows) and not shown) or t - last < max(self.status.status_period, 0.1):
+            return
+        c = self.config
+        pairs = closest_points(q, self.model.kinematics, self.model.collision, rows,
+                               c.obstacle_influence) if len(rows) else []
+        self._clearance_shown = (t, bool(len(rows)))
+        self.pub_clearance.publish(MarkerArray(markers=clearance_markers(
+            pairs, c.safety_distance, stamp, self.frame_id)))
 
     def _refused_goal(self, t: float) -> bool:
         """Whether the goal is refused at this tick (zero sent, held until another goal): its

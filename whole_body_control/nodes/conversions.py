@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
+from geometry_msgs.msg import Point, PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
@@ -24,6 +24,7 @@ __all__ = [
     "base_pose_from_msg",
     "base_pose_from_odometry",
     "base_pose_msg",
+    "clearance_markers",
     "joint_positions_from_msg",
     "joint_state_msg",
     "obstacle_from_marker",
@@ -336,3 +337,25 @@ def obstacle_markers(rows: np.ndarray, stamp: Time, frame_id: str, ns: str = "ob
             m.color.a = 0.2
         out.append(m)
     return out
+
+
+def clearance_markers(pairs: Sequence[tuple[int, np.ndarray, np.ndarray, float]],
+                      safety_distance: float, stamp: Time, frame_id: str) -> list[Marker]:
+    """What the robot keeps clear of, for RViz and Foxglove: one LINE_LIST from each part's
+    closest point to the obstacle's (:func:`~whole_body_control.model.collision.
+    closest_points`), red within ``safety_distance``, orange within twice it, green beyond;
+    replaces what was shown (DELETEALL first)."""
+    m = Marker()
+    m.header.stamp = stamp
+    m.header.frame_id = frame_id
+    m.ns, m.id, m.action, m.type = "clearance", 0, Marker.ADD, Marker.LINE_LIST
+    m.pose.orientation.w = 1.0
+    m.scale.x = 0.005
+    for _part, on_robot, on_obstacle, d in pairs:
+        color = (ColorRGBA(r=0.9, g=0.1, b=0.1, a=1.0) if d < safety_distance else
+                 ColorRGBA(r=1.0, g=0.6, b=0.0, a=1.0) if d < 2.0 * safety_distance else
+                 ColorRGBA(r=0.2, g=0.7, b=0.2, a=1.0))
+        for point in (on_robot, on_obstacle):
+            m.points.append(Point(x=float(point[0]), y=float(point[1]), z=float(point[2])))
+            m.colors.append(color)
+    return [Marker(action=Marker.DELETEALL), m] if pairs else [Marker(action=Marker.DELETEALL)]

@@ -58,6 +58,7 @@ DEFAULT_TOPICS = {
     "planned_base_path": "nav_msgs/msg/Path",
     "obstacles": "visualization_msgs/msg/MarkerArray",
     "obstacle_markers": "visualization_msgs/msg/MarkerArray",
+    "clearance_markers": "visualization_msgs/msg/MarkerArray",
     SETTINGS_TOPIC: "std_msgs/msg/String",
 }
 #: Published once per change and latched (transient local): read the same way, so that a

@@ -33,6 +33,7 @@ from whole_body_control.model.collision import (
     ROW,
     SPHERE,
     VELOCITY,
+    closest_points,
     obstacles_at,
 )
 from whole_body_control.model.tf_tree import frame_poses
@@ -41,6 +42,10 @@ from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.sim.runner import Trajectory
 
 __all__ = ["FPS", "MAX_FRAMES", "animate_run", "frame_ticks", "obstacle_outlines"]
+
+#: m: pairs of robot part and obstacle closer than this get a line (the QP's default
+#: ``obstacle_influence``).
+CLEARANCE_SHOWN = 0.3
 
 #: Frames per second of the animation, and the most frames one has.
 FPS, MAX_FRAMES = 10, 240
@@ -153,6 +158,16 @@ class _ObstacleOutlines:
                 line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
 
 
+def _clearance_lines(q: np.ndarray, model: WholeBody, rows: np.ndarray) -> np.ndarray:
+    """The closest-point pairs of ``q`` to obstacle ``rows`` as one polyline, (3 k, 3): each
+    pair's two points, then NaN to break the line."""
+    if not len(rows):
+        return np.full((0, 3), np.nan)
+    pairs = closest_points(q, model.kinematics, model.collision, rows, CLEARANCE_SHOWN)
+    return np.array([row for _j, a, b, _d in pairs
+                     for row in (a, b, (np.nan, np.nan, np.nan))]).reshape(-1, 3)
+
+
 def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
                 max_frames: int = MAX_FRAMES) -> Path:
     """Write the animation of one run to ``path`` (.gif); returns the path."""
@@ -209,6 +224,8 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     heading, = top.plot([], [], "-", color="k", lw=1.5)
     arm_top, = top.plot([], [], "-o", color="tab:orange", lw=2.5, ms=3)
     goal_top, = top.plot([], [], "*", color="tab:green", ms=14, label="goal")
+    clear_top, = top.plot([], [], "-", color="m", lw=1,
+                          label="closest points" if len(obstacles) else None)
     top.legend(fontsize=7, loc="upper left")
 
     # --- 3D
@@ -228,6 +245,9 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
               for who in ("ee", "reference")}
     goal3d, = view.plot([], [], [], "*", color="tab:green", ms=12)
     drawn_obstacles = _ObstacleOutlines(top, view, obstacles, z_hi)
+    # The closest points between robot and obstacles within CLEARANCE_SHOWN (issue 23 item 5),
+    # as the controller's clearance_markers show them: one line per pair.
+    clear3d, = view.plot([], [], [], "-", color="m", lw=1)
 
     # --- error and commands
     err.semilogy(t, a["goal_error"], color="tab:blue", lw=1)
@@ -274,6 +294,9 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
         axes_of(refs[k], axes3d["reference"])
         goal3d.set_data_3d([goal_p[k, 0]], [goal_p[k, 1]], [goal_p[k, 2]])
         drawn_obstacles.at(t[k])
+        lines = _clearance_lines(qk, model, obstacles_at(obstacles, t[k]))
+        clear3d.set_data_3d(lines[:, 0], lines[:, 1], lines[:, 2])
+        clear_top.set_data(lines[:, 0], lines[:, 1])
         for cur in cursors:
             cur.set_xdata([t[k], t[k]])
         clock.set_text(f"t = {t[k]:.2f} s")
@@ -283,7 +306,7 @@ def animate_run(traj: Trajectory, model: WholeBody, path: Path, title: str,
     # draws only the moving artists (a full redraw per frame took 0.2 s, mostly tick labels).
     moving = [base_path, seen_path, ee_path, base_disc, heading, arm_top, goal_top, arm3d,
               base3d, ee3d, goal3d, *axes3d["ee"], *axes3d["reference"], *cursors, clock,
-              *drawn_obstacles.lines]
+              clear3d, clear_top, *drawn_obstacles.lines]
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas
