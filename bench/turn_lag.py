@@ -30,9 +30,9 @@ CASE = Case(goal=None, motion=("circle", 0.15, 0.0, 0.5),
 class _SwitchedPlant:
     """MuJoCo physics until ``at`` s, then the kinematic plant from where physics left it."""
 
-    def __init__(self, at: float, wheel_gain: float) -> None:
-        self.plant: MujocoPlant | KinematicPlant = MujocoPlant(MODEL, START,
-                                                               wheel_gain=wheel_gain)
+    def __init__(self, at: float, wheel_gain: float, wheel_integral: float) -> None:
+        self.plant: MujocoPlant | KinematicPlant = MujocoPlant(
+            MODEL, START, wheel_gain=wheel_gain, wheel_integral=wheel_integral)
         self.at, self.t = at, 0.0
 
     def step(self, u: np.ndarray, dt: float) -> None:
@@ -45,9 +45,10 @@ class _SwitchedPlant:
         return getattr(self.plant, name)
 
 
-def run(wheel_gain: float, switch_at: float = np.inf) -> dict[str, float]:
+def run(wheel_gain: float, switch_at: float = np.inf, wheel_integral: float = 0.0
+        ) -> dict[str, float]:
     law = make_controller(MODEL, CASE.controller)
-    plant = _SwitchedPlant(switch_at, wheel_gain)
+    plant = _SwitchedPlant(switch_at, wheel_gain, wheel_integral)
     traj = run_closed_loop(law, plant, [Phase(_motion(MODEL, CASE).reference, stop=None,
                                               max_time=TRACKING_TIME)])
     q, u, e = np.array(traj.q), np.array(traj.u_f), np.array(traj.goal_error)
@@ -60,13 +61,14 @@ def run(wheel_gain: float, switch_at: float = np.inf) -> dict[str, float]:
 
 
 def main() -> int:
-    print("| wheel servo kv | commanded turn rate [rad/s] | true | error after 15 s, largest "
-          "| at 30 s |")
-    print("|---|---|---|---|---|")
-    for gain in (WHEEL_SERVO_GAIN, 200.0, 2000.0):
-        r = run(gain)
-        print(f"| {gain:g} | {r['w_cmd']:.3f} | {r['w_true']:.3f} | {r['after_15s']:.1e} | "
-              f"{r['end']:.1e} |")
+    print("| wheel servo kv | integral [1/s] | commanded turn rate [rad/s] | true "
+          "| error after 15 s, largest | at 30 s |")
+    print("|---|---|---|---|---|---|")
+    for gain, integral in ((WHEEL_SERVO_GAIN, 0.0), (200.0, 0.0), (2000.0, 0.0),
+                           (WHEEL_SERVO_GAIN, 5.0), (WHEEL_SERVO_GAIN, 20.0)):
+        r = run(gain, wheel_integral=integral)
+        print(f"| {gain:g} | {integral:g} | {r['w_cmd']:.3f} | {r['w_true']:.3f} | "
+              f"{r['after_15s']:.1e} | {r['end']:.1e} |")
     r = run(WHEEL_SERVO_GAIN, switch_at=20.0)
     print(f"\nkv {WHEEL_SERVO_GAIN:g}, the kinematic plant from 20 s: error "
           f"{r['at_20s']:.1e} at 20 s, {r['end']:.1e} at 30 s")

@@ -52,6 +52,30 @@ def test_the_servos_follow_the_commands(model):
     assert travelled == pytest.approx(turned.mean() * r, rel=0.03)
 
 
+def test_pi_wheel_servos_take_away_the_lag_a_turn_leaves():
+    """tiago_like turning in place, its wheels commanded +-3 rad/s (docs/physics.md, "Moving
+    goals": the P servo's lag in a turn): after 2 s the P servos' wheels turn measurably slower
+    than commanded (the turn's scrub loads them); with the integral term
+    (``wheel_integral``) the lag is under a tenth of that."""
+    tiago = WholeBody(load_robot_config(ROBOTS / "tiago_like.yaml"))
+    u = np.zeros(2 + tiago.n_arm)
+    u[:2] = [3.0, -3.0]
+
+    def lag(integral: float) -> float:
+        plant = MujocoPlant(tiago, rest_configuration(tiago), wheel_integral=integral)
+        for _ in range(200):
+            plant.step(u, 0.01)
+        before = plant.wheel_positions
+        for _ in range(50):
+            plant.step(u, 0.01)
+        speed = (plant.wheel_positions - before) / 0.5
+        return float(np.max(np.abs(speed - u[:2])))
+
+    p_lag = lag(0.0)
+    assert p_lag > 0.02
+    assert lag(20.0) < 0.1 * p_lag
+
+
 def test_a_command_beyond_the_servo_range_is_held_to_it(model):
     """The wheels' velocity servos take at most robot.base.wheel_speed_max."""
     plant = MujocoPlant(model, rest_configuration(model))

@@ -178,7 +178,8 @@ class MujocoPlant:
 
     def __init__(self, model: WholeBody, q0: npt.ArrayLike, mjcf: str | Path | None = None,
                  settle: float = 0.2, *, wheel_gain: float = WHEEL_SERVO_GAIN,
-                 force_limit: float | None = None, track_forces: bool = False) -> None:
+                 force_limit: float | None = None, track_forces: bool = False,
+                 wheel_integral: float = 0.0) -> None:
         mj = _mujoco()
         self.model = model
         cfg = model.config
@@ -203,6 +204,12 @@ class MujocoPlant:
         self._free_v = int(m.jnt_dofadr[free[0]])
         self._arm_q = np.array([m.jnt_qposadr[joint(j)] for j in arm])
         self._wheel_q = np.array([m.jnt_qposadr[joint(w)] for w in wheels])
+        self._wheel_v = np.array([m.jnt_dofadr[joint(w)] for w in wheels])
+        #: 1/s: the wheel servos' integral gain (0: the velocity actuator's P servo alone).
+        #: With it each wheel's command carries ``wheel_integral`` times the integral of its
+        #: speed error, as a motor driver's PI loop does: no steady lag under a load.
+        self.wheel_integral = float(wheel_integral)
+        self._wheel_error = np.zeros(len(wheels))  # rad: the integral of (command - speed)
         actuator = {mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, a): a for a in range(m.nu)}
         by_target = {int(m.actuator_trnid[a][0]): a for a in range(m.nu)}
         #: per entry of u_f (wheels, then arm joints): the actuator that takes it, and whether
@@ -320,7 +327,8 @@ class MujocoPlant:
         steps = max(1, round(dt / self.timestep))
         h = dt / steps
         d, m = self.data, self.mj_model
-        if not self._position.any():
+        pi = self.wheel_integral > 0.0 and not self._settling
+        if not self._position.any() and not pi:
             # Velocity servos only: the command holds over the tick, MuJoCo steps it whole.
             self._target += u * dt
             d.ctrl[self._ctrl] = u
@@ -331,9 +339,15 @@ class MujocoPlant:
                     self._mj.mj_step(m, d)
                     self._track_force()
         else:
+            w = len(self._wheel_v)
             for _ in range(steps):  # a position servo follows the integrated command
                 self._target += u * h
-                d.ctrl[self._ctrl] = np.where(self._position, self._target, u)
+                ctrl = np.where(self._position, self._target, u)
+                if pi:  # the wheels' PI loops: their speed errors summed, in the command
+                    self._wheel_error += (u[:w] - d.qvel[self._wheel_v]) * h
+                    ctrl[:w] += np.where(self._position[:w], 0.0,
+                                         self.wheel_integral * self._wheel_error)
+                d.ctrl[self._ctrl] = ctrl
                 self._mj.mj_step(m, d)
                 self._track_force()
         self._dead_reckon(dt)
