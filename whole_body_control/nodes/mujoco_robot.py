@@ -29,6 +29,9 @@ PARAMETERS = (
     *KINEMATIC_PARAMETERS,
     Param("model", "", "MJCF file of the robot (empty: its description, MJCF or URDF)",
           read_only=True),
+    Param("wheel_integral", 0.0, "1/s: the wheel servos' integral gain, as a motor driver's "
+                                 "PI loop (0: the velocity actuators' P servos)",
+          read_only=True, low=0.0),
 )
 
 SPEC = NodeSpec(
@@ -57,7 +60,8 @@ class MujocoRobotNode(KinematicRobotNode):
         from whole_body_control.sim.mujoco_plant import MujocoPlant
 
         model = self.p["model"] or None
-        return MujocoPlant(self.model, q0, model)
+        return MujocoPlant(self.model, q0, model,
+                           wheel_integral=float(self.p["wheel_integral"]))
 
     def odometry(self) -> tuple[np.ndarray, float, float]:
         """Dead reckoning from the wheel encoders (the plant integrates them each step)."""

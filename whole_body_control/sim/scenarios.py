@@ -123,7 +123,8 @@ class Scenario:
     #: controller compensates the latency (``compensation``); None: exact sensing.
     sensing: Mapping[str, Any] | None = None
     #: ``plant:`` of the file: ``{"type": "kinematic"}`` (the default) or ``{"type": "mujoco",
-    #: "model": FILE}`` (MuJoCo physics; ``model`` absolute, None: the robot's MJCF description)
+    #: "model": FILE, "wheel_integral": K}`` (MuJoCo physics; ``model`` absolute, None: the
+    #: robot's MJCF description; ``wheel_integral`` 1/s, PI wheel servos, default 0: P)
     plant: Mapping[str, Any] = field(default_factory=lambda: {"type": "kinematic"})
     #: ``obstacles:`` of the file, as :func:`~whole_body_control.model.collision.obstacle_rows`
     #: gives them (k, 8): what the QP solve keeps clear of (docs/constraints.md)
@@ -134,7 +135,8 @@ class Scenario:
         if self.plant["type"] == "mujoco":
             from whole_body_control.sim.mujoco_plant import MujocoPlant
 
-            return MujocoPlant(self.model(), self.start, self.plant.get("model"))
+            return MujocoPlant(self.model(), self.start, self.plant.get("model"),
+                               wheel_integral=self.plant.get("wheel_integral", 0.0))
         return KinematicPlant(self.model(), self.start)
 
     def model(self) -> WholeBody:
@@ -340,15 +342,24 @@ def _plant(spec: Any, path: Path) -> dict[str, Any]:
     if not isinstance(spec, Mapping) or spec.get("type") not in PLANTS:
         raise ConfigError(f"{where} must be a mapping with type one of {', '.join(PLANTS)}; "
                           f"got {spec!r}")
-    unknown = sorted(set(spec) - {"type", "model"})
+    unknown = sorted(set(spec) - {"type", "model", "wheel_integral"})
     if unknown:
-        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed: type, model")
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed: type, model, "
+                          "wheel_integral")
     out: dict[str, Any] = {"type": spec["type"]}
     if spec.get("model") is not None:
         if spec["type"] != "mujoco":
             raise ConfigError(f"{where}.model: only a mujoco plant takes a model file")
         model = Path(str(spec["model"]))
         out["model"] = str(model if model.is_absolute() else path.resolve().parent / model)
+    if "wheel_integral" in spec:
+        value = spec["wheel_integral"]
+        if spec["type"] != "mujoco":
+            raise ConfigError(f"{where}.wheel_integral: only a mujoco plant has wheel servos")
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+            raise ConfigError(f"{where}.wheel_integral must be a number >= 0 (1/s: the wheel "
+                              f"servos' integral gain, 0: P servos); got {value!r}")
+        out["wheel_integral"] = float(value)
     return out
 
 

@@ -143,7 +143,8 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             **robot, "initial_configuration": [float(v) for v in scenario.start],
             "period": run.controller.period, "lockstep": lockstep, "lockstep.subscribers": 2,
             "lockstep.max_ticks": total_ticks, **_tracker_params(scenario),
-            **({"model": scenario.plant.get("model", "")}
+            **({"model": scenario.plant.get("model", ""),
+                "wheel_integral": scenario.plant.get("wheel_integral", 0.0)}
                if scenario.plant["type"] == "mujoco" else {})},
         # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
         # stays off /clock, whose message every tick would slow the loop.

@@ -114,6 +114,8 @@ class Case:
     #: and the MuJoCo model file (None: the robot's MJCF or URDF, or a DH robot's own URDF)
     plant: str = "kinematic"
     plant_model: str | None = None
+    #: 1/s: MuJoCo's wheel servos' integral gain (0: P servos; the scenario's ``plant:``)
+    wheel_integral: float = 0.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -166,7 +168,8 @@ def run_case_stepwise(case: Case) -> dict[str, float]:
     if case.plant == "mujoco":
         from whole_body_control.sim.mujoco_plant import MujocoPlant
 
-        plant: Plant = MujocoPlant(model, start, case.plant_model)
+        plant: Plant = MujocoPlant(model, start, case.plant_model,
+                                   wheel_integral=case.wheel_integral)
     else:
         plant = KinematicPlant(model, start)
     if case.motion is None:
@@ -608,6 +611,7 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
                               f"{scenario.plant['type']} (a scenario brings its plant)")
         options["plant"] = scenario.plant["type"]
         options["plant_model"] = scenario.plant.get("model")
+        options["wheel_integral"] = scenario.plant.get("wheel_integral", 0.0)
         robot, base = scenario.robot, scenario.runs[0].controller
         options["start"] = tuple(float(v) for v in scenario.start)
         stop = scenario.phases[0].stop
