@@ -156,8 +156,9 @@ def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
         raise ImportError('PyCapsule_Import could not import module "datetime"')
 
     monkeypatch.setattr(entry.importlib, "import_module", swallowed)
+    before = signal.getsignal(signal.SIGINT)  # (SIG_IGN where the suite runs in the background)
     assert entry.controller() == 0
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+    assert signal.getsignal(signal.SIGINT) is before  # given back
 
 
 # ----------------------------------------------------------------------------- --help (item 3)

@@ -120,8 +120,6 @@ class AckWindow:
     def __init__(self, node: Node, every: int, warn_after: float = 2.0) -> None:
         self.node, self.every, self.warn_after = node, int(every), float(warn_after)
         self._ticks = 0
-        #: Wall seconds spent waiting, over the run (for the closing log line, and tests).
-        self.waited = 0.0
 
     def tick(self) -> None:
         """Count one tick; at the window's end, wait for the acknowledgements."""
@@ -142,7 +140,6 @@ class AckWindow:
                         f"acknowledged for {held:.1f} s (a recorder starved or stopped?); "
                         "the run waits for it")
                     warned = True
-        self.waited += time.monotonic() - start
         if warned:
             self.node.get_logger().info(
                 f"lockstep goes on after {time.monotonic() - start:.1f} s")
