@@ -618,6 +618,43 @@ def test_the_planner_worker_yields_to_the_loop(model):
         gen.close()
 
 
+def test_a_busy_machine_stretches_a_plan_without_refusing_it(model, goals):
+    """The budget counts the planner's CPU time, not the wall clock: on a machine too busy to
+    give the worker time (here it is stopped, SIGSTOP, for 1.5 s while it plans) a plan that
+    needs little CPU still comes and is followed, with a budget of 1 s.  (On the wall clock
+    a loaded CI machine refused goals: the worker, nice 10 beside busy processes, got a few per
+    cent of a core.)  Ten times the budget on the wall clock still ends it: with 0.1 s the
+    stopped plan is given up."""
+    import contextlib
+    import signal
+
+    cfg = load_controller_config()
+    for budget, refused in ((1.0, False), (0.1, True)):
+        gen = ReferenceGenerator(model, cfg, background=True, budget=budget)
+        try:
+            gen.set_goal(model.fkm(goals[0]), 0.0)
+            _answer(gen, Q_START, 0.0)  # the worker started and warmed up
+            assert gen.refused is None
+            gen.set_goal(model.fkm(goals[3]), 10.0)
+            gen.reference(Q_START, 10.0)  # the job is sent
+            pid = gen._worker._process.pid
+            os.kill(pid, signal.SIGSTOP)
+            try:
+                time.sleep(1.5)
+                gen.reference(Q_START, 11.5)
+            finally:
+                with contextlib.suppress(ProcessLookupError):  # (given up: killed)
+                    os.kill(pid, signal.SIGCONT)
+            _answer(gen, Q_START, 11.5)
+            if refused:
+                assert "planning budget (0.1 s), 10 times over on the wall clock" in gen.refused
+            else:
+                assert gen.refused is None
+                assert gen.plans == 2
+        finally:
+            gen.close()
+
+
 def test_a_background_plan_over_its_budget_is_given_up_and_the_goal_refused(model, goals):
     """Issue 25 item 3: a plan that takes longer than the budget is abandoned (its worker
     killed and started again), the goal refused with the reason, the reference holding still;

@@ -116,8 +116,10 @@ def test_moves_towards_the_goal_then_halts_when_input_goes_stale(graph):
         pubs["joint_states"].publish(joints(stamp=now))
         pubs["goal_pose"].publish(pose(*p, *r, stamp=now))
 
-    wait_for(lambda: controller.mode == "moving", 10, "moving", poll=feed)
-    wait_for(lambda: any(abs(v[0]) > 1e-3 for v in received["wheel_velocities"]), 10,
+    # (60 s: on a loaded machine the plan comes late -- the worker yields to every busy
+    # process -- and nothing here is about how soon)
+    wait_for(lambda: controller.mode == "moving", 60, "moving", poll=feed)
+    wait_for(lambda: any(abs(v[0]) > 1e-3 for v in received["wheel_velocities"]), 60,
              "a non-zero command", poll=feed)
     assert all(np.all(np.isfinite(v)) for v in received["wheel_velocities"])
     # Inputs stop: within the 0.5 s timeout (plus margin) the controller halts and sends zeros.
@@ -631,7 +633,7 @@ def test_obstacles_come_as_markers_move_and_go(ros_domain):
         assert "needs equal scales" in controller.status.last_rejection
         # The tick keeps clear of them and shows them; DELETE drops the box.
         goal = WholeBody.from_yaml().fkm(np.array([0.2, 0.0, 0.0, *Q0]))
-        wait_for(lambda: controller.ticks > 3 and shown, 10, "ticks",
+        wait_for(lambda: controller.ticks > 3 and shown, 60, "ticks",  # (a loaded machine)
                  poll=lambda: _feed(executor, helper, pubs, goal=goal))
         assert len(controller.law.obstacles) == 2
         first, *kept = shown[-1].markers

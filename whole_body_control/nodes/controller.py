@@ -191,10 +191,11 @@ PARAMETERS = (
           "nearest pose and stop there)", choices=("refuse", "nearest")),
     Param("unreachable_tolerance", 1e-3, "||vec8(1 - x~)|| the nearest pose may miss a goal by "
           "before the goal counts as unreachable", low=0.0),
-    Param("planning_budget", 1.0, "s (wall clock) a new goal's plan may take in real time; "
-          "it is made beside the loop, which keeps ticking on the current plan (or holds "
-          "still), and a slower one is abandoned and the goal refused (0: no limit; lockstep "
-          "plans inside the tick and always waits)", low=0.0),
+    Param("planning_budget", 1.0, "s of the planner's CPU time a new goal's plan may take in "
+          "real time (or ten times that on the wall clock: a busy machine stretches a plan's "
+          "wall time, not its CPU time); it is made beside the loop, which keeps ticking on the "
+          "current plan (or holds still), and a slower one is abandoned and the goal refused "
+          "(0: no limit; lockstep plans inside the tick and always waits)", low=0.0),
     Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
           "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
     Param("stuck_action", "continue", "once stuck: continue (keep trying) | stop (hold still "

@@ -16,7 +16,7 @@ from whole_body_control.planning.plan import (
     plan_from_ik,
     plan_whole_body,
 )
-from whole_body_control.planning.worker import PlanJob, PlanWorker
+from whole_body_control.planning.worker import WALL_FACTOR, PlanJob, PlanWorker
 
 __all__ = ["MAX_REPLANS", "REPLAN_TOLERANCE", "STALL_ERROR", "UNREACHABLE_ERROR",
            "ReferenceGenerator"]
@@ -317,14 +317,20 @@ class ReferenceGenerator:
             self._worker = PlanWorker(self.model.config, self.config)
         job = self._job
         answered = job is not None and self._worker.poll()
-        # The time the plan took (answered), or has taken so far (the worker's start excluded).
+        # The CPU time the plan took (answered), or has taken so far, and the wall-clock time
+        # so far (the worker's start excluded from both).
+        waiting = job is not None and not answered and self._worker.ready
         spent = 0.0 if job is None else job.seconds if answered else (
-            job.elapsed() if self._worker.ready else 0.0)
-        if job is not None and 0.0 < self.budget < spent:
+            self._worker.spent(job) if waiting else 0.0)
+        wall = job.elapsed() if waiting and job is not None else 0.0
+        if job is not None and 0.0 < self.budget and (
+                self.budget < spent or WALL_FACTOR * self.budget < wall):
             self._cancel_job(kill=not answered)  # still running: killed
             self._replan = False  # given up: nothing is planned until another goal
             self.refused = (f"planning took longer than the planning budget "
-                            f"({self.budget:g} s)")
+                            f"({self.budget:g} s)" + ("" if self.budget < spent else
+                                                      f", {WALL_FACTOR:g} times over on the "
+                                                      "wall clock (a machine too busy to plan)"))
             self._following = False
             return self._holding(q)
         if job is not None and answered:

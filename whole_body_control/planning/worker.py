@@ -30,7 +30,12 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig, RobotConfig
 
-__all__ = ["NICENESS", "PlanJob", "PlanWorker", "serve"]
+__all__ = ["NICENESS", "WALL_FACTOR", "PlanJob", "PlanWorker", "serve"]
+
+#: A plan is given up when the worker has spent its budget of CPU time on it, or this many
+#: times the budget on the wall clock (a machine too busy to give the worker any time).
+WALL_FACTOR = 10.0
+_CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 #: How much lower the worker's scheduling priority is than its node's (``nice``): on a machine
 #: with fewer free cores than busy processes, a tick that is due preempts a plan being made,
@@ -55,9 +60,11 @@ class PlanJob:
         self.q_start = q_start
         self.t = t
         self.started = time.perf_counter()
+        #: The worker's CPU time (s) when the job started (None: not readable here).
+        self.cpu_started: float | None = None
         #: ``(IKResult, paths)`` (:func:`serve`) or the planner's exception, once it came.
         self.answer: tuple | BaseException | None = None
-        #: s the worker spent on it (known with the answer).
+        #: s of CPU time the worker spent on it (known with the answer).
         self.seconds = 0.0
 
     def elapsed(self) -> float:
@@ -106,8 +113,29 @@ class PlanWorker:
                       np.array(q_start, dtype=float), t, config, obstacles)
         self._job = job
         self._conn.send((job.number, job.goal, job.q_start, config, obstacles))
+        job.cpu_started = self.cpu_seconds()
         self.poll()  # a ready message waiting: the job's time counts from now
         return job
+
+    def cpu_seconds(self) -> float | None:
+        """The worker process's CPU time so far (s; Linux's /proc, 10 ms steps), or None."""
+        if self._process is None:
+            return None
+        try:
+            with open(f"/proc/{self._process.pid}/stat") as stat:
+                fields = stat.read().rpartition(")")[2].split()
+            return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS  # utime, stime
+        except (OSError, ValueError, IndexError):
+            return None
+
+    def spent(self, job: PlanJob) -> float:
+        """The CPU time the worker has spent on ``job`` so far (s); the wall-clock time where
+        the CPU time cannot be read.  A busy machine stretches the wall-clock time of a plan
+        (the worker yields to every other process), not its CPU time."""
+        now = self.cpu_seconds()
+        if now is None or job.cpu_started is None:
+            return job.elapsed()
+        return now - job.cpu_started
 
     def poll(self) -> bool:
         """Whether the current job has its answer (:attr:`PlanJob.answer`); never blocks."""
@@ -123,6 +151,7 @@ class PlanWorker:
                     self.ready = True
                     if job is not None:
                         job.started = time.perf_counter()
+                        job.cpu_started = self.cpu_seconds()
                 elif job is not None and number == job.number:
                     job.answer, job.seconds = answer, seconds
         except (EOFError, OSError):
@@ -191,7 +220,7 @@ def serve(conn: Connection) -> None:
             number, goal, q_start, config, obstacles = conn.recv()
         except (EOFError, OSError):
             return  # the node ended (or was killed: its end of the pipe closed)
-        started = time.perf_counter()
+        started = time.process_time()
         try:
             ik = solve_ik(model, goal, q_start[3:], obstacles=obstacles,
                           clearance=config.safety_distance + OBSTACLE_MARGIN)
@@ -203,6 +232,6 @@ def serve(conn: Connection) -> None:
         except Exception as exc:  # the node's tick raises it, as if it had planned itself
             answer = exc
         try:
-            conn.send((number, answer, time.perf_counter() - started))
+            conn.send((number, answer, time.process_time() - started))
         except OSError:
             return
