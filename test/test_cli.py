@@ -114,7 +114,7 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
         # Python's own start, before the entry's handler is in place: site and the venv's .pth
         # files (among them the ROS wheels' bootstrapper, which starts the interpreter a second
         # time), then the three small modules on the way to the entry.  Out of the package's
-        # reach: 0.02-0.07 s on an idle machine, 0.15 s was seen on a loaded one.
+        # reach: 0.02-0.07 s here with a test suite beside it, longer on a loaded machine.
         assert proc.returncode in (1, -signal.SIGINT), (proc.returncode, out)
         return
     assert "Traceback" not in out, out
