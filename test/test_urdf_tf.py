@@ -288,3 +288,30 @@ def test_the_built_tf2_msgs_is_the_standard_type():
     hashes = {h["type_name"]: h["hash_string"] for h in built["type_hashes"]}
     standard = get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")
     assert hashes["tf2_msgs/msg/TFMessage"] == standard
+
+
+@pytest.mark.ros
+def test_a_recorder_started_late_keeps_the_latched_tf_static(processes, tmp_path):
+    """/tf_static is sent once, latched: a recorder asked for it after the robot started still
+    records it (it reads it as a latched topic), and the bag's message is the model's static
+    frames."""
+    from ros_harness import wait_for
+
+    from whole_body_control.records.bag_io import read_metadata
+
+    processes.node("kinematic_robot")
+    wait_for(lambda: "real time" in processes.log("kinematic_robot"), 60, "the robot's start")
+    bag = tmp_path / "static"
+    recorder = processes.node("recorder", "-p", f"output:={bag}", "-p", "topics:=[/tf_static]")
+    wait_for(lambda: (bag / "metadata.yaml").exists() or "recording" in processes.log(
+        "recorder"), 60, "the recorder's start")
+    import time
+
+    time.sleep(3.0)  # discovery, and the latched message
+    assert processes.stop(recorder) == 0
+    meta = read_metadata(bag)
+    assert meta["topics"]["/tf_static"]["count"] == 1
+    (msg,) = [m for _t, m in _read_independently(bag)["/tf_static"]]
+    model = WholeBody(load_robot_config())
+    assert sorted(t.child_frame_id for t in msg.transforms) == sorted(
+        child for _parent, child, _x in static_transforms(model))

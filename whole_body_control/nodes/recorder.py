@@ -63,7 +63,8 @@ DEFAULT_TOPICS = {
 }
 #: Published once per change and latched (transient local): read the same way, so that a
 #: recorder that matched after the publication still gets the last one.
-LATCHED_TOPICS = ("planned_path", "planned_base_path", "obstacle_markers", SETTINGS_TOPIC)
+LATCHED_TOPICS = ("planned_path", "planned_base_path", "obstacle_markers", SETTINGS_TOPIC,
+                  "/tf_static", "tf_static")
 _LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
