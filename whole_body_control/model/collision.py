@@ -44,7 +44,7 @@ from whole_body_control.model.whole_body import joint_twist_t
 
 __all__ = ["BOX", "CYLINDER", "FINITE_CYLINDER", "FLOOR_ROW", "OBSTACLE_KINDS", "PLANE", "ROW",
            "SPHERE", "VELOCITY",
-           "ObstacleError", "closest_points", "distance_rows_t", "obstacle_entries",
+           "ObstacleError", "arm_part_t", "closest_points", "distance_rows_t", "obstacle_entries",
            "obstacle_rows", "obstacles_at",
            "point_distance_t", "robot_points_t", "segment_distance_t", "self_rows_t"]
 
@@ -322,18 +322,24 @@ def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
 
 
 @jit
-def _arm_part_distance_t(P: np.ndarray, JP: np.ndarray, j: int, row: np.ndarray,
-                         collision: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """``(d, n, g)``: arm part ``j`` (1 .. n + 1: the link from point ``j - 1`` to point ``j``
-    of :func:`robot_points_t`'s ``P``; n + 2: the tool) against obstacle ``row`` -- its signed
-    distance (less the link's or the tool's radius), the gradient at the closest point, and
-    that point's Jacobian along it (``n . J_p(t)``, (3 + n,))."""
-    n_pts = P.shape[0]
+def arm_part_t(n_pts: int, j: int, collision: np.ndarray) -> tuple[int, int, float]:
+    """``(i0, i1, radius)``: arm part ``j`` (1 .. n + 1: the link from point ``j - 1`` to point
+    ``j`` of :func:`robot_points_t`'s ``n_pts`` points; n + 2: the tool, a sphere at the last)
+    as the segment between two of them and its radius."""
     i0 = j - 1 if j < n_pts else n_pts - 1
     i1 = i0 + 1 if j < n_pts else n_pts - 1
+    return i0, i1, collision[2] if j < n_pts else collision[3]
+
+
+@jit
+def _arm_part_distance_t(P: np.ndarray, JP: np.ndarray, j: int, row: np.ndarray,
+                         collision: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(d, n, g)``: arm part ``j`` (:func:`arm_part_t`) against obstacle ``row`` -- its
+    signed distance (less the link's or the tool's radius), the gradient at the closest point,
+    and that point's Jacobian along it (``n . J_p(t)``, (3 + n,))."""
+    i0, i1, radius = arm_part_t(P.shape[0], j, collision)
     d, t, nrm = segment_distance_t(P[i0], P[i1], row)
-    d -= collision[2] if j < n_pts else collision[3]
-    return d, nrm, nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
+    return d - radius, nrm, nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
 
 
 @jit
@@ -432,10 +438,8 @@ def closest_points(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: 
     segments = [(np.array([q[0], q[1], 0.0]), np.array([q[0], q[1], collision[1]]),
                  collision[0], base_J, base_J)]
     for j in range(1, n_pts + 1):
-        i0 = j - 1 if j < n_pts else n_pts - 1
-        i1 = i0 + 1 if j < n_pts else n_pts - 1
-        segments.append((P[i0], P[i1], collision[2] if j < n_pts else collision[3],
-                         JP[i0], JP[i1]))
+        i0, i1, radius = arm_part_t(n_pts, j, collision)
+        segments.append((P[i0], P[i1], radius, JP[i0], JP[i1]))
     out = []
     for row in np.asarray(obstacles, dtype=float).reshape(-1, ROW):
         for part, (a, b, radius, Ja, Jb) in enumerate(segments):

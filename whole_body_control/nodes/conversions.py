@@ -358,4 +358,4 @@ def clearance_markers(pairs: Sequence[tuple[int, np.ndarray, np.ndarray, float]]
         for point in (on_robot, on_obstacle):
             m.points.append(Point(x=float(point[0]), y=float(point[1]), z=float(point[2])))
             m.colors.append(color)
-    return [Marker(action=Marker.DELETEALL), m] if pairs else [Marker(action=Marker.DELETEALL)]
+    return [Marker(action=Marker.DELETEALL), *([m] if pairs else [])]
