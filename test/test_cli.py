@@ -121,6 +121,45 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
     assert proc.returncode in (0, -signal.SIGINT), (proc.returncode, out)
 
 
+
+def _children(pid: int) -> list[int]:
+    """The processes ``pid`` started (Linux's /proc)."""
+    found: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(child) for child in (task / "children").read_text().split()]
+    return found
+
+
+@pytest.mark.parametrize("after", [0.0, 0.3])
+def test_ctrl_c_at_a_terminal_while_the_planner_starts_ends_quietly(after, ros_domain):
+    """A terminal's Ctrl-C goes to the whole process group.  Sent just after the controller's
+    start lines, it reached the planning worker too, which was still importing and printed a
+    traceback.  Now: no traceback, exit code 0, and the worker is gone with the node."""
+    proc = subprocess.Popen(command("controller"), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, stdin=subprocess.DEVNULL,
+                            start_new_session=True)  # a terminal's foreground group
+    lines: list[str] = []
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:  # its start lines: the worker has just been started
+            lines.append(line)
+            if "waiting for" in line:
+                break
+        time.sleep(after)
+        workers = _children(proc.pid)
+        assert workers, "".join(lines)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    out = "".join(lines) + out
+    assert "Traceback" not in out, out
+    assert proc.returncode == 0, (proc.returncode, out)
+    wait_for(lambda: not any(Path(f"/proc/{w}").exists() for w in workers), 10.0,
+             f"the planning worker to end with the node: {out}")
+
 def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
     """rclpy's C library, interrupted while it initialises, raises ImportError "initialization
     failed" from the KeyboardInterrupt (a CI run met it at 0.15 s): that ends quietly too, and

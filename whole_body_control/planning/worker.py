@@ -90,11 +90,15 @@ class PlanWorker:
         """Start the process (it builds the model and warms its kernels up)."""
         # A fresh interpreter on one end of a socket pair: no fork of a process with DDS
         # threads, and no re-import of the caller's main module (multiprocessing's spawn).
+        # Its own process group: a terminal's Ctrl-C (sent to the whole group) reaches only
+        # the node, which ends this process; it did reach the worker too, and one that was
+        # still importing printed a traceback.  Were the node killed, the worker leaves when
+        # its end of the socket closes.
         ours, theirs = socket.socketpair()
         self._process = subprocess.Popen(
             [sys.executable, "-m", "whole_body_control.planning.worker_main",
              str(theirs.fileno())],
-            pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
+            pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL, process_group=0)
         theirs.close()
         self._conn = Connection(ours.detach())
         self._conn.send((self.robot, self.config))
@@ -197,8 +201,8 @@ def serve(conn: Connection) -> None:
     from whole_body_control.planning.ik import OBSTACLE_MARGIN, solve_ik
     from whole_body_control.planning.plan import plan_from_ik, warm_up
 
-    # Ctrl-C reaches the whole process group: the node handles it, and its pipe closing ends
-    # this process.
+    # (The process has its own group, so a terminal's Ctrl-C does not reach it; a SIGINT sent
+    # to it alone is ignored too: the node's pipe closing ends it.)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:  # (Linux; elsewhere, or where it is not allowed, the plan competes with the loop)
         os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
@@ -214,7 +218,10 @@ def serve(conn: Connection) -> None:
         return
     model = WholeBody(robot)
     warm_up(model, config)  # compile or load the kernels, import Ruckig
-    conn.send((0, None, 0.0))  # ready
+    try:
+        conn.send((0, None, 0.0))  # ready
+    except OSError:
+        return  # the node ended while this process warmed up
     while True:
         try:
             number, goal, q_start, config, obstacles = conn.recv()
