@@ -108,6 +108,37 @@ def test_direct_planned_and_moving_references_share_the_compiled_tick():
         assert set(kernel.signatures) == before, law
 
 
+_CLOSEST_POINTS_AFTER_WARM_UP = """
+import numpy as np
+from whole_body_control.config import load_controller_config
+from whole_body_control.control import warm_up
+from whole_body_control.model import WholeBody
+from whole_body_control.model import collision
+
+model = WholeBody.from_yaml()
+warm_up(model, load_controller_config())
+kernels = (collision.robot_points_t, collision.arm_part_t, collision.segment_distance_t)
+before = [set(kernel.signatures) for kernel in kernels]
+rows = collision.obstacle_rows([
+    {"type": "cylinder", "center": [0.3, 0.0], "radius": 0.1},
+    {"type": "sphere", "center": [0.3, 0.1, 0.4], "radius": 0.05},
+    {"type": "box", "center": [0.4, 0.3, 0.2], "size": [0.2, 0.2, 0.2], "yaw": 0.3},
+    {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}])
+assert collision.closest_points(model.rest_configuration(), model.kinematics, model.collision,
+                                rows, 0.3)
+print([sorted(map(str, set(kernel.signatures) - b)) for kernel, b in zip(kernels, before)])
+"""
+
+
+def test_the_warm_up_leaves_nothing_for_the_first_clearance_markers():
+    """The controller shows the closest points to obstacles every status period; their first
+    call compiled or loaded three kernels in the tick (15-40 ms against a 10 ms period).  The
+    warm-up does that now: in a fresh process, after it, that call adds no signature."""
+    out = subprocess.run([sys.executable, "-c", _CLOSEST_POINTS_AFTER_WARM_UP],
+                         capture_output=True, text=True, timeout=600, check=True).stdout
+    assert out.strip() == "[[], [], []]", out
+
+
 def _blas_pinned_env(**changes: str) -> dict[str, str]:
     """The environment for a child run with OpenBLAS's kernels pinned on x86.
 
