@@ -250,20 +250,53 @@ def test_a_goal_behind_a_wall_is_refused_and_straight_at_it_the_qp_stops_at_the_
         assert clearance[-1] < 0.06  # it went as close as the wall let it, and stopped there
 
 
-def test_a_goal_above_a_table_is_reached_with_the_base_kept_out_from_under_it(tmp_path):
-    """A table 0.35 m high whose near edge is 0.95 m ahead, the goal above its top: the plan
+@pytest.mark.parametrize("goal", ["[1.0, 0.0, 0.33]", "[1.211, 0.262, 0.319]"])
+def test_a_goal_above_a_table_is_reached_with_the_base_kept_out_from_under_it(tmp_path, goal):
+    """A table 0.2 m high whose near edge is 0.95 m ahead, the goal above its top: the plan
     ends at a configuration clear of the table (the inverse kinematics moves the base back, the
-    arm reaches further), the goal is reached, no part comes closer than the safety distance less
-    5 mm, and the base's rim stays before the table's edge."""
+    arm reaches further), the goal itself is reached, no part comes closer than the safety
+    distance less 1 mm, and the base's rim stays before the table's edge.
+
+    The second goal, far over the table, is one the branch nearest the start posture reaches
+    only through the table: the inverse kinematics finds a clear configuration from other
+    postures (it was refused as "no configuration reaches the goal clear of the obstacles").
+    (The test's goals were out of the arm's reach until they were checked on the goal itself,
+    above a table 0.35 m high: the runs had converged on the nearest pose.)"""
     scenario = _scenario(
-        tmp_path, "[{type: box, center: [1.25, 0.0, 0.175], size: [0.6, 0.8, 0.35]}]",
-        "{position: [1.0, 0.0, 0.45], orientation: [1.0, 0.0, 0.0, 0.0]}")
+        tmp_path, "[{type: box, center: [1.25, 0.0, 0.1], size: [0.6, 0.8, 0.2]}]",
+        f"{{position: {goal}, orientation: [1.0, 0.0, 0.0, 0.0]}}")
+    model = WholeBody.from_yaml()
     for run in run_scenario(scenario):
+        assert run.trajectory.refused is None, (run.name, run.trajectory.refused)
         assert run.metrics["converged"] == 1.0, run.name
-        assert run.metrics["final_error"] < 1e-3, run.name
-        assert np.nanmin(run.trajectory.clearance) > 0.045, run.name
+        end = np.asarray(run.trajectory.q[-1])
+        assert dq.error_norm(dq.pose_error(model.fkm(end), scenario.phases[0].goal)) < 1e-3
+        assert np.nanmin(run.trajectory.clearance) > 0.049, run.name
         q = np.asarray(run.trajectory.q)
         assert np.all(q[:, 0] < 0.95 - 0.17), run.name
+
+
+def test_a_base_turning_along_a_table_keeps_the_safety_distance():
+    """The linear law, from rest, to a goal over a table 0.2 m high: at the table's edge the base
+    turned on the spot at full wheel speed, then drove off along the edge while still turning
+    towards it.  The row at its present heading let it gather speed that the acceleration limit
+    could not take off in time: it came 13 mm inside the safety distance (0.037 m).  The base's
+    rows now also hold at the headings it turns through before it can stop."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.control import make_controller
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+
+    model = WholeBody.from_yaml()
+    controller = make_controller(model, ControllerConfig(law="linear", solver="qp"))
+    assert controller.config.limit_acceleration
+    controller.obstacles = obstacle_rows([{"type": "box", "center": [1.25, 0.0, 0.1],
+                                           "size": [0.6, 0.8, 0.2]}])
+    goal = dq.dual_quaternion_from_translation_rotation(np.array([1.2453, 0.1417, 0.3942]),
+                                                         np.array([1.0, 0.0, 0.0, 0.0]))
+    traj = run_closed_loop(controller, KinematicPlant(model, model.rest_configuration()), goal,
+                           max_time=20.0, stop=StopCriterion(1e-3, 50))
+    assert np.nanmin(traj.clearance) > controller.config.safety_distance - 1e-3
 
 
 def test_a_goal_inside_an_obstacle_is_refused_and_the_robot_does_not_move(tmp_path):
@@ -344,13 +377,16 @@ def test_the_shipped_obstacle_scenario():
     the one above the table are reached, the one inside the table is refused with the robot
     still, and no part comes closer to either obstacle than the safety distance less 5 mm."""
     scenario = load_scenario("around_obstacles.yaml")
+    model = WholeBody.from_yaml()
     (run,) = run_scenario(scenario, runs=["linear"])
     traj = run.trajectory
-    assert traj.phase_converged[0] is not None
-    assert traj.phase_converged[1] is not None
+    q, phase = np.asarray(traj.q), np.asarray(traj.phase)
+    for i in (0, 1):  # converged on the goal itself (not on the nearest pose of one out of reach)
+        assert traj.phase_converged[i] is not None
+        end = q[phase == i][-1]
+        assert dq.error_norm(dq.pose_error(model.fkm(end), scenario.phases[i].goal)) < 1e-3
     assert traj.phase_converged[2] is None
     assert traj.refused is not None
-    q, phase = np.asarray(traj.q), np.asarray(traj.phase)
     last = q[phase == 2]
     np.testing.assert_allclose(last, np.broadcast_to(last[0], last.shape), atol=1e-6)
     assert np.nanmin(traj.clearance) > 0.045

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.qp import obstacle_rows, qp_solve
+from whole_body_control.control.qp import braking_turn, obstacle_rows, qp_solve
 from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import ROW
@@ -142,9 +142,13 @@ class ControlLaw:
         clearance = float("nan")
         col = self.model.config.collision
         if len(self.obstacles) or col.floor or col.self_collision:
+            base = self.model.config.base
+            turn = braking_turn(self.solver.u_prev, base.wheel_radius, base.half_wheel_separation,
+                                base.wheel_acceleration_max) if (
+                self.config.limit_acceleration and len(self.obstacles)) else 0.0
             J, lo, d = obstacle_rows(qs, self.model.kinematics, self.model.collision,
                                      self.obstacles, self.config, floor=col.floor,
-                                     self_collision=col.self_collision)
+                                     self_collision=col.self_collision, turn=turn)
             rows, clearance = (J, lo), float(d.min()) if len(d) else math.inf
         return qp_solve(M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
                         rows), clearance

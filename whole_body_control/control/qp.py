@@ -35,7 +35,8 @@ feasible, and the inequalities are never relaxed.  On the command sent,
 * for each pair of robot part and obstacle within ``obstacle_influence``, the same inequality on
   their distance ``d``: ``J_d q_dot >= -eta_d (d - safety_distance)`` (:func:`obstacle_rows`,
   the distances from :mod:`whole_body_control.model.collision`): the robot slows as it nears an
-  obstacle and stops at the safety distance.
+  obstacle and stops at the safety distance.  With the acceleration limit the base's rows also
+  hold at the headings it turns through before it can stop (:func:`braking_turn`).
 
 Where a joint moves towards a limit faster than the acceleration limit lets it slow onto the
 vector field (``eta`` above ``a_max / u_max``), the two ranges do not meet: the command then
@@ -71,7 +72,7 @@ from whole_body_control.jit import jit
 from whole_body_control.model.base import wheel_speeds_t
 from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
 
-__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "obstacle_rows",
+__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "braking_turn", "obstacle_rows",
            "qp_command_t", "qp_problem_t", "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
@@ -230,22 +231,54 @@ def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tup
 
 def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
                   config: ControllerConfig, *, floor: bool = False,
-                  self_collision: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  self_collision: bool = False, turn: float = 0.0
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
     obstacle within ``obstacle_influence``, ``J q_dot >= -obstacle_gain (d - safety_distance)``
     (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``; an obstacle that
     moves adds its own rate of the distance, ``J q_dot + rate >= ...``) -- and the distances
     (:func:`~whole_body_control.model.collision.distance_rows_t`); with ``floor`` the floor is
     one of the obstacles, with ``self_collision`` the arm's distances to its own base are rows
-    too (:func:`~whole_body_control.model.collision.self_rows_t`)."""
+    too (:func:`~whole_body_control.model.collision.self_rows_t`).
+
+    ``turn``: the heading the base will have turned through by the time it can stop (rad,
+    :func:`braking_turn`).  The base's rows then hold at the headings half and all of that
+    turn ahead too: a base that drives along an obstacle while it turns towards it cannot slow
+    faster than the acceleration limit lets it, and the row at its present heading alone let
+    it gather a speed that then carried it 13 mm into the safety distance.
+    """
     if floor:
         obstacles = np.vstack((obstacles, FLOOR_ROW[None, :]))
-    d, J, _, rate = distance_rows_t(qs, kin, collision, obstacles, config.obstacle_influence)
+    d, J, part, rate = distance_rows_t(qs, kin, collision, obstacles,
+                                       config.obstacle_influence)
+    if turn and np.any(part == 0):
+        # The base moves along its heading: a row at the heading turned by a reads the same
+        # motion with its gradient turned by -a (d' = g . e(phi + a) v = (R(-a) g) . e(phi) v).
+        base = np.flatnonzero(part == 0)
+        extra = []
+        for a in (0.5 * turn, turn):
+            c, s = np.cos(a), np.sin(a)
+            Jt = J[base].copy()
+            Jt[:, 0] = c * J[base, 0] + s * J[base, 1]
+            Jt[:, 1] = -s * J[base, 0] + c * J[base, 1]
+            extra.append(Jt)
+        J = np.vstack((J, *extra))
+        d, rate = np.concatenate((d, d[base], d[base])), np.concatenate(
+            (rate, rate[base], rate[base]))
     if self_collision:
         ds, Js, _ = self_rows_t(qs, kin, collision, config.obstacle_influence)
         d, J, rate = np.concatenate((d, ds)), np.vstack((J, Js)), np.concatenate(
             (rate, np.zeros(len(ds))))
     return J, -config.obstacle_gain * (d - config.safety_distance) - rate, d
+
+
+def braking_turn(u_prev: np.ndarray, r: float, b: float, wheel_acceleration_max: float
+                 ) -> float:
+    """The heading the base turns through, at the last command ``u_prev``'s turn rate, until
+    both wheels can be at rest at their acceleration limit (rad; ``r``, ``b``: the wheel radius
+    and half separation).  Each wheel slows on its own, so the faster one sets the time."""
+    w = 0.5 * r * (u_prev[0] - u_prev[1]) / b
+    return float(w * max(abs(u_prev[0]), abs(u_prev[1])) / wheel_acceleration_max)
 
 
 def _daqp():

@@ -33,6 +33,12 @@ _IK_EVALUATIONS = 30
 OBSTACLE_MARGIN = 0.02
 # Weight of a distance short of the clearance against the pose error (m against its log).
 _OBSTACLE_WEIGHT = 10.0
+# ||vec8(1 - x~)|| of a solution that reaches its goal (the solves end near 1e-8 or far above).
+_EXACT = 1e-6
+# Random postures screened, and the best of them solved from, when the obstacles block the
+# branch nearest the posture.
+_SEEDS = 300
+_SEED_TRIES = 8
 
 
 @dataclass(frozen=True)
@@ -96,7 +102,7 @@ def _ik_jacobian_t(q: np.ndarray, weight: float, arm0: np.ndarray,
 
 def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
              posture_weight: float = 0.05, obstacles: np.ndarray | None = None,
-             clearance: float = 0.0) -> IKResult:
+             clearance: float = 0.0, search: bool = True) -> IKResult:
     """A whole-body configuration for the end-effector pose ``x_goal`` (8,), the arm near
     ``posture`` (n,) and inside its limits less :data:`LIMIT_MARGIN`.
 
@@ -109,7 +115,11 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     effector on the goal (:func:`_base_for_arm`).
 
     With ``obstacles`` (:func:`~whole_body_control.model.collision.obstacle_rows`), a solution
-    closer than ``clearance`` to one is moved clear of it (:func:`_clear_of_obstacles`).
+    closer than ``clearance`` to one is moved clear of it (:func:`_clear_of_obstacles`).  Where
+    that misses the goal, or ends nearer an obstacle than the safety distance (``clearance``
+    less :data:`OBSTACLE_MARGIN`), though the goal is reached without the obstacles, the solve
+    starts again from other postures (:func:`_seed_postures`; with ``search``) and takes the
+    first clear solution: the branch nearest the posture may be the one the obstacles block.
     """
     from scipy.optimize import least_squares
 
@@ -154,7 +164,36 @@ def solve_ik(model: WholeBody, x_goal: np.ndarray, posture: npt.ArrayLike, *,
     if obstacles is not None and len(obstacles):
         q, least = _clear_of_obstacles(model, q, arm0, x_goal_conj, (lo, hi), obstacles,
                                        clearance)
-    return IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)), least, free_error)
+    result = IKResult(q, dq.error_norm(dq.pose_error(model.fkm(q), x_goal)), least, free_error)
+    if search and not _clear_solution(result, clearance) and free_error <= _EXACT:
+        # The branch nearest the posture is blocked: other branches, then that branch at the
+        # safety distance itself (a goal within the margin of an obstacle), before the goal
+        # counts as one no clear configuration reaches.
+        tries = [(seed, clearance) for seed in _seed_postures(model, x_goal, lo[3:], hi[3:])]
+        tries.append((arm0, clearance - OBSTACLE_MARGIN))
+        for seed, keep in tries:
+            found = solve_ik(model, x_goal, seed, posture_weight=posture_weight,
+                             obstacles=obstacles, clearance=keep, search=False)
+            if _clear_solution(found, clearance):
+                return IKResult(found.q, found.error, found.clearance, free_error)
+    return result
+
+
+def _clear_solution(result: IKResult, clearance: float) -> bool:
+    """Whether ``result`` reaches its goal and keeps the safety distance (``clearance`` less
+    :data:`OBSTACLE_MARGIN`) from every obstacle."""
+    return result.error <= _EXACT and result.clearance >= clearance - OBSTACLE_MARGIN
+
+
+def _seed_postures(model: WholeBody, x_goal: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                   ) -> list[np.ndarray]:
+    """Arm postures to start the inverse kinematics from on other branches: of
+    :data:`_SEEDS` seeded random ones within ``lo`` .. ``hi``, the :data:`_SEED_TRIES` whose
+    base placement (:func:`_base_for_arm`) misses ``x_goal`` least."""
+    arms = np.random.default_rng(0).uniform(lo, hi, (_SEEDS, len(lo)))
+    misses = [dq.error_norm(dq.pose_error(model.fkm(np.concatenate(
+        (_base_for_arm(model, x_goal, arm), arm))), x_goal)) for arm in arms]
+    return [arms[i] for i in np.argsort(misses)[:_SEED_TRIES]]
 
 
 def _least_distances(model: WholeBody, q: np.ndarray, obstacles: np.ndarray
