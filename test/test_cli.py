@@ -8,6 +8,7 @@ changed where the change was refused.
 
 from __future__ import annotations
 
+import json
 import os
 import pty
 import re
@@ -930,3 +931,41 @@ def test_a_progress_bar_shows_no_time_left_until_its_rate_means_something():
     progress.update(490)  # half done in 10 s: 10 s left
     assert "[00:10<00:10, " in str(progress)
     progress.close()
+
+
+def test_simulate_says_a_goal_is_out_of_reach_and_a_run_is_stuck(tmp_path):
+    """Issue 24 item 1, scenario runs: a goal 10 m up ran to its nearest pose and `simulate`
+    reported it converged (final 9.6e-4, the error to that pose) without a word.  Now a line says
+    the goal is out of reach and by how much, and `--json` has it (``phase0_unreachable``); the
+    thesis's original clamping, which stalls on the way back to the start (thesis 5.2.2), is
+    reported stuck."""
+    (tmp_path / "far.yaml").write_text(f"""
+name: far
+robot: {REPO / "config" / "robot.yaml"}
+start: [0.0, 0.0, 0.0, 0.0, 0.3, -1.2, -1.0, 1.0]
+phases:
+  - label: ten metres up
+    goal: {{position: [1.0, 0.5, 10.0], orientation: [1.0, 0.0, 0.0, 0.0]}}
+    stop: {{threshold: 1.0e-3, hold_ticks: 50}}
+    max_time: 20.0
+runs:
+  - {{name: nonlinear, controller: {{law: nonlinear}}}}
+""")
+    proc = run("simulate", "far.yaml", "thesis_clamping.yaml", "--json", "m.json",
+               cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    far = [line for line in lines if "out of reach" in line]
+    assert len(far) == 1 and far[0].startswith("nonlinear, ten metres up: "), lines
+    miss = float(re.search(r"misses it by ([0-9.e+-]+)", far[0]).group(1))
+    # ||vec8(1 - x~)|| of a pure translation t is |t| / 2: the tool rises well under a metre,
+    # so the nearest pose misses a goal 10 m up by about 5
+    assert 4.5 < miss < 5.5, far
+    metrics = json.loads((tmp_path / "m.json").read_text())
+    assert abs(metrics["far"]["nonlinear"]["phase0_unreachable"] - miss) < 5e-3 * miss
+    stuck = [line for line in lines if "stuck" in line]
+    assert stuck == [line for line in stuck if line.startswith("original, back to start: ")]
+    assert len(stuck) == 1, lines
+    assert "phase1_stuck_at" in metrics["thesis_clamping"]["original"]
+    assert not any("stuck" in key for run in ("modified", "none")
+                   for key in metrics["thesis_clamping"].get(run, {}))

@@ -111,7 +111,7 @@ from whole_body_control.planning import GoalTwistEstimator, ReferenceGenerator
 from whole_body_control.planning import warm_up as warm_up_planner
 from whole_body_control.records.bag_io import SETTINGS_TOPIC, settings_custom_data
 from whole_body_control.records.state_layout import state_labels, state_vector
-from whole_body_control.sim.runner import StopCriterion
+from whole_body_control.sim.runner import STUCK_TIME, StopCriterion
 from whole_body_control.sim.sensing import BasePosePredictor
 
 #: s of warm-up after which the controller says it is compiling.
@@ -196,8 +196,9 @@ PARAMETERS = (
           "wall time, not its CPU time); it is made beside the loop, which keeps ticking on the "
           "current plan (or holds still), and a slower one is abandoned and the goal refused "
           "(0: no limit; lockstep plans inside the tick and always waits)", low=0.0),
-    Param("stuck_time", 10.0, "s: once a plan has ended, an error that has not fallen by a tenth "
-          "for this long is reported (status reason 'stuck', a warning; 0: never)", low=0.0),
+    Param("stuck_time", STUCK_TIME, "s: once a plan has ended, an error that has not fallen by "
+          "a tenth for this long is reported (status reason 'stuck', a warning; 0: never)",
+          low=0.0),
     Param("stuck_action", "continue", "once stuck: continue (keep trying) | stop (hold still "
           "until another goal)", choices=("continue", "stop")),
     Param("executor", "events", "real time: events (rclpy's events executor: callbacks in "

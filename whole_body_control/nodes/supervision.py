@@ -14,7 +14,6 @@ decide; each is tested without rclpy.
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Iterable, Sequence
 
@@ -22,7 +21,7 @@ import numpy as np
 
 from whole_body_control.control.common import StepResult
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.sim.runner import HoldCounter, StopCriterion
+from whole_body_control.sim.runner import HoldCounter, ProgressWatch, StopCriterion
 
 __all__ = ["MODES", "REJECTION_WARN_TIME", "GoalSequence", "InputFreshness", "ModeStatus",
            "ProgressWatch"]
@@ -98,37 +97,6 @@ class ModeStatus:
                            "saturation_scale": f"{res.saturation_scale:.9g}",
                            "sigma_min": f"{res.sigma:.9g}", "clamped": ",".join(clamped)})
         return values
-
-
-class ProgressWatch:
-    """Whether the robot is stuck: the error to a fixed goal, once its plan has ended (the
-    reference is final), has not fallen by ``drop`` (a fraction) for ``period`` s.
-
-    ``update(t, error, final)`` each tick returns the reason while stuck, else ``""``; a new
-    goal or a reference that is not final starts the watch again.  ``period`` 0 turns it off.
-    """
-
-    def __init__(self, period: float, drop: float = 0.1) -> None:
-        self.period, self.drop = period, drop
-        self._since: float | None = None
-        self._best = math.inf
-
-    def restart(self) -> None:
-        """A new goal: watch from its first final tick."""
-        self._since, self._best = None, math.inf
-
-    def update(self, t: float, error: float, final: bool) -> str:
-        """The stuck reason at ``t`` (s) with ``error`` (``||vec8(1 - x~)||``), or ``""``."""
-        if not final or self.period <= 0.0:
-            self.restart()
-            return ""
-        if self._since is None or error < (1.0 - self.drop) * self._best:
-            self._since, self._best = t, min(error, self._best)
-            return ""
-        if t - self._since >= self.period:
-            # The same words while stuck: the status says it once (error_norm has the figure).
-            return f"stuck: the error has not fallen by {self.drop:.0%} in {self.period:g} s"
-        return ""
 
 
 class GoalSequence:

@@ -1,10 +1,11 @@
 """Closed-loop runs without ROS: :func:`run_closed_loop` steps a controller against a plant
 tick by tick, through the phases of a run, and records a :class:`Trajectory`;
-:class:`StopCriterion` and :class:`HoldCounter` say when a phase has converged (the node
-uses the same two)."""
+:class:`StopCriterion` and :class:`HoldCounter` say when a phase has converged, and
+:class:`ProgressWatch` when it is stuck (the node uses the same three)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -17,8 +18,8 @@ from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.sim.plant import Plant
 from whole_body_control.sim.sensing import BasePosePredictor, TrackerModel
 
-__all__ = ["DEFAULT_STOP", "HoldCounter", "Phase", "StopCriterion", "Trajectory",
-           "run_closed_loop"]
+__all__ = ["DEFAULT_STOP", "STUCK_TIME", "HoldCounter", "Phase", "ProgressWatch", "StopCriterion",
+           "Trajectory", "run_closed_loop"]
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,8 @@ class HoldCounter:
 
 #: The stop criterion of a run that names none (immutable, so safe as a default argument).
 DEFAULT_STOP = StopCriterion()
+#: s without progress after a plan has ended before a run is stuck (the node's ``stuck_time``).
+STUCK_TIME = 10.0
 
 
 @dataclass
@@ -114,6 +117,14 @@ class Trajectory:
     #: Why the last goal was refused (``ReferenceGenerator.refused``: no configuration reaches
     #: it clear of the obstacles, ...), or None.
     refused: str | None = None
+    #: Per phase: how far the nearest pose of a goal out of reach misses it
+    #: (``ReferenceGenerator.unreachable``, ``||vec8(1 - x~)||``; the run went to that pose), or
+    #: None for a goal in reach (and a moving one).
+    phase_unreachable: list[float | None] = field(default_factory=list)
+    #: Per phase: the time (s) from which the error had not fallen by a tenth for
+    #: :data:`STUCK_TIME` s after the plan ended (:class:`ProgressWatch`, as the node's status
+    #: says ``stuck``), or None.
+    phase_stuck: list[float | None] = field(default_factory=list)
 
     def append(self, q: np.ndarray, x_ref: np.ndarray, res: StepResult) -> None:
         """Record one tick: the configuration, the reference and the step's result."""
@@ -181,6 +192,37 @@ def _reference(phase: Phase, generator: ReferenceGenerator, q_seen: np.ndarray, 
     return ref
 
 
+class ProgressWatch:
+    """Whether the robot is stuck: the error to a fixed goal, once its plan has ended (the
+    reference is final), has not fallen by ``drop`` (a fraction) for ``period`` s.
+
+    ``update(t, error, final)`` each tick returns the reason while stuck, else ``""``; a new
+    goal or a reference that is not final starts the watch again.  ``period`` 0 turns it off.
+    """
+
+    def __init__(self, period: float, drop: float = 0.1) -> None:
+        self.period, self.drop = period, drop
+        self._since: float | None = None
+        self._best = math.inf
+
+    def restart(self) -> None:
+        """A new goal: watch from its first final tick."""
+        self._since, self._best = None, math.inf
+
+    def update(self, t: float, error: float, final: bool) -> str:
+        """The stuck reason at ``t`` (s) with ``error`` (``||vec8(1 - x~)||``), or ``""``."""
+        if not final or self.period <= 0.0:
+            self.restart()
+            return ""
+        if self._since is None or error < (1.0 - self.drop) * self._best:
+            self._since, self._best = t, min(error, self._best)
+            return ""
+        if t - self._since >= self.period:
+            # The same words while stuck: the status says it once (error_norm has the figure).
+            return f"stuck: the error has not fallen by {self.drop:.0%} in {self.period:g} s"
+        return ""
+
+
 def run_closed_loop(controller: Controller, plant: Plant,
                     goal: np.ndarray | Sequence[Phase], *, max_time: float = 60.0,
                     stop: StopCriterion | None = DEFAULT_STOP,
@@ -219,6 +261,7 @@ def run_closed_loop(controller: Controller, plant: Plant,
     for index, phase in enumerate(phases):
         hold = HoldCounter()
         converged = None
+        watch, stuck = ProgressWatch(STUCK_TIME), None
         if not callable(phase.goal):
             generator.set_goal(phase.goal, k * T)
         for _ in range(round(phase.max_time / T)):
@@ -243,12 +286,17 @@ def run_closed_loop(controller: Controller, plant: Plant,
             traj.goal_error.append(res.error_norm if ref.final or callable(phase.goal)
                                    else dq.error_norm(dq.pose_error(res.x, phase.goal)))
             traj.phase.append(index)
+            if stuck is None and not callable(phase.goal) and watch.update(
+                    t, res.error_norm, ref.final):
+                stuck = t
             plant.step(res.u_f, T)
             k += 1
             if phase.stop is not None and hold.update(phase.stop, res, ref.final):
                 converged = k
                 break
         traj.phase_converged.append(converged)
+        traj.phase_unreachable.append(None if callable(phase.goal) else generator.unreachable)
+        traj.phase_stuck.append(stuck)
         traj.refused = generator.refused
     controller.obstacles = obstacles
     traj.converged_tick = traj.phase_converged[-1] if traj.phase_converged else None

@@ -41,6 +41,7 @@ from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import (
     DEFAULT_STOP,
+    STUCK_TIME,
     Phase,
     StopCriterion,
     Trajectory,
@@ -57,6 +58,7 @@ __all__ = [
     "goal_set",
     "load_scenario",
     "rest_configuration",
+    "run_notes",
     "run_scenario",
 ]
 
@@ -478,7 +480,34 @@ def run_scenario(scenario: Scenario, *, runs: Sequence[str] | None = None) -> li
         m = metrics(traj, scenario.phases[-1].stop)
         for i, tick in enumerate(traj.phase_converged):
             m[f"phase{i}_converged_tick"] = float("nan") if tick is None else float(tick)
+        for i, (miss, stuck) in enumerate(zip(traj.phase_unreachable, traj.phase_stuck,
+                                              strict=True)):
+            if miss is not None:  # out of reach: the run went to the nearest pose
+                m[f"phase{i}_unreachable"] = float(miss)
+            if stuck is not None:
+                m[f"phase{i}_stuck_at"] = float(stuck)
         out.append(RunResult(spec.name, spec.controller, traj, m))
+    return out
+
+
+def run_notes(scenario: Scenario, results: Sequence[RunResult]) -> list[str]:
+    """One line per phase of a run whose goal was refused, out of reach or not reached for want
+    of progress (what the node's status says: ``goal refused``, ``unreachable``, ``stuck``)."""
+    out = []
+    for r in results:
+        traj = r.trajectory
+        for i, (miss, stuck) in enumerate(zip(traj.phase_unreachable, traj.phase_stuck,
+                                              strict=True)):
+            label = scenario.phases[i].label or f"phase {i}"
+            if miss is not None:
+                out.append(f"{r.name}, {label}: the goal is out of reach within the joint "
+                           f"limits (the nearest pose misses it by {miss:.3g}, "
+                           f"||vec8(1 - x~)||); the run went to that pose")
+            if stuck is not None:
+                out.append(f"{r.name}, {label}: stuck from {stuck:.1f} s (the error had not "
+                           f"fallen by a tenth in {STUCK_TIME:g} s)")
+        if traj.refused is not None:
+            out.append(f"{r.name}: goal refused: {traj.refused}")
     return out
 
 

@@ -19,6 +19,7 @@ from whole_body_control.sim.scenarios import (
     TABLE_LEGEND,
     format_table,
     load_scenario,
+    run_notes,
     run_scenario,
 )
 
@@ -56,6 +57,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows = [{"name": r.name, "metrics": r.metrics} for r in results]
         print(format_table(scenario, rows, legend=False))
         print()
+        notes = run_notes(scenario, results)
+        if notes:
+            print("\n".join(notes))
+            print()
         report[scenario.name] = {r["name"]: r["metrics"] for r in rows}
         if args.animate:
             from whole_body_control.report.animation import animate_run
