@@ -7,8 +7,10 @@ command from a halt or a shutdown is interleaved), then the fields added since, 
 that the indices above never move (plots and layouts keep working): ``goal``, the 1-based count
 of distinct goals the controller had received, i.e. which goal of a sequence the tick used;
 ``goal_error``, ||vec8(1 - x_goal* x)|| to the goal itself (``error_norm`` is to the reference,
-which a plan moves); ``final``, 1 when the reference was the goal itself (0 while a plan leads
-there); ``x_ref_0..7`` and ``xi_ref_0..7``, the reference pose and its body twist the law used.
+which a plan moves; once the plan to a goal out of reach has ended, both are to its nearest
+pose, where the robot goes); ``final``, 1 when the reference was the goal itself (0 while a
+plan leads there); ``x_ref_0..7`` and ``xi_ref_0..7``, the reference pose and its body twist
+the law used.
 
 The labels travel in the message's layout (``layout.dim[0].label``, comma-separated), and the
 readers look fields up by label, so bags recorded before a field was added still read.

@@ -89,7 +89,9 @@ class Trajectory:
     x_err: list[np.ndarray] = field(default_factory=list)
     error_norm: list[float] = field(default_factory=list)
     #: ``||vec8(1 - x_goal* x)||`` to the phase's goal; equals ``error_norm`` except while a plan
-    #: leads there (then ``error_norm`` is the error to the plan's reference).
+    #: leads there (then ``error_norm`` is the error to the plan's reference).  For a goal out of
+    #: reach, once the plan has ended, it is the error to the nearest pose the run goes to
+    #: (``phase_unreachable`` has the miss).
     goal_error: list[float] = field(default_factory=list)
     kp: list[float] = field(default_factory=list)
     V: list[float] = field(default_factory=list)
