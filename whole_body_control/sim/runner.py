@@ -288,9 +288,9 @@ def run_closed_loop(controller: Controller, plant: Plant,
             traj.goal_error.append(res.error_norm if ref.final or callable(phase.goal)
                                    else dq.error_norm(dq.pose_error(res.x, phase.goal)))
             traj.phase.append(index)
-            if stuck is None and not callable(phase.goal) and watch.update(
-                    t, res.error_norm, ref.final):
-                stuck = t
+            if stuck is None and not callable(phase.goal) and generator.refused is None and (
+                    watch.update(t, res.error_norm, ref.final)):
+                stuck = t  # (a refused goal holds the robot still: that is no stall)
             plant.step(res.u_f, T)
             k += 1
             if phase.stop is not None and hold.update(phase.stop, res, ref.final):

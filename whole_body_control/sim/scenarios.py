@@ -498,7 +498,7 @@ def run_notes(scenario: Scenario, results: Sequence[RunResult]) -> list[str]:
         traj = r.trajectory
         for i, (miss, stuck) in enumerate(zip(traj.phase_unreachable, traj.phase_stuck,
                                               strict=True)):
-            label = scenario.phases[i].label or f"phase {i}"
+            label = (scenario.phases[i].label if i < len(scenario.phases) else "") or f"phase {i}"
             if miss is not None:
                 out.append(f"{r.name}, {label}: the goal is out of reach within the joint "
                            f"limits (the nearest pose misses it by {miss:.3g}, "
