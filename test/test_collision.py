@@ -360,16 +360,19 @@ def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):
     plan's arm motion is not checked against obstacles, and where it swings near the pillar the
     QP holds the nonlinear law at the safety distance.  Which configuration the inverse
     kinematics picks there depends on rounding: with OpenBLAS's AVX-512 kernels the nonlinear
-    law stalls 0.066 short, with its Haswell kernels it reaches the goal.  bench/constraints.py
+    law stalls short (0.020, ||vec8(1 - x~)||), with its Haswell kernels it reaches the goal.  bench/constraints.py
     measures a seeded set (docs/constraints.md)."""
     obstacles = "[{type: cylinder, center: [0.8, 0.0], radius: 0.15}]"
+    model = WholeBody.from_yaml()
     for goal in ("[1.46, -0.02, 0.36]", "[1.54, -0.04, 0.35]", "[1.25, -0.12, 0.37]"):
         scenario = _scenario(tmp_path, obstacles,
                              f"{{position: {goal}, orientation: [1.0, 0.0, 0.0, 0.0]}}")
         for run in run_scenario(scenario):
             assert np.nanmin(run.trajectory.clearance) > 0.045, (goal, run.name)
             if goal != "[1.25, -0.12, 0.37]" or run.name == "linear":
-                assert run.metrics["final_error"] < 1e-3, (goal, run.name)
+                end = np.asarray(run.trajectory.q[-1])  # the goal itself
+                error = dq.error_norm(dq.pose_error(model.fkm(end), scenario.phases[0].goal))
+                assert error < 1e-3, (goal, run.name, error)
 
 
 def test_the_shipped_obstacle_scenario():
