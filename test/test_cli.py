@@ -956,7 +956,8 @@ runs:
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     far = [line for line in lines if "out of reach" in line]
-    assert len(far) == 1 and far[0].startswith("nonlinear, ten metres up: "), lines
+    assert len(far) == 1, lines
+    assert far[0].startswith("nonlinear, ten metres up: "), far
     miss = float(re.search(r"misses it by ([0-9.e+-]+)", far[0]).group(1))
     # ||vec8(1 - x~)|| of a pure translation t is |t| / 2: the tool rises well under a metre,
     # so the nearest pose misses a goal 10 m up by about 5

@@ -360,8 +360,8 @@ def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):
     plan's arm motion is not checked against obstacles, and where it swings near the pillar the
     QP holds the nonlinear law at the safety distance.  Which configuration the inverse
     kinematics picks there depends on rounding: with OpenBLAS's AVX-512 kernels the nonlinear
-    law stalls short (0.020, ||vec8(1 - x~)||), with its Haswell kernels it reaches the goal.  bench/constraints.py
-    measures a seeded set (docs/constraints.md)."""
+    law stalls short (0.020, ||vec8(1 - x~)||), with its Haswell kernels it reaches the goal.
+    bench/constraints.py measures a seeded set (docs/constraints.md)."""
     obstacles = "[{type: cylinder, center: [0.8, 0.0], radius: 0.15}]"
     model = WholeBody.from_yaml()
     for goal in ("[1.46, -0.02, 0.36]", "[1.54, -0.04, 0.35]", "[1.25, -0.12, 0.37]"):
