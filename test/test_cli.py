@@ -122,7 +122,6 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
     assert proc.returncode in (0, -signal.SIGINT), (proc.returncode, out)
 
 
-
 def _children(pid: int) -> list[int]:
     """The processes ``pid`` started (Linux's /proc)."""
     found: list[int] = []
@@ -160,6 +159,7 @@ def test_ctrl_c_at_a_terminal_while_the_planner_starts_ends_quietly(after, ros_d
     assert proc.returncode == 0, (proc.returncode, out)
     wait_for(lambda: not any(Path(f"/proc/{w}").exists() for w in workers), 10.0,
              f"the planning worker to end with the node: {out}")
+
 
 def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
     """rclpy's C library, interrupted while it initialises, raises ImportError "initialization
@@ -937,8 +937,8 @@ def test_simulate_says_a_goal_is_out_of_reach_and_a_run_is_stuck(tmp_path):
     """Issue 24 item 1, scenario runs: a goal 10 m up ran to its nearest pose and `simulate`
     reported it converged (final 9.6e-4, the error to that pose) without a word.  Now a line says
     the goal is out of reach and by how much, and `--json` has it (``phase0_unreachable``); the
-    thesis's original clamping, which stalls on the way back to the start (thesis 5.2.2), is
-    reported stuck."""
+    thesis's original clamping, which stalls on the way back to the start (thesis 5.2.3.1,
+    thesis_clamping.yaml), is reported stuck."""
     (tmp_path / "far.yaml").write_text(f"""
 name: far
 robot: {REPO / "config" / "robot.yaml"}
@@ -968,5 +968,4 @@ runs:
     assert stuck == [line for line in stuck if line.startswith("original, back to start: ")]
     assert len(stuck) == 1, lines
     assert "phase1_stuck_at" in metrics["thesis_clamping"]["original"]
-    assert not any("stuck" in key for run in ("modified", "none")
-                   for key in metrics["thesis_clamping"].get(run, {}))
+    assert not any("stuck" in key for key in metrics["thesis_clamping"]["modified"])
