@@ -29,7 +29,7 @@ import numpy as np
 from whole_body_control import ControllerConfig, WholeBody
 from whole_body_control.control import make_controller
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import distance_rows_t, obstacle_rows
+from whole_body_control.model.collision import ROW, distance_rows_t, obstacle_rows
 from whole_body_control.planning.ik import _base_for_arm  # the base under the goal
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import StopCriterion, run_closed_loop
@@ -63,7 +63,7 @@ def in_reach(model: WholeBody, goal: np.ndarray, obstacles: np.ndarray | None = 
     search judges which goals a layout's reached count is out of."""
     from scipy.optimize import least_squares
 
-    rows = np.zeros((0, 11)) if obstacles is None else obstacles
+    rows = np.zeros((0, ROW)) if obstacles is None else obstacles
 
     def distances(q: np.ndarray) -> np.ndarray:  # the robot's least distance to each obstacle
         return np.array([np.min(distance_rows_t(q, model.kinematics, model.collision,

@@ -69,7 +69,7 @@ from whole_body_control.control.solver import (
     task_sigma_t,
 )
 from whole_body_control.jit import jit
-from whole_body_control.model.base import wheel_speeds_t
+from whole_body_control.model.base import body_speeds_t, wheel_speeds_t
 from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
 
 __all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "braking_turn", "obstacle_rows",
@@ -277,7 +277,7 @@ def braking_turn(u_prev: np.ndarray, r: float, b: float, wheel_acceleration_max:
     """The heading the base turns through, at the last command ``u_prev``'s turn rate, until
     both wheels can be at rest at their acceleration limit (rad; ``r``, ``b``: the wheel radius
     and half separation).  Each wheel slows on its own, so the faster one sets the time."""
-    w = 0.5 * r * (u_prev[0] - u_prev[1]) / b
+    _, w = body_speeds_t(float(u_prev[0]), float(u_prev[1]), r, b)
     return float(w * max(abs(u_prev[0]), abs(u_prev[1])) / wheel_acceleration_max)
 
 
