@@ -693,3 +693,76 @@ def test_display_paths_are_the_plan_sampled(model, goals):
                                   [plan.sample(s)[0][:3] for s in times])
     np.testing.assert_allclose(plan.end_effector_path(step),
                                [model.fkm(plan.sample(s)[0]) for s in times], atol=1e-15)
+
+
+def _stretch_like():
+    from whole_body_control import WholeBody, load_robot_config
+    from whole_body_control.config import default_config_dir
+
+    return WholeBody(load_robot_config(default_config_dir() / "robots" / "stretch_like.yaml"))
+
+
+@pytest.mark.parametrize(("kind", "radius"), [("line", 0.0), ("circle", 0.5), ("circle", -1.0)])
+def test_the_following_posture_moves_rigidly_with_the_goal_and_the_base_along_its_heading(
+        kind, radius):
+    """The posture the laws are pulled to while a goal moves (planning/following.py): checked
+    against the goal's own motion, not the formulas that made it.  Carried along for 2 s with
+    the arm still, its end effector is where the goal is then (to 1e-9), and its base point
+    moves along its heading (finite differences of the carried base)."""
+    from whole_body_control.planning.following import FollowingPosture
+
+    model = _stretch_like()
+    q0 = model.rest_configuration()
+    motion = GoalMotion(kind, dq.mult(dq.dual_quaternion_from_translation_rotation(
+        np.array([0.3, 0.0, 0.0]), np.array([1.0, 0, 0, 0])), model.fkm(q0)), 0.15, 0.4,
+        radius or 0.5)
+    posture = FollowingPosture(model)
+    refs = [posture.attach(motion.reference(k * 0.01), q0, k * 0.01) for k in range(400)]
+    ref = refs[-1]
+    q, u = ref.q_ref, ref.u_ref
+    t = 399 * 0.01
+    assert np.all(q[3:] >= model.q_min)
+    assert np.all(q[3:] <= model.q_max)
+    assert dq.error_norm(dq.pose_error(model.fkm(q), motion.pose(t))) < 1e-9
+    np.testing.assert_array_equal(u[2:], 0.0)  # the arm still
+    # The base a little later: the arm as it is, the base where the goal's motion carries the
+    # whole robot (the rigid transform from the goal's pose now to its pose then).
+    h = 1e-4
+    base_now = dq.dual_quaternion_from_translation_rotation(np.array([q[0], q[1], 0.0]),
+                                                            np.array([1.0, 0, 0, 0]))
+
+    def base_at(s: float) -> np.ndarray:
+        carry = dq.mult(motion.pose(s), dq.conj(motion.pose(t)))
+        return dq.translation(dq.mult(carry, base_now))[:2]
+
+    velocity = (base_at(t + h) - base_at(t - h)) / (2 * h)
+    heading = np.array([math.cos(q[2]), math.sin(q[2])])
+    sideways = np.array([-heading[1], heading[0]])
+    assert abs(velocity @ sideways) < 1e-6, velocity
+    assert velocity @ heading == pytest.approx(u[0], abs=1e-6)
+    assert u[1] == pytest.approx(0.0 if kind == "line" else 0.15 / radius, abs=1e-9)
+    # Fixed goals and a goal climbing (not a planar motion) are left as they are.
+    assert posture.attach(Reference(model.fkm(q0)), q0, 0.0).q_ref is None
+    up = Reference(model.fkm(q0), np.array([0, 0, 0, 0, 0, 0, 0, 0.1]))
+    assert FollowingPosture(model).attach(up, q0, 0.0).q_ref is None
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_a_stretch_like_robot_tracks_a_line_without_its_heading_drifting(law):
+    """Issue 22: the Stretch-like robot's arm reaches sideways.  Tracking a line at 0.15 m/s, the
+    nonlinear law's minimum-norm redundancy let its heading drift until the telescoping arm met
+    its 0.5 m limit (0.9 from 15 s on); pulled to the rigid-following posture it stays below
+    1e-3, and the telescoping arm near where it started."""
+    model = _stretch_like()
+    q0 = model.rest_configuration()
+    start = dq.mult(dq.dual_quaternion_from_translation_rotation(np.array([0.3, 0.0, 0.0]),
+                                                                 np.array([1.0, 0, 0, 0])),
+                    model.fkm(q0))
+    motion = GoalMotion("line", start, 0.15)
+    cfg = load_controller_config().replace(law=law)
+    traj = run_closed_loop(make_controller(model, cfg), KinematicPlant(model, q0),
+                           [Phase(motion.reference, stop=None, max_time=30.0)])
+    e = np.asarray(traj.error_norm)
+    assert e[1500:].max() < 1e-3, f"largest error from 15 s on: {e[1500:].max():.2e}"
+    arm = np.asarray(traj.q)[:, 4]
+    assert np.abs(arm - q0[4]).max() < 0.1, (arm.min(), arm.max())

@@ -25,7 +25,8 @@ twist and twist rate (for the laws' feed-forward), and its configuration and fea
 solver's null-space motion), then, once the plan has run out, the goal with the plan's final
 configuration (plain regulation near the goal).  A moving goal (with a twist) is tracked
 directly: its pose extrapolated along its twist (``references.py``; goal motions and the
-goal-twist estimate in ``motions.py``).  No rclpy: the node, the pure runner and
+goal-twist estimate in ``motions.py``), with the posture from which the whole robot follows
+it rigidly as the null-space pull (``following.py``).  No rclpy: the node, the pure runner and
 ``replay --verify`` use the same object, so they agree tick for tick.
 """
 

@@ -10,6 +10,7 @@ from whole_body_control.control.common import ZERO_TWIST, Reference
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import ROW, point_distance_t
 from whole_body_control.model.whole_body import WholeBody
+from whole_body_control.planning.following import FollowingPosture
 from whole_body_control.planning.plan import (
     PlanState,
     WholeBodyPlan,
@@ -91,6 +92,9 @@ class ReferenceGenerator:
         self.replans = 0
         self._stall_since: float | None = None
         self._stall_best = np.inf
+        #: The posture from which the robot follows a moving goal rigidly (the null-space
+        #: pull while one is tracked, :mod:`.following`); continued across the goal's samples.
+        self.following = FollowingPosture(model)
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """New settings; a change of reference mode or of the plan's limits plans anew."""
@@ -103,6 +107,7 @@ class ReferenceGenerator:
         self._replan = True
         self._following = False
         self._hold = None
+        self.following.reset()
         self._cancel_job()  # asked for before the robot stopped
 
     def stopped(self) -> None:
@@ -178,6 +183,7 @@ class ReferenceGenerator:
             self._hold = None
             self._cancel_job()
         else:
+            self.following.reset()
             self._replan = True
         return True
 
@@ -194,7 +200,7 @@ class ReferenceGenerator:
             # A moving goal: extrapolate the last sample along its body twist to now.
             dt = t - self._goal_time
             x = dq.mult(self.goal, dq.twist_motion(self._twist, dt))
-            return Reference(x, self._twist)
+            return self.following.attach(Reference(x, self._twist), q, t)
         if self.config.reference == "direct" or self.model.config.base.fixed:
             if self._static is None:
                 self._static = Reference(self.goal)

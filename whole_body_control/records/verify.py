@@ -219,8 +219,8 @@ def _recompute(path: str | Path, run: _RecordedRun, law: Any, generator: Referen
         q = np.concatenate((run.bases[stamp], run.arms[stamp]))
         if obstacles is not None:  # where the controller had them (from its first tick on)
             law.obstacles = generator.obstacles = obstacles.rows_at(t)
-        if moving is not None:
-            reference = moving
+        if moving is not None:  # with the posture the node followed it from
+            reference = generator.following.attach(moving, q, t)
         else:
             generator.set_goal(_goal_of_tick(run, distinct, goal_index, t_rec), t)
             reference = generator.reference(q, t)

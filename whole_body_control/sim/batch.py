@@ -34,6 +34,7 @@ from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 from whole_body_control.planning import ReferenceGenerator
+from whole_body_control.planning.following import FollowingPosture
 from whole_body_control.sim.metrics import (
     SUMMARY,
     TRACKING_FROM,
@@ -90,7 +91,9 @@ def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndar
     reference mode, or a moving goal ``t -> Reference``, as ``run_closed_loop`` makes them."""
     T = config.period
     if callable(goal):
-        return References.of([goal(k * T) for k in range(ticks)], model.dof)
+        posture = FollowingPosture(model)  # it depends on the start only: sampled in advance
+        return References.of([posture.attach(goal(k * T), start, k * T) for k in range(ticks)],
+                             model.dof)
     generator = ReferenceGenerator(model, config)
     generator.set_goal(goal, 0.0)
     first = generator.reference(start, 0.0)  # makes the plan, if the mode plans

@@ -184,7 +184,7 @@ def _reference(phase: Phase, generator: ReferenceGenerator, q_seen: np.ndarray, 
     """A phase's reference at ``t``: its moving goal's, or the generator's (a new plan is
     recorded in ``traj``)."""
     if callable(phase.goal):
-        return phase.goal(t)
+        return generator.following.attach(phase.goal(t), q_seen, t)
     plans = generator.plans
     ref = generator.reference(q_seen, t)
     if generator.plans != plans and generator.plan is not None:
@@ -266,6 +266,7 @@ def run_closed_loop(controller: Controller, plant: Plant,
         watch, stuck = ProgressWatch(STUCK_TIME), None
         if not callable(phase.goal):
             generator.set_goal(phase.goal, k * T)
+        generator.following.reset()  # a moving phase's posture starts from where the robot is
         for _ in range(round(phase.max_time / T)):
             t = k * T
             q = plant.q.copy()
