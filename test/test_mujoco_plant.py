@@ -112,7 +112,9 @@ def test_a_plant_that_cannot_be_built_is_named(tmp_path):
 
 
 @pytest.mark.parametrize(("plant", "message"), [
-    ("{type: mujoco, wheel_integral: 20}", None),
+    ("{type: mujoco, wheel_integral: 5}", None),
+    ("{type: mujoco, wheel_integral: 0}", None),
+    ("{type: mujoco}", None),  # the documented default: PI, 20 1/s
     ("{type: mujoco, wheel_integral: -1}", r"plant.wheel_integral must be a number >= 0"),
     ("{type: kinematic, wheel_integral: 5}", r"only a mujoco plant has wheel servos"),
     ("{type: mujoco, wheel_integrl: 5}", r"unknown key 'wheel_integrl'; allowed: type, model, "
@@ -120,7 +122,8 @@ def test_a_plant_that_cannot_be_built_is_named(tmp_path):
 ])
 def test_a_scenario_chooses_pi_wheel_servos(tmp_path, plant, message):
     """``plant: {wheel_integral: K}`` reaches the scenario's plant (and so simulate, study and
-    experiment's mujoco_robot); a bad value or a misspelt key is one line naming it."""
+    experiment's mujoco_robot), 0 the P servos (the default is PI); a bad value or a misspelt
+    key is one line naming it."""
     path = tmp_path / "pi.yaml"
     path.write_text((default_config_dir() / "scenarios" / "stretch_like_physics.yaml")
                     .read_text().replace("plant: {type: mujoco}", f"plant: {plant}")
@@ -130,14 +133,15 @@ def test_a_scenario_chooses_pi_wheel_servos(tmp_path, plant, message):
             load_scenario(path)
         return
     scenario = load_scenario(path)
-    assert scenario.make_plant().wheel_integral == 20.0
+    wanted = float(plant.split(": ")[-1].rstrip("}")) if "integral" in plant else 20.0
+    assert scenario.make_plant().wheel_integral == wanted
     from whole_body_control.tools.experiment import node_params
 
     (run,) = scenario.runs[:1]
     params = node_params(scenario, run, lockstep=True, bag=tmp_path / "bag",
                          goals_file=tmp_path / "goals.yaml", topics=None, max_time=None,
                          obstacles_file=None)
-    assert params["mujoco_robot"]["wheel_integral"] == 20.0
+    assert params["mujoco_robot"]["wheel_integral"] == wanted
 
 
 def test_study_runs_a_mujoco_scenario_and_refuses_a_plant_it_does_not_bring(tmp_path, capsys):

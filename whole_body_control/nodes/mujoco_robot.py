@@ -22,6 +22,7 @@ from whole_body_control.nodes.kinematic_robot import PARAMETERS as KINEMATIC_PAR
 from whole_body_control.nodes.kinematic_robot import SPEC as KINEMATIC_SPEC
 from whole_body_control.nodes.kinematic_robot import KinematicRobotNode
 from whole_body_control.nodes.lifecycle import run_node
+from whole_body_control.sim.mujoco_plant import WHEEL_INTEGRAL
 
 __all__ = ["PARAMETERS", "SPEC", "MujocoRobotNode", "main"]
 
@@ -29,8 +30,9 @@ PARAMETERS = (
     *KINEMATIC_PARAMETERS,
     Param("model", "", "MJCF file of the robot (empty: its description, MJCF or URDF)",
           read_only=True),
-    Param("wheel_integral", 0.0, "1/s: the wheel servos' integral gain, as a motor driver's "
-                                 "PI loop (0: the velocity actuators' P servos)",
+    Param("wheel_integral", WHEEL_INTEGRAL, "1/s: the wheel servos' integral gain, as a "
+                                            "motor driver's PI loop (0: the velocity "
+                                            "actuators' P servos)",
           read_only=True, low=0.0),
 )
 

@@ -49,12 +49,16 @@ from whole_body_control.model.base import body_speeds_t
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.sim.sensing import unicycle_step_t
 
-__all__ = ["ARMATURE", "JOINT_SERVO_GAIN", "WHEEL_SERVO_GAIN", "MujocoPlant"]
+__all__ = ["ARMATURE", "JOINT_SERVO_GAIN", "WHEEL_INTEGRAL", "WHEEL_SERVO_GAIN", "MujocoPlant"]
 
 #: Velocity-servo gains added where the file has no actuator: N m s/rad on the wheels, N s/m or
 #: N m s/rad on the arm's joints.
 WHEEL_SERVO_GAIN = 20.0
 JOINT_SERVO_GAIN = 50.0
+#: 1/s: the wheel servos' integral gain (``wheel_integral``), as a motor driver's PI speed loop
+#: has one.  A P servo alone lags its command under a load (kv 20: 0.07 rad/s per wheel on
+#: tiago_like's 0.3 rad/s circle, a 9e-2 tracking error); 0 gives that P servo.
+WHEEL_INTEGRAL = 20.0
 #: Rotor inertia (kg m^2, or kg on a prismatic joint) given to a driven joint whose file has
 #: none: a geared motor's reflected inertia, of the order of a small robot's wheel drives.
 ARMATURE = 0.05
@@ -179,7 +183,7 @@ class MujocoPlant:
     def __init__(self, model: WholeBody, q0: npt.ArrayLike, mjcf: str | Path | None = None,
                  settle: float = 0.2, *, wheel_gain: float = WHEEL_SERVO_GAIN,
                  force_limit: float | None = None, track_forces: bool = False,
-                 wheel_integral: float = 0.0) -> None:
+                 wheel_integral: float = WHEEL_INTEGRAL) -> None:
         mj = _mujoco()
         self.model = model
         cfg = model.config

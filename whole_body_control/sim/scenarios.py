@@ -38,6 +38,7 @@ from whole_body_control.model.collision import ROW, ObstacleError, obstacle_rows
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import MOTIONS, GoalMotion
 from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+from whole_body_control.sim.mujoco_plant import WHEEL_INTEGRAL
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import (
     DEFAULT_STOP,
@@ -126,7 +127,8 @@ class Scenario:
     sensing: Mapping[str, Any] | None = None
     #: ``plant:`` of the file: ``{"type": "kinematic"}`` (the default) or ``{"type": "mujoco",
     #: "model": FILE, "wheel_integral": K}`` (MuJoCo physics; ``model`` absolute, None: the
-    #: robot's MJCF description; ``wheel_integral`` 1/s, PI wheel servos, default 0: P)
+    #: robot's MJCF description; ``wheel_integral`` 1/s, the PI wheel servos' integral gain,
+    #: default :data:`~whole_body_control.sim.mujoco_plant.WHEEL_INTEGRAL`, 0: P servos)
     plant: Mapping[str, Any] = field(default_factory=lambda: {"type": "kinematic"})
     #: ``obstacles:`` of the file, as :func:`~whole_body_control.model.collision.obstacle_rows`
     #: gives them (k, 8): what the QP solve keeps clear of (docs/constraints.md)
@@ -138,7 +140,7 @@ class Scenario:
             from whole_body_control.sim.mujoco_plant import MujocoPlant
 
             return MujocoPlant(self.model(), self.start, self.plant.get("model"),
-                               wheel_integral=self.plant.get("wheel_integral", 0.0))
+                               wheel_integral=self.plant.get("wheel_integral", WHEEL_INTEGRAL))
         return KinematicPlant(self.model(), self.start)
 
     def model(self) -> WholeBody:

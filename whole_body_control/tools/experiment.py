@@ -56,6 +56,7 @@ from whole_body_control.records.bag_io import (
 from whole_body_control.records.verify import verify_bag
 from whole_body_control.report.analysis import write_report
 from whole_body_control.sim.metrics import REAL_ROBOT_CRITERION, metrics
+from whole_body_control.sim.mujoco_plant import WHEEL_INTEGRAL
 from whole_body_control.sim.runner import StopCriterion, Trajectory
 from whole_body_control.sim.scenarios import (
     TABLE_LEGEND,
@@ -144,7 +145,7 @@ def node_params(scenario: Scenario, run: RunSpec, *, lockstep: bool, bag: Path,
             "period": run.controller.period, "lockstep": lockstep, "lockstep.subscribers": 2,
             "lockstep.max_ticks": total_ticks, **_tracker_params(scenario),
             **({"model": scenario.plant.get("model", ""),
-                "wheel_integral": scenario.plant.get("wheel_integral", 0.0)}
+                "wheel_integral": scenario.plant.get("wheel_integral", WHEEL_INTEGRAL)}
                if scenario.plant["type"] == "mujoco" else {})},
         # A moving goal moves on the experiment's clock (sim time in lockstep); a fixed one
         # stays off /clock, whose message every tick would slow the loop.

@@ -61,6 +61,7 @@ from whole_body_control.planning import GoalMotion
 from whole_body_control.report.analysis import save_figure
 from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.metrics import metrics
+from whole_body_control.sim.mujoco_plant import WHEEL_INTEGRAL
 from whole_body_control.sim.plant import KinematicPlant, Plant
 from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
 from whole_body_control.sim.scenarios import (
@@ -115,7 +116,7 @@ class Case:
     plant: str = "kinematic"
     plant_model: str | None = None
     #: 1/s: MuJoCo's wheel servos' integral gain (0: P servos; the scenario's ``plant:``)
-    wheel_integral: float = 0.0
+    wheel_integral: float = WHEEL_INTEGRAL
 
 
 @functools.lru_cache(maxsize=8)
@@ -611,7 +612,7 @@ def build_cases(args: argparse.Namespace) -> tuple[list[Case], str]:
                               f"{scenario.plant['type']} (a scenario brings its plant)")
         options["plant"] = scenario.plant["type"]
         options["plant_model"] = scenario.plant.get("model")
-        options["wheel_integral"] = scenario.plant.get("wheel_integral", 0.0)
+        options["wheel_integral"] = scenario.plant.get("wheel_integral", WHEEL_INTEGRAL)
         robot, base = scenario.robot, scenario.runs[0].controller
         options["start"] = tuple(float(v) for v in scenario.start)
         stop = scenario.phases[0].stop
