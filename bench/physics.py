@@ -1,11 +1,15 @@
 """``python bench/physics.py [--goals N]``: what MuJoCo physics does to the controller, the
 tables of docs/physics.md (issue 22 item 3).
 
-    servo ...      the default robot's wheel servos: stiffness, a force range, the acceleration
-                   limits on and off, a planned and a direct (thesis) reference; seconds to
-                   converge, the peak wheel torque and how long the servos sat at their range
+    servo ...      the default robot's wheel servos: stiffness, P or PI, a force range, the
+                   acceleration limits on and off, a planned and a direct (thesis)
+                   reference; seconds to converge, the peak wheel torque and how long the
+                   servos sat at their range
     slip ...       per robot, the first N any-heading goals (seed 2026): how far wheel odometry
                    ends from the true pose (m, rad), per metre driven
+    run-away ...   a stiff wheel servo (kv 200) under MuJoCo's explicit Euler integrator against
+                   the plant's implicit-fast one, with and without a force range and the
+                   acceleration limits
     tracking ...   per robot, a line and a circle at 0.05 and 0.15 m/s from 0.3 m ahead (the
                    goals of docs/reaching_and_tracking.md): the largest error from 15 s to 30 s,
                    on the kinematic plant and in physics
@@ -27,7 +31,7 @@ from whole_body_control import ControllerConfig, WholeBody, load_robot_config
 from whole_body_control.config import default_config_dir
 from whole_body_control.control import make_controller
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.sim.mujoco_plant import WHEEL_SERVO_GAIN, MujocoPlant
+from whole_body_control.sim.mujoco_plant import WHEEL_INTEGRAL, WHEEL_SERVO_GAIN, MujocoPlant
 from whole_body_control.sim.runner import run_closed_loop
 from whole_body_control.sim.scenarios import goal_set, rest_configuration
 
@@ -41,29 +45,70 @@ def _model(file: str | None) -> WholeBody:
 
 
 def servo_table() -> list[str]:
-    """The default robot to its first seeded goal ahead, on servos of each kind."""
+    """The default robot to its first seeded goal ahead, on wheel servos of each kind."""
     model = _model(None)
     start = rest_configuration(model)
     goal = model.fkm(goal_set(model, start, "ahead", 1, seed=2026)[0])
-    rows = ["| wheel servo | force range [N m] | reference | acceleration limits | converged "
-            "[s] | peak wheel torque [N m] | at the force range [% of the physics steps] |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| wheel servo | integral [1/s] | force range [N m] | reference | acceleration limits "
+            "| converged [s] | peak wheel torque [N m] | at the force range [% of the physics "
+            "steps] |", "|---|---|---|---|---|---|---|---|"]
     for gain, force in ((WHEEL_SERVO_GAIN, None), (200.0, None), (200.0, 1.0)):
-        for reference in ("direct", "planned"):
-            for limits in (False, True):
-                config = ControllerConfig(reference=reference, limit_acceleration=limits)
-                plant = MujocoPlant(model, start, wheel_gain=gain, force_limit=force,
-                                    track_forces=True)
-                traj = run_closed_loop(make_controller(model, config), plant, goal,
-                                       max_time=30.0)
-                done = traj.converged_tick
-                at_range = 100 * plant.steps_at_force_range / plant.steps
-                rows.append(
-                    f"| kv {gain:g} | {'none' if force is None else f'{force:g}'} | "
-                    f"{reference} | {'on' if limits else 'off'} | "
-                    f"{'not in 30' if done is None else f'{done * 0.01:.2f}'} | "
-                    f"{plant.peak_force[:2].max():.2f} | "
-                    f"{'—' if force is None else f'{at_range:.1f}'} |")
+        for integral in (0.0, WHEEL_INTEGRAL):
+            for reference in ("direct", "planned"):
+                for limits in (False, True):
+                    config = ControllerConfig(reference=reference, limit_acceleration=limits)
+                    plant = MujocoPlant(model, start, wheel_gain=gain, force_limit=force,
+                                        track_forces=True, wheel_integral=integral)
+                    traj = run_closed_loop(make_controller(model, config), plant, goal,
+                                           max_time=30.0)
+                    done = traj.converged_tick
+                    at_range = 100 * plant.steps_at_force_range / plant.steps
+                    rows.append(
+                        f"| kv {gain:g} | {integral:g} | "
+                        f"{'none' if force is None else f'{force:g}'} | "
+                        f"{reference} | {'on' if limits else 'off'} | "
+                        f"{'not in 30' if done is None else f'{done * 0.01:.2f}'} | "
+                        f"{plant.peak_force[:2].max():.2f} | "
+                        f"{'—' if force is None else f'{at_range:.1f}'} |")
+    return rows
+
+
+def runaway_table() -> list[str]:
+    """The run-away of a stiff wheel servo: kv 200 on the default robot's wheels with MuJoCo's
+    explicit Euler integrator (the plant uses implicit-fast), with and without a force range and
+    the acceleration limits, a direct (the first command jumps) and a planned reference."""
+    import mujoco
+
+    model = _model(None)
+    start = rest_configuration(model)
+    goal = model.fkm(goal_set(model, start, "ahead", 1, seed=2026)[0])
+    # MuJoCo's warning (a simulation that diverged) is counted below, not written to a
+    # MUJOCO_LOG.TXT in the working directory.
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda _message: None)
+    rows = ["| integrator | force range [N m] | reference | acceleration limits | converged [s] "
+            "| peak wheel torque [N m] | diverged (MuJoCo reset it) [times] |",
+            "|---|---|---|---|---|---|---|"]
+    for integrator in ("implicitfast", "Euler"):
+        for force in (None, 1.0):
+            for reference in ("direct", "planned"):
+                for limits in (False, True):
+                    plant = MujocoPlant(model, start, wheel_gain=200.0, force_limit=force,
+                                        track_forces=True)
+                    if integrator == "Euler":
+                        plant.mj_model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+                    config = ControllerConfig(reference=reference, limit_acceleration=limits)
+                    traj = run_closed_loop(make_controller(model, config), plant, goal,
+                                           max_time=30.0)
+                    done = traj.converged_tick
+                    # MuJoCo resets a simulation that diverged, and counts it in a warning
+                    bad = plant.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+                    rows.append(
+                        f"| {integrator} | {'none' if force is None else f'{force:g}'} | "
+                        f"{reference} | {'on' if limits else 'off'} | "
+                        f"{'not in 30' if done is None else f'{done * 0.01:.2f}'} | "
+                        f"{plant.peak_force[:2].max():.3g} | {bad.number} |")
+    mujoco.set_mju_user_warning(previous)
     return rows
 
 
@@ -141,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--goals", type=int, default=10, help="goals per robot (default 10)")
     args = parser.parse_args(argv)
     print("\n".join(servo_table()))
+    print()
+    print("\n".join(runaway_table()))
     print()
     print("\n".join(tracking_table()))
     print()

@@ -330,3 +330,20 @@ def test_a_urdf_whose_base_link_is_at_the_axle_stands_on_its_wheels_and_casters(
     touching = {plant.mj_model.geom(g).name for c in plant.data.contact[:plant.data.ncon]
                 for g in (c.geom1, c.geom2)}
     assert {"caster_front", "caster_back"} <= touching
+
+
+@pytest.mark.slow
+def test_tiago_like_tracks_a_tight_fast_circle_in_physics():
+    """Issue 22 item 3: the start's end effector carried 0.3 m ahead, then a circle of 0.5 m at
+    0.15 m/s (0.3 rad/s), nonlinear law, tiago_like in MuJoCo: below 1e-2 from 15 s on.  It was
+    9.1e-2: the P wheel servos lagged their commands in the turn (the default servos are PI
+    now) and the arm drifted into arm_1_joint's limit (the following posture keeps it off)."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.tools.study import Case, run_case
+
+    tiago = WholeBody(load_robot_config(ROBOTS / "tiago_like.yaml"))
+    start = tuple(rest_configuration(tiago).tolist())
+    summary = run_case(Case(goal=None, motion=("circle", 0.15, 0.0, 0.5),
+                            controller=ControllerConfig(law="nonlinear"), robot=tiago.config,
+                            start=start, plant="mujoco"))
+    assert summary["max_error_after_15s"] < 1e-2, summary

@@ -342,6 +342,22 @@ class MujocoPlant:
                 for _ in range(steps):
                     self._mj.mj_step(m, d)
                     self._track_force()
+        elif not self._position.any():
+            # Velocity servos, the wheels' PI loops around theirs: the arm's commands hold over
+            # the tick, each wheel's carries its summed speed error (scalars: two wheels cost
+            # less so than as arrays, at every physics step).
+            self._target += u * dt
+            d.ctrl[self._ctrl] = u
+            gain, error, qvel, ctrl = self.wheel_integral, self._wheel_error, d.qvel, d.ctrl
+            wheels = [(i, int(c), int(v)) for i, (c, v) in
+                      enumerate(zip(self._ctrl[:len(self._wheel_v)], self._wheel_v,
+                                    strict=True))]
+            for _ in range(steps):
+                for i, c, v in wheels:
+                    error[i] += (u[i] - qvel[v]) * h
+                    ctrl[c] = u[i] + gain * error[i]
+                self._mj.mj_step(m, d)
+                self._track_force()
         else:
             w = len(self._wheel_v)
             for _ in range(steps):  # a position servo follows the integrated command
