@@ -197,6 +197,43 @@ def test_the_base_against_the_floor_is_left_out_and_parts_are_named():
     assert np.all(np.linalg.norm(J, axis=1) > 1e-9)
 
 
+@pytest.mark.parametrize("xy", [(1.2, 0.05), (1.1, 0.25), (0.9, -0.3), (0.6, 0.1), (1.3, 0.5)])
+def test_a_base_under_a_table_is_inside_it_and_its_way_out_is_sideways(xy):
+    """A box that spans part of the base's height (a table 0.2 m high) is met sideways: the
+    base's distance is its footprint's (a box of the same plan and any height, brute force),
+    negative deep inside, with the horizontal gradient of finite differences.  The base's own
+    segment put one far under the table through its top: a vertical gradient, a pair left out,
+    and plans that drove the base through the table (bench/constraints.py)."""
+    table = {"type": "box", "center": [1.25, 0.0, 0.1], "size": [0.6, 0.8, 0.2], "yaw": 0.3}
+    rows = obstacle_rows([table])
+    prism = dict(table, size=[0.6, 0.8, 1e3])
+    q = MODEL.rest_configuration()
+    q[:2] = xy
+
+    def base_row(q):
+        D, J, part, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision, rows, 10.0)
+        assert part[0] == 0, part  # the base's pair is there
+        return D[0], J[0]
+
+    d, g = base_row(q)
+    expected = _brute_distance(np.array([xy[0], xy[1], 0.05]), prism)
+    assert d == pytest.approx(expected - MODEL.config.collision.base_radius, abs=1e-12)
+    h = 1e-7
+    for i in (0, 1):
+        e = np.zeros(MODEL.dof)
+        e[i] = h
+        assert g[i] == pytest.approx((base_row(q + e)[0] - base_row(q - e)[0]) / (2 * h),
+                                     abs=1e-6)
+    assert np.all(g[2:] == 0.0)
+    # A shelf above the base (0.45-0.55 m up) never meets it: under it no pair of the base (a
+    # distance the base cannot change), beside it a positive one.
+    shelf = obstacle_rows([dict(table, center=[1.25, 0.0, 0.5], size=[0.6, 0.8, 0.1])])
+    D, _, part, _ = distance_rows_t(q, MODEL.kinematics, MODEL.collision, shelf, 10.0)
+    assert np.all(D[part == 0] > 0.0)
+    if expected < 0.0:
+        assert 0 not in part
+
+
 @pytest.mark.parametrize(("entry", "message"), [
     ({"type": "cone"}, "type must be one of sphere, cylinder, box, plane"),
     ({"type": "sphere", "center": [0, 0], "radius": 0.1}, "center must be 3 finite numbers"),

@@ -343,6 +343,37 @@ def _arm_part_distance_t(P: np.ndarray, JP: np.ndarray, j: int, row: np.ndarray,
 
 
 @jit
+def _base_distance_t(lo: np.ndarray, hi: np.ndarray, row: np.ndarray
+                     ) -> tuple[float, np.ndarray]:
+    """``(d, n)``: the signed distance from the base's axis, the vertical segment ``lo``-``hi``,
+    to obstacle ``row``, and its gradient.  A box that spans part of the base's height is met
+    sideways whatever the depth: its distance is the footprint's, in the horizontal plane (the
+    segment's own would leave a base deep under a table through its top, a vertical gradient
+    the base cannot follow, and the pair would be dropped as one the robot cannot change)."""
+    if int(row[0]) == BOX and row[3] - row[6] < hi[2] and row[3] + row[6] > lo[2]:
+        c, s = math.cos(row[7]), math.sin(row[7])
+        dx, dy = lo[0] - row[1], lo[1] - row[2]
+        local = (c * dx + s * dy, -s * dx + c * dy)
+        qx, qy = abs(local[0]) - row[4], abs(local[1]) - row[5]
+        g = np.zeros(3)
+        if qx > 0.0 or qy > 0.0:
+            ox, oy = max(qx, 0.0), max(qy, 0.0)
+            d = math.hypot(ox, oy)
+            g[0], g[1] = math.copysign(ox, local[0]) / d, math.copysign(oy, local[1]) / d
+        elif qx >= qy:
+            d = qx
+            g[0] = 1.0 if local[0] >= 0.0 else -1.0
+        else:
+            d = qy
+            g[1] = 1.0 if local[1] >= 0.0 else -1.0
+        n = np.zeros(3)
+        n[0], n[1] = c * g[0] - s * g[1], s * g[0] + c * g[1]
+        return d, n
+    d, _, n = segment_distance_t(lo, hi, row)
+    return d, n
+
+
+@jit
 def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
                     influence: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -370,7 +401,7 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
         row = obstacles[o]
         for j in range(n_parts):
             if j == 0:
-                d, _, nrm = segment_distance_t(base_lo, base_hi, row)
+                d, nrm = _base_distance_t(base_lo, base_hi, row)
                 d -= collision[0]
                 g = np.zeros(dof)
                 g[0], g[1] = nrm[0], nrm[1]
