@@ -3,11 +3,11 @@ of docs/constraints.md (issue 23 item 6).
 
 Per layout, N seeded goals (seed 23), both laws, ``solver: qp`` with the default safety
 distance, on the default robot from rest at the origin: how many are reached (the last pose
-within 1e-3 of the goal itself, held 50 ticks, within 20 s), how many are refused, the least
-clearance any part kept over all runs (m; below 0 is a collision), and how many runs came
-closer than the safety distance less 1 mm.  ``in reach`` counts the goals some configuration
-within the joint limits reaches with every part at the safety distance from the layout's
-obstacles, as a search broader than the planner's finds it (:func:`in_reach`).
+within 1e-3 of the goal itself, held 50 ticks, within 60 s, the issue's limit), how many are
+refused, the least clearance any part kept over all runs (m; below 0 is a collision), and how
+many runs came closer than the safety distance less 1 mm.  ``in reach`` counts the goals some
+configuration within the joint limits reaches with every part at the safety distance from the
+layout's obstacles, as a search broader than the planner's finds it (:func:`in_reach`).
 
     pillar   a vertical cylinder (r 0.15 m) 0.8 m ahead, goals 1.2-1.6 m ahead behind it
     table    a table 0.2 m high, its near edge 0.95 m ahead, goals 0.08-0.2 m above its top
@@ -116,7 +116,7 @@ def layout_rows(goals: int) -> list[str]:
                 ctrl.obstacles = obstacles
                 goal = dq.dual_quaternion_from_translation_rotation(p, ORIENTATION)
                 started = time.perf_counter()
-                traj = run_closed_loop(ctrl, KinematicPlant(model, start), goal, max_time=20.0,
+                traj = run_closed_loop(ctrl, KinematicPlant(model, start), goal, max_time=60.0,
                                        stop=StopCriterion(REACHED, 50))
                 seconds.append(time.perf_counter() - started)
                 clearance = np.asarray(traj.clearance)

@@ -357,6 +357,40 @@ def test_obstacles_need_the_qp_solve(tmp_path):
                   "{position: [0.5, 0.0, 0.3], orientation: [1.0, 0.0, 0.0, 0.0]}")
 
 
+def test_a_plan_whose_arm_would_swing_into_a_pillar_moves_it_after_the_drive():
+    """A goal behind a pillar that the arm reaches pointing sideways (joint 1 from 0 to -2.2
+    rad): moved with the base, the arm swung into the pillar as the base turned at the detour's
+    point (0.042 m inside it).  The plan checks its samples and moves the arm once the base has
+    arrived: every part keeps the safety distance along the plan (checked here every 10 ms), it
+    still ends at the inverse kinematics' configuration, and both laws reach the goal."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.control import make_controller
+    from whole_body_control.planning import plan_whole_body
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+
+    pillar = obstacle_rows([{"type": "cylinder", "center": [0.8, 0.0], "radius": 0.15}])
+    goal = dq.dual_quaternion_from_translation_rotation(np.array([1.3013, 0.1703, 0.3967]),
+                                                        np.array([1.0, 0.0, 0.0, 0.0]))
+    config = ControllerConfig(solver="qp")
+    start = MODEL.rest_configuration()
+    plan = plan_whole_body(MODEL, start, goal, config, obstacles=pillar)
+    assert plan.arm_timing != "together"
+    q = plan.samples(np.arange(0.0, plan.duration + 0.01, 0.01))[0]
+    least = min(np.min(distance_rows_t(row, MODEL.kinematics, MODEL.collision, pillar,
+                                       np.inf)[0]) for row in q)
+    assert least >= config.safety_distance, least
+    np.testing.assert_allclose(q[-1], plan.q_goal, atol=1e-9)
+    for law in ("nonlinear", "linear"):
+        ctrl = make_controller(MODEL, config.replace(law=law))
+        ctrl.obstacles = pillar
+        traj = run_closed_loop(ctrl, KinematicPlant(MODEL, start), goal, max_time=25.0,
+                               stop=StopCriterion(1e-3, 50))
+        assert traj.converged_tick is not None, law
+        assert dq.error_norm(dq.pose_error(MODEL.fkm(traj.q[-1]), goal)) < 1e-3
+        assert min(traj.clearance) >= config.safety_distance - 1e-3
+
+
 def test_a_drive_past_a_pillar_goes_around_it():
     """The straight drive from the origin to (1.6, 0) passes through a pillar at (0.8, 0): the
     detour's point takes the base around it with the clearance on both legs (checked here by
@@ -393,12 +427,14 @@ def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):
     around it, the goals are reached, no part comes closer than the safety distance less 5 mm.
 
     A third goal, close beside the pillar (1.25 m ahead, its orientation pointing away from the
-    pillar, so that the base must stand beside it), is kept clear of but not always reached: the
-    plan's arm motion is not checked against obstacles, and where it swings near the pillar the
-    QP holds the nonlinear law at the safety distance.  Which configuration the inverse
-    kinematics picks there depends on rounding: with OpenBLAS's AVX-512 kernels the nonlinear
-    law stalls short (0.020, ||vec8(1 - x~)||), with its Haswell kernels it reaches the goal.
-    bench/constraints.py measures a seeded set (docs/constraints.md)."""
+    pillar, so that the base must stand beside it): its plan used to swing the arm through the
+    pillar (0.017 m inside it) and drive the base past it faster than the QP lets a base near an
+    obstacle, and the QP held the nonlinear law at the safety distance (0.020 short with
+    OpenBLAS's AVX-512 kernels).  The plan now moves the arm after the drive and slows the
+    drive where it nears the pillar; both laws reach the goal with the Haswell and Zen kernels
+    (15.5 s and 16.6 s).  The nonlinear law is asserted clear only there: the AVX-512 case could
+    not be rerun on the machine of this change.  bench/constraints.py measures a seeded set
+    (docs/constraints.md)."""
     obstacles = "[{type: cylinder, center: [0.8, 0.0], radius: 0.15}]"
     model = WholeBody.from_yaml()
     for goal in ("[1.46, -0.02, 0.36]", "[1.54, -0.04, 0.35]", "[1.25, -0.12, 0.37]"):

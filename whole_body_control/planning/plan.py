@@ -6,14 +6,16 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference
 from whole_body_control.jit import jit
+from whole_body_control.model.collision import distance_rows_t
 from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
 from whole_body_control.planning.base_paths import BasePiece, base_pieces, detour
 from whole_body_control.planning.ik import OBSTACLE_MARGIN, IKResult, solve_ik
@@ -29,6 +31,13 @@ RATE_STEP = 1e-4
 DISPLAY_POSES = 40
 #: Rates (m/s, rad/s, and per second) below this count as rest when a plan takes over.
 REST = 1e-9
+#: s between the samples at which a plan among obstacles is checked for clearance (at the
+#: plan's speeds, 0.05 s moves a part by 2 cm at most)
+CLEARANCE_STEP = 0.05
+#: Times the arm's motion among obstacles is made slower at most, and by how much at most in
+#: all (the QP's approach limit; each try rechecks the plan).
+SLOWER_TRIES = 3
+SLOWEST = 4.0
 
 
 @dataclass(frozen=True)
@@ -119,8 +128,18 @@ class WholeBodyPlan:
         for piece in self.pieces:
             phi_end = piece.start[2] + (piece.amount if piece.kind == "turn" else 0.0)
         self.q_goal[2] = phi_end
+        among = obstacles is not None and len(obstacles) > 0
         for piece in self.pieces[len(self._timed):]:
-            traj = profile(abs(piece.amount), *limits[piece.kind])
+            speed, acc, jerk = limits[piece.kind]
+            traj = profile(abs(piece.amount), speed, acc, jerk)
+            for _ in range(SLOWER_TRIES if among and piece.kind == "drive" else 0):
+                # a drive that nears an obstacle faster than the QP lets the base: slower
+                assert obstacles is not None
+                slower = _drive_slowdown(model, self.q_start, piece, traj, obstacles, c)
+                if slower <= 1.0:
+                    break
+                speed /= min(slower * 1.1, SLOWEST)
+                traj = profile(abs(piece.amount), speed, acc, jerk)
             self._timed.append((t, piece, traj))
             t += traj.duration
         # When each piece starts, and when the last ends (the pieces follow each other).
@@ -128,14 +147,88 @@ class WholeBodyPlan:
         self._base_end = t
         n = model.n_arm
         arm_jerk = joint_acc / c.plan_jerk_time
-        self._arm = profile(0.0, c.plan_joint_speed, joint_acc, arm_jerk,
-                             minimum_duration=t, n=n, start=self.q_start[3:],
-                             goal=self.q_goal[3:],
-                             velocity=None if start is None else start.u[2:],
-                             start_acceleration=None if start is None else start.u_dot[2:])
-        #: Seconds from the plan's start to rest at ``q_goal``.
-        self.duration = max(t, self._arm.duration)
+
+        def arm(minimum: float) -> Any:
+            return profile(0.0, c.plan_joint_speed, joint_acc, arm_jerk,
+                           minimum_duration=minimum, n=n, start=self.q_start[3:],
+                           goal=self.q_goal[3:],
+                           velocity=None if start is None else start.u[2:],
+                           start_acceleration=None if start is None else start.u_dot[2:])
+
+        self._arm = arm(t)
+        #: When the arm's motion starts and the base's (s from the plan's start): the arm
+        #: moves with the base (``together``, both 0), or, where that swings it into an
+        #: obstacle, after the base has arrived or before it sets off (:attr:`arm_timing`).
+        self._arm_offset = self._base_offset = 0.0
+        self.arm_timing = "together"
         self._paths: dict[tuple[str, float], np.ndarray] = {}
+        #: The least distance of any robot part to an obstacle along the plan (m; inf: none
+        #: within the QP's ``obstacle_influence``).
+        self.clearance = math.inf
+        if obstacles is not None and len(obstacles) and start is None:
+            self._time_the_arm(obstacles, arm, c)
+        #: Seconds from the plan's start to rest at ``q_goal``.
+        self.duration = max(self._base_offset + t, self._arm_offset + self._arm.duration)
+
+    def _time_the_arm(self, obstacles: np.ndarray, arm: Callable[[float], Any],
+                      c: ControllerConfig) -> None:
+        """Time the arm's motion among ``obstacles`` (``arm(minimum)``: its profile lasting at
+        least ``minimum`` s).
+
+        With the base's (the plan's way without obstacles) where that keeps every part the
+        safety distance and half the margin clear; else, on its own, after the base has arrived
+        or before it sets off: the first of them that is clear, or the one that comes least
+        close.  Then slower where it would approach an obstacle faster than the QP lets it
+        (``obstacle_gain`` times the distance beyond the safety distance): a plan the QP holds
+        back is a plan the laws leave, near the obstacle.
+        """
+        need = c.safety_distance + 0.5 * OBSTACLE_MARGIN
+        self.clearance, _ = self._check(obstacles, c)
+        if self.clearance < need:
+            alone = arm(0.0)  # time-optimal, rest to rest
+            best = (self.arm_timing, self._arm, 0.0, 0.0, self.clearance)
+            for timing, arm_at, base_at in (("after", self._base_end, 0.0),
+                                            ("before", 0.0, alone.duration)):
+                self._arm, self._arm_offset, self._base_offset = alone, arm_at, base_at
+                least, _ = self._check(obstacles, c)
+                if least > best[4]:
+                    best = (timing, alone, arm_at, base_at, least)
+                if least >= need:
+                    break
+            (self.arm_timing, self._arm, self._arm_offset, self._base_offset,
+             self.clearance) = best
+        for _ in range(SLOWER_TRIES):
+            _, slower = self._check(obstacles, c)
+            if slower <= 1.0:
+                break
+            self._arm = arm(self._arm.duration * min(slower * 1.1, SLOWEST))
+            if self.arm_timing == "before":
+                self._base_offset = self._arm.duration
+            self.clearance, _ = self._check(obstacles, c)
+
+    def _check(self, obstacles: np.ndarray, c: ControllerConfig) -> tuple[float, float]:
+        """Along the plan as timed now, sampled every :data:`CLEARANCE_STEP` s: the least
+        distance of any robot part to ``obstacles`` (m; inf: none in range), and by how much the
+        arm's motion would have to be slower for no part to approach an obstacle faster than
+        the QP's ``obstacle_gain (d - d_safe)`` (1: it need not; the base's own approach, which
+        the detour keeps, is taken as it is)."""
+        end = max(self._base_offset + self._base_end, self._arm_offset + self._arm.duration)
+        times = np.append(np.arange(0.0, end, CLEARANCE_STEP), end)
+        kin, col = self.model.kinematics, self.model.collision
+        least, slower = math.inf, 1.0
+        q, q_dot, _ = self.samples(times)
+        for k in range(len(times)):
+            d, J, _, _ = distance_rows_t(q[k], kin, col, obstacles, c.obstacle_influence)
+            if not len(d):
+                continue
+            least = min(least, float(d.min()))
+            base = J[:, :3] @ q_dot[k, :3]
+            arm_rate = J[:, 3:] @ q_dot[k, 3:]
+            room = c.obstacle_gain * (d - c.safety_distance) + base
+            towards = (arm_rate < 0.0) & (room > 0.0)
+            if towards.any():
+                slower = max(slower, float(np.max(-arm_rate[towards] / room[towards])))
+        return least, slower
 
     def sample(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, q_dot, u)`` at ``s`` seconds: configuration (3 + n,), holonomic rates (3 + n,)
@@ -151,7 +244,7 @@ class WholeBodyPlan:
         # at a time: numpy's vectorised ones may round differently on long arrays)
         base = np.zeros((K, 7))
         base[:, :3] = self.q_start[:3]
-        for i, s in enumerate(times.tolist()):
+        for i, s in enumerate((times - self._base_offset).tolist()):
             under_way = self._under_way(s)
             if under_way is None:
                 if self._timed and s >= self._base_end:
@@ -168,7 +261,8 @@ class WholeBodyPlan:
                 c, sn = math.cos(pphi), math.sin(pphi)
                 base[i] = px + d * c, py + d * sn, pphi, v, 0.0, v * c, v * sn
         arm_traj, arm_end = self._arm, self._arm.duration
-        arm = [arm_traj.at_time(min(max(s, 0.0), arm_end))[:2] for s in times.tolist()]
+        arm = [arm_traj.at_time(min(max(s, 0.0), arm_end))[:2]
+               for s in (times - self._arm_offset).tolist()]
         pos = np.array([p for p, _ in arm]).reshape(K, -1)
         vel = np.array([v for _, v in arm]).reshape(K, -1)
         q = np.column_stack((base[:, :3], pos))
@@ -187,13 +281,14 @@ class WholeBodyPlan:
         """Where the plan is at ``s`` seconds (a plan that takes over starts from it)."""
         q, _, u = self.sample(s)
         u_dot = np.zeros_like(u)
-        under_way = self._under_way(s)
+        under_way = self._under_way(s - self._base_offset)
         if under_way is not None:
             t0, piece, traj = under_way
-            accel = traj.at_time(min(s - t0, traj.duration))[2][0]
+            accel = traj.at_time(min(s - self._base_offset - t0, traj.duration))[2][0]
             u_dot[0 if piece.kind == "drive" else 1] = math.copysign(1.0, piece.amount) * accel
-        if 0.0 <= s < self._arm.duration:
-            u_dot[2:] = self._arm.at_time(s)[2]
+        s_arm = s - self._arm_offset
+        if 0.0 <= s_arm < self._arm.duration:
+            u_dot[2:] = self._arm.at_time(s_arm)[2]
         return PlanState(q, u, u_dot)
 
     def reference(self, s: float) -> Reference:
@@ -268,6 +363,33 @@ def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np
         rate[i] = (body_twist_t(x_hi, Xi_hi, q_dot_hi[i])
                    - body_twist_t(x_lo, Xi_lo, q_dot_lo[i])) / span[i]
     return x_out, twist, rate
+
+
+def _drive_slowdown(model: WholeBody, q: np.ndarray, piece: BasePiece, traj: Any,
+                    obstacles: np.ndarray, c: ControllerConfig) -> float:
+    """By how much the drive ``piece`` timed by ``traj`` would have to be slower for the base
+    to approach no obstacle faster than the QP's ``obstacle_gain (d - d_safe)`` (1: it need
+    not); sampled every :data:`CLEARANCE_STEP` s, the arm as in ``q``."""
+    sign = math.copysign(1.0, piece.amount)
+    px, py, phi = piece.start
+    cos, sin = math.cos(phi), math.sin(phi)
+    at = np.array(q, dtype=float)
+    at[2] = phi
+    slower = 1.0
+    for s in [*np.arange(0.0, traj.duration, CLEARANCE_STEP).tolist(), traj.duration]:
+        pos, vel, _ = traj.at_time(s)
+        d_along, v = sign * pos[0], sign * vel[0]
+        at[0], at[1] = px + d_along * cos, py + d_along * sin
+        d, J, part, _ = distance_rows_t(at, model.kinematics, model.collision, obstacles,
+                                        c.obstacle_influence)
+        for k in range(len(d)):
+            if part[k] != 0:
+                continue
+            rate = v * (J[k, 0] * cos + J[k, 1] * sin)
+            room = c.obstacle_gain * (d[k] - c.safety_distance)
+            if rate < 0.0 and room > 0.0:
+                slower = max(slower, -rate / room)
+    return slower
 
 
 def plan_whole_body(model: WholeBody, q_start: np.ndarray | PlanState, x_goal: np.ndarray,
