@@ -34,8 +34,9 @@ REST = 1e-9
 #: s between the samples at which a plan among obstacles is checked for clearance (at the
 #: plan's speeds, 0.05 s moves a part by 2 cm at most)
 CLEARANCE_STEP = 0.05
-#: Times the arm's motion among obstacles is made slower at most, and by how much at most in
-#: all (the QP's approach limit; each try rechecks the plan).
+#: Times the arm's motion or a drive among obstacles is made slower at most (each try rechecks
+#: the plan), and how much slower in all at most (the QP's approach limit can ask for any
+#: factor where a part ends near the safety distance).
 SLOWER_TRIES = 3
 SLOWEST = 4.0
 
@@ -130,15 +131,16 @@ class WholeBodyPlan:
         self.q_goal[2] = phi_end
         among = obstacles is not None and len(obstacles) > 0
         for piece in self.pieces[len(self._timed):]:
-            speed, acc, jerk = limits[piece.kind]
+            top, acc, jerk = limits[piece.kind]
+            speed = top
             traj = profile(abs(piece.amount), speed, acc, jerk)
             for _ in range(SLOWER_TRIES if among and piece.kind == "drive" else 0):
                 # a drive that nears an obstacle faster than the QP lets the base: slower
                 assert obstacles is not None
                 slower = _drive_slowdown(model, self.q_start, piece, traj, obstacles, c)
-                if slower <= 1.0:
+                if slower <= 1.0 or speed <= top / SLOWEST:
                     break
-                speed /= min(slower * 1.1, SLOWEST)
+                speed = max(speed / (slower * 1.1), top / SLOWEST)
                 traj = profile(abs(piece.amount), speed, acc, jerk)
             self._timed.append((t, piece, traj))
             t += traj.duration
@@ -197,11 +199,12 @@ class WholeBodyPlan:
                     break
             (self.arm_timing, self._arm, self._arm_offset, self._base_offset,
              self.clearance) = best
+        longest = SLOWEST * self._arm.duration
         for _ in range(SLOWER_TRIES):
             _, slower = self._check(obstacles, c)
-            if slower <= 1.0:
+            if slower <= 1.0 or self._arm.duration >= longest:
                 break
-            self._arm = arm(self._arm.duration * min(slower * 1.1, SLOWEST))
+            self._arm = arm(min(self._arm.duration * slower * 1.1, longest))
             if self.arm_timing == "before":
                 self._base_offset = self._arm.duration
             self.clearance, _ = self._check(obstacles, c)
