@@ -21,8 +21,8 @@ from whole_body_control.planning.base_paths import BasePiece, base_pieces, detou
 from whole_body_control.planning.ik import OBSTACLE_MARGIN, IKResult, solve_ik
 from whole_body_control.planning.timing import brake, plan_accelerations, profile
 
-__all__ = ["PlanState", "WholeBodyPlan", "plan_from_ik", "plan_rows_t", "plan_whole_body",
-           "warm_up"]
+__all__ = ["PlanState", "PlanTiming", "WholeBodyPlan", "plan_from_ik", "plan_rows_t",
+           "plan_whole_body", "warm_up"]
 
 #: Step (s) of the central difference that gives the plan's twist rate.
 RATE_STEP = 1e-4
@@ -53,6 +53,19 @@ class PlanState:
     u_dot: np.ndarray
 
 
+@dataclass(frozen=True)
+class PlanTiming:
+    """What a plan among obstacles chose after checking its samples (:class:`WholeBodyPlan`):
+    the arm's timing (``together``, ``after``, ``before``), the least duration its profile was
+    asked for (s), and the top speed of each base piece timed from rest (m/s or rad/s).  A plan
+    given them is timed as they say, unchecked: the planning worker checks, and the node's
+    control thread rebuilds the plan from its answer in a fraction of a millisecond."""
+
+    arm: str
+    arm_minimum: float
+    speeds: tuple[float, ...]
+
+
 class WholeBodyPlan:
     """A timed whole-body reference from ``q_start`` to rest at ``q_goal``.
 
@@ -69,7 +82,8 @@ class WholeBodyPlan:
     """
 
     def __init__(self, model: WholeBody, q_start: np.ndarray | PlanState, q_goal: np.ndarray,
-                 config: ControllerConfig, obstacles: np.ndarray | None = None) -> None:
+                 config: ControllerConfig, obstacles: np.ndarray | None = None,
+                 timing: PlanTiming | None = None) -> None:
         self.model = model
         start = q_start if isinstance(q_start, PlanState) else None
         self.q_start = np.array(q_start if start is None else start.q, dtype=float)
@@ -130,11 +144,15 @@ class WholeBodyPlan:
             phi_end = piece.start[2] + (piece.amount if piece.kind == "turn" else 0.0)
         self.q_goal[2] = phi_end
         among = obstacles is not None and len(obstacles) > 0
-        for piece in self.pieces[len(self._timed):]:
+        rest = self.pieces[len(self._timed):]
+        given = timing is not None and len(timing.speeds) == len(rest)
+        speeds: list[float] = []
+        for i, piece in enumerate(rest):
             top, acc, jerk = limits[piece.kind]
-            speed = top
+            speed = timing.speeds[i] if given and timing is not None else top
             traj = profile(abs(piece.amount), speed, acc, jerk)
-            for _ in range(SLOWER_TRIES if among and piece.kind == "drive" else 0):
+            checked = among and piece.kind == "drive" and not given
+            for _ in range(SLOWER_TRIES if checked else 0):
                 # a drive that nears an obstacle faster than the QP lets the base: slower
                 assert obstacles is not None
                 slower = _drive_slowdown(model, self.q_start, piece, traj, obstacles, c)
@@ -142,6 +160,7 @@ class WholeBodyPlan:
                     break
                 speed = max(speed / (slower * 1.1), top / SLOWEST)
                 traj = profile(abs(piece.amount), speed, acc, jerk)
+            speeds.append(speed)
             self._timed.append((t, piece, traj))
             t += traj.duration
         # When each piece starts, and when the last ends (the pieces follow each other).
@@ -157,6 +176,7 @@ class WholeBodyPlan:
                            velocity=None if start is None else start.u[2:],
                            start_acceleration=None if start is None else start.u_dot[2:])
 
+        self._arm_minimum = t
         self._arm = arm(t)
         #: When the arm's motion starts and the base's (s from the plan's start): the arm
         #: moves with the base (``together``, both 0), or, where that swings it into an
@@ -165,10 +185,16 @@ class WholeBodyPlan:
         self.arm_timing = "together"
         self._paths: dict[tuple[str, float], np.ndarray] = {}
         #: The least distance of any robot part to an obstacle along the plan (m; inf: none
-        #: within the QP's ``obstacle_influence``).
+        #: within the QP's ``obstacle_influence``, or not checked: a plan given its timing).
         self.clearance = math.inf
-        if obstacles is not None and len(obstacles) and start is None:
+        if given and timing is not None:
+            self._arm_minimum = timing.arm_minimum
+            self._arm = arm(timing.arm_minimum)
+            self._place_arm(timing.arm)
+        elif obstacles is not None and among and start is None:
             self._time_the_arm(obstacles, arm, c)
+        #: What the plan chose among obstacles (the planning worker sends it to the node).
+        self.timing = PlanTiming(self.arm_timing, self._arm_minimum, tuple(speeds))
         #: Seconds from the plan's start to rest at ``q_goal``.
         self.duration = max(self._base_offset + t, self._arm_offset + self._arm.duration)
 
@@ -187,34 +213,45 @@ class WholeBodyPlan:
         need = c.safety_distance + 0.5 * OBSTACLE_MARGIN
         self.clearance, _ = self._check(obstacles, c)
         if self.clearance < need:
+            together = (self._arm, self._arm_minimum)
             alone = arm(0.0)  # time-optimal, rest to rest
-            best = (self.arm_timing, self._arm, 0.0, 0.0, self.clearance)
-            for timing, arm_at, base_at in (("after", self._base_end, 0.0),
-                                            ("before", 0.0, alone.duration)):
-                self._arm, self._arm_offset, self._base_offset = alone, arm_at, base_at
+            best = ("together", self.clearance)
+            for timing in ("after", "before"):
+                self._arm, self._arm_minimum = alone, 0.0
+                self._place_arm(timing)
                 least, _ = self._check(obstacles, c)
-                if least > best[4]:
-                    best = (timing, alone, arm_at, base_at, least)
+                if least > best[1]:
+                    best = (timing, least)
                 if least >= need:
                     break
-            (self.arm_timing, self._arm, self._arm_offset, self._base_offset,
-             self.clearance) = best
+            if best[0] == "together":
+                self._arm, self._arm_minimum = together
+            else:
+                self._arm, self._arm_minimum = alone, 0.0
+            self._place_arm(best[0])
+            self.clearance = best[1]
         longest = SLOWEST * self._arm.duration
         for _ in range(SLOWER_TRIES):
             _, slower = self._check(obstacles, c)
             if slower <= 1.0 or self._arm.duration >= longest:
                 break
-            self._arm = arm(min(self._arm.duration * slower * 1.1, longest))
-            if self.arm_timing == "before":
-                self._base_offset = self._arm.duration
+            self._arm_minimum = min(self._arm.duration * slower * 1.1, longest)
+            self._arm = arm(self._arm_minimum)
+            self._place_arm(self.arm_timing)
             self.clearance, _ = self._check(obstacles, c)
+
+    def _place_arm(self, timing: str) -> None:
+        """The arm's motion ``timing``: with the base, after it, or before it."""
+        self.arm_timing = timing
+        self._arm_offset = self._base_end if timing == "after" else 0.0
+        self._base_offset = self._arm.duration if timing == "before" else 0.0
 
     def _check(self, obstacles: np.ndarray, c: ControllerConfig) -> tuple[float, float]:
         """Along the plan as timed now, sampled every :data:`CLEARANCE_STEP` s: the least
         distance of any robot part to ``obstacles`` (m; inf: none in range), and by how much the
         arm's motion would have to be slower for no part to approach an obstacle faster than
-        the QP's ``obstacle_gain (d - d_safe)`` (1: it need not; the base's own approach, which
-        the detour keeps, is taken as it is)."""
+        the QP's ``obstacle_gain (d - d_safe)`` (1: it need not; the base's own approach is
+        the drives' to keep, :func:`_drive_slowdown`)."""
         end = max(self._base_offset + self._base_end, self._arm_offset + self._arm.duration)
         times = np.append(np.arange(0.0, end, CLEARANCE_STEP), end)
         kin, col = self.model.kinematics, self.model.collision
@@ -227,8 +264,11 @@ class WholeBodyPlan:
             least = min(least, float(d.min()))
             base = J[:, :3] @ q_dot[k, :3]
             arm_rate = J[:, 3:] @ q_dot[k, 3:]
-            room = c.obstacle_gain * (d - c.safety_distance) + base
-            towards = (arm_rate < 0.0) & (room > 0.0)
+            allowed = c.obstacle_gain * (d - c.safety_distance)
+            room = allowed + base
+            # where the base's own motion takes more than half of what the QP allows, a slower
+            # arm cannot help: that is the drive's
+            towards = (arm_rate < 0.0) & (room > 0.5 * allowed)
             if towards.any():
                 slower = max(slower, float(np.max(-arm_rate[towards] / room[towards])))
         return least, slower
@@ -408,12 +448,13 @@ def plan_whole_body(model: WholeBody, q_start: np.ndarray | PlanState, x_goal: n
 
 
 def plan_from_ik(model: WholeBody, q_start: np.ndarray | PlanState, ik: IKResult,
-                 config: ControllerConfig, obstacles: np.ndarray | None = None
-                 ) -> WholeBodyPlan:
+                 config: ControllerConfig, obstacles: np.ndarray | None = None,
+                 timing: PlanTiming | None = None) -> WholeBodyPlan:
     """The plan from ``q_start`` (at rest, or a :class:`PlanState` it takes over) to the
     inverse kinematics' configuration ``ik`` (its timing: a tenth of a millisecond; the inverse
-    kinematics is the plan's cost), its base driving around ``obstacles``."""
-    plan = WholeBodyPlan(model, q_start, ik.q, config, obstacles)
+    kinematics is the plan's cost), its base driving around ``obstacles``; checked along its
+    samples among them (tens of milliseconds) unless ``timing`` says how it was timed."""
+    plan = WholeBodyPlan(model, q_start, ik.q, config, obstacles, timing)
     plan.ik_error = ik.error
     plan.ik_clearance = ik.clearance
     plan.ik_free_error = ik.error if math.isnan(ik.free_error) else ik.free_error

@@ -344,10 +344,12 @@ class ReferenceGenerator:
             if isinstance(job.answer, BaseException):
                 raise job.answer  # the planner's error is the tick's, as when planned here
             assert job.answer is not None
-            ik, paths = job.answer
-            # From the plan followed, at its speed; else from where the robot held still.
+            ik, paths, timing = job.answer
+            # From the plan followed, at its speed; else from where the robot held still (then
+            # timed as the worker checked it among the obstacles, not checked again here).
             start = self._start(q, t) if self._following else job.q_start
-            plan = plan_from_ik(self.model, start, ik, job.config, job.obstacles)
+            plan = plan_from_ik(self.model, start, ik, job.config, job.obstacles,
+                                timing if start is job.q_start else None)
             if start is job.q_start:  # the worker's display paths are this plan's
                 plan.keep_paths(paths)
             blocked = self._blocked(plan)

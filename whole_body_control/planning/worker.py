@@ -235,7 +235,7 @@ def serve(conn: Connection) -> None:
             step = plan.display_step
             answer: tuple | BaseException = (ik, {
                 ("base", step): plan.base_path(step),
-                ("end_effector", step): plan.end_effector_path(step)})
+                ("end_effector", step): plan.end_effector_path(step)}, plan.timing)
         except Exception as exc:  # the node's tick raises it, as if it had planned itself
             answer = exc
         try:
