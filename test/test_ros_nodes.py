@@ -352,10 +352,14 @@ def test_goal_twist_makes_the_goal_move_and_a_foreign_frame_is_refused(graph):
              "a moving goal", poll=feed)
     ref = controller._reference
     # (A goal_pose that came before its first goal_twist was a fixed goal, perhaps planned
-    # for; now the reference is the moving goal itself, not a plan's.)
+    # for; now the reference is the moving goal itself, not a plan's: final, and carrying the
+    # posture it is followed from, whose rates turn the base with the goal and hold the arm
+    # still, planning/following.py.)
     assert ref.moving
     assert ref.final
-    assert ref.u_ref is None
+    assert ref.u_ref is not None
+    assert ref.u_ref[1] == pytest.approx(0.2, abs=1e-9)
+    assert np.all(ref.u_ref[2:] == 0.0)
     # The twist is the one sent, at the goal sample it came with ...
     linear, angular = dq.velocity_from_body_twist(controller.generator.goal, ref.twist)
     assert np.allclose(linear, [0.1, 0.0, 0.0], atol=1e-9)
