@@ -23,6 +23,10 @@ def test_loop_over_a_lossy_late_link_converges_or_halts_safely(processes, tmp_pa
         link = link_cm.__enter__()
     except NamespaceUnavailable as exc:
         pytest.skip(f"network namespaces cannot be created here: {exc}")
+    # A node's exit waits for its reliable subscribers' acks (ros_harness), and here they
+    # cross the lossy, late link: once, on a loaded CI run, the goal publisher took longer than
+    # the harness's 10 s.  SIGINT must still end every process; it may take longer here.
+    processes.grace = 30.0
     try:
         goals = tmp_path / "goals.yaml"
         goals.write_text(GOAL)
