@@ -57,7 +57,7 @@ WHEEL_SERVO_GAIN = 20.0
 JOINT_SERVO_GAIN = 50.0
 #: 1/s: the wheel servos' integral gain (``wheel_integral``), as a motor driver's PI speed loop
 #: has one.  A P servo alone lags its command under a load (kv 20: 0.07 rad/s per wheel on
-#: tiago_like's 0.3 rad/s circle, a 9e-2 tracking error); 0 gives that P servo.
+#: tiago_like's 0.3 rad/s circle, a 5e-2 tracking error); 0 gives that P servo.
 WHEEL_INTEGRAL = 20.0
 #: Rotor inertia (kg m^2, or kg on a prismatic joint) given to a driven joint whose file has
 #: none: a geared motor's reflected inertia, of the order of a small robot's wheel drives.
@@ -344,8 +344,8 @@ class MujocoPlant:
                     self._track_force()
         elif not self._position.any():
             # Velocity servos, the wheels' PI loops around theirs: the arm's commands hold over
-            # the tick, each wheel's carries its summed speed error (scalars: two wheels cost
-            # less so than as arrays, at every physics step).
+            # the tick, each wheel's carries its summed speed error (as scalars: for two wheels
+            # cheaper than arrays, at every physics step).
             self._target += u * dt
             d.ctrl[self._ctrl] = u
             gain, error, qvel, ctrl = self.wheel_integral, self._wheel_error, d.qvel, d.ctrl
