@@ -219,6 +219,10 @@ class MujocoPlant:
         #: per entry of u_f (wheels, then arm joints): the actuator that takes it, and whether
         #: it takes a position (the integrated command) rather than a velocity
         self._ctrl = np.array([by_target[joint(n)] for n in (*wheels, *arm)])
+        #: per wheel: its entry of u_f, its actuator and its velocity's index (the PI loops')
+        self._wheel_slots = [(i, int(c), int(v)) for i, (c, v) in
+                             enumerate(zip(self._ctrl[:len(wheels)], self._wheel_v,
+                                           strict=True))]
         self._position = np.array([m.actuator_biastype[a] == mj.mjtBias.mjBIAS_AFFINE
                                    and m.actuator_biasprm[a][1] != 0.0 for a in self._ctrl])
         self._locked = [(actuator[f"{name}_lock"], value) for name, value in cfg.locked_joints]
@@ -349,11 +353,8 @@ class MujocoPlant:
             self._target += u * dt
             d.ctrl[self._ctrl] = u
             gain, error, qvel, ctrl = self.wheel_integral, self._wheel_error, d.qvel, d.ctrl
-            wheels = [(i, int(c), int(v)) for i, (c, v) in
-                      enumerate(zip(self._ctrl[:len(self._wheel_v)], self._wheel_v,
-                                    strict=True))]
             for _ in range(steps):
-                for i, c, v in wheels:
+                for i, c, v in self._wheel_slots:
                     error[i] += (u[i] - qvel[v]) * h
                     ctrl[c] = u[i] + gain * error[i]
                 self._mj.mj_step(m, d)
