@@ -109,13 +109,14 @@ def test_ctrl_c_while_a_program_imports_ends_it_quietly(delay, ros_domain):
     finally:
         if proc.poll() is None:
             proc.kill()
-    if "whole_body_control/tools/entry.py" not in out and (
+    if ", in run" not in out and ", in on_sigint" not in out and (
             out.startswith("Fatal Python error: init_import_site")
             or out.rstrip().endswith("KeyboardInterrupt")):
         # Python's own start, before the entry's handler is in place: site and the venv's .pth
         # files (among them the ROS wheels' bootstrapper, which starts the interpreter a second
-        # time), then the three small modules on the way to the entry.  Out of the package's
-        # reach: 0.02-0.07 s here with a test suite beside it, longer on a loaded machine.
+        # time), then the small modules on the way to the entry and the entry's own imports
+        # (signal, importlib).  Out of the package's reach: 0.02-0.07 s here with a test suite
+        # beside it, longer on a loaded machine.
         assert proc.returncode in (1, -signal.SIGINT), (proc.returncode, out)
         return
     assert "Traceback" not in out, out
@@ -199,6 +200,28 @@ def test_ctrl_c_inside_a_c_extensions_initialisation_ends_quietly(monkeypatch):
     before = signal.getsignal(signal.SIGINT)  # (SIG_IGN where the suite runs in the background)
     assert entry.controller() == 0
     assert signal.getsignal(signal.SIGINT) is before  # given back
+
+
+def test_ctrl_c_while_a_class_binds_its_attributes_ends_quietly(monkeypatch, tmp_path):
+    """A SIGINT that lands in a descriptor's ``__set_name__`` (scipy.spatial's dataclasses,
+    a CI run at 0.6 s) comes out of the import, on Python 3.11, as RuntimeError "Error
+    calling __set_name__" from the KeyboardInterrupt: quiet too.  A RuntimeError with no
+    interrupt behind it is still raised."""
+    import whole_body_control.tools.entry as entry
+
+    (tmp_path / "wbc_interrupted_class.py").write_text(
+        "import os, signal, time\n"
+        "class Field:\n"
+        "    def __set_name__(self, owner, name):\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "        time.sleep(1.0)\n"
+        "class MetricInfo:\n"
+        "    types = Field()\n")
+    (tmp_path / "wbc_broken_module.py").write_text("raise RuntimeError('broken')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert entry._entry("wbc_interrupted_class")() == 0
+    with pytest.raises(RuntimeError, match="broken"):
+        entry._entry("wbc_broken_module")()
 
 
 # ----------------------------------------------------------------------------- --help (item 3)

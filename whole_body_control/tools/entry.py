@@ -64,10 +64,15 @@ def _entry(module: str) -> Callable[[], int]:
             main = importlib.import_module(module).main
         except KeyboardInterrupt:
             return 0
-        except ImportError as exc:
-            # Ctrl-C inside a C extension's initialisation (rclpy's): it raises ImportError
-            # "initialization failed" from the KeyboardInterrupt (a CI run met it), or one
-            # that lost it (above).
+        except Exception as exc:
+            # An interrupt that an import turned into another exception:
+            # - Ctrl-C inside a C extension's initialisation (rclpy's) raises ImportError
+            #   "initialization failed" from the KeyboardInterrupt (a CI run met it), or one
+            #   that lost it (above);
+            # - Ctrl-C while a class body binds its attributes (scipy's dataclasses) raises,
+            #   on Python 3.11, RuntimeError "Error calling __set_name__" from it (a CI run
+            #   met it at 0.6 s).
+            # Any exception with no interrupt behind it (a missing module) is raised.
             if interrupts or _interrupted(exc):
                 return 0
             raise
