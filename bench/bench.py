@@ -201,6 +201,8 @@ def our_step_us(clamped: bool = False, solver: str = "pseudoinverse",
         if obstacles is not None:
             ctrl.obstacles = obstacles
         ref = Reference(goal)
+        if obstacles is not None and not ctrl.step(q, ref).clearance > config.safety_distance:
+            raise RuntimeError(f"{law}: the robot starts inside an obstacle's safety distance")
         out[law] = median_us(lambda c=ctrl, r=ref, q=q: c.step(q, r))
         if clamped and solver == "pseudoinverse":
             res = ctrl.step(q, ref)
@@ -210,15 +212,15 @@ def our_step_us(clamped: bool = False, solver: str = "pseudoinverse",
 
 
 def qp_obstacle_step_us() -> dict[str, float]:
-    """Median QP step of each law at :data:`Q` with a box and a pillar near the robot, and the
-    floor (``robot.collision.floor``, issue 23), and how many obstacle rows the program has
-    there."""
+    """Median QP step of each law at :data:`Q` with a box and a pillar near the robot (within
+    their influence, outside the safety distance: a feasible program), and the floor
+    (``robot.collision.floor``, issue 23), and how many obstacle rows the program has there."""
     from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, obstacle_rows
 
     model = WholeBody.from_yaml()
     obstacles = obstacle_rows([
         {"type": "box", "center": [0.75, 0.0, 0.1], "size": [0.3, 0.6, 0.2]},
-        {"type": "cylinder", "center": [0.3, 0.35], "radius": 0.1}])
+        {"type": "cylinder", "center": [0.2, 0.6], "radius": 0.1}])
     influence = load_controller_config().obstacle_influence
     out = our_step_us(solver="qp", obstacles=obstacles)
     out["rows"] = float(len(distance_rows_t(Q, model.kinematics, model.collision, np.vstack(

@@ -5,16 +5,15 @@ life cycle around its tick kernel (:class:`ControlLaw`).  The solve itself is
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.qp import braking_turn, obstacle_rows, qp_solve
+from whole_body_control.control.qp import qp_program_t, qp_solve
 from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
-from whole_body_control.model.collision import ROW
+from whole_body_control.model.collision import FLOOR_ROW, ROW
 from whole_body_control.model.whole_body import WholeBody
 
 __all__ = ["ZERO_TWIST", "ControlLaw", "Reference", "StepResult"]
@@ -112,9 +111,8 @@ class ControlLaw:
         self.model = model
         self.config = config
         self.solver = WholeBodySolver(model, config)
-        #: The obstacles the QP solve keeps clear of, as
-        #: :func:`~whole_body_control.model.collision.obstacle_rows` gives them (k, 8).
         self.obstacles = np.zeros((0, ROW))
+        self._qp_rows = self._qp_row_settings(config)
         self._configured()
 
     def _configured(self) -> None:
@@ -124,7 +122,15 @@ class ControlLaw:
         """Use new gains from the next tick on, keeping the law's state (no jump)."""
         self.config = config
         self.solver.config = config
+        self._qp_rows = self._qp_row_settings(config)
         self._configured()
+
+    @staticmethod
+    def _qp_row_settings(config: ControllerConfig) -> np.ndarray:
+        """What :func:`~whole_body_control.control.qp.qp_program_t`'s obstacle rows take of
+        the settings (``rows``)."""
+        return np.array([config.obstacle_influence, config.obstacle_gain,
+                         config.safety_distance])
 
     def reset(self) -> None:
         """The robot is at rest: the acceleration limit counts the next change from zero."""
@@ -134,24 +140,35 @@ class ControlLaw:
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         raise NotImplementedError
 
+    @property
+    def obstacles(self) -> np.ndarray:
+        """The obstacles the QP solve keeps clear of, as
+        :func:`~whole_body_control.model.collision.obstacle_rows` gives them (k, 8)."""
+        return self._obstacles
+
+    @obstacles.setter
+    def obstacles(self, rows: np.ndarray) -> None:
+        self._obstacles = np.asarray(rows, dtype=float).reshape(-1, ROW)
+        # What the program's rows are of: with the robot's floor, once (not every tick).
+        floor = self.model.config.collision.floor
+        self._obstacles_floor = np.ascontiguousarray(
+            np.vstack((self._obstacles, FLOOR_ROW[None, :])) if floor else self._obstacles)
+
     def _qp(self, M: np.ndarray, c: np.ndarray, qs: np.ndarray, reference: Reference
             ) -> tuple[tuple, float]:
         """The QP solve of the task ``M q_dot = c`` (:func:`~whole_body_control.control.qp.
-        qp_solve`) with the rows of :attr:`obstacles`; and the clearance (:class:`StepResult`)."""
-        rows: tuple[np.ndarray, np.ndarray] | None = None
-        clearance = float("nan")
-        col = self.model.config.collision
-        if len(self.obstacles) or col.floor or col.self_collision:
-            base = self.model.config.base
-            turn = braking_turn(self.solver.u_prev, base.wheel_radius, base.half_wheel_separation,
-                                base.wheel_acceleration_max) if (
-                self.config.limit_acceleration and len(self.obstacles)) else 0.0
-            J, lo, d = obstacle_rows(qs, self.model.kinematics, self.model.collision,
-                                     self.obstacles, self.config, floor=col.floor,
-                                     self_collision=col.self_collision, turn=turn)
-            rows, clearance = (J, lo), float(d.min()) if len(d) else math.inf
-        return qp_solve(M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
-                        rows), clearance
+        qp_program_t`, :func:`~whole_body_control.control.qp.qp_solve`) with the rows of
+        :attr:`obstacles` (and the floor, the arm against the base where the robot's collision
+        settings count them); and the clearance (:class:`StepResult`: NaN with nothing to
+        keep clear of)."""
+        cfg = self.config
+        turn_a = self.model.config.base.wheel_acceleration_max if (
+            cfg.limit_acceleration and len(self._obstacles)) else 0.0
+        *program, clearance = qp_program_t(
+            M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
+            self.model.kinematics, self.model.collision, self._obstacles_floor,
+            self._qp_rows, turn_a, self.model.config.collision.self_collision)
+        return qp_solve(program, qs, self.solver.settings), float(clearance)
 
     def _result(self, solve: tuple, x: tuple[float, ...], t: float, x_err: tuple[float, ...],
                 q_dot: np.ndarray | None = None) -> StepResult:

@@ -73,7 +73,7 @@ from whole_body_control.model.base import body_speeds_t, wheel_speeds_t
 from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
 
 __all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "braking_turn", "obstacle_rows",
-           "qp_command_t", "qp_problem_t", "qp_solve"]
+           "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t", "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
@@ -208,21 +208,78 @@ def _qp_command_plain_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarr
     return qp_command_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)[:]
 
 
-def qp_solve(A: np.ndarray, b: np.ndarray, qs: np.ndarray, reference_kernel: tuple,
-             u_prev: np.ndarray, settings: np.ndarray,
-             rows: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
-    """The task ``A u = b`` solved as the module doc's program: the fields of a
-    :class:`~whole_body_control.control.solver.SolveResult` as a plain tuple (what the laws'
-    ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`).
+@jit
+def qp_rows_t(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+              influence: float, gain: float, safety: float, turn: float, self_collision: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`obstacle_rows`, compiled: ``obstacles`` already holds the floor if it counts."""
+    d, J, part, rate = distance_rows_t(qs, kin, collision, obstacles, influence)
+    nb = 0
+    for i in range(part.shape[0]):
+        if part[i] == 0:
+            nb += 1
+    if turn != 0.0 and nb:
+        # The base moves along its heading: a row at the heading turned by a reads the same
+        # motion with its gradient turned by -a (d' = g . e(phi + a) v = (R(-a) g) . e(phi) v).
+        k = d.shape[0]
+        J2 = np.empty((k + 2 * nb, J.shape[1]))
+        d2, rate2 = np.empty(k + 2 * nb), np.empty(k + 2 * nb)
+        J2[:k], d2[:k], rate2[:k] = J, d, rate
+        r = k
+        for a in (0.5 * turn, turn):
+            c, s = np.cos(a), np.sin(a)
+            for i in range(k):
+                if part[i] == 0:
+                    J2[r] = J[i]
+                    J2[r, 0] = c * J[i, 0] + s * J[i, 1]
+                    J2[r, 1] = -s * J[i, 0] + c * J[i, 1]
+                    d2[r], rate2[r] = d[i], rate[i]
+                    r += 1
+        J, d, rate = J2, d2, rate2
+    if self_collision:
+        ds, Js, _ = self_rows_t(qs, kin, collision, influence)
+        J = np.vstack((J, Js))
+        d = np.concatenate((d, ds))
+        rate = np.concatenate((rate, np.zeros(ds.shape[0])))
+    return J, -gain * (d - safety) - rate, d
 
-    ``reference_kernel``: the reference's :attr:`~whole_body_control.control.common.Reference.
-    kernel`; ``u_prev`` the last command; ``settings`` the solver's packed settings; ``rows``
-    the obstacle rows ``(J, lo)`` (:func:`obstacle_rows`; None: none).
+
+@jit
+def qp_program_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, ref: tuple, u_prev: np.ndarray,
+                 settings: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+                 rows: np.ndarray, turn_wheel_acceleration: float, self_collision: bool):
+    """One tick's program: its obstacle rows (:func:`qp_rows_t`) and :func:`qp_problem_t` in
+    one compiled call (the Python between them cost more than both).
+
+    ``obstacles`` with the floor where it counts; ``rows``: ``[influence, gain, safety]``;
+    ``turn_wheel_acceleration``: the wheels' acceleration limit where the base's rows hold at
+    the headings it turns through before it can stop (:func:`braking_turn`), 0 for none.
+    Returns :func:`qp_problem_t`'s ``(H, f, C, lo, hi, vf_lo, vf_hi, sigma)`` and the least
+    distance (NaN with no obstacle, inf with none in range).
     """
-    _, _, _, _, planned, q_ref, u_ref = reference_kernel
-    dist_J, dist_lo = (np.zeros((0, qs.shape[0])), np.zeros(0)) if rows is None else rows
-    H, f, C, lo, hi, vf_lo, vf_hi, sigma = qp_problem_t(A, b, qs, planned, q_ref, u_ref,
-                                                        u_prev, settings, dist_J, dist_lo)
+    _, _, _, _, planned, q_ref, u_ref = ref
+    clearance = np.nan
+    if obstacles.shape[0] == 0 and not self_collision:
+        dist_J, dist_lo = np.zeros((0, qs.shape[0])), np.zeros(0)
+    else:
+        st = settings[0]
+        turn = 0.0
+        if turn_wheel_acceleration > 0.0:
+            turn = braking_turn(u_prev, st.wheel_radius, st.half_wheel_separation,
+                                turn_wheel_acceleration)
+        dist_J, dist_lo, d = qp_rows_t(qs, kin, collision, obstacles, rows[0], rows[1], rows[2],
+                                       turn, self_collision)
+        clearance = d.min() if d.shape[0] else np.inf
+    H, f, C, lo, hi, vf_lo, vf_hi, sigma = qp_problem_t(A, b, qs, planned, q_ref, u_ref, u_prev,
+                                                        settings, dist_J, dist_lo)
+    return H, f, C, lo, hi, vf_lo, vf_hi, sigma, clearance
+
+
+def qp_solve(program: tuple, qs: np.ndarray, settings: np.ndarray) -> tuple:
+    """Solve a tick's program (:func:`qp_program_t`'s first eight) with daqp: the fields of a
+    :class:`~whole_body_control.control.solver.SolveResult` as a plain tuple (what the laws'
+    ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`)."""
+    H, f, C, lo, hi, vf_lo, vf_hi, sigma = program
     u, _, exitflag, _ = _daqp().solve(H, f, C, hi, lo, eps_prox=0.0)
     solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
     u = np.asarray(u, dtype=float) if solved else np.zeros(H.shape[0])
@@ -249,36 +306,19 @@ def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: 
     """
     if floor:
         obstacles = np.vstack((obstacles, FLOOR_ROW[None, :]))
-    d, J, part, rate = distance_rows_t(qs, kin, collision, obstacles,
-                                       config.obstacle_influence)
-    if turn and np.any(part == 0):
-        # The base moves along its heading: a row at the heading turned by a reads the same
-        # motion with its gradient turned by -a (d' = g . e(phi + a) v = (R(-a) g) . e(phi) v).
-        base = np.flatnonzero(part == 0)
-        extra = []
-        for a in (0.5 * turn, turn):
-            c, s = np.cos(a), np.sin(a)
-            Jt = J[base].copy()
-            Jt[:, 0] = c * J[base, 0] + s * J[base, 1]
-            Jt[:, 1] = -s * J[base, 0] + c * J[base, 1]
-            extra.append(Jt)
-        J = np.vstack((J, *extra))
-        d, rate = np.concatenate((d, d[base], d[base])), np.concatenate(
-            (rate, rate[base], rate[base]))
-    if self_collision:
-        ds, Js, _ = self_rows_t(qs, kin, collision, config.obstacle_influence)
-        d, J, rate = np.concatenate((d, ds)), np.vstack((J, Js)), np.concatenate(
-            (rate, np.zeros(len(ds))))
-    return J, -config.obstacle_gain * (d - config.safety_distance) - rate, d
+    return qp_rows_t(qs, kin, collision, np.ascontiguousarray(obstacles, dtype=float),
+                     config.obstacle_influence, config.obstacle_gain, config.safety_distance,
+                     float(turn), self_collision)
 
 
+@jit
 def braking_turn(u_prev: np.ndarray, r: float, b: float, wheel_acceleration_max: float
                  ) -> float:
     """The heading the base turns through, at the last command ``u_prev``'s turn rate, until
     both wheels can be at rest at their acceleration limit (rad; ``r``, ``b``: the wheel radius
     and half separation).  Each wheel slows on its own, so the faster one sets the time."""
-    _, w = body_speeds_t(float(u_prev[0]), float(u_prev[1]), r, b)
-    return float(w * max(abs(u_prev[0]), abs(u_prev[1])) / wheel_acceleration_max)
+    _, w = body_speeds_t(u_prev[0], u_prev[1], r, b)
+    return w * max(abs(u_prev[0]), abs(u_prev[1])) / wheel_acceleration_max
 
 
 def _daqp():

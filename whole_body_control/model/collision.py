@@ -222,26 +222,54 @@ def point_distance_t(p: np.ndarray, row: np.ndarray) -> tuple[float, np.ndarray]
         return _finite_cylinder_distance_t(p, row)
     # box: in its frame (yaw about the vertical through its centre)
     c, s = math.cos(row[7]), math.sin(row[7])
-    dx, dy, dz = p[0] - row[1], p[1] - row[2], p[2] - row[3]
-    local = np.array([c * dx + s * dy, -s * dx + c * dy, dz])
-    q = np.abs(local) - row[4:7]
-    outside = 0.0
-    for i in range(3):
-        if q[i] > 0.0:
-            outside += q[i] * q[i]
-    outside = math.sqrt(outside)
+    lx, ly, lz, qx, qy, qz = _box_local_t(p[0], p[1], p[2], row, c, s)
+    local, q = (lx, ly, lz), (qx, qy, qz)
+    d = _box_value_t(qx, qy, qz)
     g = np.zeros(3)
-    if outside > 0.0:
+    if qx > 0.0 or qy > 0.0 or qz > 0.0:
         for i in range(3):
             if q[i] > 0.0:
-                g[i] = math.copysign(q[i], local[i]) / outside
-        d = outside
+                g[i] = math.copysign(q[i], local[i]) / d
     else:
-        i = int(np.argmax(q))
+        i = 0 if qx >= qy and qx >= qz else (1 if qy >= qz else 2)  # the first largest
         g[i] = 1.0 if local[i] >= 0.0 else -1.0
-        d = q[i]
     n[0], n[1], n[2] = c * g[0] - s * g[1], s * g[0] + c * g[1], g[2]
     return d, n
+
+
+@jit
+def _box_local_t(px: float, py: float, pz: float, row: np.ndarray, c: float, s: float
+                 ) -> tuple[float, float, float, float, float, float]:
+    """Point ``p`` in box ``row``'s frame (``c``, ``s``: its yaw's cosine and sine) and how far
+    each coordinate lies beyond the box's half size (negative inside)."""
+    dx, dy, dz = px - row[1], py - row[2], pz - row[3]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    return lx, ly, dz, abs(lx) - row[4], abs(ly) - row[5], abs(dz) - row[6]
+
+
+@jit
+def _box_value_t(qx: float, qy: float, qz: float) -> float:
+    """The signed distance to a box of a point ``q`` beyond its half size
+    (:func:`_box_local_t`): the length of its positive part outside, its largest inside."""
+    outside = 0.0
+    for v in (qx, qy, qz):
+        if v > 0.0:
+            outside += v * v
+    if outside > 0.0:
+        return math.sqrt(outside)
+    return max(qx, max(qy, qz))
+
+
+@jit
+def _along_t(a: np.ndarray, ab: np.ndarray, x: float, row: np.ndarray, c: float, s: float
+             ) -> float:
+    """The signed distance to obstacle ``row`` of the point ``a + x ab``; a box's allocates
+    nothing (``c``, ``s``: its yaw's cosine and sine), for the golden section's many
+    evaluations."""
+    if int(row[0]) == BOX:
+        return _box_value_t(*_box_local_t(a[0] + x * ab[0], a[1] + x * ab[1],
+                                          a[2] + x * ab[2], row, c, s)[3:])
+    return point_distance_t(a + x * ab, row)[0]
 
 
 @jit
@@ -263,25 +291,24 @@ def segment_distance_t(a: np.ndarray, b: np.ndarray, row: np.ndarray
         slope = ab[0] * row[4] + ab[1] * row[5] + ab[2] * row[6]
         t = 1.0 if slope < 0.0 else 0.0
     else:
+        c, s = (math.cos(row[7]), math.sin(row[7])) if kind == BOX else (1.0, 0.0)
         lo, hi = 0.0, 1.0
         x1, x2 = hi - _INVPHI * (hi - lo), lo + _INVPHI * (hi - lo)
-        f1, _ = point_distance_t(a + x1 * ab, row)
-        f2, _ = point_distance_t(a + x2 * ab, row)
+        f1 = _along_t(a, ab, x1, row, c, s)
+        f2 = _along_t(a, ab, x2, row, c, s)
         for _ in range(_GOLDEN_STEPS):
             if f1 <= f2:
                 hi, x2, f2 = x2, x1, f1
                 x1 = hi - _INVPHI * (hi - lo)
-                f1, _ = point_distance_t(a + x1 * ab, row)
+                f1 = _along_t(a, ab, x1, row, c, s)
             else:
                 lo, x1, f1 = x1, x2, f2
                 x2 = lo + _INVPHI * (hi - lo)
-                f2, _ = point_distance_t(a + x2 * ab, row)
+                f2 = _along_t(a, ab, x2, row, c, s)
         t = 0.5 * (lo + hi)
         # the ends, where the minimum of a convex function on [0, 1] often is
         for end in (0.0, 1.0):
-            fe, _ = point_distance_t(a + end * ab, row)
-            ft, _ = point_distance_t(a + t * ab, row)
-            if fe <= ft:
+            if _along_t(a, ab, end, row, c, s) <= _along_t(a, ab, t, row, c, s):
                 t = end
     d, n = point_distance_t(a + t * ab, row)
     return d, t, n
