@@ -72,8 +72,9 @@ from whole_body_control.jit import jit
 from whole_body_control.model.base import body_speeds_t, wheel_speeds_t
 from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
 
-__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "braking_turn", "obstacle_rows",
-           "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t", "qp_solve"]
+__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "approach_limit_t", "braking_turn",
+           "obstacle_rows", "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t",
+           "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
@@ -209,6 +210,14 @@ def _qp_command_plain_t(u: np.ndarray, solved: bool, C: np.ndarray, lo: np.ndarr
 
 
 @jit
+def approach_limit_t(d, gain: float, safety: float):
+    """How fast the program lets a robot part approach an obstacle at distance ``d`` (m/s, a
+    float or an array): ``gain (d - safety)``, the vector-field inequality's right side
+    (module doc; the plans keep to it too, :mod:`whole_body_control.planning.plan`)."""
+    return gain * (d - safety)
+
+
+@jit
 def qp_rows_t(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
               influence: float, gain: float, safety: float, turn: float, self_collision: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -241,7 +250,7 @@ def qp_rows_t(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.n
         J = np.vstack((J, Js))
         d = np.concatenate((d, ds))
         rate = np.concatenate((rate, np.zeros(ds.shape[0])))
-    return J, -gain * (d - safety) - rate, d
+    return J, -approach_limit_t(d, gain, safety) - rate, d
 
 
 @jit

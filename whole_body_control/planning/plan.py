@@ -14,6 +14,7 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import Reference
+from whole_body_control.control.qp import approach_limit_t
 from whole_body_control.jit import jit
 from whole_body_control.model.collision import distance_rows_t
 from whole_body_control.model.whole_body import WholeBody, body_twist_t, whole_body_state_t
@@ -264,7 +265,7 @@ class WholeBodyPlan:
             least = min(least, float(d.min()))
             base = J[:, :3] @ q_dot[k, :3]
             arm_rate = J[:, 3:] @ q_dot[k, 3:]
-            allowed = c.obstacle_gain * (d - c.safety_distance)
+            allowed = approach_limit_t(d, c.obstacle_gain, c.safety_distance)
             room = allowed + base
             # where the base's own motion takes more than half of what the QP allows, a slower
             # arm cannot help: that is the drive's
@@ -429,7 +430,7 @@ def _drive_slowdown(model: WholeBody, q: np.ndarray, piece: BasePiece, traj: Any
             if part[k] != 0:
                 continue
             rate = v * (J[k, 0] * cos + J[k, 1] * sin)
-            room = c.obstacle_gain * (d[k] - c.safety_distance)
+            room = approach_limit_t(d[k], c.obstacle_gain, c.safety_distance)
             if rate < 0.0 and room > 0.0:
                 slower = max(slower, -rate / room)
     return slower
