@@ -15,6 +15,10 @@ layout's obstacles, as a search broader than the planner's finds it (:func:`in_r
     inside   goals inside a box 1 m ahead (none can be reached; none may be entered)
     high table   the table 0.35 m high, goals 0.05-0.25 m above its top: mostly out of the
              arm's reach (its tool is 0.27 m up at rest; ``in reach`` says how many are not)
+    fence    five pillars (r 0.12 m) in a row across the way 0.8 m ahead, their gaps narrower
+             than the base, goals 1.3-1.6 m ahead behind them: around the row's end
+
+``--layouts NAME ...`` runs only those (each layout's goals are the same either way).
 
 """
 
@@ -45,6 +49,9 @@ LAYOUTS = {
                ((0.9, 1.1), (-0.1, 0.1), (0.2, 0.4))),
     "high table": ([{"type": "box", "center": [1.25, 0.0, 0.175], "size": [0.6, 0.8, 0.35]}],
                    ((1.0, 1.2), (-0.3, 0.3), (0.40, 0.60))),
+    "fence": ([{"type": "cylinder", "center": [0.8, y], "radius": 0.12}
+               for y in (-0.9, -0.45, 0.0, 0.45, 0.9)],
+              ((1.3, 1.6), (-0.4, 0.4), (0.15, 0.45))),
 }
 #: The end effector's orientation at every goal: as at the rest posture (reaching forward).
 ORIENTATION = np.array([1.0, 0.0, 0.0, 0.0])
@@ -95,8 +102,8 @@ def in_reach(model: WholeBody, goal: np.ndarray, obstacles: np.ndarray | None = 
     return False
 
 
-def layout_rows(goals: int) -> list[str]:
-    """The table's rows, one per layout and law."""
+def layout_rows(goals: int, layouts: list[str] | None = None) -> list[str]:
+    """The table's rows, one per layout (``layouts``: those only) and law."""
     model = WholeBody.from_yaml()
     start = model.rest_configuration()
     rng = np.random.default_rng(23)
@@ -106,6 +113,8 @@ def layout_rows(goals: int) -> list[str]:
     for name, (entries, box) in LAYOUTS.items():
         obstacles = obstacle_rows(entries)
         positions = np.column_stack([rng.uniform(lo, hi, goals) for lo, hi in box])
+        if layouts and name not in layouts:
+            continue
         reach = sum(in_reach(model, dq.dual_quaternion_from_translation_rotation(p, ORIENTATION),
                              obstacles, ControllerConfig().safety_distance) for p in positions)
         for law in ("nonlinear", "linear"):
@@ -136,8 +145,10 @@ def layout_rows(goals: int) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="constraints", description=__doc__.split("\n\n")[0])
     parser.add_argument("--goals", type=int, default=50, help="goals per layout (default 50)")
+    parser.add_argument("--layouts", nargs="+", choices=sorted(LAYOUTS), metavar="NAME",
+                        help=f"run only these layouts (of {', '.join(LAYOUTS)})")
     args = parser.parse_args(argv)
-    print("\n".join(layout_rows(args.goals)))
+    print("\n".join(layout_rows(args.goals, args.layouts)))
     return 0
 
 

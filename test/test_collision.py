@@ -4,6 +4,8 @@ keeping the robot clear of a wall and a table."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -420,6 +422,70 @@ def test_a_drive_past_a_pillar_goes_around_it():
     assert detour(start, np.array([0.0, 1.0, 0.0]), pillar, clearance, radius, 0.1) == []
     wall = obstacle_rows([{"type": "plane", "point": [0.8, 0, 0], "normal": [-1, 0, 0]}])
     assert detour(start, goal, wall, clearance, radius, 0.1) == []
+
+
+FENCE = [{"type": "cylinder", "center": [0.8, y], "radius": 0.12}
+         for y in (-0.9, -0.45, 0.0, 0.45, 0.9)]
+
+
+def test_a_drive_past_a_row_of_pillars_goes_around_its_end():
+    """A row of five pillars across the way, their gaps (0.21 m) narrower than the base: no
+    point beside the pillar in the way clears the others, so the detour goes around the row's
+    end through more than one point, every leg clear of every pillar (sampled here), and its
+    pieces end at the goal."""
+    from whole_body_control.planning.base_paths import base_pieces, detour
+
+    fence = obstacle_rows(FENCE)
+    start, goal = np.zeros(3), np.array([1.5, 0.1, 0.0])
+    clearance, radius = 0.075, 0.17
+    via = detour(start, goal, fence, clearance, radius, 0.1)
+    assert len(via) >= 2, via
+    points = [start[:2], *map(np.array, via), goal[:2]]
+    for a, b in itertools.pairwise(points):
+        for s in np.linspace(0.0, 1.0, 401):
+            p = a + s * (b - a)
+            least = min(np.hypot(p[0] - 0.8, p[1] - o["center"][1]) for o in FENCE)
+            assert least - 0.12 - radius >= clearance - 1e-9, (a, b, s)
+    pieces = base_pieces(start, goal, via=via)
+    x, y = 0.0, 0.0
+    for piece in pieces:
+        if piece.kind == "drive":
+            x += piece.amount * np.cos(piece.start[2])
+            y += piece.amount * np.sin(piece.start[2])
+    np.testing.assert_allclose((x, y), goal[:2], atol=1e-12)
+
+
+def test_goals_behind_a_row_of_pillars_are_reached_around_it():
+    """The row of pillars between the robot and goals 1.3-1.45 m ahead: both laws reach them
+    around the row's end, no part closer to a pillar than the safety distance less 1 mm; and
+    the plan the node rebuilds from the worker's timing drives the same way without searching
+    for it again (tens of milliseconds among five pillars)."""
+    from whole_body_control import ControllerConfig
+    from whole_body_control.control import make_controller
+    from whole_body_control.planning import plan_whole_body
+    from whole_body_control.planning.plan import WholeBodyPlan
+    from whole_body_control.sim.plant import KinematicPlant
+    from whole_body_control.sim.runner import StopCriterion, run_closed_loop
+
+    fence = obstacle_rows(FENCE)
+    config = ControllerConfig(solver="qp")
+    start = MODEL.rest_configuration()
+    for position in ([1.3, 0.1, 0.3], [1.45, -0.2, 0.35]):
+        goal = dq.dual_quaternion_from_translation_rotation(np.array(position),
+                                                            np.array([1.0, 0.0, 0.0, 0.0]))
+        plan = plan_whole_body(MODEL, start, goal, config, obstacles=fence)
+        assert len(plan.via) >= 2, (position, plan.via)
+        again = WholeBodyPlan(MODEL, start, plan.q_goal, config, fence, plan.timing)
+        times = np.arange(0.0, plan.duration, 0.05)
+        np.testing.assert_array_equal(again.samples(times)[0], plan.samples(times)[0])
+        for law in ("nonlinear", "linear"):
+            ctrl = make_controller(MODEL, config.replace(law=law))
+            ctrl.obstacles = fence
+            traj = run_closed_loop(ctrl, KinematicPlant(MODEL, start), goal, max_time=40.0,
+                                   stop=StopCriterion(1e-3, 50))
+            assert traj.converged_tick is not None, (position, law)
+            assert dq.error_norm(dq.pose_error(MODEL.fkm(traj.q[-1]), goal)) < 1e-3
+            assert min(traj.clearance) >= config.safety_distance - 1e-3, (position, law)
 
 
 def test_goals_behind_a_pillar_are_reached_around_it(tmp_path):

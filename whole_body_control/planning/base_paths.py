@@ -8,6 +8,7 @@ never need a lateral velocity.
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -90,9 +91,10 @@ def detour(start: npt.ArrayLike, goal: npt.ArrayLike, obstacles: np.ndarray,
     on the way: none where the straight drive does; else, for the first obstacle the drive
     comes too close to, the shorter of the two ways around it (a point beside it on either
     side of the drive, as far out as its footprint and the clearance need) whose legs are both
-    clear.  Planes (walls) are not driven around, nor obstacles the base passes under or over.
-    An empty list where no way around is found: the straight drive, which the QP solve then
-    stops at the obstacle.
+    clear; else, where other obstacles block both (a row of pillars, shelves side by side), the
+    shortest way through points around all of them (:func:`_way_around`).  Planes (walls) are
+    not driven around, nor obstacles the base passes under or over.  An empty list where no
+    way around is found: the straight drive, which the QP solve then stops at the obstacle.
     """
     a = np.array([*np.asarray(start, dtype=float)[:2], 0.5 * base_height])
     b = np.array([*np.asarray(goal, dtype=float)[:2], 0.5 * base_height])
@@ -120,13 +122,73 @@ def detour(start: npt.ArrayLike, goal: npt.ArrayLike, obstacles: np.ndarray,
                     best, best_length = [(float(w[0]), float(w[1]))], total
         if best:
             break
-    return best
+    return best or _way_around(a, b, obstacles, clearance + base_radius)
+
+
+def _way_around(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, reach: float
+                ) -> list[tuple[float, float]]:
+    """The shortest clear way from ``a`` to ``b`` (points at the base's mid-height) through
+    points around the obstacles: :data:`_AROUND_DIRECTIONS` points on a circle about each one's
+    footprint, as far out as it and ``reach`` (the base's radius and the clearance) need and
+    :data:`_AROUND_SCALES` times that, the clear ones; A* over the clear legs between them
+    (each leg checked when the search first asks for it), every point :data:`_TURN_COST` m
+    dearer for the turn it adds.  Its points, or none where no way is found."""
+    nodes = [a, b, *_around_points(obstacles, reach, float(a[2]))]
+    goal = nodes[1]
+    best = {0: 0.0}
+    came: dict[int, int] = {}
+    done: set[int] = set()
+    frontier = [(float(np.linalg.norm(goal - a)), 0)]
+    while frontier:
+        _, i = heapq.heappop(frontier)
+        if i in done:
+            continue
+        if i == 1:
+            way: list[tuple[float, float]] = []
+            while came[i] != 0:
+                i = came[i]
+                way.append((float(nodes[i][0]), float(nodes[i][1])))
+            return way[::-1]
+        done.add(i)
+        for j in range(1, len(nodes)):
+            if j in done:
+                continue
+            cost = best[i] + float(np.linalg.norm(nodes[j] - nodes[i])) + (
+                _TURN_COST if j != 1 else 0.0)
+            if cost < best.get(j, math.inf) and _blocking(nodes[i], nodes[j], obstacles,
+                                                          reach) is None:
+                best[j], came[j] = cost, i
+                heapq.heappush(frontier, (cost + float(np.linalg.norm(goal - nodes[j])), j))
+    return []
+
+
+def _around_points(obstacles: np.ndarray, reach: float, height: float) -> list[np.ndarray]:
+    """:func:`_way_around`'s points about the obstacles (not planes) that keep ``reach``."""
+    points = []
+    for o in range(len(obstacles)):
+        if int(obstacles[o, 0]) == PLANE:
+            continue
+        centre, extent = _footprint(obstacles[o])
+        for scale in _AROUND_SCALES:
+            radius = scale * (extent + reach + _DETOUR_SLACK)
+            for k in range(_AROUND_DIRECTIONS):
+                angle = 2.0 * math.pi * k / _AROUND_DIRECTIONS
+                w = np.array([centre[0] + radius * math.cos(angle),
+                              centre[1] + radius * math.sin(angle), height])
+                if _blocking(w, w, obstacles, reach) is None:
+                    points.append(w)
+    return points
 
 
 # m beyond what the clearance needs that a detour's point keeps (the base turns there), and
 # how much further out it is tried where a leg cuts the corner.
 _DETOUR_SLACK = 0.05
 _DETOUR_SCALES = (1.0, 1.25, 1.5, 2.0, 3.0)
+# The way around several obstacles (:func:`_way_around`): points on each one's circle, how far
+# out, and what a point costs beyond its legs' length (m: the turn there takes the base time).
+_AROUND_DIRECTIONS = 12
+_AROUND_SCALES = (1.0, 1.5)
+_TURN_COST = 0.3
 
 
 def _footprint(row: np.ndarray) -> tuple[np.ndarray, float]:

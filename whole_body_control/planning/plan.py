@@ -60,11 +60,14 @@ class PlanTiming:
     the arm's timing (``together``, ``after``, ``before``), the least duration its profile was
     asked for (s), and the top speed of each base piece timed from rest (m/s or rad/s).  A plan
     given them is timed as they say, unchecked: the planning worker checks, and the node's
-    control thread rebuilds the plan from its answer in a fraction of a millisecond."""
+    control thread rebuilds the plan from its answer in a fraction of a millisecond.  ``via``:
+    the points the base drives through around obstacles (:func:`~whole_body_control.planning.
+    base_paths.detour`, tens of milliseconds among several), None to find them again."""
 
     arm: str
     arm_minimum: float
     speeds: tuple[float, ...]
+    via: tuple[tuple[float, float], ...] | None = None
 
 
 class WholeBodyPlan:
@@ -113,14 +116,7 @@ class WholeBodyPlan:
                           phi) if kind == "drive" else (x, y, phi + sign * braking))
         #: Points the base drives through around obstacles (:func:`~whole_body_control.
         #: planning.base_paths.detour`), none without them.
-        self.via: list[tuple[float, float]] = []
-        if obstacles is not None and len(obstacles):
-            col = model.config.collision
-            # Half the margin the plan's end keeps: a drive to an end at the margin's edge
-            # counts as clear.
-            self.via = detour(begin, self.q_goal, obstacles,
-                              c.safety_distance + 0.5 * OBSTACLE_MARGIN, col.base_radius,
-                              col.base_height)
+        self.via = _via(model, begin, self.q_goal, c, obstacles, timing)
         self.pieces = base_pieces(begin[:3], self.q_goal[:3],
                                   max_reverse=c.plan_max_reverse, via=self.via)
         self._timed = []
@@ -195,7 +191,8 @@ class WholeBodyPlan:
         elif obstacles is not None and among and start is None:
             self._time_the_arm(obstacles, arm, c)
         #: What the plan chose among obstacles (the planning worker sends it to the node).
-        self.timing = PlanTiming(self.arm_timing, self._arm_minimum, tuple(speeds))
+        self.timing = PlanTiming(self.arm_timing, self._arm_minimum, tuple(speeds),
+                                 tuple(self.via))
         #: Seconds from the plan's start to rest at ``q_goal``.
         self.duration = max(self._base_offset + t, self._arm_offset + self._arm.duration)
 
@@ -407,6 +404,21 @@ def plan_rows_t(q: np.ndarray, q_dot: np.ndarray, q_hi: np.ndarray, q_dot_hi: np
         rate[i] = (body_twist_t(x_hi, Xi_hi, q_dot_hi[i])
                    - body_twist_t(x_lo, Xi_lo, q_dot_lo[i])) / span[i]
     return x_out, twist, rate
+
+
+def _via(model: WholeBody, begin: np.ndarray, q_goal: np.ndarray, c: ControllerConfig,
+         obstacles: np.ndarray | None, timing: PlanTiming | None) -> list[tuple[float, float]]:
+    """:attr:`WholeBodyPlan.via`: the timing's, else a detour from ``begin`` to ``q_goal``
+    around ``obstacles`` (none without them)."""
+    if timing is not None and timing.via is not None:
+        return list(timing.via)
+    if obstacles is None or not len(obstacles):
+        return []
+    col = model.config.collision
+    # Half the margin the plan's end keeps: a drive to an end at the margin's edge counts as
+    # clear.
+    return detour(begin, q_goal, obstacles, c.safety_distance + 0.5 * OBSTACLE_MARGIN,
+                  col.base_radius, col.base_height)
 
 
 def _drive_slowdown(model: WholeBody, q: np.ndarray, piece: BasePiece, traj: Any,
