@@ -425,7 +425,17 @@ robot:
     unit: m
     range: [0.0, null]
     read_only: true
-    description: "the arm's links as capsules between consecutive joint frames: their radius"
+    description: "the arm's links as capsules between consecutive joint frames: their radius
+      (where link_radii and the description's collision geometry give none)"
+  collision.link_radii:
+    type: double_array
+    default: []
+    unit: m
+    read_only: true
+    description: "per capsule (n + 1: from each joint's frame to the next, the last to the
+      tool point) its radius, in place of link_radius; empty: from the description's URDF
+      collision geometry (boxes, cylinders, spheres of the links each joint moves) where it
+      has it, else link_radius"
   collision.tool_radius:
     type: double
     default: 0.03

@@ -48,6 +48,7 @@ robot:
     base_radius: 0.17                                      # m
     base_height: 0.1                                       # m
     link_radius: 0.03                                      # m
+    link_radii: []                                         # m, one per capsule (n + 1); []: link_radius
     tool_radius: 0.03                                      # m
     self_collision: false                                  # true: the arm keeps clear of the base
     floor: true                                            # the arm keeps clear of the floor

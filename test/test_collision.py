@@ -183,8 +183,9 @@ def _segment(q, P, j):
 
 
 def _radius(j, P):
-    c = MODEL.collision
-    return c[0] if j == 0 else (c[2] if j < P.shape[0] else c[3])
+    c = MODEL.config.collision
+    return c.base_radius if j == 0 else (c.radii(MODEL.n_arm)[j - 1] if j < P.shape[0]
+                                         else c.tool_radius)
 
 
 def test_the_base_against_the_floor_is_left_out_and_parts_are_named():
@@ -625,7 +626,9 @@ def test_the_arms_distances_to_its_base_against_brute_force_and_differences():
     from whole_body_control.model.collision import self_rows_t
 
     rng = np.random.default_rng(11)
-    r_base, h_base, r_link, r_tool = MODEL.collision
+    c = MODEL.config.collision
+    r_base, h_base, r_tool = c.base_radius, c.base_height, c.tool_radius
+    radii = c.radii(MODEL.n_arm)
     checked = 0
     while checked < 10:
         q = MODEL.rest_configuration() + rng.normal(0.0, 0.8, MODEL.dof)
@@ -636,7 +639,7 @@ def test_the_arms_distances_to_its_base_against_brute_force_and_differences():
                 want = _base_distance(P[-1], q[:2], r_base, h_base) - r_tool
             else:
                 pts = P[j - 1] + np.linspace(0.0, 1.0, 2001)[:, None] * (P[j] - P[j - 1])
-                want = min(_base_distance(p, q[:2], r_base, h_base) for p in pts) - r_link
+                want = min(_base_distance(p, q[:2], r_base, h_base) for p in pts) - radii[j - 1]
             assert d == pytest.approx(want, abs=2e-4), j
         np.testing.assert_allclose(J[:, :2], 0.0, atol=1e-12)  # translation: no change
         if (D > 0.01).sum() < 3:

@@ -237,3 +237,94 @@ def test_described_robots_reach_seeded_goals(name):
     assert np.mean(reached) == 1.0, [(c.group, c.cell, r["final_error"])
                                      for c, r in zip(cases, results, strict=True)
                                      if not r["reached"]]
+
+
+#: A small arm whose links carry collision geometry of every kind URDF has (its comment).
+COLLIDING_URDF = Path(__file__).parent / "data" / "colliding_arm.urdf"
+
+
+def _colliding(tmp_path, **collision):
+    (tmp_path / "colliding.urdf").write_text(COLLIDING_URDF.read_text())
+    flat = {"robot.description": "colliding.urdf", "robot.base_link": "base_link",
+            "robot.tip_link": "tip", "robot.arm.joint_names": ["j1", "j2", "j3"],
+            "robot.base.wheel_joint_names": ["wheel_right_joint", "wheel_left_joint"],
+            "robot.base.wheel_speed_max": 5.0,
+            **{f"robot.collision.{k}": v for k, v in collision.items()}}
+    return WholeBody(robot_config_from_flat(flat, tmp_path))
+
+
+def test_link_capsules_hold_the_urdfs_collision_geometry(tmp_path):
+    """Issue 23 item 3: each link's capsule radius comes from the URDF's collision geometry.
+    yourdfpy (an independent parser and forward kinematics, test-only) places every shape's
+    surface (trimesh's primitives: box corners, 256-sided cylinders, spheres) at seeded
+    configurations: no point is farther from its capsule's segment (robot_points_t) than the
+    capsule's radius, and the farthest comes within 3 mm of it (the capsule is not loose).
+    The prismatic link's capsule holds over its whole range; a mesh adds nothing, and the last
+    capsule (to the tool point), which stands for no link, keeps link_radius."""
+    import trimesh
+    import yourdfpy
+
+    from whole_body_control.model.collision import robot_points_t
+
+    model = _colliding(tmp_path, link_radius=0.01)
+    radii = model.config.collision.link_radii
+    assert len(radii) == 4
+    assert radii[3] == 0.01
+    urdf = yourdfpy.URDF.load(str(tmp_path / "colliding.urdf"), build_scene_graph=True,
+                              load_meshes=False)
+    groups = {0: ["l1", "l1_cover"], 1: ["l2"], 2: ["l3"]}  # the links each capsule holds
+    rng = np.random.default_rng(5)
+    farthest = np.zeros(3)
+    for _ in range(30):
+        q = np.concatenate((rng.normal(0.0, 0.5, 2), rng.uniform(-np.pi, np.pi, 1),
+                            rng.uniform(model.q_min, model.q_max)))
+        urdf.update_cfg({n: float(v) for n, v in zip(model.config.arm.joint_names, q[3:],
+                                                     strict=True)})
+        P, _ = robot_points_t(q, model.kinematics)
+        for c, links in groups.items():
+            a, b = P[c], P[c + 1]
+            for link in links:
+                for collision in urdf.link_map[link].collisions:
+                    g = collision.geometry
+                    if g.box is not None:
+                        mesh = trimesh.creation.box(extents=g.box.size)
+                    elif g.cylinder is not None:
+                        mesh = trimesh.creation.cylinder(radius=g.cylinder.radius,
+                                                         height=g.cylinder.length, sections=256)
+                    elif g.sphere is not None:
+                        mesh = trimesh.creation.icosphere(subdivisions=4, radius=g.sphere.radius)
+                    else:
+                        continue  # the mesh
+                    origin = np.eye(4) if collision.origin is None else collision.origin
+                    pose = _base_matrix(q) @ urdf.get_transform(link, "base_link") @ origin
+                    pts = trimesh.transform_points(mesh.vertices, pose)
+                    ab = b - a
+                    t = np.clip((pts - a) @ ab / (ab @ ab), 0.0, 1.0)
+                    d = np.linalg.norm(pts - (a + t[:, None] * ab), axis=1).max()
+                    assert d <= radii[c] + 1e-9, (c, link, d, radii[c])
+                    farthest[c] = max(farthest[c], d)
+    np.testing.assert_array_less(radii[:3] - farthest, 3e-3)
+
+
+def test_link_radii_from_the_robot_file_and_their_distances(tmp_path):
+    """``robot.collision.link_radii`` in the robot file overrides the geometry's; a list of the
+    wrong length is named in one line.  The distance rows take each capsule's own radius: a
+    part's distance to the floor is the bare segment's less its radius."""
+    from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t
+
+    given = [0.02, 0.05, 0.08, 0.11]
+    model = _colliding(tmp_path, link_radii=given)
+    assert model.config.collision.link_radii == tuple(given)
+    bare = _colliding(tmp_path, link_radii=[0.0] * 4, tool_radius=0.0)
+    q = np.array([0.0, 0.0, 0.0, 0.3, 0.4, 0.1])
+    d, _, part, _ = distance_rows_t(q, model.kinematics, model.collision, FLOOR_ROW[None, :],
+                                    10.0)
+    d0, _, part0, _ = distance_rows_t(q, bare.kinematics, bare.collision, FLOOR_ROW[None, :],
+                                      10.0)
+    assert list(part) == list(part0)
+    assert len(part) >= 3
+    for j, a, b in zip(part, d, d0, strict=True):
+        want = model.config.collision.tool_radius if j == 5 else given[j - 1]
+        assert b - a == pytest.approx(want, abs=1e-12), j
+    with pytest.raises(ConfigError, match=r"robot.collision.link_radii must have 4 entries"):
+        _colliding(tmp_path, link_radii=[0.02, 0.05])

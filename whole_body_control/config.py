@@ -26,7 +26,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from whole_body_control.description import ChainElement, DescriptionError, read_description
+from whole_body_control.description import (
+    ChainElement,
+    DescriptionError,
+    capsule_radii,
+    read_description,
+)
 
 __all__ = [
     "BASE_MAPPINGS",
@@ -396,12 +401,23 @@ class CollisionConfig:
     base_radius: float = 0.17
     base_height: float = 0.1
     link_radius: float = 0.03
+    #: per capsule (n + 1) its radius; empty: ``link_radius`` for each
+    link_radii: tuple[float, ...] = ()
     tool_radius: float = 0.03
     self_collision: bool = False
     floor: bool = True
 
     def __post_init__(self) -> None:
         _check_bounds(self, "robot.collision.")
+        radii = _vector("robot.collision.link_radii", self.link_radii, len(self.link_radii))
+        if not all(r >= 0.0 for r in radii):
+            raise ConfigError(f"robot.collision.link_radii must be radii >= 0 (m), got "
+                              f"{list(radii)}")
+        object.__setattr__(self, "link_radii", radii)
+
+    def radii(self, n: int) -> tuple[float, ...]:
+        """The radius of each of an n-joint arm's n + 1 link capsules."""
+        return self.link_radii or (self.link_radius,) * (n + 1)
         for name in ("self_collision", "floor"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"robot.collision.{name} must be true or false, got "
@@ -506,11 +522,29 @@ def robot_config_from_flat(flat: Mapping[str, Any], base_dir: str | Path | None 
             "robot.effector.translation", flat.get("robot.effector.translation", (0.0,) * 3), 3)),
         effector_rotation=_unit_quat(
             "robot.effector.rotation", flat.get("robot.effector.rotation", (1.0, 0.0, 0.0, 0.0))),
-        collision=CollisionConfig(**{
-            f.name: flat.get(f"robot.collision.{f.name}", SCHEMA[f"robot.collision.{f.name}"]
-                             .default) for f in dataclasses.fields(CollisionConfig)}),
+        collision=_collision(flat, n, described),
         **extra,
     )
+
+
+def _collision(flat: Mapping[str, Any], n: int, described: Mapping[str, Any] | None
+               ) -> CollisionConfig:
+    """``robot.collision.*`` of an n-joint arm; the link capsules' radii (n + 1) where the file
+    gives none from the description's collision geometry (:func:`~whole_body_control.
+    description.capsule_radii`), else ``link_radius`` for each."""
+    values = {f.name: flat.get(f"robot.collision.{f.name}",
+                               SCHEMA[f"robot.collision.{f.name}"].default)
+              for f in dataclasses.fields(CollisionConfig)}
+    radii = values["link_radii"]
+    if isinstance(radii, str) or not hasattr(radii, "__len__"):
+        raise ConfigError(f"robot.collision.link_radii must be a list of {n + 1} radii (m), "
+                          f"got {radii!r}")
+    if len(radii):
+        values["link_radii"] = _vector("robot.collision.link_radii", radii, n + 1)
+        return CollisionConfig(**values)
+    config = CollisionConfig(**values)  # link_radius checked
+    return dataclasses.replace(config, link_radii=config.radii(n) if described is None
+                               else described["link_radii"](config.link_radius))
 
 
 #: What a described robot's base takes when its file names none (lookahead: base_mapping
@@ -549,6 +583,9 @@ def _described(flat: Mapping[str, Any], names: tuple[str, ...], source: Any,
               if k.startswith("robot.locked_joints.")}
     joints = _controlled(chain, names, locked, f"between {base_link!r} and {tip_link!r} in "
                                                f"{desc.source}")
+    def capsules(default: float) -> tuple[float, ...]:  # their radii, once link_radius is read
+        return capsule_radii(desc, base_link, tip_link, names, locked, default)
+
     velocity = tuple(e.velocity for e in joints)
     if "robot.arm.joint_velocity_max" not in flat and not all(v > 0 for v in velocity):
         missing = [e.name for e in joints if not e.velocity > 0]
@@ -556,6 +593,7 @@ def _described(flat: Mapping[str, Any], names: tuple[str, ...], source: Any,
                           f"for {', '.join(missing)}; set one per joint in the robot file")
     out: dict[str, Any] = {
         "description": source, "base_link": base_link, "tip_link": tip_link, "chain": chain,
+        "link_radii": capsules,
         "locked_joints": tuple(sorted(locked.items())),
         "joint_position_min": tuple(e.lower for e in joints),
         "joint_position_max": tuple(e.upper for e in joints),

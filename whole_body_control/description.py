@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-__all__ = ["ChainElement", "Description", "DescriptionError", "WheelInfo", "quaternion_of_rpy",
-           "read_description"]
+__all__ = ["ChainElement", "CollisionShape", "Description", "DescriptionError", "WheelInfo",
+           "capsule_radii", "quaternion_of_rpy", "read_description"]
 
 IDENTITY_ROTATION = (1.0, 0.0, 0.0, 0.0)
 
@@ -58,6 +58,18 @@ class WheelInfo:
     radius: float
 
 
+@dataclass(frozen=True)
+class CollisionShape:
+    """A link's collision geometry (URDF ``<collision>``): ``kind`` box (``size`` its edges x,
+    y, z), cylinder (radius, length along its z), sphere (radius) or mesh (not read: no
+    size), placed at ``translation``, ``rotation`` ([w, x, y, z]) in the link's frame."""
+
+    kind: str
+    size: tuple[float, ...]
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation: tuple[float, float, float, float] = IDENTITY_ROTATION
+
+
 @dataclass
 class Description:
     """A parsed description: for each link (MJCF: body) its parent joint's elements and its
@@ -73,26 +85,34 @@ class Description:
     child_of_joint: dict[str, str] = field(default_factory=dict)
     #: link -> radius of its first cylinder (or sphere) collision geometry
     radii: dict[str, float] = field(default_factory=dict)
+    #: link -> its collision geometry (URDF; none read from MJCF)
+    shapes: dict[str, tuple[CollisionShape, ...]] = field(default_factory=dict)
     root: str = ""
     #: joints the description couples to others (URDF mimic, MJCF joint equality)
     coupled: set[str] = field(default_factory=set)
 
-    def chain(self, base_link: str, tip_link: str) -> tuple[ChainElement, ...]:
-        """The elements from ``base_link``'s frame to ``tip_link``'s, in order."""
+    def links(self, base_link: str, tip_link: str
+              ) -> list[tuple[str, tuple[ChainElement, ...]]]:
+        """The links after ``base_link`` up to ``tip_link``, in order, each with the elements
+        from the link before it."""
         for link in (base_link, tip_link):
             if link not in self.parents and link != self.root:
                 raise DescriptionError(f"{self.source}: no link {link!r} (links: "
                                        f"{', '.join(sorted([self.root, *self.parents]))})")
-        path: list[tuple[ChainElement, ...]] = []
+        path: list[tuple[str, tuple[ChainElement, ...]]] = []
         link = tip_link
         while link != base_link:
             if link == self.root:
                 raise DescriptionError(f"{self.source}: {tip_link!r} is not below "
                                        f"{base_link!r} in the tree")
             parent, elements = self.parents[link]
-            path.append(elements)
+            path.append((link, elements))
             link = parent
-        out = tuple(e for elements in reversed(path) for e in elements)
+        return path[::-1]
+
+    def chain(self, base_link: str, tip_link: str) -> tuple[ChainElement, ...]:
+        """The elements from ``base_link``'s frame to ``tip_link``'s, in order."""
+        out = tuple(e for _, elements in self.links(base_link, tip_link) for e in elements)
         for e in out:
             if e.kind.startswith("unsupported:"):
                 raise DescriptionError(
@@ -118,11 +138,131 @@ class Description:
                                    f"movable joint between {base_link!r} and its wheel")
         rotation, position = Rotation.identity(), np.zeros(3)
         for e in elements:
-            w, x, y, z = e.rotation
-            position = position + rotation.apply(e.translation)
-            rotation = rotation * Rotation.from_quat([x, y, z, w])
+            rotation, position = _placed(rotation, position, e)
         return WheelInfo((float(position[0]), float(position[1]), float(position[2])),
                          self.radii.get(link, math.nan))
+
+
+#: Points on a cylinder's rim circles: the regular polygon around each (its corners
+#: ``1 / cos(pi / N)`` out), so a radius taken over them covers the rim.
+_RIM_POINTS = 32
+#: The values of a prismatic joint at which its link's capsule is measured (its segment starts
+#: at the joint's origin before the slide), spread over the joint's range.
+_SLIDE_SAMPLES = 9
+
+
+def capsule_radii(desc: Description, base_link: str, tip_link: str,
+                  joint_names: Sequence[str], locked: dict[str, float], default: float
+                  ) -> tuple[float, ...]:
+    """The radius of each of the arm's link capsules (n + 1: from each controlled joint's
+    frame to the next one's, the last to ``tip_link``'s; then from there to the tool point)
+    that holds the collision geometry of the links it stands for: the link each joint moves,
+    those fixed (or locked) to it before the next joint, and those fixed to any of them off the
+    chain (links beyond a joint that is not the chain's, a gripper's fingers, are not).  The
+    least distance from the capsule's segment that every box corner, cylinder rim and sphere
+    of theirs keeps, in the joint's frame (a prismatic joint's segment over its range);
+    ``default`` where they have none that can be measured (meshes are not read), and for the
+    last."""
+    names = list(joint_names)
+    points: list[list[tuple[np.ndarray, float]]] = [[] for _ in names]
+    ends: list[np.ndarray] = [np.zeros(3) for _ in names]
+    slides: list[tuple[np.ndarray, list[float]]] = [(np.zeros(3), [0.0]) for _ in names]
+    i = -1  # the controlled joint whose frame the links are in (-1: before the first)
+    rotation, position = Rotation.identity(), np.zeros(3)
+    path = desc.links(base_link, tip_link)
+    on_path = {link for link, _ in path}
+    for link, elements in path:
+        for e in elements:
+            rotation, position = _placed(rotation, position, e)
+            if e.kind == "fixed":
+                continue
+            if e.name in names:
+                if i >= 0:
+                    ends[i] = position
+                i += 1
+                rotation, position = Rotation.identity(), np.zeros(3)
+                if e.kind == "prismatic":
+                    lo, hi = e.lower, e.upper
+                    values = (np.linspace(lo, hi, _SLIDE_SAMPLES).tolist()
+                              if math.isfinite(lo) and math.isfinite(hi) else [0.0])
+                    slides[i] = (np.array(e.axis), values)
+                continue
+            # a locked joint: its motion at its value
+            rotation, position = _moved(rotation, position, e, locked.get(e.name, 0.0))
+        if i >= 0:
+            for part, (r, p) in _fixed_to(desc, link, rotation, position, on_path):
+                points[i] += _shape_points(desc.shapes.get(part, ()), r, p)
+    if i >= 0:
+        ends[i] = position
+    return (*(max((_segment_distance(p, -s * axis, end) + extra for s in values
+                   for p, extra in pts), default=float(default))
+              for pts, end, (axis, values) in zip(points, ends, slides, strict=True)),
+            float(default))
+
+
+def _placed(rotation: Rotation, position: np.ndarray, e: ChainElement
+            ) -> tuple[Rotation, np.ndarray]:
+    """The frame (``rotation``, ``position``) moved by element ``e``'s constant transform."""
+    w, x, y, z = e.rotation
+    return rotation * Rotation.from_quat([x, y, z, w]), position + rotation.apply(e.translation)
+
+
+def _moved(rotation: Rotation, position: np.ndarray, e: ChainElement, value: float
+           ) -> tuple[Rotation, np.ndarray]:
+    """The frame (``rotation``, ``position``) moved by joint ``e``'s motion at ``value``."""
+    axis = np.array(e.axis)
+    if e.kind == "prismatic":
+        return rotation, position + rotation.apply(value * axis)
+    return rotation * Rotation.from_rotvec(value * axis), position
+
+
+def _fixed_to(desc: Description, link: str, rotation: Rotation, position: np.ndarray,
+              on_path: set[str]) -> list[tuple[str, tuple[Rotation, np.ndarray]]]:
+    """``link`` at its frame (``rotation``, ``position``) and the links fixed to it off the
+    chain (covers, sensors, a camera: through fixed joints only), each at its own frame."""
+    out = [(link, (rotation, position))]
+    for child, (parent, elements) in desc.parents.items():
+        if parent != link or child in on_path or any(e.kind != "fixed" for e in elements):
+            continue
+        r, p = rotation, position
+        for e in elements:
+            r, p = _placed(r, p, e)
+        out += _fixed_to(desc, child, r, p, on_path)
+    return out
+
+
+def _shape_points(shapes: Sequence[CollisionShape], rotation: Rotation, position: np.ndarray
+                  ) -> list[tuple[np.ndarray, float]]:
+    """Points that bound ``shapes`` (a link's, its frame at ``rotation``, ``position``), each
+    with what to add to its distance: box corners, the polygons around cylinder rims, sphere
+    centres with their radius."""
+    out: list[tuple[np.ndarray, float]] = []
+    for shape in shapes:
+        w, x, y, z = shape.rotation
+        r = rotation * Rotation.from_quat([x, y, z, w])
+        p = position + rotation.apply(shape.translation)
+        if shape.kind == "box":
+            half = 0.5 * np.array(shape.size)
+            out += [(p + r.apply(half * np.array(c)), 0.0)
+                    for c in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3)]
+        elif shape.kind == "cylinder":
+            radius = shape.size[0] / math.cos(math.pi / _RIM_POINTS)
+            for k in range(_RIM_POINTS):
+                a = 2.0 * math.pi * k / _RIM_POINTS
+                for h in (-0.5 * shape.size[1], 0.5 * shape.size[1]):
+                    out.append((p + r.apply([radius * math.cos(a), radius * math.sin(a), h]),
+                                0.0))
+        elif shape.kind == "sphere":
+            out.append((p, shape.size[0]))
+    return out
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """The distance from point ``p`` to the segment ``a``-``b``."""
+    ab = b - a
+    den = float(ab @ ab)
+    t = 0.0 if den == 0.0 else min(max(float((p - a) @ ab) / den, 0.0), 1.0)
+    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 def read_description(source: str | Path) -> Description:
@@ -186,6 +326,9 @@ def _read_urdf(text: str, source: str) -> Description:
         radius = _urdf_radius(link)
         if radius is not None:
             desc.radii[link.get("name", "")] = radius
+        shapes = _urdf_shapes(source, link)
+        if shapes:
+            desc.shapes[link.get("name", "")] = shapes
     for joint in robot.findall("joint"):
         name = joint.get("name", "")
         parent, child = joint.find("parent"), joint.find("child")
@@ -215,6 +358,34 @@ def _urdf_radius(link: ET.Element) -> float | None:
             if shape is not None and shape.get("radius") is not None:
                 return float(shape.get("radius", "nan"))
     return None
+
+
+def _urdf_shapes(source: str, link: ET.Element) -> tuple[CollisionShape, ...]:
+    """A link's collision geometry: boxes, cylinders, spheres and meshes (by name only)."""
+    out = []
+    where = f"link {link.get('name', '')!r} <collision>"
+    for collision in link.findall("collision"):
+        origin, geometry = collision.find("origin"), collision.find("geometry")
+        if geometry is None or not len(geometry):
+            continue
+        shape = geometry[0]
+        if shape.tag == "box":
+            size = _numbers(source, f"{where} <box size>", shape.get("size"), 3, ())
+        elif shape.tag == "cylinder":
+            size = (_numbers(source, f"{where} <cylinder radius>", shape.get("radius"), 1, ())
+                    + _numbers(source, f"{where} <cylinder length>", shape.get("length"), 1,
+                               ()))
+        elif shape.tag == "sphere":
+            size = _numbers(source, f"{where} <sphere radius>", shape.get("radius"), 1, ())
+        else:
+            size = ()
+        xyz = _numbers(source, f"{where} <origin xyz>",
+                       None if origin is None else origin.get("xyz"), 3, (0, 0, 0))
+        rpy = _numbers(source, f"{where} <origin rpy>",
+                       None if origin is None else origin.get("rpy"), 3, (0, 0, 0))
+        out.append(CollisionShape(shape.tag if size else "mesh", size,
+                                  (xyz[0], xyz[1], xyz[2]), quaternion_of_rpy(rpy)))
+    return tuple(out)
 
 
 def _urdf_joint(source: str, joint: ET.Element) -> ChainElement:

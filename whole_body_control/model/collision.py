@@ -14,9 +14,10 @@ rate from the obstacle's own motion (``rate`` of :func:`distance_rows_t`: ``-n .
 
 The robot (``robot.collision.*``): the base is a vertical segment from the floor to
 ``base_height`` with radius ``base_radius`` (a capsule around the cylinder the parameters name:
-exact against walls and pillars, rounded over its top); the arm's links are capsules of
-``link_radius`` between consecutive joint frames (from the arm's first joint frame to the tool
-point); the tool is a sphere of ``tool_radius`` at the end effector.
+exact against walls and pillars, rounded over its top); the arm's links are capsules between
+consecutive joint frames (from the arm's first joint frame to the tool point), each of its own
+radius (``link_radii``: given, or from a URDF's collision geometry, else ``link_radius``); the
+tool is a sphere of ``tool_radius`` at the end effector.
 
 A distance ``d`` between a robot part and an obstacle is signed (negative: they overlap).  Its
 Jacobian follows from the closest point ``p`` on the part's segment, at its parameter ``t``
@@ -352,10 +353,11 @@ def robot_points_t(q: np.ndarray, kin: tuple) -> tuple[np.ndarray, np.ndarray]:
 def arm_part_t(n_pts: int, j: int, collision: np.ndarray) -> tuple[int, int, float]:
     """``(i0, i1, radius)``: arm part ``j`` (1 .. n + 1: the link from point ``j - 1`` to point
     ``j`` of :func:`robot_points_t`'s ``n_pts`` points; n + 2: the tool, a sphere at the last)
-    as the segment between two of them and its radius."""
+    as the segment between two of them and its radius (``collision[3 + j]``, the tool's
+    ``collision[3]``)."""
     i0 = j - 1 if j < n_pts else n_pts - 1
     i1 = i0 + 1 if j < n_pts else n_pts - 1
-    return i0, i1, collision[2] if j < n_pts else collision[3]
+    return i0, i1, collision[3 + j] if j < n_pts else collision[3]
 
 
 @jit
@@ -409,9 +411,10 @@ def distance_rows_t(q: np.ndarray, kin: tuple, collision: np.ndarray, obstacles:
     part (0: the base, 1 .. n + 1: the links from the arm's first joint frame, n + 2: the tool)
     and the distances' rates from the obstacles' own motion (k,; ``-n . v``, 0 for a still one).
 
-    ``collision``: ``[base_radius, base_height, link_radius, tool_radius]``.  A pair whose
-    distance the robot cannot change (its Jacobian is zero: the base against the floor) is left
-    out.
+    ``collision``: ``[base_radius, base_height, link_radius, tool_radius, r_1 .. r_n+1]``
+    (:attr:`~whole_body_control.model.WholeBody.collision`: the capsules' radii last).  A pair
+    whose distance the robot cannot change (its Jacobian is zero: the base against the floor)
+    is left out.
     """
     P, JP = robot_points_t(q, kin)
     n_pts = P.shape[0]

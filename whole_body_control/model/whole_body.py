@@ -97,8 +97,10 @@ class WholeBody:
         self.joint_velocity_max = np.array(a.joint_velocity_max)
         c = config.collision
         #: The collision model as :func:`~whole_body_control.model.collision.distance_rows_t`
-        #: takes it: ``[base_radius, base_height, link_radius, tool_radius]``.
-        self.collision = np.array([c.base_radius, c.base_height, c.link_radius, c.tool_radius])
+        #: takes it: ``[base_radius, base_height, link_radius, tool_radius]`` and the link
+        #: capsules' radii (n + 1, :meth:`~whole_body_control.config.CollisionConfig.radii`).
+        self.collision = np.array([c.base_radius, c.base_height, c.link_radius, c.tool_radius,
+                                   *c.radii(self.n_arm)])
         for arr in (self.x_b_m, self.x_n_e, self.q_min, self.q_max, self.joint_velocity_max,
                     self.collision):
             arr.setflags(write=False)
