@@ -193,6 +193,11 @@ def _flat(**changes):
     ({"robot.description": "missing.urdf"}, r"no file .*missing.urdf"),
     ({"robot.tip_link": None}, r"robot.tip_link: a robot from a description needs the link"),
     ({"robot.base.wheel_speed_max": None}, r"missing robot parameter robot.base.wheel_speed_max"),
+    ({"robot.collision.link_radii": [0.03] * 8 + [-0.01]},
+     r"robot.collision.link_radii must be radii >= 0"),
+    ({"robot.collision.link_radii": "thick"},
+     r"robot.collision.link_radii must be a list of 9 radii"),
+    ({"robot.collision.floor": "yes"}, r"robot.collision.floor must be true or false"),
 ])
 def test_a_bad_description_or_key_is_named(changes, message):
     flat = {k: v for k, v in _flat(**changes).items() if v is not None}  # None: key left out

@@ -414,14 +414,14 @@ class CollisionConfig:
             raise ConfigError(f"robot.collision.link_radii must be radii >= 0 (m), got "
                               f"{list(radii)}")
         object.__setattr__(self, "link_radii", radii)
-
-    def radii(self, n: int) -> tuple[float, ...]:
-        """The radius of each of an n-joint arm's n + 1 link capsules."""
-        return self.link_radii or (self.link_radius,) * (n + 1)
         for name in ("self_collision", "floor"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"robot.collision.{name} must be true or false, got "
                                   f"{getattr(self, name)!r}")
+
+    def radii(self, n: int) -> tuple[float, ...]:
+        """The radius of each of an n-joint arm's n + 1 link capsules."""
+        return self.link_radii or (self.link_radius,) * (n + 1)
 
 
 @dataclass(frozen=True)
