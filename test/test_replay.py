@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +58,39 @@ def test_third_party_bag_replays_with_clock_and_remap(processes, tmp_path):
         assert clock == [1_000_000_000 + i * 10_000_000 for i in range(50)]
         wait_for(lambda: proc.poll() is not None, 30, "replay to end")
         assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_replay_between_two_messages(processes, tmp_path, sig):
+    """Ctrl-C (or SIGTERM) while a bag plays: the replay stops at once, quietly, with code 0.
+    rclpy's own handler shut its context down under the loop, and a CI run's next spin raised
+    RCLError ("the given context is not valid") with a traceback and code 1; the replay now
+    keeps its own stop flag, as the nodes do.  Several stops at different moments of the play."""
+    bag = tmp_path / "bag"
+    third_party_bag(bag, n=500)  # 5 s of messages, played at a tenth: 50 s
+    for k in range(3):
+        _stop_replay(processes, bag, sig, f"replay{k}", after=2 + 2 * k)
+
+
+def _stop_replay(processes, bag, sig, name, after):
+    """Play ``bag`` slowly, send ``sig`` once ``after`` messages came, check the stop."""
+    with private_node("listener") as (node, ex):
+        data: list[list[float]] = []
+        node.create_subscription(Float64MultiArray, "/wheel_velocities",
+                                 lambda m: data.append(list(m.data)), 100)
+        proc = processes.start(name, [
+            sys.executable, "-m", "whole_body_control.nodes.replay", str(bag), "--rate", "0.1",
+            "--wait-for-subscribers", "1"])
+        wait_for(lambda: len(data) >= after, 30, "messages",
+                 poll=lambda: ex.spin_once(timeout_sec=0.01))
+        proc.send_signal(sig)
+        started = time.monotonic()
+        wait_for(lambda: proc.poll() is not None, 10, "the replay to stop",
+                 poll=lambda: ex.spin_once(timeout_sec=0.01))
+        assert time.monotonic() - started < 5.0
+        assert proc.returncode == 0
+        assert "Traceback" not in processes.log(name)
+        assert len(data) < 400  # it stopped, it did not play the bag out
 
 
 @pytest.mark.parametrize("case", ["missing", "not_a_bag", "truncated", "no_topics"])

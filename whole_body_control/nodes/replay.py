@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -25,6 +26,7 @@ import rclpy
 import rclpy.duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
@@ -108,6 +110,12 @@ MIN_DISCOVERY_TIME, SETTLE_TIME, DISCOVERY_TIME = 1.0, 1.0, 5.0
 SUBSCRIBER_TIMEOUT = 30.0
 
 
+#: The signals (SIGINT, SIGTERM) that asked the replay to stop: it stops between two messages.
+#: rclpy's own handler would shut its context down under the loop, and the next spin raised
+#: RCLError "the given context is not valid" instead of ending quietly (a CI run met it).
+_STOP: list[int] = []
+
+
 def wait_for_matches(node: Node, publishers: Sequence[Any], wanted: int) -> None:
     """Wait until every subscriber the graph knows of on each topic has matched its publisher,
     and the graph (its nodes, the topics' subscribers) has settled (:data:`SETTLE_TIME`): a
@@ -119,7 +127,7 @@ def wait_for_matches(node: Node, publishers: Sequence[Any], wanted: int) -> None
     start = time.monotonic()
     last_change, last = start, None
     limit = SUBSCRIBER_TIMEOUT if wanted else DISCOVERY_TIME
-    while (now := time.monotonic()) - start < limit:
+    while (now := time.monotonic()) - start < limit and not _STOP:
         matched = [p.get_subscription_count() for p in publishers]
         known = [node.count_subscribers(p.topic_name) for p in publishers]
         state = (tuple(matched), tuple(known), tuple(sorted(node.get_node_names())))
@@ -130,7 +138,7 @@ def wait_for_matches(node: Node, publishers: Sequence[Any], wanted: int) -> None
         if settled and (not wanted or max(matched, default=0) >= wanted):
             return
         rclpy.spin_once(node, timeout_sec=0.05)
-    if wanted:
+    if wanted and not _STOP:
         node.get_logger().warning(f"--wait-for-subscribers {wanted}: no topic has {wanted} "
                                   f"subscribers after {SUBSCRIBER_TIMEOUT:g} s; replaying")
 
@@ -161,8 +169,10 @@ def play(node: Node, bag: Path, args: argparse.Namespace) -> int:
         wall0 = time.monotonic()
         for conn, t_ns, raw in reader.messages(connections=conns, start=start_ns):
             due = wall0 + (t_ns - start_ns) * 1e-9 / args.rate
-            while (delay := due - time.monotonic()) > 0:
+            while (delay := due - time.monotonic()) > 0 and not _STOP:
                 rclpy.spin_once(node, timeout_sec=min(delay, 0.05))
+            if _STOP:
+                break
             if clock_pub is not None:
                 clock_pub.publish(Clock(clock=seconds_to_stamp(t_ns * 1e-9)))
             pubs[conn.id].publish(bytes(raw))
@@ -183,17 +193,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
-    rclpy.init(args=["replay", *ros_args])
+    _STOP.clear()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: _STOP.append(signum))
+    rclpy.init(args=["replay", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("replay")
     try:
-        while True:
+        while not _STOP:
             sent = play(node, bag, args)
             node.get_logger().info(f"replayed {sent} messages from {bag}")
             if not args.loop:
                 break
         # Let late subscribers take the last messages before the publishers go away.
         for pub in node.publishers:
-            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
+            if not _STOP:
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
