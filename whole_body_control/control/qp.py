@@ -33,7 +33,7 @@ feasible, and the inequalities are never relaxed.  On the command sent,
   nears a limit and comes to rest on it; it never passes it (``eta T < 1``), and one outside its
   limits is driven back in.  No command jumps, unlike clamping a Jacobian column (4.47);
 * for each pair of robot part and obstacle within ``obstacle_influence``, the same inequality on
-  their distance ``d``: ``J_d q_dot >= -eta_d (d - safety_distance)`` (:func:`obstacle_rows`,
+  their distance ``d``: ``J_d q_dot >= -eta_d (d - safety_distance)`` (:func:`qp_rows_t`,
   the distances from :mod:`whole_body_control.model.collision`): the robot slows as it nears an
   obstacle and stops at the safety distance.  With the acceleration limit the base's rows also
   hold at the headings it turns through before it can stop (:func:`braking_turn`).
@@ -55,7 +55,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from whole_body_control.config import ControllerConfig
 from whole_body_control.control.solver import (
     _GRAM_EPS,
     _NULL,
@@ -70,11 +69,10 @@ from whole_body_control.control.solver import (
 )
 from whole_body_control.jit import jit
 from whole_body_control.model.base import body_speeds_t, wheel_speeds_t
-from whole_body_control.model.collision import FLOOR_ROW, distance_rows_t, self_rows_t
+from whole_body_control.model.collision import distance_rows_t, self_rows_t
 
 __all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "approach_limit_t", "braking_turn",
-           "obstacle_rows", "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t",
-           "qp_solve"]
+           "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t", "qp_solve"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
@@ -101,7 +99,7 @@ def qp_problem_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, planned: bool,
     ``moving``, which changes nothing here (``settings``: the
     :class:`~whole_body_control.control.solver.SolverSettings` packed); ``dist_J`` (k, 3 + n)
     and ``dist_lo`` (k,): obstacle rows ``dist_J q_dot >= dist_lo`` in holonomic rates
-    (:func:`obstacle_rows`), none for k = 0.
+    (:func:`qp_rows_t`), none for k = 0.
     Returns ``(H, f, C, lo, hi, vf_lo, vf_hi, sigma)``: minimise
     ``1/2 u^T H u + f^T u`` subject to ``lo <= C u <= hi``; the first 2 + n rows of ``C`` map
     ``u`` to the command ``u_f``, the rest are the obstacle rows; ``vf_lo``, ``vf_hi`` (n,) the
@@ -221,7 +219,20 @@ def approach_limit_t(d, gain: float, safety: float):
 def qp_rows_t(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
               influence: float, gain: float, safety: float, turn: float, self_collision: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`obstacle_rows`, compiled: ``obstacles`` already holds the floor if it counts."""
+    """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
+    obstacle within ``influence``, ``J q_dot >= -gain (d - safety)`` (Marinho, Adorno et al.'s
+    vector-field inequality on the distance ``d``, :func:`approach_limit_t`; an obstacle that
+    moves adds its own rate of the distance, ``J q_dot + rate >= ...``) -- and the distances
+    (:func:`~whole_body_control.model.collision.distance_rows_t`); ``obstacles`` holds the
+    floor where it counts; with ``self_collision`` the arm's distances to its own base are rows
+    too (:func:`~whole_body_control.model.collision.self_rows_t`).
+
+    ``turn``: the heading the base will have turned through by the time it can stop (rad,
+    :func:`braking_turn`).  The base's rows then hold at the headings half and all of that
+    turn ahead too: a base that drives along an obstacle while it turns towards it cannot slow
+    faster than the acceleration limit lets it, and the row at its present heading alone let
+    it gather a speed that then carried it 13 mm into the safety distance.
+    """
     d, J, part, rate = distance_rows_t(qs, kin, collision, obstacles, influence)
     nb = 0
     for i in range(part.shape[0]):
@@ -293,31 +304,6 @@ def qp_solve(program: tuple, qs: np.ndarray, settings: np.ndarray) -> tuple:
     solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
     u = np.asarray(u, dtype=float) if solved else np.zeros(H.shape[0])
     return _qp_command_plain_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)
-
-
-def obstacle_rows(qs: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
-                  config: ControllerConfig, *, floor: bool = False,
-                  self_collision: bool = False, turn: float = 0.0
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(J, lo, d)``: the program's obstacle rows at ``qs`` -- for every pair of robot part and
-    obstacle within ``obstacle_influence``, ``J q_dot >= -obstacle_gain (d - safety_distance)``
-    (Marinho, Adorno et al.'s vector-field inequality on the distance ``d``; an obstacle that
-    moves adds its own rate of the distance, ``J q_dot + rate >= ...``) -- and the distances
-    (:func:`~whole_body_control.model.collision.distance_rows_t`); with ``floor`` the floor is
-    one of the obstacles, with ``self_collision`` the arm's distances to its own base are rows
-    too (:func:`~whole_body_control.model.collision.self_rows_t`).
-
-    ``turn``: the heading the base will have turned through by the time it can stop (rad,
-    :func:`braking_turn`).  The base's rows then hold at the headings half and all of that
-    turn ahead too: a base that drives along an obstacle while it turns towards it cannot slow
-    faster than the acceleration limit lets it, and the row at its present heading alone let
-    it gather a speed that then carried it 13 mm into the safety distance.
-    """
-    if floor:
-        obstacles = np.vstack((obstacles, FLOOR_ROW[None, :]))
-    return qp_rows_t(qs, kin, collision, np.ascontiguousarray(obstacles, dtype=float),
-                     config.obstacle_influence, config.obstacle_gain, config.safety_distance,
-                     float(turn), self_collision)
 
 
 @jit
