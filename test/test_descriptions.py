@@ -333,3 +333,29 @@ def test_link_radii_from_the_robot_file_and_their_distances(tmp_path):
         assert b - a == pytest.approx(want, abs=1e-12), j
     with pytest.raises(ConfigError, match=r"robot.collision.link_radii must have 4 entries"):
         _colliding(tmp_path, link_radii=[0.02, 0.05])
+
+
+def test_a_shape_without_its_size_is_not_measured(tmp_path):
+    """A cylinder with no length (or a box with no size) cannot bound its link: it counts as a
+    mesh, and its capsule keeps link_radius (it used to end the robot's load in an
+    IndexError)."""
+    from whole_body_control.description import read_description
+
+    text = COLLIDING_URDF.read_text().replace(
+        '<cylinder radius="0.04" length="0.3"/>', '<cylinder radius="0.04"/>').replace(
+        '<box size="0.05 0.12 0.08"/>', '<box/>')
+    desc = read_description(text)
+    assert [s.kind for s in desc.shapes["l1"]] == ["mesh", "mesh"]
+    assert [s.kind for s in desc.shapes["l1_cover"]] == ["mesh"]
+    (tmp_path / "colliding.urdf").write_text(text)
+    flat = {"robot.description": "colliding.urdf", "robot.base_link": "base_link",
+            "robot.tip_link": "tip", "robot.arm.joint_names": ["j1", "j2", "j3"],
+            "robot.base.wheel_joint_names": ["wheel_right_joint", "wheel_left_joint"],
+            "robot.base.wheel_speed_max": 5.0, "robot.collision.link_radius": 0.01}
+    radii = robot_config_from_flat(flat, tmp_path).collision.link_radii
+    assert radii[0] == 0.01
+    # the other links' shapes are read as from the whole file
+    whole = tmp_path / "whole"
+    whole.mkdir()
+    assert radii[1:] == _colliding(whole, link_radius=0.01).config.collision \
+        .link_radii[1:]

@@ -62,7 +62,8 @@ class WheelInfo:
 class CollisionShape:
     """A link's collision geometry (URDF ``<collision>``): ``kind`` box (``size`` its edges x,
     y, z), cylinder (radius, length along its z), sphere (radius) or mesh (not read: no
-    size), placed at ``translation``, ``rotation`` ([w, x, y, z]) in the link's frame."""
+    size; so is a shape that lacks one of its sizes), placed at ``translation``, ``rotation``
+    ([w, x, y, z]) in the link's frame."""
 
     kind: str
     size: tuple[float, ...]
@@ -360,8 +361,15 @@ def _urdf_radius(link: ET.Element) -> float | None:
     return None
 
 
+#: A URDF shape's size attributes and how many numbers each holds, in :class:`CollisionShape`'s
+#: ``size`` order.
+_SHAPE_SIZES = {"box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)),
+                "sphere": (("radius", 1),)}
+
+
 def _urdf_shapes(source: str, link: ET.Element) -> tuple[CollisionShape, ...]:
-    """A link's collision geometry: boxes, cylinders, spheres and meshes (by name only)."""
+    """A link's collision geometry: boxes, cylinders, spheres, and meshes by name only (so is a
+    shape that lacks one of its sizes: it cannot be measured)."""
     out = []
     where = f"link {link.get('name', '')!r} <collision>"
     for collision in link.findall("collision"):
@@ -369,16 +377,11 @@ def _urdf_shapes(source: str, link: ET.Element) -> tuple[CollisionShape, ...]:
         if geometry is None or not len(geometry):
             continue
         shape = geometry[0]
-        if shape.tag == "box":
-            size = _numbers(source, f"{where} <box size>", shape.get("size"), 3, ())
-        elif shape.tag == "cylinder":
-            size = (_numbers(source, f"{where} <cylinder radius>", shape.get("radius"), 1, ())
-                    + _numbers(source, f"{where} <cylinder length>", shape.get("length"), 1,
-                               ()))
-        elif shape.tag == "sphere":
-            size = _numbers(source, f"{where} <sphere radius>", shape.get("radius"), 1, ())
-        else:
-            size = ()
+        sizes = _SHAPE_SIZES.get(shape.tag, ())
+        size: tuple[float, ...] = ()
+        if sizes and all(shape.get(key) is not None for key, _ in sizes):
+            for key, n in sizes:
+                size += _numbers(source, f"{where} <{shape.tag} {key}>", shape.get(key), n, ())
         xyz = _numbers(source, f"{where} <origin xyz>",
                        None if origin is None else origin.get("xyz"), 3, (0, 0, 0))
         rpy = _numbers(source, f"{where} <origin rpy>",
