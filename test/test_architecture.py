@@ -37,7 +37,7 @@ ROOMS: dict[str, set[str]] = {
 }
 #: Libraries each room may import (besides the standard library).
 LIBRARIES: dict[str, set[str]] = {
-    "jit": {"numba", "numpy"},
+    "jit": {"numba", "numpy", "llvmlite"},  # llvmlite: numba's linker (jit.c_function)
     # URDF by the standard library's XML parser; MJCF compiled by MuJoCo (on use only).
     "description": {"numpy", "scipy", "mujoco"},
     "config": {"numpy", "yaml"},

@@ -22,7 +22,12 @@ from whole_body_control.config import (
 )
 from whole_body_control.control import Reference, make_controller
 from whole_body_control.control.linear import _qp_task_plain_t
-from whole_body_control.control.qp import NULL_SPACE_WEIGHT, REGULARISATION
+from whole_body_control.control.qp import (
+    NULL_SPACE_WEIGHT,
+    REGULARISATION,
+    daqp_c,
+    daqp_solve_t,
+)
 from whole_body_control.model import WholeBody
 from whole_body_control.sim.batch import simulate
 from whole_body_control.sim.plant import KinematicPlant
@@ -188,3 +193,97 @@ def test_the_qp_needs_the_nonholonomic_jacobian_and_the_compiled_loop_says_it_ha
     q = MODEL.rest_configuration()
     with pytest.raises(ValueError, match="pseudoinverse solve only"):
         simulate(MODEL, ControllerConfig(solver="qp"), q, MODEL.fkm(q + 0.1), max_time=0.1)
+
+
+def _random_program(rng: np.random.Generator, feasible: bool = True) -> tuple:
+    """A strictly convex program ``min 1/2 u'Hu + f'u, lo <= C u <= hi`` of the sizes a tick
+    has (5-14 variables, 0-40 rows), some rows one-sided; infeasible where asked (two rows
+    that contradict each other)."""
+    n, m = int(rng.integers(5, 15)), int(rng.integers(0, 41))
+    L = rng.normal(size=(n, n))
+    H = L @ L.T + 1e-3 * np.eye(n)
+    f = rng.normal(size=n) * 10.0
+    C = rng.normal(size=(m, n))
+    lo, hi = -rng.uniform(0.0, 1.0, m), rng.uniform(0.0, 1.0, m)
+    lo[rng.uniform(size=m) < 0.3] = -1e30
+    if not feasible:
+        C = np.vstack((C, C[:1] if m else np.eye(1, n), -(C[:1] if m else np.eye(1, n))))
+        lo, hi = np.concatenate((lo, [1.0, 1.0])), np.concatenate((hi, [2.0, 2.0]))
+    return H, f, np.ascontiguousarray(C.reshape(-1, n)), lo, hi
+
+
+def test_daqps_c_entry_solves_as_daqps_python_entry():
+    """The kernels call daqp's C entry with structs of their own making
+    (:func:`daqp_solve_t`); on 600 random programs, feasible and not, its solutions and exit
+    flags are daqp.solve's, to the bit, and the solutions meet the constraints.  The check
+    that lets the entry serve (:func:`daqp_c`) holds on the daqp the package pins, so the
+    fused tick is what runs in the tests."""
+    import daqp
+
+    assert daqp_c()
+    rng = np.random.default_rng(23)
+    infeasible = 0
+    for i in range(600):
+        H, f, C, lo, hi = _random_program(rng, feasible=i % 5 != 0)
+        u, flag = daqp_solve_t(H, f, C, lo, hi)
+        theirs, _, their_flag, _ = daqp.solve(H, f, C, hi, lo, eps_prox=0.0)
+        assert flag == their_flag
+        if flag >= 1:
+            np.testing.assert_array_equal(u, theirs)
+            assert np.all(C @ u >= lo - 1e-6)
+            assert np.all(C @ u <= hi + 1e-6)
+        else:
+            infeasible += 1
+    assert infeasible == 120  # every contradictory program is found so
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_the_fused_qp_tick_commands_what_the_solve_through_daqp_solve_commands(law):
+    """Random configurations and last commands beside a box, a pillar and the floor, with the
+    acceleration limit (the braking turn's rows) and the arm's distances to its base: each
+    tick's command, pose and clearance from the one compiled call (daqp's C entry) equal those
+    of the tick whose solve goes through daqp.solve, to 1e-12; then 200 ticks of a closed loop
+    (the generator's state carried from tick to tick)."""
+    from whole_body_control.model.collision import obstacle_rows
+
+    robot = dataclasses.replace(_ROBOT, collision=dataclasses.replace(
+        _ROBOT.collision, floor=True, self_collision=True))
+    model = WholeBody(robot)
+    obstacles = obstacle_rows([
+        {"type": "box", "center": [0.75, 0.0, 0.1], "size": [0.3, 0.6, 0.2]},
+        {"type": "cylinder", "center": [0.2, 0.6], "radius": 0.1}])
+    config = ControllerConfig(law=law, solver="qp", limit_acceleration=True)
+    fused, through = make_controller(model, config), make_controller(model, config)
+    through._fused_qp = lambda: False  # type: ignore[method-assign]
+    for ctrl in (fused, through):
+        ctrl.obstacles = obstacles
+
+    def same(q: np.ndarray, goal: Reference) -> object:
+        a, b = fused.step(q, goal), through.step(q, goal)
+        np.testing.assert_allclose(a.u_f, b.u_f, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(a.q_dot, b.q_dot, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(a.x, b.x, rtol=0.0, atol=1e-12)
+        assert a.clearance == b.clearance or (np.isnan(a.clearance) and np.isnan(b.clearance))
+        return a
+
+    rng = np.random.default_rng(4)
+    near = 0
+    for i in range(200):
+        q = _inner_configuration(rng, model, margin=0.05)
+        # by the pillar or the box's face (x = 0.6), where the braking turn's rows bind
+        q[:2] = rng.uniform([-0.1, 0.0], [0.45, 0.5]) if i % 2 else rng.uniform(
+            [0.36, -0.3], [0.42, 0.3])
+        goal = Reference(model.fkm(q + rng.normal(0.0, 0.3, model.dof)))
+        u_prev = rng.uniform(-0.5, 0.5, model.dof - 1) * U_MAX
+        for ctrl in (fused, through):
+            ctrl.reset()
+            ctrl.solver.u_prev = u_prev.copy()
+        near += int(same(q, goal).clearance < config.safety_distance + 0.05)
+    assert near >= 40  # many ticks with rows that bind or nearly
+    q = model.rest_configuration()
+    goal = Reference(model.fkm(q + np.array([0.4, -0.3, 0.5, 0.3, -0.2, 0.4, 0.1, 0.0])))
+    for ctrl in (fused, through):
+        ctrl.reset()
+    plant = KinematicPlant(model, q)
+    for _ in range(200):
+        plant.step(same(plant.q, goal).u_f, config.period)

@@ -24,7 +24,7 @@ import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["JIT_ENABLED", "jit", "pack"]
+__all__ = ["JIT_ENABLED", "c_function", "jit", "pack"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -48,6 +48,26 @@ JIT_ENABLED = _NJIT is not None
 def jit(fn: F) -> F:
     """``numba.njit(cache=True)`` of ``fn`` where numba is available, else ``fn`` itself."""
     return fn if _NJIT is None else _NJIT(fn)
+
+
+def c_function(library: str, name: str, pointers: int) -> Any:
+    """The C function ``void name(void *, ...)`` of the shared library at ``library``, with
+    ``pointers`` pointer arguments, as kernels call it (the addresses as ints,
+    ``array.ctypes.data``): where kernels are compiled, a numba external function, which
+    numba's linker resolves by name (a kernel loaded from the cache stays valid; the library
+    is loaded for it now); in plain Python, the ctypes function."""
+    if JIT_ENABLED:
+        import llvmlite.binding
+        from numba import types
+
+        llvmlite.binding.load_library_permanently(library)
+        return types.ExternalFunction(name, types.void(*([types.intp] * pointers)))
+    import ctypes
+
+    fn = getattr(ctypes.CDLL(library), name)
+    fn.argtypes = [ctypes.c_void_p] * pointers
+    fn.restype = None
+    return fn
 
 
 def pack(settings: Any) -> Any:

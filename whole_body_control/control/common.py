@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
-from whole_body_control.control.qp import qp_program_t, qp_solve
+from whole_body_control.control.qp import daqp_c, qp_program_t, qp_solve
 from whole_body_control.control.solver import WholeBodySolver
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import FLOOR_ROW, ROW
@@ -154,20 +154,33 @@ class ControlLaw:
         self._obstacles_floor = np.ascontiguousarray(
             np.vstack((self._obstacles, FLOOR_ROW[None, :])) if floor else self._obstacles)
 
+    def _qp_inputs(self) -> tuple:
+        """What the QP solve takes besides the task, the configuration, the reference and the
+        solver's state (:func:`~whole_body_control.control.qp.qp_program_t`'s last six): the
+        collision model, :attr:`obstacles` (and the floor), the rows' settings, the braking
+        turn's acceleration and whether the arm keeps clear of its base."""
+        turn_a = self.model.config.base.wheel_acceleration_max if (
+            self.config.limit_acceleration and len(self._obstacles)) else 0.0
+        return (self.model.kinematics, self.model.collision, self._obstacles_floor,
+                self._qp_rows, turn_a, self.model.config.collision.self_collision)
+
+    @staticmethod
+    def _fused_qp() -> bool:
+        """Whether a law's QP tick is one compiled call with daqp's C entry
+        (:func:`~whole_body_control.control.qp.daqp_c`), or the solve goes through
+        ``daqp.solve`` (:meth:`_qp`)."""
+        return daqp_c()
+
     def _qp(self, M: np.ndarray, c: np.ndarray, qs: np.ndarray, reference: Reference
             ) -> tuple[tuple, float]:
-        """The QP solve of the task ``M q_dot = c`` (:func:`~whole_body_control.control.qp.
-        qp_program_t`, :func:`~whole_body_control.control.qp.qp_solve`) with the rows of
-        :attr:`obstacles` (and the floor, the arm against the base where the robot's collision
-        settings count them); and the clearance (:class:`StepResult`: NaN with nothing to
-        keep clear of)."""
-        cfg = self.config
-        turn_a = self.model.config.base.wheel_acceleration_max if (
-            cfg.limit_acceleration and len(self._obstacles)) else 0.0
-        *program, clearance = qp_program_t(
-            M, c, qs, reference.kernel, self.solver.u_prev, self.solver.settings,
-            self.model.kinematics, self.model.collision, self._obstacles_floor,
-            self._qp_rows, turn_a, self.model.config.collision.self_collision)
+        """The QP solve of the task ``M q_dot = c`` through ``daqp.solve``
+        (:func:`~whole_body_control.control.qp.qp_program_t`,
+        :func:`~whole_body_control.control.qp.qp_solve`) with the rows of :attr:`obstacles`
+        (and the floor, the arm against the base where the robot's collision settings count
+        them); and the clearance (:class:`StepResult`: NaN with nothing to keep clear of).
+        Where daqp's C entry serves, the laws' fused ticks do this in their compiled call."""
+        *program, clearance = qp_program_t(M, c, qs, reference.kernel, self.solver.u_prev,
+                                           self.solver.settings, *self._qp_inputs())
         return qp_solve(program, qs, self.solver.settings), float(clearance)
 
     def _result(self, solve: tuple, x: tuple[float, ...], t: float, x_err: tuple[float, ...],

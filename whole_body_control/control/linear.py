@@ -20,6 +20,7 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.qp import qp_tick_t
 from whole_body_control.control.solver import SolveResult, whole_body_solve_t
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
@@ -62,7 +63,11 @@ class LinearController(ControlLaw):
         """One control tick at configuration ``q`` (3 + n,) towards ``reference``; time in s."""
         solver = self.solver
         qs = np.ascontiguousarray(q, dtype=float)
-        if self.config.solver == "qp":
+        if self.config.solver == "qp" and self._fused_qp():
+            solve, x_err, x, clearance = _linear_qp_tick_plain_t(
+                qs, reference.kernel, solver.u_prev, self._gains, solver.settings,
+                *self._qp_inputs())
+        elif self.config.solver == "qp":
             M, c, x_err, x = _qp_task_plain_t(qs, self.model.kinematics, reference.kernel,
                                               self._gains)
             solve, clearance = self._qp(M, c, qs, reference)
@@ -109,6 +114,20 @@ def _qp_task_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, gains_packed: np.nd
                      ) -> tuple:
     """:func:`_tick_task_t` for a Python caller (``solver: qp``: the solve is daqp's)."""
     return _tick_task_t(qs, kin, ref, gains_packed[0])
+
+
+@jit
+def _linear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, u_prev: np.ndarray,
+                            gains_packed: np.ndarray, settings: np.ndarray, kin: tuple,
+                            collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
+                            turn_wheel_acceleration: float, self_collision: bool) -> tuple:
+    """A whole ``solver: qp`` tick in one compiled call for a Python caller: the task
+    (:func:`_tick_task_t`) and the solve (:func:`~whole_body_control.control.qp.qp_tick_t`,
+    daqp's C entry); ``(solve, x_err, x, clearance)``, the solve as a plain tuple."""
+    M, c, x_err, x = _tick_task_t(qs, kin, ref, gains_packed[0])
+    s, clearance = qp_tick_t(M, c, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
+                             turn_wheel_acceleration, self_collision)
+    return s[:], x_err, x, clearance
 
 
 @jit

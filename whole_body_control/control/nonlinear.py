@@ -34,6 +34,7 @@ import numpy as np
 
 from whole_body_control.config import ControllerConfig
 from whole_body_control.control.common import ControlLaw, Reference, StepResult
+from whole_body_control.control.qp import qp_tick_t
 from whole_body_control.control.solver import (
     SolveResult,
     SolverSettings,
@@ -283,6 +284,25 @@ def _qp_end_plain_t(u_f: np.ndarray, q_dot: np.ndarray, qs: np.ndarray, moving: 
 
 
 @jit
+def _nonlinear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, prev: tuple, u_prev: np.ndarray,
+                               gains_packed: np.ndarray, settings: np.ndarray, kin: tuple,
+                               collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
+                               turn_wheel_acceleration: float, self_collision: bool) -> tuple:
+    """A whole ``solver: qp`` tick in one compiled call for a Python caller: the task
+    (:func:`_tick_task_t`), the solve (:func:`~whole_body_control.control.qp.qp_tick_t`,
+    daqp's C entry) and the generator's next state (:func:`_tick_end_t`); the fields of
+    :func:`_nonlinear_tick_plain_t` and the clearance."""
+    _, _, _, moving, planned, _, _ = ref
+    M, c, x_err, log_err, twist_err, kp, x, Xi = _tick_task_t(qs, kin, ref, prev,
+                                                              gains_packed[0])
+    s, clearance = qp_tick_t(M, c, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
+                             turn_wheel_acceleration, self_collision)
+    q_dot, V, V_xi, V_log = _tick_end_t(s.u_f, s.q_dot, qs, moving, planned, log_err,
+                                        twist_err, gains_packed[0], settings[0])
+    return s[:], q_dot, x_err, kp, V, V_xi, V_log, x, Xi, clearance
+
+
+@jit
 def _nonlinear_tick_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
                             u_prev: np.ndarray, gains_packed: np.ndarray,
                             settings: np.ndarray) -> tuple:
@@ -318,7 +338,12 @@ class NonlinearController(ControlLaw):
         solver = self.solver
         qs = np.ascontiguousarray(q, dtype=float)
         prev = (x_prev, Xi_prev, self._prev is not None, self._q_dot_prev)
-        if self.config.solver == "qp":
+        if self.config.solver == "qp" and self._fused_qp():
+            (solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi,
+             clearance) = _nonlinear_qp_tick_plain_t(
+                qs, reference.kernel, prev, solver.u_prev, self._gains, solver.settings,
+                *self._qp_inputs())
+        elif self.config.solver == "qp":
             M, c, x_err, log_err, twist_err, kp, x, Xi = _qp_task_plain_t(
                 qs, self.model.kinematics, reference.kernel, prev, self._gains)
             solve, clearance = self._qp(M, c, qs, reference)

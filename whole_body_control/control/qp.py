@@ -43,15 +43,24 @@ vector field (``eta`` above ``a_max / u_max``), the two ranges do not meet: the 
 brakes as hard as the acceleration limit allows (the end of its range nearest the field's).  A
 fixed base's wheels are held at zero.
 
-Solved by daqp (Arnstrom et al., 2022: a dual active-set solver, MIT licence; about 35-70 us
-for these sizes); building the program and reading its solution are compiled kernels
-(:func:`qp_problem_t`, :func:`qp_command_t`).  The command it returns is what the
-pseudoinverse's solve returns (:class:`~whole_body_control.control.solver.SolveResult`): no
-scaling is left to do (``scale`` 1), and ``clamped`` marks the joints held by their limit's
-inequality.
+Solved by daqp (Arnstrom et al., 2022: a dual active-set solver, MIT licence; a few
+microseconds for these sizes); building the program and reading its solution are compiled
+kernels (:func:`qp_problem_t`, :func:`qp_command_t`).  Where the kernels are compiled, the
+whole solve is one compiled call (:func:`qp_tick_t`): it calls daqp's C entry
+``daqp_quadprog`` itself (:func:`daqp_solve_t`), not daqp's Python wrapper, whose call and
+whose Python around it cost more than the solve.  That entry takes daqp's C structs, whose
+layout is daqp's own and not a stable interface: it is used only with a daqp whose layout
+was checked at the first solve (:func:`daqp_c`), and otherwise the solve goes through
+``daqp.solve`` (:func:`qp_solve`), with the same result.
+
+The command it returns is what the pseudoinverse's solve returns
+(:class:`~whole_body_control.control.solver.SolveResult`): no scaling is left to do (``scale``
+1), and ``clamped`` marks the joints held by their limit's inequality.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -67,12 +76,13 @@ from whole_body_control.control.solver import (
     feasible_to_holonomic_t,
     task_sigma_t,
 )
-from whole_body_control.jit import jit
+from whole_body_control.jit import c_function, jit
 from whole_body_control.model.base import body_speeds_t, wheel_speeds_t
 from whole_body_control.model.collision import distance_rows_t, self_rows_t
 
-__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "approach_limit_t", "braking_turn",
-           "qp_command_t", "qp_problem_t", "qp_program_t", "qp_rows_t", "qp_solve"]
+__all__ = ["NULL_SPACE_WEIGHT", "REGULARISATION", "QpError", "approach_limit_t",
+           "braking_turn", "daqp_c", "daqp_solve_t", "qp_command_t", "qp_problem_t",
+           "qp_program_t", "qp_rows_t", "qp_solve", "qp_tick_t"]
 
 #: ``mu``: the least weight on ``||u - z||^2`` (module doc).  Against task singular values of at
 #: least the singular region's 0.02 it moves the solution by about mu / 0.02^2 = 2.5e-6 of itself.
@@ -87,6 +97,113 @@ _UNBOUNDED = 1e30
 
 class QpError(RuntimeError):
     """daqp is missing: ``solver: qp`` needs it (``pip install daqp``)."""
+
+
+# daqp's C entry from compiled kernels (module doc).  Its structs, in 8-byte words: the
+# versions whose layout :func:`daqp_c` was written against, the room each struct is
+# given (more than it takes: a field daqp appends stays inside it, zero), and where the words
+# this module sets lie.
+_DAQP_C_VERSIONS = ("0.11.0",)
+_SETTINGS_WORDS, _PROBLEM_WORDS, _RESULT_WORDS = 64, 32, 32
+# DAQPSettings: eps_prox, its 8th word (daqp.solve's eps_prox=0.0 is set there: no proximal
+# iterations; the program is positive definite); DAQPResult: exitflag, the first int of its
+# 5th word.
+_EPS_PROX, _EXITFLAG = 7, 8
+
+
+def _c_functions() -> tuple:
+    """daqp's ``daqp_quadprog`` and ``daqp_default_settings`` as the kernels call them
+    (:func:`~whole_body_control.jit.c_function`), made at import (a compiled kernel loaded from
+    the cache needs the library's symbols known); None without daqp."""
+    try:
+        import daqp
+    except ImportError:  # pragma: no cover - a dependency of the package
+        return None, None
+    return (c_function(daqp.__file__, "daqp_quadprog", 3),
+            c_function(daqp.__file__, "daqp_default_settings", 1))
+
+
+_quadprog_c, _default_settings_c = _c_functions()
+
+
+@functools.cache
+def daqp_c() -> bool:
+    """Whether the solve calls daqp's C entry (:func:`daqp_solve_t`, module doc): the
+    installed daqp is one of :data:`_DAQP_C_VERSIONS`, its default settings lie where this
+    module reads them, and a small program solved through the entry and through
+    ``daqp.solve`` gives the same solution, to the bit.  Checked once, at the first QP solve;
+    False sends every solve through ``daqp.solve``."""
+    import ctypes
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        import daqp
+
+        if version("daqp") not in _DAQP_C_VERSIONS:
+            return False
+    except (ImportError, PackageNotFoundError):
+        return False
+    lib = ctypes.CDLL(daqp.__file__)
+    st = np.zeros(_SETTINGS_WORDS)
+    lib.daqp_default_settings(ctypes.c_void_p(st.ctypes.data))
+    ints = st.view(np.int32)
+    # primal, dual and zero tolerances; cycle and iteration limits; fval bound; eps and eta
+    if not (st[0] == 1e-6 and st[1] == 1e-12 and st[2] == 1e-11 and ints[10] == 10
+            and ints[11] == 10000 and st[6] == 1e30 and st[_EPS_PROX] == -1e-6
+            and st[_EPS_PROX + 1] == -1.0):
+        return False
+    H = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.1], [0.0, 0.1, 3.0]])
+    f = np.array([1.0, -4.0, 2.0])
+    C = np.array([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, -1.0], [0.5, 0.0, 1.0]])
+    lo, hi = np.array([-1.0, -2.0, -0.5, -1e30]), np.array([1.0, 1.5, 0.5, 0.2])
+    u, exitflag = daqp_solve_t(H, f, C, lo, hi)
+    theirs, _, flag, _ = daqp.solve(H, f, C, hi, lo, eps_prox=0.0)
+    return bool(exitflag == flag == 1 and np.array_equal(u, theirs))
+
+
+@jit
+def _daqp_buffers(H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
+                  hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(work, u)``: daqp's structs for ``min 1/2 u'Hu + f'u, lo <= C u <= hi`` (all general
+    constraints) in one float array -- DAQPSettings, DAQPProblem, DAQPResult, the duals and
+    the constraints' senses (all zero: inequalities) -- and the solution's array, which the
+    result points to.  The arrays passed must be C-contiguous and outlive the solve."""
+    n, m = H.shape[0], C.shape[0]
+    p, r = _SETTINGS_WORDS, _SETTINGS_WORDS + _PROBLEM_WORDS
+    lam = r + _RESULT_WORDS
+    work = np.zeros(lam + m + m // 2 + 1)
+    words = work.view(np.int64)
+    u = np.zeros(n)
+    words[p] = n | (m << 32)  # int n, int m; ms = 0 (no simple bounds)
+    words[p + 2] = H.ctypes.data
+    words[p + 3] = f.ctypes.data
+    words[p + 4] = C.ctypes.data
+    words[p + 5] = hi.ctypes.data  # bupper, then blower
+    words[p + 6] = lo.ctypes.data
+    words[p + 7] = work[lam + m:].ctypes.data  # sense; break points none, nh 0, a QP
+    words[r] = u.ctypes.data
+    words[r + 1] = work[lam:].ctypes.data
+    return work, u  # the settings (from word 0): daqp's defaults, written before the solve
+
+
+@jit
+def daqp_solve_t(H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                 ) -> tuple[np.ndarray, int]:
+    """``(u, exitflag)``: daqp's solution of ``min 1/2 u'Hu + f'u, lo <= C u <= hi``, through
+    its C entry (:func:`daqp_c` must hold), as ``daqp.solve(H, f, C, hi, lo, eps_prox=0.0)``
+    gives it (``exitflag`` >= 1: solved)."""
+    for a in (f, lo, hi):
+        if not a.flags.c_contiguous:
+            raise ValueError("daqp_solve_t takes C-contiguous arrays")
+    if not (H.flags.c_contiguous and C.flags.c_contiguous):
+        raise ValueError("daqp_solve_t takes C-contiguous arrays")
+    work, u = _daqp_buffers(H, f, C, lo, hi)
+    p, r = _SETTINGS_WORDS, _SETTINGS_WORDS + _PROBLEM_WORDS
+    _default_settings_c(work.ctypes.data)
+    work[_EPS_PROX] = 0.0
+    _quadprog_c(work[r:].ctypes.data, work[p:].ctypes.data, work.ctypes.data)
+    # Read after the solve: the workspace lives until here (the arguments are the caller's).
+    return u, work[r:].view(np.int32)[_EXITFLAG]
 
 
 @jit
@@ -322,3 +439,19 @@ def _daqp():
     except ImportError as exc:  # pragma: no cover - a dependency of the package
         raise QpError("controller.solver: qp needs daqp (pip install daqp)") from exc
     return daqp
+
+
+@jit
+def qp_tick_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, ref: tuple, u_prev: np.ndarray,
+              settings: np.ndarray, kin: tuple, collision: np.ndarray, obstacles: np.ndarray,
+              rows: np.ndarray, turn_wheel_acceleration: float, self_collision: bool
+              ) -> tuple[SolveResult, float]:
+    """The whole QP solve of a tick in one compiled call: :func:`qp_program_t` (arguments as
+    there), solved by daqp's C entry (:func:`daqp_solve_t`, where :func:`daqp_c` holds), read
+    by :func:`qp_command_t`.  Returns the solve and the least distance."""
+    H, f, C, lo, hi, vf_lo, vf_hi, sigma, clearance = qp_program_t(
+        A, b, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
+        turn_wheel_acceleration, self_collision)
+    u, exitflag = daqp_solve_t(H, f, C, lo, hi)
+    solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
+    return qp_command_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings), clearance
