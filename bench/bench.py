@@ -14,6 +14,10 @@
                                                            (quadprog) with the same bounds
     step_ratio_qp_vs_dqrobotics_qp nonlinear=.. linear=..  ours / that (issue 23's target <= 0.5)
     control_step_us_qp_obstacles nonlinear=.. linear=..    the QP step beside a box and a pillar
+    compiled_tick_us nonlinear=.. linear=.. qp ..          a tick of the compiled closed loop
+                                                           (batch.simulate: law, solve, plant,
+                                                           summary), pseudoinverse and QP
+    tick_ratio_compiled_qp_vs_dqrobotics_qp nonlinear=..   its QP tick / DQ Robotics' QP step
     lockstep_ticks_per_s=<median>                          experiment across processes
     rclpy_roundtrip_us p50=<n> p99=<n>                     publish -> echo process -> receive
     lockstep_tick_over_roundtrip=<x>                       a lockstep tick / that round trip
@@ -228,6 +232,31 @@ def qp_obstacle_step_us() -> dict[str, float]:
     return out
 
 
+def compiled_tick_us(solver: str = "pseudoinverse", repeats: int = 5) -> dict[str, float]:
+    """Median cost of one tick of the compiled closed loop (``batch.simulate``: the law's tick,
+    the solve, the kinematic plant and the run's summary, no Python between ticks) from
+    :data:`Q` towards the goal of :func:`our_step_us`, regulated directly (no plan to make
+    before the loop): the difference of a 21 s and a 1 s run, over 2000 ticks."""
+    from whole_body_control.sim.batch import simulate
+
+    model = WholeBody.from_yaml()
+    goal = model.fkm(Q + 0.2)
+    out = {}
+    for law in ("nonlinear", "linear"):
+        config = load_controller_config().replace(law=law, solver=solver, reference="direct")
+        simulate(model, config, Q, goal, max_time=0.1, stop=None)  # compiled or loaded now
+        per_tick = []
+        for _ in range(repeats):
+            spans = []
+            for seconds in (1.0, 21.0):
+                t0 = time.perf_counter()
+                simulate(model, config, Q, goal, max_time=seconds, stop=None)
+                spans.append(time.perf_counter() - t0)
+            per_tick.append((spans[1] - spans[0]) / 2000 * 1e6)
+        out[law] = float(np.median(per_tick))
+    return out
+
+
 def dqrobotics_qp_step_us() -> float:
     """Median step of DQ Robotics' classic QP controller (``DQ_ClassicQPController``, its
     solver quadprog) towards the same goal from :data:`Q`, with the same bounds as our program:
@@ -312,6 +341,13 @@ def main() -> int:
     near = qp_obstacle_step_us()
     print(f"control_step_us_qp_obstacles nonlinear={near['nonlinear']:.1f} "
           f"linear={near['linear']:.1f} (rows={near['rows']:.0f}: a box, a pillar, the floor)")
+    compiled, compiled_qp = compiled_tick_us(), compiled_tick_us(solver="qp")
+    print(f"compiled_tick_us nonlinear={compiled['nonlinear']:.1f} "
+          f"linear={compiled['linear']:.1f} qp nonlinear={compiled_qp['nonlinear']:.1f} "
+          f"linear={compiled_qp['linear']:.1f}")
+    print(f"tick_ratio_compiled_qp_vs_dqrobotics_qp "
+          f"nonlinear={compiled_qp['nonlinear'] / dqr_qp:.2f} "
+          f"linear={compiled_qp['linear'] / dqr_qp:.2f}")
     mujoco_us, kinematic_us = plant_tick_us()
     print(f"mujoco_tick_us={mujoco_us:.1f} kinematic_plant_tick_us={kinematic_us:.1f} "
           f"(one 10 ms control tick of the Stretch-like robot)")

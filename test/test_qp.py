@@ -185,14 +185,45 @@ def test_a_joint_outside_its_limits_is_driven_back():
     assert excess[-1] < 0.01
 
 
-def test_the_qp_needs_the_nonholonomic_jacobian_and_the_compiled_loop_says_it_has_none():
+def test_the_qp_needs_the_nonholonomic_jacobian():
     with pytest.raises(ConfigError, match="base_mapping must be auto or nonholonomic_jacobian"):
         ControllerConfig(solver="qp", base_mapping="thesis_remap")
     with pytest.raises(ConfigError, match=r"controller\.solver must be one of pseudoinverse, qp"):
         ControllerConfig(solver="lp")
-    q = MODEL.rest_configuration()
-    with pytest.raises(ValueError, match="pseudoinverse solve only"):
-        simulate(MODEL, ControllerConfig(solver="qp"), q, MODEL.fkm(q + 0.1), max_time=0.1)
+
+
+@pytest.mark.parametrize("law", ["nonlinear", "linear"])
+def test_the_compiled_loop_with_the_qp_is_the_single_run_runners_trajectory(law):
+    """``solver: qp`` in the compiled closed loop (``batch.simulate``, daqp's C entry) past a
+    low box and above the floor, the arm kept off its base, a planned reference with the
+    acceleration limit: tick for tick the trajectory of the single-run runner, which steps
+    the controller from Python (to 1e-12), the same convergence tick, and no distance below
+    the safety distance that did not start there (the QP's promise).  (Without the box's rows
+    in the compiled loop, its run converges a tick later.)"""
+    from whole_body_control.model.collision import obstacle_rows
+
+    robot = dataclasses.replace(_ROBOT, collision=dataclasses.replace(
+        _ROBOT.collision, floor=True, self_collision=True))
+    model = WholeBody(robot)
+    obstacles = obstacle_rows([
+        {"type": "box", "center": [0.6, 0.0, 0.1], "size": [0.2, 0.3, 0.2]}])
+    config = ControllerConfig(law=law, solver="qp")
+    start = model.rest_configuration()
+    goal = model.fkm(start + np.array([0.5, 0.3, 0.8, 0.3, -0.2, 0.4, 0.1, 0.0]))
+    stop = StopCriterion(1e-3, 50)
+    run = simulate(model, config, start, goal, max_time=12.0, stop=stop, trace_every=1,
+                   obstacles=obstacles)
+    ctrl = make_controller(model, config)
+    ctrl.obstacles = obstacles
+    traj = run_closed_loop(ctrl, KinematicPlant(model, start), goal, max_time=12.0, stop=stop)
+    a = traj.arrays()
+    assert run.converged_tick == traj.converged_tick is not None
+    for key in ("t", "q", "u_f", "error_norm", "goal_error"):
+        np.testing.assert_allclose(run.trace[key], a[key], rtol=0, atol=1e-12, err_msg=key)
+    # The rest configuration starts the arm 39 mm from its base, inside the safety distance:
+    # the QP lets no distance shrink there, and none below it elsewhere.
+    clearance = np.asarray(traj.clearance)
+    assert np.nanmin(clearance) >= min(clearance[0], config.safety_distance) - 1e-3
 
 
 def _random_program(rng: np.random.Generator, feasible: bool = True) -> tuple:

@@ -154,7 +154,7 @@ class ControlLaw:
         self._obstacles_floor = np.ascontiguousarray(
             np.vstack((self._obstacles, FLOOR_ROW[None, :])) if floor else self._obstacles)
 
-    def _qp_inputs(self) -> tuple:
+    def qp_inputs(self) -> tuple:
         """What the QP solve takes besides the task, the configuration, the reference and the
         solver's state (:func:`~whole_body_control.control.qp.qp_program_t`'s last six): the
         collision model, :attr:`obstacles` (and the floor), the rows' settings, the braking
@@ -180,7 +180,7 @@ class ControlLaw:
         them); and the clearance (:class:`StepResult`: NaN with nothing to keep clear of).
         Where daqp's C entry serves, the laws' fused ticks do this in their compiled call."""
         *program, clearance = qp_program_t(M, c, qs, reference.kernel, self.solver.u_prev,
-                                           self.solver.settings, *self._qp_inputs())
+                                           self.solver.settings, *self.qp_inputs())
         return qp_solve(program, qs, self.solver.settings), float(clearance)
 
     def _result(self, solve: tuple, x: tuple[float, ...], t: float, x_err: tuple[float, ...],

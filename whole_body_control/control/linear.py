@@ -26,7 +26,8 @@ from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import whole_body_state_t
 
-__all__ = ["LinearController", "LinearGains", "LinearTick", "linear_task_t", "linear_tick_t"]
+__all__ = ["LinearController", "LinearGains", "LinearTick", "linear_qp_tick_t", "linear_task_t",
+           "linear_tick_t"]
 
 
 class LinearGains(NamedTuple):
@@ -66,7 +67,7 @@ class LinearController(ControlLaw):
         if self.config.solver == "qp" and self._fused_qp():
             solve, x_err, x, clearance = _linear_qp_tick_plain_t(
                 qs, reference.kernel, solver.u_prev, self._gains, solver.settings,
-                *self._qp_inputs())
+                *self.qp_inputs())
         elif self.config.solver == "qp":
             M, c, x_err, x = _qp_task_plain_t(qs, self.model.kinematics, reference.kernel,
                                               self._gains)
@@ -117,17 +118,29 @@ def _qp_task_plain_t(qs: np.ndarray, kin: tuple, ref: tuple, gains_packed: np.nd
 
 
 @jit
+def linear_qp_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, u_prev: np.ndarray,
+                     gains_packed: np.ndarray, settings: np.ndarray, collision: np.ndarray,
+                     obstacles: np.ndarray, rows: np.ndarray, turn_wheel_acceleration: float,
+                     self_collision: bool) -> tuple[LinearTick, float]:
+    """:func:`linear_tick_t` with ``solver: qp``: the task (:func:`_tick_task_t`) solved by
+    :func:`~whole_body_control.control.qp.qp_tick_t` (daqp's C entry; the last five arguments
+    are its); the tick and the clearance."""
+    M, c, x_err, x = _tick_task_t(qs, kin, ref, gains_packed[0])
+    s, clearance = qp_tick_t(M, c, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
+                             turn_wheel_acceleration, self_collision)
+    return LinearTick(s, x_err, x), clearance
+
+
+@jit
 def _linear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, u_prev: np.ndarray,
                             gains_packed: np.ndarray, settings: np.ndarray, kin: tuple,
                             collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
                             turn_wheel_acceleration: float, self_collision: bool) -> tuple:
-    """A whole ``solver: qp`` tick in one compiled call for a Python caller: the task
-    (:func:`_tick_task_t`) and the solve (:func:`~whole_body_control.control.qp.qp_tick_t`,
-    daqp's C entry); ``(solve, x_err, x, clearance)``, the solve as a plain tuple."""
-    M, c, x_err, x = _tick_task_t(qs, kin, ref, gains_packed[0])
-    s, clearance = qp_tick_t(M, c, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
-                             turn_wheel_acceleration, self_collision)
-    return s[:], x_err, x, clearance
+    """:func:`linear_qp_tick_t` for a Python caller: ``(solve, x_err, x, clearance)``, the
+    solve as a plain tuple."""
+    tick, clearance = linear_qp_tick_t(qs, kin, ref, u_prev, gains_packed, settings, collision,
+                                       obstacles, rows, turn_wheel_acceleration, self_collision)
+    return tick.solve[:], tick.x_err, tick.x, clearance
 
 
 @jit

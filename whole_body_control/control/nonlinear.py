@@ -46,9 +46,18 @@ from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 
-__all__ = ["NonlinearController", "NonlinearGains", "NonlinearTick", "adaptive_gain_t",
-           "adaptive_kp_terms", "kp_terms_t", "lyapunov_terms_t", "nonlinear_task_t",
-           "nonlinear_tick_t"]
+__all__ = [
+    "NonlinearController",
+    "NonlinearGains",
+    "NonlinearTick",
+    "adaptive_gain_t",
+    "adaptive_kp_terms",
+    "kp_terms_t",
+    "lyapunov_terms_t",
+    "nonlinear_qp_tick_t",
+    "nonlinear_task_t",
+    "nonlinear_tick_t",
+]
 
 # |A2| below this is treated as A2 = 0 in (4.44).
 _A2_EPS = 1e-12
@@ -284,14 +293,15 @@ def _qp_end_plain_t(u_f: np.ndarray, q_dot: np.ndarray, qs: np.ndarray, moving: 
 
 
 @jit
-def _nonlinear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, prev: tuple, u_prev: np.ndarray,
-                               gains_packed: np.ndarray, settings: np.ndarray, kin: tuple,
-                               collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
-                               turn_wheel_acceleration: float, self_collision: bool) -> tuple:
-    """A whole ``solver: qp`` tick in one compiled call for a Python caller: the task
-    (:func:`_tick_task_t`), the solve (:func:`~whole_body_control.control.qp.qp_tick_t`,
-    daqp's C entry) and the generator's next state (:func:`_tick_end_t`); the fields of
-    :func:`_nonlinear_tick_plain_t` and the clearance."""
+def nonlinear_qp_tick_t(qs: np.ndarray, kin: tuple, ref: tuple, prev: tuple,
+                        u_prev: np.ndarray, gains_packed: np.ndarray, settings: np.ndarray,
+                        collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
+                        turn_wheel_acceleration: float, self_collision: bool
+                        ) -> tuple[NonlinearTick, float]:
+    """:func:`nonlinear_tick_t` with ``solver: qp``: the task (:func:`_tick_task_t`), the
+    solve (:func:`~whole_body_control.control.qp.qp_tick_t`, daqp's C entry; the last five
+    arguments are its) and the generator's next state (:func:`_tick_end_t`); the tick and
+    the clearance."""
     _, _, _, moving, planned, _, _ = ref
     M, c, x_err, log_err, twist_err, kp, x, Xi = _tick_task_t(qs, kin, ref, prev,
                                                               gains_packed[0])
@@ -299,7 +309,20 @@ def _nonlinear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, prev: tuple, u_prev: 
                              turn_wheel_acceleration, self_collision)
     q_dot, V, V_xi, V_log = _tick_end_t(s.u_f, s.q_dot, qs, moving, planned, log_err,
                                         twist_err, gains_packed[0], settings[0])
-    return s[:], q_dot, x_err, kp, V, V_xi, V_log, x, Xi, clearance
+    return NonlinearTick(s, q_dot, x_err, kp, V, V_xi, V_log, x, Xi), clearance
+
+
+@jit
+def _nonlinear_qp_tick_plain_t(qs: np.ndarray, ref: tuple, prev: tuple, u_prev: np.ndarray,
+                               gains_packed: np.ndarray, settings: np.ndarray, kin: tuple,
+                               collision: np.ndarray, obstacles: np.ndarray, rows: np.ndarray,
+                               turn_wheel_acceleration: float, self_collision: bool) -> tuple:
+    """:func:`nonlinear_qp_tick_t` for a Python caller: the fields of
+    :func:`_nonlinear_tick_plain_t` and the clearance."""
+    tick, clearance = nonlinear_qp_tick_t(qs, kin, ref, prev, u_prev, gains_packed, settings,
+                                          collision, obstacles, rows, turn_wheel_acceleration,
+                                          self_collision)
+    return (tick.solve[:], *tick[1:], clearance)
 
 
 @jit
@@ -342,7 +365,7 @@ class NonlinearController(ControlLaw):
             (solve, self._q_dot_prev, x_err, kp, V, V_xi, V_log, x, Xi,
              clearance) = _nonlinear_qp_tick_plain_t(
                 qs, reference.kernel, prev, solver.u_prev, self._gains, solver.settings,
-                *self._qp_inputs())
+                *self.qp_inputs())
         elif self.config.solver == "qp":
             M, c, x_err, log_err, twist_err, kp, x, Xi = _qp_task_plain_t(
                 qs, self.model.kinematics, reference.kernel, prev, self._gains)

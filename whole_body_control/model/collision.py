@@ -368,7 +368,13 @@ def _arm_part_distance_t(P: np.ndarray, JP: np.ndarray, j: int, row: np.ndarray,
     and that point's Jacobian along it (``n . J_p(t)``, (3 + n,))."""
     i0, i1, radius = arm_part_t(P.shape[0], j, collision)
     d, t, nrm = segment_distance_t(P[i0], P[i1], row)
-    return d - radius, nrm, nrm @ ((1.0 - t) * JP[i0] + t * JP[i1])
+    # nrm . ((1 - t) J_0 + t J_1), column by column (no temporaries: a tick has tens of these)
+    g = np.empty(JP.shape[2])
+    for c in range(JP.shape[2]):
+        g[c] = (nrm[0] * ((1.0 - t) * JP[i0, 0, c] + t * JP[i1, 0, c])
+                + nrm[1] * ((1.0 - t) * JP[i0, 1, c] + t * JP[i1, 1, c])
+                + nrm[2] * ((1.0 - t) * JP[i0, 2, c] + t * JP[i1, 2, c]))
+    return d - radius, nrm, g
 
 
 @jit

@@ -26,12 +26,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from whole_body_control.config import ControllerConfig
+from whole_body_control.control import make_controller
 from whole_body_control.control.common import Reference
-from whole_body_control.control.linear import LinearGains, linear_tick_t
-from whole_body_control.control.nonlinear import NonlinearGains, nonlinear_tick_t
+from whole_body_control.control.linear import LinearGains, linear_qp_tick_t, linear_tick_t
+from whole_body_control.control.nonlinear import (
+    NonlinearGains,
+    nonlinear_qp_tick_t,
+    nonlinear_tick_t,
+)
+from whole_body_control.control.qp import daqp_c
 from whole_body_control.control.solver import SolverSettings
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
+from whole_body_control.model.collision import VELOCITY
 from whole_body_control.model.whole_body import WholeBody, whole_body_state_t
 from whole_body_control.planning import ReferenceGenerator
 from whole_body_control.planning.following import FollowingPosture
@@ -85,16 +92,20 @@ class References:
 
 
 def sample_references(model: WholeBody, config: ControllerConfig, start: np.ndarray,
-                      goal: np.ndarray | Callable[[float], Reference], ticks: int) -> References:
+                      goal: np.ndarray | Callable[[float], Reference], ticks: int,
+                      obstacles: np.ndarray | None = None) -> References:
     """The references of a run of ``ticks`` ticks from ``start`` towards ``goal``: a fixed pose
     (8,) through the :class:`~whole_body_control.planning.ReferenceGenerator` of ``config``'s
-    reference mode, or a moving goal ``t -> Reference``, as ``run_closed_loop`` makes them."""
+    reference mode (its plan around ``obstacles``), or a moving goal ``t -> Reference``, as
+    ``run_closed_loop`` makes them."""
     T = config.period
     if callable(goal):
         posture = FollowingPosture(model)  # it depends on the start only: sampled in advance
         return References.of([posture.attach(goal(k * T), start, k * T) for k in range(ticks)],
                              model.dof)
     generator = ReferenceGenerator(model, config)
+    if obstacles is not None:
+        generator.obstacles = obstacles
     generator.set_goal(goal, 0.0)
     first = generator.reference(start, 0.0)  # makes the plan, if the mode plans
     plan = generator.plan
@@ -129,7 +140,7 @@ class Outcome:
 def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
                   goal_conj: tuple[float, ...], stop: tuple, kin: tuple, gains: np.ndarray,
                   linear_gains: np.ndarray, settings: np.ndarray, plant: np.ndarray,
-                  trace_every: int):
+                  trace_every: int, qp: tuple):
     """``ticks`` ticks of law ``law`` (0 nonlinear, 1 linear) from ``q0``.
 
     ``refs``: :class:`References`' arrays ``(x, twist, twist_rate, q_ref, u_ref, flags)``;
@@ -143,8 +154,14 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
     (:data:`~whole_body_control.sim.metrics.SUMMARY`), the tick its stop criterion held at (-1:
     never) and the trace arrays (:data:`TRACE`, every ``trace_every`` ticks, none for 0) with
     the number of rows filled.
+
+    ``qp``: ``(solve_qp, collision, obstacles, rows, turn_wheel_acceleration,
+    self_collision)``; with ``solve_qp`` the tick is the law's ``solver: qp`` one
+    (:func:`~whole_body_control.control.nonlinear.nonlinear_qp_tick_t`,
+    :func:`~whole_body_control.control.linear.linear_qp_tick_t`; the rest as they take it).
     """
     rx, rtwist, rrate, rq, ru, rflags = refs
+    solve_qp, collision, obstacles, qp_rows, turn_a, self_rows = qp
     threshold, hold_ticks, command_measure = stop
     n = q0.shape[0] - 3
     st = settings[0]
@@ -173,11 +190,19 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
                 rrate[i, 6], rrate[i, 7])
         ref = (dq.conj_t(x_ref), twist, rate, moving, planned, rq[i], ru[i])
         if law == 0:
-            tick = nonlinear_tick_t(q, kin, ref, prev, u_prev, gains, settings)
+            if solve_qp:
+                tick = nonlinear_qp_tick_t(q, kin, ref, prev, u_prev, gains, settings,
+                                           collision, obstacles, qp_rows, turn_a, self_rows)[0]
+            else:
+                tick = nonlinear_tick_t(q, kin, ref, prev, u_prev, gains, settings)
             u_f, x_err, x = tick.solve.u_f, tick.x_err, tick.x
             prev = (tick.x, tick.Xi, True, tick.q_dot)
         else:
-            lin = linear_tick_t(q, kin, ref, u_prev, linear_gains, settings)
+            if solve_qp:
+                lin = linear_qp_tick_t(q, kin, ref, u_prev, linear_gains, settings, collision,
+                                       obstacles, qp_rows, turn_a, self_rows)[0]
+            else:
+                lin = linear_tick_t(q, kin, ref, u_prev, linear_gains, settings)
             u_f, x_err, x = lin.solve.u_f, lin.x_err, lin.x
         error = dq.error_norm_t(x_err)
         goal_error = error if final else dq.error_norm_t(dq.shortest_t(dq.mult_t(goal_conj, x)))
@@ -204,24 +229,34 @@ def closed_loop_t(law: int, q0: np.ndarray, ticks: int, refs: tuple,
 def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
              goal: np.ndarray | Callable[[float], Reference], *, max_time: float = 60.0,
              stop: StopCriterion | None = DEFAULT_STOP, plant_model: WholeBody | None = None,
-             trace_every: int = 0) -> Outcome:
+             trace_every: int = 0, obstacles: np.ndarray | None = None) -> Outcome:
     """One run of ``config``'s law on ``model`` from ``start`` (3 + n,) towards ``goal`` (a
     fixed pose (8,) or ``t -> Reference``) for at most ``max_time`` s, ended by ``stop`` (None:
     never), on a plant with ``plant_model``'s limits (default ``model``'s).
 
     With ``trace_every`` a trace every that many ticks.  As ``run_closed_loop`` (module
-    doc), compiled.  ``solver: qp`` is not compiled (its solve is daqp's): ValueError; run it
+    doc), compiled.  ``solver: qp`` keeps clear of ``obstacles``
+    (:func:`~whole_body_control.model.collision.obstacle_rows`' rows; the floor and the arm's
+    own base as the robot's collision settings say); it is compiled where the solve can call
+    daqp's C entry (:func:`~whole_body_control.control.qp.daqp_c`), else ValueError: run it
     with ``run_closed_loop`` (``study`` does).
     """
-    if config.solver != "pseudoinverse":
-        raise ValueError(f"the compiled loop runs the pseudoinverse solve only, not solver "
-                         f"{config.solver!r}: use sim.runner.run_closed_loop")
+    if config.solver == "qp" and not daqp_c():
+        raise ValueError("the compiled loop solves a QP through daqp's C entry, which this "
+                         "daqp does not offer as checked: use sim.runner.run_closed_loop")
+    law = make_controller(model, config)
+    if obstacles is not None:
+        law.obstacles = obstacles
+        if np.any(law.obstacles[:, VELOCITY]):
+            raise ValueError("the compiled loop takes obstacles at rest: run moving ones with "
+                             "sim.runner.run_closed_loop")
+    qp = (config.solver == "qp", *law.qp_inputs()[1:])
     start = model.check_q(start)
     T = config.period
     ticks = round(max_time / T)
     if not callable(goal):
         goal = dq.check_unit_dual_quaternion(goal, "goal")
-    refs = sample_references(model, config, start, goal, ticks)
+    refs = sample_references(model, config, start, goal, ticks, obstacles)
     goal_conj = dq.conj_t(tuple(refs.x[0].tolist()) if callable(goal) else
                           tuple(np.asarray(goal, dtype=float).tolist()))
     st = pack(SolverSettings.of(model, config))
@@ -232,7 +267,7 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
         (refs.x, refs.twist, refs.twist_rate, refs.q_ref, refs.u_ref, refs.flags), goal_conj,
         (float(stop_.threshold), int(stop_.hold_ticks) if stop is not None else 0,
          stop_.measure == "command"), model.kinematics, pack(NonlinearGains.from_config(config)),
-        pack(LinearGains.from_config(config)), st, plant, trace_every)
+        pack(LinearGains.from_config(config)), st, plant, trace_every, qp)
     out = dict(zip(SUMMARY, summary.tolist(), strict=True))
     tr = None
     if trace_every > 0:

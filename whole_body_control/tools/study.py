@@ -55,6 +55,7 @@ from whole_body_control.config import (
     read_yaml,
 )
 from whole_body_control.control import make_controller
+from whole_body_control.control.qp import daqp_c
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.whole_body import WholeBody
 from whole_body_control.planning import GoalMotion
@@ -132,9 +133,9 @@ def run_case(case: Case) -> dict[str, float]:
     ``max_error_after_15s`` (moving goals), ``limit_excess``, ``finite``.  A case in MuJoCo
     physics runs stepwise (:func:`run_case_stepwise`): the compiled loop has the kinematic
     plant inside; so does a fixed goal the compiled loop misses while ``plan_replan_time``
-    is on (the compiled loop cannot plan again), and the QP solve (``solver: qp``, daqp's, not
-    compiled)."""
-    if case.plant != "kinematic" or case.controller.solver == "qp":
+    is on (the compiled loop cannot plan again), and the QP solve where daqp's C entry does not
+    serve (:func:`~whole_body_control.control.qp.daqp_c`)."""
+    if case.plant != "kinematic" or (case.controller.solver == "qp" and not daqp_c()):
         return run_case_stepwise(case)
     model = _model(case.robot)
     start = np.array(case.start)
