@@ -321,7 +321,10 @@ def test_a_base_turning_along_a_table_keeps_the_safety_distance():
     turned on the spot at full wheel speed, then drove off along the edge while still turning
     towards it.  The row at its present heading let it gather speed that the acceleration limit
     could not take off in time: it came 13 mm inside the safety distance (0.037 m).  The base's
-    rows now also hold at the headings it turns through before it can stop."""
+    rows now also hold at the headings it turns through before it can stop.  Since the plans
+    keep the base out from under tables, this run's base stays 0.22 m from the table: the run
+    is kept as a closed-loop check, and the turned rows are checked on their own
+    (test_the_base_rows_at_the_braking_turn_read_the_drive_along_the_turned_heading)."""
     from whole_body_control import ControllerConfig
     from whole_body_control.control import make_controller
     from whole_body_control.sim.plant import KinematicPlant
@@ -337,6 +340,47 @@ def test_a_base_turning_along_a_table_keeps_the_safety_distance():
     traj = run_closed_loop(controller, KinematicPlant(model, model.rest_configuration()), goal,
                            max_time=20.0, stop=StopCriterion(1e-3, 50))
     assert np.nanmin(traj.clearance) > controller.config.safety_distance - 1e-3
+
+
+def test_the_base_rows_at_the_braking_turn_read_the_drive_along_the_turned_heading():
+    """The braking turn's extra rows (qp_rows_t with ``turn`` a): for each base row, two more,
+    at the headings half and all of a ahead.  A drive ``v`` along heading phi + a changes the
+    base's distance at ``g . (cos(phi + a), sin(phi + a)) v`` (g its gradient in x, y): each
+    turned row, mapped to [v, w, theta_dot] at the present heading, is the base row mapped at
+    the turned heading.  The arm's rows are not repeated, nor are their bounds changed."""
+    from whole_body_control.control.qp import qp_rows_t
+
+    model = WholeBody.from_yaml()
+    kin, collision = model.kinematics, model.collision
+    rows = obstacle_rows([{"type": "cylinder", "center": [0.45, 0.1], "radius": 0.15},
+                          {"type": "box", "center": [-0.2, -0.5, 0.1],
+                           "size": [0.3, 0.2, 0.2], "yaw": 0.4}])
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(50):
+        q = model.rest_configuration() + np.concatenate(
+            (rng.uniform(-0.15, 0.15, 2), rng.uniform(-np.pi, np.pi, 1),
+             rng.uniform(-0.3, 0.3, model.n_arm)))
+        a = rng.uniform(-1.0, 1.0)
+        J0, lo0, d0 = qp_rows_t(q, kin, collision, rows, 0.5, 2.0, 0.05, 0.0, False)
+        J, lo, d = qp_rows_t(q, kin, collision, rows, 0.5, 2.0, 0.05, a, False)
+        _, _, part, _ = distance_rows_t(q, kin, collision, rows, 0.5)
+        base = np.flatnonzero(part == 0)
+        k = len(d0)
+        assert len(d) == k + 2 * len(base)
+        np.testing.assert_array_equal(J[:k], J0)
+        np.testing.assert_array_equal(lo[:k], lo0)
+        for turn, block in ((0.5 * a, 0), (a, 1)):
+            for i, b in enumerate(base):
+                r = k + block * len(base) + i
+                e_now = np.array([np.cos(q[2]), np.sin(q[2])])
+                e_turned = np.array([np.cos(q[2] + turn), np.sin(q[2] + turn)])
+                assert J[r, :2] @ e_now == pytest.approx(J0[b, :2] @ e_turned, abs=1e-12)
+                np.testing.assert_array_equal(J[r, 2:], J0[b, 2:])
+                assert lo[r] == lo0[b]
+                assert d[r] == d0[b]
+                checked += 1
+    assert checked >= 40
 
 
 def test_a_goal_inside_an_obstacle_is_refused_and_the_robot_does_not_move(tmp_path):

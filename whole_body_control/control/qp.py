@@ -45,10 +45,11 @@ fixed base's wheels are held at zero.
 
 Solved by daqp (Arnstrom et al., 2022: a dual active-set solver, MIT licence; a few
 microseconds for these sizes); building the program and reading its solution are compiled
-kernels (:func:`qp_problem_t`, :func:`qp_command_t`).  Where the kernels are compiled, the
-whole solve is one compiled call (:func:`qp_tick_t`): it calls daqp's C entry
-``daqp_quadprog`` itself (:func:`daqp_solve_t`), not daqp's Python wrapper, whose call and
-whose Python around it cost more than the solve.  That entry takes daqp's C structs, whose
+kernels (:func:`qp_problem_t`, :func:`qp_command_t`).  The whole solve is one kernel
+(:func:`qp_tick_t`, one compiled call with the law's task and tick around it): it calls
+daqp's C entry ``daqp_quadprog`` itself (:func:`daqp_solve_t`; in plain Python through
+ctypes), not daqp's Python wrapper, whose call and the Python around it cost more than the
+solve.  That entry takes daqp's C structs, whose
 layout is daqp's own and not a stable interface: it is used only with a daqp whose layout
 was checked at the first solve (:func:`daqp_c`), and otherwise the solve goes through
 ``daqp.solve`` (:func:`qp_solve`), with the same result.
