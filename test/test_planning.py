@@ -23,6 +23,7 @@ from whole_body_control.planning import (
     solve_ik,
 )
 from whole_body_control.planning.plan import WholeBodyPlan
+from whole_body_control.planning.references import BACKGROUND_LEAD
 from whole_body_control.planning.timing import plan_accelerations
 from whole_body_control.sim.plant import KinematicPlant
 from whole_body_control.sim.runner import Phase, StopCriterion, run_closed_loop
@@ -520,7 +521,7 @@ def _answer(gen, q, t, period=0.01, limit=60.0):
             return waited, ref, t
         waited.append(ref)
         assert time.monotonic() < deadline, "no plan from the worker"
-        time.sleep(period)
+        time.sleep(0.01)  # (period 0: the clock stands still while the worker plans)
         t += period
 
 
@@ -548,7 +549,9 @@ def test_a_background_plan_is_the_plan_made_in_the_tick_and_nothing_waits_for_it
         np.testing.assert_allclose(gen.plan.q_goal, here.q_goal, atol=1e-12)
         assert gen.plan.duration == pytest.approx(here.duration, abs=1e-12)
         np.testing.assert_allclose(first.x_ref, here.reference(0.0).x_ref, atol=1e-12)
-        # A new goal half-way: the first plan goes on until the second comes.
+        # A new goal half-way: the first plan goes on until the second takes over, from
+        # where the first is BACKGROUND_LEAD later (the worker plans from there).  The test's
+        # clock stands still while the worker plans, so its plan is there in time.
         t_mid = t + 0.5 * gen.plan.duration
         old = gen.plan
         gen.set_goal(model.fkm(goals[2]), t_mid)
@@ -556,17 +559,75 @@ def test_a_background_plan_is_the_plan_made_in_the_tick_and_nothing_waits_for_it
         meanwhile = gen.reference(q_mid, t_mid)
         assert gen.planning
         np.testing.assert_allclose(meanwhile.x_ref, old.reference(t_mid - t).x_ref, atol=1e-12)
-        _waited, ref, t_new = _answer(gen, q_mid, t_mid)
+        _answer(gen, q_mid, t_mid, period=0.0)
+        assert gen.plan is old  # it waits for its instant
+        t_over = t_mid + BACKGROUND_LEAD
+        before = gen.reference(q_mid, t_over - 0.01)
+        assert gen.plan is old
+        np.testing.assert_allclose(before.x_ref, old.reference(t_over - 0.01 - t).x_ref,
+                                   atol=1e-12)
+        ref = gen.reference(q_mid, t_over + 1e-9)
         assert gen.plan is not old
-        # Issue 25 item 1: taken up at speed, where the first plan was at that tick (the
+        # Issue 25 item 1: taken up at speed, where the first plan is at that instant (the
         # robot still driving), not from rest where it was when the goal came.
-        was = old.reference(t_new - t)
+        was = old.reference(t_over - t)
         assert np.linalg.norm(was.u_ref[:2]) > 0.05
-        np.testing.assert_allclose(gen.plan.q_start, old.sample(t_new - t)[0], atol=1e-12)
-        np.testing.assert_allclose(ref.x_ref, was.x_ref, atol=1e-12)
-        np.testing.assert_allclose(ref.twist, was.twist, atol=1e-12)
-        np.testing.assert_allclose(ref.u_ref, was.u_ref, atol=1e-12)
+        np.testing.assert_allclose(gen.plan.q_start, old.sample(t_over - t)[0], atol=1e-9)
+        np.testing.assert_allclose(ref.x_ref, was.x_ref, atol=1e-8)
+        np.testing.assert_allclose(ref.twist, was.twist, atol=1e-7)
+        np.testing.assert_allclose(ref.u_ref, was.u_ref, atol=1e-7)
         assert gen.plans == 2
+    finally:
+        gen.close()
+
+
+def test_a_new_goal_among_obstacles_is_checked_by_the_worker_not_in_the_tick(model, goals,
+                                                                               monkeypatch):
+    """Among obstacles a plan's samples are checked against them (about 10 ms for two
+    obstacles, a whole tick).  A goal that comes while a plan is followed is planned by the
+    worker from BACKGROUND_LEAD ahead along it, so the tick takes the worker's timing and
+    checks nothing again; only an answer that comes after that instant (a busy machine) is
+    made again in the tick, from where the followed plan is then."""
+    from whole_body_control.model.collision import obstacle_rows
+    from whole_body_control.planning import references
+
+    timings = []
+    real = references.plan_from_ik
+
+    def spy(model, start, ik, config, obstacles=None, timing=None):
+        timings.append(timing)
+        return real(model, start, ik, config, obstacles, timing)
+
+    monkeypatch.setattr(references, "plan_from_ik", spy)
+    cfg = load_controller_config().replace(solver="qp")
+    gen = ReferenceGenerator(model, cfg, background=True)
+    gen.obstacles = obstacle_rows([{"type": "cylinder", "center": [-2.0, -2.0], "radius": 0.2}])
+    try:
+        gen.set_goal(model.fkm(goals[1]), 0.0)
+        _, _, t = _answer(gen, Q_START, 0.0, period=0.0)
+        assert timings[-1] is not None  # from rest: the worker's timing
+        for late, goal in ((False, goals[2]), (True, goals[3])):
+            old, t0 = gen.plan, t
+            t_mid = t0 + 0.3 * old.duration
+            q_mid = old.sample(t_mid - t0)[0]
+            gen.set_goal(model.fkm(goal), t_mid)
+            # late: the test's clock runs 2 s a tick while the worker plans
+            _, _, t_answer = _answer(gen, q_mid, t_mid, period=2.0 if late else 0.0)
+            if late:
+                assert gen.plan is not old  # taken up at the tick it came, planned there
+                assert timings[-1] is None
+                s = t_answer - t0
+                expected = old.sample(s)[0] if s < old.duration else q_mid
+                np.testing.assert_allclose(gen.plan.q_start, expected, atol=1e-9)
+            else:
+                assert gen.plan is old
+                assert timings[-1] is not None  # the worker's: nothing checked in the tick
+                gen.reference(q_mid, t_mid + BACKGROUND_LEAD + 1e-9)
+                assert gen.plan is not old
+                np.testing.assert_allclose(gen.plan.q_start,
+                                           old.sample(t_mid + BACKGROUND_LEAD - t0)[0],
+                                           atol=1e-9)
+            t = t_answer if late else t_mid + BACKGROUND_LEAD
     finally:
         gen.close()
 

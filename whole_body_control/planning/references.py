@@ -19,8 +19,8 @@ from whole_body_control.planning.plan import (
 )
 from whole_body_control.planning.worker import WALL_FACTOR, PlanJob, PlanWorker
 
-__all__ = ["MAX_REPLANS", "REPLAN_TOLERANCE", "STALL_ERROR", "UNREACHABLE_ERROR",
-           "ReferenceGenerator"]
+__all__ = ["BACKGROUND_LEAD", "MAX_REPLANS", "REPLAN_TOLERANCE", "STALL_ERROR",
+           "UNREACHABLE_ERROR", "ReferenceGenerator"]
 
 #: A fixed goal that moves less than this (||vec8(1 - x~)||, about 1 cm or 1 degree) keeps the
 #: current plan: a ceiling tracker's noise does not make the controller replan every frame.
@@ -34,6 +34,12 @@ UNREACHABLE_ERROR = 1e-3
 #: the robot is, at most :data:`MAX_REPLANS` times per goal.
 STALL_ERROR = 1e-3
 MAX_REPLANS = 3
+#: s ahead along the plan being followed that a background plan for a new goal starts from:
+#: the worker plans (and checks among the obstacles) from where that plan will be then, and
+#: the new plan takes over at that instant.  A plan among obstacles takes tens of milliseconds;
+#: one that comes later than that instant is made again in the tick from where the followed
+#: plan is when it comes (about 10 ms among two obstacles, its samples checked again).
+BACKGROUND_LEAD = 0.25
 
 
 class ReferenceGenerator:
@@ -42,8 +48,10 @@ class ReferenceGenerator:
     ``set_goal`` whenever a goal arrives (a pose equal to the current goal changes nothing);
     ``reference(q, t)`` at each tick.  A new goal makes the next tick plan (in real time: ask
     for a plan); a goal that comes while a plan is followed is planned from that plan's motion
-    at the tick the new plan starts, so the reference goes on at speed; otherwise, and after
-    :meth:`reset` (a halt) or :meth:`stopped`, from the configuration the robot is at, at rest.
+    at the tick the new plan starts, so the reference goes on at speed (in real time: from
+    :data:`BACKGROUND_LEAD` ahead along it, where the new plan takes over); otherwise, and
+    after :meth:`reset` (a halt) or :meth:`stopped`, from the configuration the robot is at, at
+    rest.
     """
 
     def __init__(self, model: WholeBody, config: ControllerConfig, *, background: bool = False,
@@ -83,6 +91,11 @@ class ReferenceGenerator:
         self._worker: PlanWorker | None = (PlanWorker(model.config, config)
                                             if background else None)
         self._job: PlanJob | None = None
+        #: The background job's start predicted along the plan followed: that plan, and the
+        #: time the new plan takes over (None: the job starts where the robot was).
+        self._ahead: tuple[WholeBodyPlan, float] | None = None
+        #: A background plan that came before its start: ``(plan, goal, time it takes over)``.
+        self._pending: tuple[WholeBodyPlan, np.ndarray, float] | None = None
         #: Whether the robot follows ``plan`` (False after a halt or while tracking a moving
         #: goal: a background plan's wait then holds the pose the robot was at).
         self._following = False
@@ -117,6 +130,10 @@ class ReferenceGenerator:
         if self._following:
             self._following = False
             self._hold = None
+        if self._pending is not None or self._ahead is not None:
+            # made (or being made) from the plan's motion: plan again from rest
+            self._pending = self._ahead = None
+            self._replan = True
 
     def _start(self, q: np.ndarray, t: float) -> np.ndarray | PlanState:
         """Where a plan made at the tick at ``t`` starts: the plan being followed, at its speed
@@ -134,6 +151,7 @@ class ReferenceGenerator:
             else:
                 self._worker.forget()
         self._job = None
+        self._ahead = self._pending = None
 
     def close(self) -> None:
         """Stop a background plan and its worker (the node's shutdown)."""
@@ -321,6 +339,10 @@ class ReferenceGenerator:
         assert self.goal is not None
         if self._worker is None:
             self._worker = PlanWorker(self.model.config, self.config)
+        if self._pending is not None and t >= self._pending[2]:
+            plan, goal, begins = self._pending
+            self._pending = None
+            self._take(plan, goal, begins)
         job = self._job
         answered = job is not None and self._worker.poll()
         # The CPU time the plan took (answered), or has taken so far, and the wall-clock time
@@ -341,40 +363,73 @@ class ReferenceGenerator:
             return self._holding(q)
         if job is not None and answered:
             self._job = None
-            if isinstance(job.answer, BaseException):
-                raise job.answer  # the planner's error is the tick's, as when planned here
-            assert job.answer is not None
-            ik, paths, timing = job.answer
-            # From the plan followed, at its speed; else from where the robot held still (then
-            # timed as the worker checked it among the obstacles, not checked again here).
-            start = self._start(q, t) if self._following else job.q_start
-            plan = plan_from_ik(self.model, start, ik, job.config, job.obstacles,
-                                timing if start is job.q_start else None)
-            if start is job.q_start:  # the worker's display paths are this plan's
-                plan.keep_paths(paths)
-            blocked = self._blocked(plan)
-            if blocked is None:
-                self._take(plan, job.goal, t)
-            elif not self._replan:  # (a newer goal that came meanwhile is asked for below)
-                self.refused = blocked
-                self._following = False
-                return self._holding(q)
+            refused = self._answered(job, q, t)
+            if refused is not None:
+                return refused
             # A newer goal that came meanwhile (_replan set again) is asked for now; the
             # finished plan is followed until its answer comes.
             if not self._replan:
                 return None
         if self.refused is not None:
             return self._holding(q)
-        if self._job is None and (self._replan or self.plan is None):
+        if self._job is None and self._pending is None and (self._replan or self.plan is None):
             self._replan = False
             inside = self._inside_obstacle(self.goal)
             if inside is not None:
                 self.refused = inside
                 self._following = False
                 return self._holding(q)
-            # One at a time: a goal that comes while one is solved waits for it.
-            self._job = self._worker.submit(self.goal, q, t, self.config, self.obstacles)
+            self._ask(q, t)
         return self._holding(q, t) if self._job is not None else None
+
+    def _answered(self, job: PlanJob, q: np.ndarray, t: float) -> Reference | None:
+        """Take up the worker's answer at the tick at ``t``: follow its plan (now, or from the
+        instant it was made to start at, :attr:`_pending`), or refuse its goal (the reference
+        to hold then; None otherwise)."""
+        if isinstance(job.answer, BaseException):
+            raise job.answer  # the planner's error is the tick's, as when planned here
+        assert job.answer is not None
+        ik, paths, timing = job.answer
+        ahead, self._ahead = self._ahead, None
+        on_time = (ahead is not None and self._following and self.plan is ahead[0]
+                   and t <= ahead[1])
+        # Made from where the plan followed is at its start, or from where the robot held
+        # still: timed as the worker checked it among the obstacles, not checked again here.
+        # Else (it came late, or the robot stopped meanwhile) from the plan followed, at its
+        # speed, or from where the robot is now.
+        if on_time or (ahead is None and not self._following):
+            start = job.q_start
+        else:
+            start = self._start(q, t) if self._following else q
+        plan = plan_from_ik(self.model, start, ik, job.config, job.obstacles,
+                            timing if start is job.q_start else None)
+        if start is job.q_start:  # the worker's display paths are this plan's
+            plan.keep_paths(paths)
+        blocked = self._blocked(plan)
+        if blocked is None and on_time:
+            assert ahead is not None
+            self._pending = (plan, job.goal, ahead[1])  # the old plan goes on till then
+        elif blocked is None:
+            self._take(plan, job.goal, t)
+        elif not self._replan:  # (a newer goal that came meanwhile is asked for next)
+            self.refused = blocked
+            self._following = False
+            return self._holding(q)
+        return None
+
+    def _ask(self, q: np.ndarray, t: float) -> None:
+        """Ask the worker for the goal's plan.  One at a time: a goal that comes while one is
+        made (or waits to take over) waits for it.  From the plan followed,
+        :data:`BACKGROUND_LEAD` ahead, if it goes on so long; else from where the robot is."""
+        assert self._worker is not None
+        assert self.goal is not None
+        start: np.ndarray | PlanState = q
+        if self._following and self.plan is not None:
+            s = t - self._plan_start + BACKGROUND_LEAD
+            if s < self.plan.duration:
+                start = self.plan.state(s)
+                self._ahead = (self.plan, self._plan_start + s)
+        self._job = self._worker.submit(self.goal, start, t, self.config, self.obstacles)
 
     def _holding(self, q: np.ndarray, t: float | None = None) -> Reference:
         """While a plan is made: the plan being followed (its end held, not counted as the

@@ -29,6 +29,7 @@ from multiprocessing.connection import Connection
 import numpy as np
 
 from whole_body_control.config import ControllerConfig, RobotConfig
+from whole_body_control.planning.plan import PlanState
 
 __all__ = ["NICENESS", "WALL_FACTOR", "PlanJob", "PlanWorker", "serve"]
 
@@ -50,7 +51,7 @@ class PlanJob:
     """One plan being made: for ``goal`` from ``q_start`` under ``config``, asked for at the
     tick at ``t``."""
 
-    def __init__(self, number: int, goal: np.ndarray, q_start: np.ndarray, t: float,
+    def __init__(self, number: int, goal: np.ndarray, q_start: np.ndarray | PlanState, t: float,
                  config: ControllerConfig, obstacles: np.ndarray | None = None) -> None:
         self.number = number
         self.config = config
@@ -104,17 +105,19 @@ class PlanWorker:
         self._conn.send((self.robot, self.config))
         self.ready = False
 
-    def submit(self, goal: np.ndarray, q_start: np.ndarray, t: float,
+    def submit(self, goal: np.ndarray, q_start: np.ndarray | PlanState, t: float,
                config: ControllerConfig, obstacles: np.ndarray | None = None) -> PlanJob:
-        """Ask for the plan to ``goal`` from ``q_start`` under ``config``, clear of
-        ``obstacles`` (:func:`~whole_body_control.model.collision.obstacle_rows`)."""
+        """Ask for the plan to ``goal`` from ``q_start`` (a configuration at rest, or a
+        :class:`~whole_body_control.planning.plan.PlanState` of a plan's motion) under
+        ``config``, clear of ``obstacles`` (:func:`~whole_body_control.model.collision.
+        obstacle_rows`)."""
         if self._process is None or self._process.poll() is not None:
             self.start()
         assert self._conn is not None
         self._number += 1
         obstacles = None if obstacles is None or not len(obstacles) else np.array(obstacles)
-        job = PlanJob(self._number, np.array(goal, dtype=float),
-                      np.array(q_start, dtype=float), t, config, obstacles)
+        start = q_start if isinstance(q_start, PlanState) else np.array(q_start, dtype=float)
+        job = PlanJob(self._number, np.array(goal, dtype=float), start, t, config, obstacles)
         self._job = job
         self._conn.send((job.number, job.goal, job.q_start, config, obstacles))
         job.cpu_started = self.cpu_seconds()
@@ -229,7 +232,8 @@ def serve(conn: Connection) -> None:
             return  # the node ended (or was killed: its end of the pipe closed)
         started = time.process_time()
         try:
-            ik = solve_ik(model, goal, q_start[3:], obstacles=obstacles,
+            q = q_start.q if isinstance(q_start, PlanState) else q_start  # moving, or at rest
+            ik = solve_ik(model, goal, q[3:], obstacles=obstacles,
                           clearance=config.safety_distance + OBSTACLE_MARGIN)
             plan = plan_from_ik(model, q_start, ik, config, obstacles)
             step = plan.display_step
