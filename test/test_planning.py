@@ -632,6 +632,36 @@ def test_a_new_goal_among_obstacles_is_checked_by_the_worker_not_in_the_tick(mod
         gen.close()
 
 
+def test_the_old_goal_again_while_a_new_plan_waits_to_take_over_is_planned(model, goals):
+    """Goal A is followed, goal B's plan waits for its instant, then A comes again (within a
+    tracker's noise of A): B's plan takes over at its instant and A is planned next, not
+    dropped as a goal the plan already reaches."""
+    cfg = load_controller_config()
+    gen = ReferenceGenerator(model, cfg, background=True)
+    try:
+        x_a = model.fkm(goals[1])
+        gen.set_goal(x_a, 0.0)
+        _, _, t = _answer(gen, Q_START, 0.0, period=0.0)
+        first = gen.plan
+        t_mid = t + 0.3 * first.duration
+        q_mid = first.sample(t_mid - t)[0]
+        gen.set_goal(model.fkm(goals[2]), t_mid)
+        _answer(gen, q_mid, t_mid, period=0.0)
+        assert gen.plan is first  # B's plan waits for its instant
+        x_a2 = dq.mult(x_a, dq.dual_quaternion_from_translation_rotation(
+            np.array([0.002, 0.0, 0.0]), np.array([1.0, 0.0, 0.0, 0.0])))
+        assert gen.set_goal(x_a2, t_mid + 0.01)
+        t_over = t_mid + BACKGROUND_LEAD + 1e-9
+        gen.reference(q_mid, t_over)
+        assert gen.plan is not first  # B's plan took over ...
+        assert gen.planning  # ... and A is asked for at once
+        _answer(gen, q_mid, t_over, period=0.0)
+        gen.reference(q_mid, t_over + BACKGROUND_LEAD + 1e-9)  # A's plan takes over from B's
+        np.testing.assert_allclose(gen.planned_goal, x_a2, atol=1e-12)
+    finally:
+        gen.close()
+
+
 def test_a_goal_that_comes_while_a_plan_is_followed_is_planned_from_its_motion(model, goals):
     """Lockstep and the runners plan in the tick: a new goal half-way through a plan continues
     its reference at speed; after ``stopped()`` (the node sent zero: a goal refused) the next

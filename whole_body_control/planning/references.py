@@ -182,7 +182,7 @@ class ReferenceGenerator:
             return False
         x_goal = np.asarray(x_goal, dtype=float)
         if (not moving and self.plan is not None and not self._replan and self._twist is None
-                and self._job is None and self.planned_goal is not None
+                and self._job is None and self._pending is None and self.planned_goal is not None
                 and dq.error_norm(dq.pose_error(x_goal, self.planned_goal)) < REPLAN_TOLERANCE):
             # A fixed goal that moved by less than a tracker's noise: keep the plan, regulate
             # to the new pose at its end (no replanning at the tracker's rate).
