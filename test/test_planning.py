@@ -662,6 +662,36 @@ def test_the_old_goal_again_while_a_new_plan_waits_to_take_over_is_planned(model
         gen.close()
 
 
+def test_a_robot_stopped_while_its_new_plan_is_made_starts_it_from_rest(model, goals):
+    """The node sent zero (a stop) after a goal's plan was asked for from the motion of the
+    plan followed, or after it came and waits to take over: the new plan starts at rest where
+    the robot is, not from where the followed plan would have been."""
+    cfg = load_controller_config()
+    gen = ReferenceGenerator(model, cfg, background=True)
+    try:
+        gen.set_goal(model.fkm(goals[1]), 0.0)
+        _, _, t = _answer(gen, Q_START, 0.0, period=0.0)
+        for answered_first in (False, True):
+            old, t0 = gen.plan, t
+            t_mid = t0 + 0.3 * old.duration
+            q_mid = old.sample(t_mid - t0)[0]
+            gen.set_goal(model.fkm(goals[2 if answered_first else 3]), t_mid)
+            gen.reference(q_mid, t_mid)  # asked for from BACKGROUND_LEAD ahead
+            assert gen.planning
+            if answered_first:
+                _answer(gen, q_mid, t_mid, period=0.0)
+                assert gen.plan is old  # waits to take over
+            gen.stopped()
+            _, ref, t = _answer(gen, q_mid, t_mid + 0.01, period=0.0)
+            assert gen.plan is not old
+            np.testing.assert_allclose(gen.plan.q_start, q_mid, atol=1e-12)
+            np.testing.assert_allclose(ref.u_ref, 0.0, atol=1e-12)
+            gen.reference(q_mid, t + 0.01)  # followed from there on
+            t += 0.01
+    finally:
+        gen.close()
+
+
 def test_a_goal_that_comes_while_a_plan_is_followed_is_planned_from_its_motion(model, goals):
     """Lockstep and the runners plan in the tick: a new goal half-way through a plan continues
     its reference at speed; after ``stopped()`` (the node sent zero: a goal refused) the next

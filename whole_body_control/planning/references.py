@@ -130,10 +130,10 @@ class ReferenceGenerator:
         if self._following:
             self._following = False
             self._hold = None
-        if self._pending is not None or self._ahead is not None:
-            # made (or being made) from the plan's motion: plan again from rest
-            self._pending = self._ahead = None
+        if self._pending is not None:  # made from the plan's motion: plan again from rest
+            self._pending = None
             self._replan = True
+        self._ahead = None  # a plan on its way from the plan's motion is made again from rest
 
     def _start(self, q: np.ndarray, t: float) -> np.ndarray | PlanState:
         """Where a plan made at the tick at ``t`` starts: the plan being followed, at its speed
@@ -391,13 +391,14 @@ class ReferenceGenerator:
         assert job.answer is not None
         ik, paths, timing = job.answer
         ahead, self._ahead = self._ahead, None
-        on_time = (ahead is not None and self._following and self.plan is ahead[0]
-                   and t <= ahead[1])
+        predicted = isinstance(job.q_start, PlanState)  # asked for from the plan's motion
+        on_time = (predicted and ahead is not None and self._following
+                   and self.plan is ahead[0] and t <= ahead[1])
         # Made from where the plan followed is at its start, or from where the robot held
         # still: timed as the worker checked it among the obstacles, not checked again here.
         # Else (it came late, or the robot stopped meanwhile) from the plan followed, at its
         # speed, or from where the robot is now.
-        if on_time or (ahead is None and not self._following):
+        if on_time or not (predicted or self._following):
             start = job.q_start
         else:
             start = self._start(q, t) if self._following else q
