@@ -18,6 +18,10 @@
                                                            (batch.simulate: law, solve, plant,
                                                            summary), pseudoinverse and QP
     tick_ratio_compiled_qp_vs_dqrobotics_qp nonlinear=..   its QP tick / DQ Robotics' QP step
+    takeover_plan_ms checked=.. timed=..                   a plan taking over a moving one among
+                                                           two obstacles: its samples checked
+                                                           (a late answer, in the tick) or the
+                                                           worker's timing taken (on time)
     lockstep_ticks_per_s=<median>                          experiment across processes
     rclpy_roundtrip_us p50=<n> p99=<n>                     publish -> echo process -> receive
     lockstep_tick_over_roundtrip=<x>                       a lockstep tick / that round trip
@@ -257,6 +261,40 @@ def compiled_tick_us(solver: str = "pseudoinverse", repeats: int = 5) -> dict[st
     return out
 
 
+def takeover_plan_ms(repeats: int = 7) -> tuple[float, float]:
+    """Median ms of making, in the tick, the plan that takes over a moving one among two
+    obstacles (a pillar and a box), from the followed plan's state 40 % along: its samples
+    checked among them (an answer that came late), and given the worker's timing (on time:
+    ``planning.references.BACKGROUND_LEAD``)."""
+    from whole_body_control.model.collision import obstacle_rows
+    from whole_body_control.planning.ik import solve_ik
+    from whole_body_control.planning.plan import plan_from_ik, plan_whole_body
+
+    model = WholeBody.from_yaml()
+    config = load_controller_config().replace(solver="qp")
+    obstacles = obstacle_rows([{"type": "cylinder", "center": [0.8, 0.0], "radius": 0.15},
+                               {"type": "box", "center": [0.5, 0.9, 0.35],
+                                "size": [0.4, 0.4, 0.7]}])
+    q = model.rest_configuration()
+    first = plan_whole_body(model, q, model.fkm(q + np.array([1.5, 0.2, 0.3, 0.3, 0.2, -0.2,
+                                                              0.1, 0.0])), config,
+                            obstacles=obstacles)
+    state = first.state(0.4 * first.duration)
+    goal = model.fkm(q + np.array([1.2, 1.4, 1.2, 0.2, -0.3, 0.3, 0.2, 0.0]))
+    ik = solve_ik(model, goal, state.q[3:], obstacles=obstacles,
+                  clearance=config.safety_distance + 0.02)
+    timing = plan_from_ik(model, state, ik, config, obstacles).timing
+    checked, timed = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plan_from_ik(model, state, ik, config, obstacles)
+        t1 = time.perf_counter()
+        plan_from_ik(model, state, ik, config, obstacles, timing)
+        checked.append(t1 - t0)
+        timed.append(time.perf_counter() - t1)
+    return float(np.median(checked) * 1e3), float(np.median(timed) * 1e3)
+
+
 def dqrobotics_qp_step_us() -> float:
     """Median step of DQ Robotics' classic QP controller (``DQ_ClassicQPController``, its
     solver quadprog) towards the same goal from :data:`Q`, with the same bounds as our program:
@@ -348,6 +386,8 @@ def main() -> int:
     print(f"tick_ratio_compiled_qp_vs_dqrobotics_qp "
           f"nonlinear={compiled_qp['nonlinear'] / dqr_qp:.2f} "
           f"linear={compiled_qp['linear'] / dqr_qp:.2f}")
+    checked, timed = takeover_plan_ms()
+    print(f"takeover_plan_ms checked={checked:.1f} timed={timed:.2f}")
     mujoco_us, kinematic_us = plant_tick_us()
     print(f"mujoco_tick_us={mujoco_us:.1f} kinematic_plant_tick_us={kinematic_us:.1f} "
           f"(one 10 ms control tick of the Stretch-like robot)")

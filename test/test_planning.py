@@ -583,8 +583,8 @@ def test_a_background_plan_is_the_plan_made_in_the_tick_and_nothing_waits_for_it
 
 def test_a_new_goal_among_obstacles_is_checked_by_the_worker_not_in_the_tick(model, goals,
                                                                                monkeypatch):
-    """Among obstacles a plan's samples are checked against them (about 10 ms for two
-    obstacles, a whole tick).  A goal that comes while a plan is followed is planned by the
+    """Among obstacles a plan's samples are checked against them (5-10 ms for two
+    obstacles, up to a whole tick).  A goal that comes while a plan is followed is planned by the
     worker from BACKGROUND_LEAD ahead along it, so the tick takes the worker's timing and
     checks nothing again; only an answer that comes after that instant (a busy machine) is
     made again in the tick, from where the followed plan is then."""

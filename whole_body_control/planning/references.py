@@ -38,7 +38,8 @@ MAX_REPLANS = 3
 #: the worker plans (and checks among the obstacles) from where that plan will be then, and
 #: the new plan takes over at that instant.  A plan among obstacles takes tens of milliseconds;
 #: one that comes later than that instant is made again in the tick from where the followed
-#: plan is when it comes (about 10 ms among two obstacles, its samples checked again).
+#: plan is when it comes (5-10 ms among two obstacles, its samples checked again; ``make bench``:
+#: ``takeover_plan_ms``).
 BACKGROUND_LEAD = 0.25
 
 
