@@ -419,9 +419,16 @@ def qp_solve(program: tuple, qs: np.ndarray, settings: np.ndarray) -> tuple:
     ticks hand :meth:`~whole_body_control.control.common.ControlLaw._result`)."""
     H, f, C, lo, hi, vf_lo, vf_hi, sigma = program
     u, _, exitflag, _ = _daqp().solve(H, f, C, hi, lo, eps_prox=0.0)
-    solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
+    solved = _solved_t(exitflag)
     u = np.asarray(u, dtype=float) if solved else np.zeros(H.shape[0])
     return _qp_command_plain_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings)
+
+
+@jit
+def _solved_t(exitflag: int) -> bool:
+    """Whether daqp's exit flag says it solved the program (1: optimal, 2: optimal with soft
+    constraints; below 1 it failed)."""
+    return exitflag >= 1
 
 
 @jit
@@ -454,5 +461,5 @@ def qp_tick_t(A: np.ndarray, b: np.ndarray, qs: np.ndarray, ref: tuple, u_prev: 
         A, b, qs, ref, u_prev, settings, kin, collision, obstacles, rows,
         turn_wheel_acceleration, self_collision)
     u, exitflag = daqp_solve_t(H, f, C, lo, hi)
-    solved = exitflag >= 1  # 1: optimal, 2: optimal with soft constraints
+    solved = _solved_t(exitflag)
     return qp_command_t(u, solved, C, lo, hi, vf_lo, vf_hi, sigma, qs, settings), clearance

@@ -35,7 +35,6 @@ from whole_body_control.control.nonlinear import (
     nonlinear_tick_t,
 )
 from whole_body_control.control.qp import daqp_c
-from whole_body_control.control.solver import SolverSettings
 from whole_body_control.jit import jit, pack
 from whole_body_control.model import dual_quaternion as dq
 from whole_body_control.model.collision import VELOCITY
@@ -259,7 +258,7 @@ def simulate(model: WholeBody, config: ControllerConfig, start: np.ndarray,
     refs = sample_references(model, config, start, goal, ticks, obstacles)
     goal_conj = dq.conj_t(tuple(refs.x[0].tolist()) if callable(goal) else
                           tuple(np.asarray(goal, dtype=float).tolist()))
-    st = pack(SolverSettings.of(model, config))
+    st = law.solver.settings  # the solver's settings, packed as the controller's step takes them
     plant = pack(PlantLimits.of(plant_model or model))
     stop_ = stop or StopCriterion(hold_ticks=0)
     summary, converged, *trace, filled = closed_loop_t(
