@@ -13,6 +13,8 @@
     dqrobotics_qp_step_us=<median>                         DQ Robotics' DQ_ClassicQPController
                                                            (quadprog) with the same bounds
     step_ratio_qp_vs_dqrobotics_qp nonlinear=.. linear=..  ours / that (issue 23's target <= 0.5)
+    control_step_us_qp_no_floor nonlinear=.. linear=.. ratio_vs_dqrobotics_qp ..
+                                                           ours with that program's rows (no floor)
     control_step_us_qp_obstacles nonlinear=.. linear=..    the QP step beside a box and a pillar
     compiled_tick_us nonlinear=.. linear=.. qp ..          a tick of the compiled closed loop
                                                            (batch.simulate: law, solve, plant,
@@ -195,10 +197,17 @@ def replay_rate(repeats: int = 5) -> tuple[float, float]:
 
 
 def our_step_us(clamped: bool = False, solver: str = "pseudoinverse",
-                obstacles: np.ndarray | None = None) -> dict[str, float]:
+                obstacles: np.ndarray | None = None, floor: bool = True) -> dict[str, float]:
     """Median step of each law (compiled kernels unless ``WBC_JIT=0``); with ``clamped`` at
-    :data:`Q_CLAMPED`, checked to clamp and saturate (the pseudoinverse's solve)."""
-    model = WholeBody.from_yaml()
+    :data:`Q_CLAMPED`, checked to clamp and saturate (the pseudoinverse's solve); ``floor``
+    False: the default robot without its floor rows (``robot.collision.floor``)."""
+    import dataclasses
+
+    from whole_body_control.config import load_robot_config
+
+    robot = load_robot_config()
+    model = WholeBody(robot if floor else dataclasses.replace(
+        robot, collision=dataclasses.replace(robot.collision, floor=False)))
     q = Q_CLAMPED if clamped else Q
     goal = model.fkm(q + np.array([1.0, 0.5, 0.4, 0.5, 0.0, 0.0, 0.0, 0.0]) if clamped
                      else Q + 0.2)
@@ -376,6 +385,11 @@ def main() -> int:
     print(f"dqrobotics_qp_step_us={dqr_qp:.1f}")
     print(f"step_ratio_qp_vs_dqrobotics_qp nonlinear={qp['nonlinear'] / dqr_qp:.2f} "
           f"linear={qp['linear'] / dqr_qp:.2f}")
+    # The rows DQ Robotics' program has (speeds and the joints' field): no floor rows.
+    same = our_step_us(solver="qp", floor=False)
+    print(f"control_step_us_qp_no_floor nonlinear={same['nonlinear']:.1f} "
+          f"linear={same['linear']:.1f} ratio_vs_dqrobotics_qp "
+          f"nonlinear={same['nonlinear'] / dqr_qp:.2f} linear={same['linear'] / dqr_qp:.2f}")
     near = qp_obstacle_step_us()
     print(f"control_step_us_qp_obstacles nonlinear={near['nonlinear']:.1f} "
           f"linear={near['linear']:.1f} (rows={near['rows']:.0f}: a box, a pillar, the floor)")
